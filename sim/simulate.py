@@ -238,20 +238,27 @@ class _Phase:
             applied, a = tau, qdd
         return qdd, tau, applied, a
 
-    def step(self, q, v, tau, h):
-        """Integrate over h with the torque held: ``substeps`` RK4 steps of h / substeps."""
+    def step(self, q, v, tau, h, a=None):
+        """Integrate over h with the torque held: ``substeps`` RK4 steps of h / substeps.
+
+        ``a``: the forward dynamics' answer at ``(q, v, τ)`` where the caller already has it
+        (:meth:`controls` returns it): the first RK4 stage uses it instead of one more ABA.
+        """
         n = self.substeps
         x = np.concatenate((q, v))
         for _ in range(n):
-            x = self._rk4(x, tau, h / n)
+            x = self._rk4(x, tau, h / n, a)
+            a = None
         nq = self.model.nq
         return x[:nq], x[nq:]
 
-    def _rk4(self, x, tau, h):
+    def _rk4(self, x, tau, h, a=None):
         """One classical RK4 step of ``ẋ = (v, ABA(q, v, τ))`` on the stacked ``x = (q, v)``."""
         model, data, nq = self.model, self.data, self.model.nq
         aba, cat = pin.aba, np.concatenate
-        k1 = cat((x[nq:], aba(model, data, x[:nq], x[nq:], tau)))
+        if a is None:
+            a = aba(model, data, x[:nq], x[nq:], tau)
+        k1 = cat((x[nq:], a))
         y = x + (0.5 * h) * k1
         k2 = cat((y[nq:], aba(model, data, y[:nq], y[nq:], tau)))
         y = x + (0.5 * h) * k2
@@ -451,7 +458,7 @@ class Simulator:
             if t >= p.t_max:
                 status, reason = "fallen", f"not at rest after t_max = {p.t_max} s"
                 break
-            q_next, v_next = phase.step(q, v, tau, dt)
+            q_next, v_next = phase.step(q, v, tau, dt, a)
             t_next = t + dt
             if phase.stance:
                 pending = phase.controls(q_next, v_next, t_next)
