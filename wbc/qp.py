@@ -261,7 +261,6 @@ class QPController:
             H_fixed=H_fixed,
             problem=QPProblem(H, g, rows_A[:n_eq], rows_b[:n_eq]),
             residual_ranges={name: ranges[origin] for origin, name in named},
-            hard_ranges=[ranges[origin] for origin, _, _ in hard],
             zero=np.zeros(nv),
             S_var=rows_A[n_eq:n_var],
             w_var=weights[n_eq:n_var, None].copy(),
@@ -373,14 +372,10 @@ class QPController:
                 raise QPNotConverged(name, residuals, f"after {qp.results.info.iter} iterations")
             raise InfeasibleQP(name, residuals)
         if label == "solved" and lay.n_eq:
-            hard = r[: lay.n_eq].tolist()
-            b_max = 1.0
-            for value in lay.rows_b[: lay.n_eq].tolist():
-                b_max = max(b_max, abs(value))
-            hard_res = 0.0
-            for a, b in lay.hard_ranges:
-                norm = abs(hard[a]) if b - a == 1 else math.sqrt(sum(v * v for v in hard[a:b]))
-                hard_res = max(hard_res, norm)
+            # largest hard-row residual |A x - b|_inf against the tolerance, scaled by |b|_inf
+            n_eq = lay.n_eq
+            hard_res = float(np.abs(r[:n_eq]).max())
+            b_max = max(1.0, float(np.abs(lay.rows_b[:n_eq]).max()))
             if hard_res > 1e3 * self.eps_abs * b_max:
                 label = "least_squares"
         tau = state.mass_matrix @ x
@@ -417,7 +412,6 @@ class _Layout:
     H_fixed: np.ndarray
     problem: QPProblem
     residual_ranges: dict
-    hard_ranges: list
     zero: np.ndarray  # x · 0 is NaN iff x has a NaN or an infinity
     # views of the buffers and scratch arrays for the in-place products of _assemble
     S_var: np.ndarray
