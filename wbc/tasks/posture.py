@@ -42,6 +42,7 @@ class PostureTask(Task):
         self.name = name
         self.dim = len(self.reference)
         self._cache: tuple | None = None
+        self._ref: tuple | None = None  # (reference values, as an array)
 
     def rows(self, state: RobotState) -> TaskRows:
         """Return selection rows and the PD acceleration."""
@@ -52,8 +53,20 @@ class PostureTask(Task):
             A[np.arange(self.dim), idx] = 1.0
             model = state.model
             qidx = np.array([model.joints[model.getJointId(j)].idx_q for j in self.reference])
-            self._cache = (key, A, idx, qidx)
+            # consecutive indices (the usual case) as slices: views instead of gathers
+            self._cache = (key, A, _as_slice(idx), _as_slice(qidx))
         _, A, idx, qidx = self._cache
-        ref = np.fromiter(self.reference.values(), float, self.dim)
-        b = self.kp * (ref - state.q[qidx]) - self.kd * state.v[idx]
+        values = tuple(self.reference.values())
+        if self._ref is None or self._ref[0] != values:
+            self._ref = (values, np.array(values))
+        b = self.kp * (self._ref[1] - state.q[qidx])
+        b -= self.kd * state.v[idx]
         return TaskRows(A, b)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice where it is a run of consecutive indices, else unchanged."""
+    first = int(idx[0])
+    if np.array_equal(idx, np.arange(first, first + len(idx))):
+        return slice(first, first + len(idx))
+    return idx
