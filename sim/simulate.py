@@ -217,6 +217,7 @@ class _Phase:
         self.controller = controller
         self.passive_toe = passive_toe
         self.stance = model.nv == 4
+        self.zero_v = np.zeros(model.nv)  # a · 0 is NaN iff a has a NaN or an infinity
         self.heel_id = model.getFrameId(wbc.robot.HEEL_FRAME)
         # bound once: Pinocchio overwrites these in place
         self.heel_position = self.data.oMf[self.heel_id].translation
@@ -427,7 +428,7 @@ class Simulator:
             row, com, vcom, grf = self._row(phase, t, q, v, a, tau, tau_req, pending_grf)
             pending_grf = None
             rows.append(row)
-            if not np.all(np.isfinite(a)):
+            if not math.isfinite(a.dot(phase.zero_v)):
                 status, reason = "fallen", f"non-finite acceleration at t = {t:.4f} s"
                 break
             peak = np.maximum(peak, np.abs(tau[-3:]))
