@@ -208,6 +208,12 @@ class QPController:
         qp.settings.max_iter = self.max_iter
         qp.settings.verbose = False
         qp.settings.primal_infeasibility_solving = least_squares
+        if not least_squares:
+            # A small proximal term and equality penalty: the equality-constrained problems of a
+            # task stack converge in 1-3 ALM iterations instead of 3-6, closer to the closed form
+            # (the least-squares fallback keeps ProxSuite's defaults, which its search needs).
+            qp.settings.default_rho = 1e-9
+            qp.settings.default_mu_eq = 1e-8
         return qp
 
     def _make_layout(self, state: RobotState) -> _Layout:
