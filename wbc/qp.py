@@ -379,9 +379,9 @@ class QPController:
             raise InfeasibleQP(name, residuals)
         if label == "solved" and lay.n_eq:
             # largest hard-row residual |A x - b|_inf against the tolerance, scaled by |b|_inf
-            n_eq = lay.n_eq
-            hard_res = float(np.abs(r[:n_eq]).max())
-            b_max = max(1.0, float(np.abs(lay.rows_b[:n_eq]).max()))
+            n_eq = lay.n_eq  # a few rows: Python floats are cheaper than numpy reductions
+            hard_res = max(map(abs, r[:n_eq].tolist()))
+            b_max = max(1.0, max(map(abs, lay.rows_b[:n_eq].tolist())))
             if hard_res > 1e3 * self.eps_abs * b_max:
                 label = "least_squares"
         tau = state.mass_matrix @ x
