@@ -410,9 +410,7 @@ def backends(models, n: int, repeats: int) -> dict:
 
     problems = _landing_problems(models, n)
     nv, n_eq = problems[0][0].shape[0], problems[0][2].shape[0]
-    qp = proxsuite.proxqp.dense.QP(nv, n_eq, 0)
-    qp.settings.eps_abs = 1e-11
-    qp.settings.eps_rel = 0.0
+    qp = wbc.qp.proxsuite_qp(nv, n_eq)  # the controller's settings
     H, g, A, b, _ = problems[0]
     qp.init(H, g, A, b, None, None, None)
     qp.solve()
@@ -431,9 +429,7 @@ def backends(models, n: int, repeats: int) -> dict:
     def prox_new():
         xs = []
         for H, g, A, b, _ in problems:
-            fresh = proxsuite.proxqp.dense.QP(nv, n_eq, 0)
-            fresh.settings.eps_abs = 1e-11
-            fresh.settings.eps_rel = 0.0
+            fresh = wbc.qp.proxsuite_qp(nv, n_eq)
             fresh.init(H, g, A, b, None, None, None)
             fresh.solve()
             xs.append(fresh.results.x.copy())

@@ -152,6 +152,29 @@ def build_qp(
     return QPProblem(H, g, A_eq, b_eq)
 
 
+def proxsuite_qp(
+    nv: int, n_eq: int, eps_abs: float = 1e-11, max_iter: int = 1000, least_squares: bool = False
+):
+    """A ProxSuite dense QP (``nv`` variables, ``n_eq`` equalities) with the controller's settings.
+
+    ``least_squares``: ProxSuite's ``primal_infeasibility_solving`` (the fallback of an
+    inconsistent hard stack). Otherwise a small proximal term and equality penalty (rho 1e-9,
+    mu_eq 1e-8 against ProxSuite's 1e-6 and 1e-3): the equality-constrained problems of a task
+    stack then converge in 1-3 ALM iterations instead of 3-6, and closer to the closed form (the
+    least-squares fallback keeps ProxSuite's defaults, which its search needs).
+    """
+    qp = proxsuite.proxqp.dense.QP(nv, n_eq, 0)
+    qp.settings.eps_abs = eps_abs
+    qp.settings.eps_rel = 0.0
+    qp.settings.max_iter = max_iter
+    qp.settings.verbose = False
+    qp.settings.primal_infeasibility_solving = least_squares
+    if not least_squares:
+        qp.settings.default_rho = 1e-9
+        qp.settings.default_mu_eq = 1e-8
+    return qp
+
+
 class QPController:
     """A task stack solved as one ProxSuite dense QP, built once and warm-started.
 
@@ -201,20 +224,7 @@ class QPController:
         self.problem: QPProblem | None = None
 
     def _new_qp(self, least_squares: bool):
-        nv = self.model.nv
-        qp = proxsuite.proxqp.dense.QP(nv, self.n_eq, 0)
-        qp.settings.eps_abs = self.eps_abs
-        qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = self.max_iter
-        qp.settings.verbose = False
-        qp.settings.primal_infeasibility_solving = least_squares
-        if not least_squares:
-            # A small proximal term and equality penalty: the equality-constrained problems of a
-            # task stack converge in 1-3 ALM iterations instead of 3-6, closer to the closed form
-            # (the least-squares fallback keeps ProxSuite's defaults, which its search needs).
-            qp.settings.default_rho = 1e-9
-            qp.settings.default_mu_eq = 1e-8
-        return qp
+        return proxsuite_qp(self.model.nv, self.n_eq, self.eps_abs, self.max_iter, least_squares)
 
     def _make_layout(self, state: RobotState) -> _Layout:
         """Buffers and row ranges, built at the first solve (constant rows filled once)."""
