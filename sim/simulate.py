@@ -16,8 +16,9 @@ keep the COM acceleration at -g; RK4's local error is O(dt^5), semi-implicit Eul
 Flight needs the 4 substeps for that (at dt = 1 ms: 6e-10 relative with 4, 1e-8 with 2, 2e-7
 with 1). The stance phases have no such invariant and one RK4 step per 1 ms changes the
 default jump by < 6e-5 in any CSV state column and its height by 5e-8 m against 4 substeps,
-for a quarter of the ABA calls (each RK4 step is four ABA calls and ~20 small numpy operations,
-~40 µs on the benchmark machine: see ``docs/performance.md``).
+for a quarter of the ABA calls (each RK4 step is four ABA calls, three where the first stage
+reuses the acceleration the step already has, and ~20 small numpy operations: see
+``docs/performance.md``).
 
 Contact modes: ``ideal`` - the toe hinge holds whatever torque the controller asks for (the
 paper's "required torque", recorded as ``tau_alpha``); ``physical`` - the hinge is passive
