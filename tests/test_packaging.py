@@ -1,5 +1,6 @@
 """The URDF is found from a checkout, an editable install and a regular (wheel) install."""
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -32,6 +33,8 @@ def test_wheel_ships_the_urdf_where_the_loader_looks(tmp_path, monkeypatch):
         capture_output=True,
         text=True,
         timeout=300,
+        # the wheel's data files are under test, not the optional extension (a ~1.5 min build)
+        env={**os.environ, "JUMPER_BUILD_EXT": "0"},
     )
     assert proc.returncode == 0, proc.stderr
     wheel = next(tmp_path.glob("jumper-*.whl"))

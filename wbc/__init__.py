@@ -1,5 +1,6 @@
 """wbc: whole-body control of the human-inspired jumping robot (Pinocchio + ProxSuite)."""
 
+from ._compiled import compiled_available, compiled_import_error
 from .closed_form import (
     CONDITION_THRESHOLD,
     ClosedFormResult,
@@ -17,12 +18,14 @@ from .dynamics import (
     zmp_from_toe_torque,
 )
 from .exceptions import (
+    CompiledBackendError,
     InfeasibleQP,
     InvalidInput,
     QPError,
     QPNotConverged,
     SingularTaskMatrix,
     UnknownJoint,
+    UnsupportedJoint,
     UrdfError,
     WbcError,
 )
@@ -43,6 +46,7 @@ __all__ = [
     "CONDITION_THRESHOLD",
     "ClosedFormResult",
     "ComTask",
+    "CompiledBackendError",
     "CouplingTask",
     "GroundReaction",
     "InfeasibleQP",
@@ -60,6 +64,7 @@ __all__ = [
     "TaskEntry",
     "TaskRows",
     "UnknownJoint",
+    "UnsupportedJoint",
     "UrdfError",
     "WbcError",
     "ZmpTask",
@@ -67,6 +72,8 @@ __all__ = [
     "build_qp",
     "com_control",
     "com_zmp_control",
+    "compiled_available",
+    "compiled_import_error",
     "default_urdf_path",
     "flight_accelerations",
     "flight_to_stance",

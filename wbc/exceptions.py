@@ -68,3 +68,24 @@ class InfeasibleQP(QPError):
 
 class QPNotConverged(QPError):
     """The solver stopped (iteration limit) before reaching its tolerance."""
+
+
+class CompiledBackendError(InvalidInput):
+    """The compiled backend (``wbc._core``) cannot be used (the pure-Python one can).
+
+    It is not built, or a task or joint of the controller is unsupported.
+    """
+
+    def __init__(self, what: str, reason: object):
+        super().__init__("backend", "compiled", f"a supported {what} ({reason})")
+        self.what = what
+        self.reason = reason
+
+
+class UnsupportedJoint(CompiledBackendError):
+    """A joint the compiled model cannot rebuild (it supports R/P about x, y, z and composites)."""
+
+    def __init__(self, joint: str, kind: str):
+        super().__init__("joint", f"{joint!r} is a {kind}")
+        self.joint = joint
+        self.kind = kind

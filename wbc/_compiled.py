@@ -1,0 +1,116 @@
+"""The optional compiled backend (``wbc._core``): model export and backend selection.
+
+The extension is built at ``pip install`` time when a C++ compiler is present (``setup.py``);
+without it the package works in pure Python. The C++ side rebuilds the Pinocchio model from a
+description exported here from the Python ``pin.Model`` (joint types, parents, placements,
+inertias, armature, gravity): Pinocchio is used header-only there, so nothing couples the
+module to the ``pin`` wheel's binary.
+
+``JUMPER_BACKEND`` (``auto``, ``python`` or ``compiled``) overrides the default ``auto`` of
+:class:`~wbc.QPController` and selects the simulator's integrator.
+"""
+
+from __future__ import annotations
+
+import os
+
+from .exceptions import CompiledBackendError, UnsupportedJoint
+
+try:
+    from . import _core
+except ImportError as exc:  # no compiler at install time, or a broken build
+    _core = None
+    IMPORT_ERROR: str | None = f"{type(exc).__name__}: {exc}"
+else:
+    IMPORT_ERROR = None
+
+BACKENDS = ("auto", "python", "compiled")
+
+SIMPLE_JOINTS = frozenset(
+    f"JointModel{kind}{axis}" for kind in ("R", "P") for axis in ("X", "Y", "Z")
+)
+"""The joints the compiled model supports, alone or in a ``JointModelComposite``."""
+
+
+def compiled_available() -> bool:
+    """True when the compiled backend (``wbc._core``) imported."""
+    return _core is not None
+
+
+def compiled_import_error() -> str | None:
+    """Why ``wbc._core`` did not import (None when it did)."""
+    return IMPORT_ERROR
+
+
+def requested_backend(backend: str = "auto") -> str:
+    """``backend``, or ``JUMPER_BACKEND`` where ``backend`` is "auto"."""
+    from .exceptions import InvalidInput
+
+    if backend not in BACKENDS:
+        raise InvalidInput("backend", backend, f"one of {', '.join(BACKENDS)}")
+    if backend == "auto":
+        env = os.environ.get("JUMPER_BACKEND", "auto") or "auto"
+        if env not in BACKENDS:
+            raise InvalidInput("JUMPER_BACKEND", env, f"one of {', '.join(BACKENDS)}")
+        return env
+    return backend
+
+
+def export_model(model) -> tuple[list, list[float], list[float]]:
+    """The description the C++ side rebuilds ``model`` from: (joints, gravity, armature).
+
+    One tuple per joint: (parent, type, placement 4x4, mass, lever, rotational inertia, name,
+    [(type, placement 4x4) of each sub-joint of a composite]).
+
+    Raises:
+        UnsupportedJoint: a joint other than R{X,Y,Z}, P{X,Y,Z} or a composite of those.
+    """
+    joints = []
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        kind = joint.shortname()
+        name = model.names[i]
+        subs = []
+        if kind == "JointModelComposite":
+            composite = joint.extract()
+            for sub, placement in zip(composite.joints, composite.jointPlacements, strict=True):
+                if sub.shortname() not in SIMPLE_JOINTS:
+                    raise UnsupportedJoint(name, f"{kind} of {sub.shortname()}")
+                subs.append((sub.shortname(), placement.homogeneous))
+        elif kind not in SIMPLE_JOINTS:
+            raise UnsupportedJoint(name, kind)
+        inertia = model.inertias[i]
+        joints.append(
+            (
+                int(model.parents[i]),
+                kind,
+                model.jointPlacements[i].homogeneous,
+                float(inertia.mass),
+                inertia.lever.copy(),
+                inertia.inertia.copy(),
+                name,
+                subs,
+            )
+        )
+    return joints, model.gravity.linear.copy(), model.armature.copy()
+
+
+def integrator(model):
+    """A compiled RK4 integrator of ``model``, or None (backend python, unavailable, unsupported).
+
+    Raises:
+        CompiledBackendError: ``JUMPER_BACKEND=compiled`` and it cannot be used.
+    """
+    backend = requested_backend("auto")
+    if backend == "python":
+        return None
+    try:
+        if _core is None:
+            raise CompiledBackendError("wbc._core", IMPORT_ERROR)
+        if model.nq != model.nv:
+            raise CompiledBackendError("model", f"nq {model.nq} != nv {model.nv}")
+        return _core.Integrator(*export_model(model))
+    except CompiledBackendError:
+        if backend == "compiled":
+            raise
+        return None

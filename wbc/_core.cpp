@@ -1,0 +1,697 @@
+// wbc._core: the compiled backend of wbc.QPController and of the simulator's RK4 step.
+//
+// Pinocchio is used header-only (no libpinocchio linked, no explicit template instantiation),
+// ProxSuite is header-only: the module is coupled to the installed `pin` wheel only through
+// the model description that Python exports (wbc/_compiled.py), never through its binary.
+//
+// The model is rebuilt from that description (joint types, parents, placements, inertias,
+// armature, gravity): no URDF parsing here. The joint collection is reduced to the joints the
+// description can name (revolute and prismatic about x, y, z, and a composite of those), which
+// keeps the compile at a fraction of the default collection's time and memory.
+//
+// The task stack mirrors wbc/qp.py exactly (layout, assembly, ProxSuite settings, warm start,
+// least-squares fallback, hard-residual check, Eq. 18 torques); see QPController there.
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
+#include <pinocchio/algorithm/compute-all-terms.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+#include <proxsuite/proxqp/dense/dense.hpp>
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pinocchio {
+// The joints a model description can name: R{X,Y,Z}, P{X,Y,Z} and a composite of them (the
+// flight model's planar base). Mimic is in the variant only because Pinocchio's algorithms
+// query it by type.
+template <typename _Scalar, int _Options>
+struct JumperJointCollectionTpl {
+  typedef _Scalar Scalar;
+  static constexpr int Options = _Options;
+  typedef JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
+  typedef JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+  typedef JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+  typedef JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
+  typedef JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
+  typedef JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+  typedef JointModelCompositeTpl<Scalar, Options, JumperJointCollectionTpl> JointModelComposite;
+  typedef JointModelMimicTpl<Scalar, Options, JumperJointCollectionTpl> JointModelMimic;
+  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelPX, JointModelPY,
+                         JointModelPZ, boost::recursive_wrapper<JointModelComposite>,
+                         boost::recursive_wrapper<JointModelMimic>>
+      JointModelVariant;
+  typedef JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
+  typedef JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
+  typedef JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
+  typedef JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
+  typedef JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
+  typedef JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
+  typedef JointDataCompositeTpl<Scalar, Options, JumperJointCollectionTpl> JointDataComposite;
+  typedef JointDataMimicTpl<Scalar, Options, JumperJointCollectionTpl> JointDataMimic;
+  typedef boost::variant<JointDataRX, JointDataRY, JointDataRZ, JointDataPX, JointDataPY,
+                         JointDataPZ, boost::recursive_wrapper<JointDataComposite>,
+                         boost::recursive_wrapper<JointDataMimic>>
+      JointDataVariant;
+};
+}  // namespace pinocchio
+
+namespace {
+
+namespace py = pybind11;
+namespace pqp = proxsuite::proxqp;
+
+using JC = pinocchio::JumperJointCollectionTpl<double, 0>;
+using Model = pinocchio::ModelTpl<double, 0, pinocchio::JumperJointCollectionTpl>;
+using Data = pinocchio::DataTpl<double, 0, pinocchio::JumperJointCollectionTpl>;
+using JointModel = pinocchio::JointModelTpl<double, 0, pinocchio::JumperJointCollectionTpl>;
+using SE3 = pinocchio::SE3Tpl<double, 0>;
+using Inertia = pinocchio::InertiaTpl<double, 0>;
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using QPMat = pqp::dense::Mat<double>;
+using CRef = Eigen::Ref<const Vec>;
+
+// Raised on a wrong shape or a non-finite entry; Python turns it into wbc.InvalidInput.
+struct BadState : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+SE3 se3_from(const Eigen::Matrix4d &T) {
+  return SE3(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), Eigen::Vector3d(T.topRightCorner<3, 1>()));
+}
+
+template <typename F>
+void with_simple_joint(const std::string &type, F &&f) {
+  if (type == "JointModelRX") return f(JC::JointModelRX());
+  if (type == "JointModelRY") return f(JC::JointModelRY());
+  if (type == "JointModelRZ") return f(JC::JointModelRZ());
+  if (type == "JointModelPX") return f(JC::JointModelPX());
+  if (type == "JointModelPY") return f(JC::JointModelPY());
+  if (type == "JointModelPZ") return f(JC::JointModelPZ());
+  throw std::invalid_argument("unsupported joint type " + type);
+}
+
+bool constant_subspace(const std::string &type) { return type != "JointModelComposite"; }
+
+// A joint of the description: (parent, type, placement 4x4, mass, lever 3, inertia 3x3, name,
+// [(sub type, sub placement 4x4), ...] for a composite)
+Model build_model(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature,
+                  bool &drift_from_dag) {
+  Model model;
+  drift_from_dag = true;
+  for (const auto &item : joints) {
+    auto t = item.cast<py::tuple>();
+    if (t.size() != 8) throw std::invalid_argument("joint description: 8 fields expected");
+    const auto parent = t[0].cast<int>();
+    const auto type = t[1].cast<std::string>();
+    const SE3 placement = se3_from(t[2].cast<Eigen::Matrix4d>());
+    const auto mass = t[3].cast<double>();
+    const auto lever = t[4].cast<Eigen::Vector3d>();
+    const auto rot_inertia = t[5].cast<Eigen::Matrix3d>();
+    const auto name = t[6].cast<std::string>();
+    if (parent < 0 || parent >= int(model.njoints))
+      throw std::invalid_argument("joint " + name + ": parent out of range");
+    pinocchio::JointIndex id = 0;
+    if (type == "JointModelComposite") {
+      JC::JointModelComposite composite;
+      for (const auto &sub_item : t[7].cast<py::list>()) {
+        auto sub = sub_item.cast<py::tuple>();
+        const auto sub_type = sub[0].cast<std::string>();
+        const SE3 sub_placement = se3_from(sub[1].cast<Eigen::Matrix4d>());
+        with_simple_joint(sub_type, [&](const auto &jm) { composite.addJoint(jm, sub_placement); });
+      }
+      if (composite.joints.empty())
+        throw std::invalid_argument("joint " + name + ": empty composite");
+      id = model.addJoint(pinocchio::JointIndex(parent), JointModel(composite), placement, name);
+    } else {
+      with_simple_joint(type, [&](const auto &jm) {
+        id = model.addJoint(pinocchio::JointIndex(parent), JointModel(jm), placement, name);
+      });
+    }
+    drift_from_dag = drift_from_dag && constant_subspace(type);
+    model.inertias[id] = Inertia(mass, lever, rot_inertia);
+  }
+  model.gravity.linear(gravity);
+  if (armature.size() != model.nv) throw std::invalid_argument("armature: size nv expected");
+  model.armature = armature;
+  return model;
+}
+
+double total_mass(const Model &model) {
+  double m = 0.0;
+  for (pinocchio::JointIndex i = 1; i < pinocchio::JointIndex(model.njoints); ++i)
+    m += model.inertias[i].mass();
+  return m;
+}
+
+// The model and one data: RobotState.update's quantities.
+struct Core {
+  bool drift_from_dag = true;  // before model: build_model sets it (members init in order)
+  Model model;
+  Data data;
+  double mass = 0.0, gravity = 0.0, inv_mass = 0.0;
+  Vec zero_v, drift;  // drift: centroidal drift (6)
+  Vec com_drift;      // (3)
+
+  Core(const py::list &joints, const Eigen::Vector3d &g, const Vec &armature)
+      : model(build_model(joints, g, armature, drift_from_dag)), data(model) {
+    mass = total_mass(model);
+    gravity = model.gravity.linear().norm();
+    inv_mass = 1.0 / mass;
+    zero_v = Vec::Zero(model.nv);
+    drift = Vec::Zero(6);
+    com_drift = Vec::Zero(3);
+  }
+
+  void check(const CRef &q, const CRef &v) const {
+    if (q.size() != model.nq || v.size() != model.nv) throw BadState("shape");
+    if (!q.allFinite() || !v.allFinite()) throw BadState("not finite");
+  }
+
+  // computeAllTerms (+ the centroidal drift), M mirrored to both triangles
+  void update(const CRef &q, const CRef &v) {
+    check(q, v);
+    pinocchio::computeAllTerms(model, data, q, v);
+    data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose();
+    if (drift_from_dag) {
+      drift.noalias() = data.dAg * v;
+    } else {
+      pinocchio::computeCentroidalMomentumTimeVariation(model, data, q, v, zero_v);
+      drift = data.dhg.toVector();
+    }
+    com_drift = drift.head<3>() * inv_mass;
+  }
+};
+
+// -- the task stack ------------------------------------------------------------------------
+enum Kind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3 };
+
+struct TaskSpec {
+  int kind = CONSTANT;
+  int dim = 0;
+  int row = 0;    // first row in the stacked rows
+  int param = 0;  // first parameter in the per-tick parameter vector
+  bool constant_matrix = false, constant = false;
+  int axis = 0;                    // COM: 0, 1, 2; ZMP: 0 (x) or 1 (y)
+  std::vector<int> qidx, vidx;     // posture
+};
+
+struct Stack {
+  Core core;
+  int nv, n_eq, n_var, n_rows, n_params;
+  std::vector<TaskSpec> tasks;
+  RowMat rows_A;
+  Vec rows_b, weights, neg_weights_soft;
+  QPMat H_fixed, H;
+  Vec g;
+  bool g_varies = false;
+  double eps_abs;
+  int max_iter;
+  pqp::dense::QP<double> qp, qp_ls;
+  bool qp_ready = false, qp_ls_ready = false, assembled_once = false;
+
+  // tasks: (kind, dim, weight, constant_matrix, constant, ints, A or None, b or None), in the
+  // order of the layout of wbc/qp.py (hard, soft with varying matrix, soft with constant one)
+  Stack(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature,
+        const py::list &task_list, int n_eq_, int n_var_, double damping, double eps_abs_,
+        int max_iter_)
+      : core(joints, gravity, armature), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_),
+        n_rows(0), n_params(0), eps_abs(eps_abs_), max_iter(max_iter_), qp(nv, n_eq_, 0),
+        qp_ls(nv, n_eq_, 0) {
+    std::vector<double> w;
+    std::vector<std::pair<int, Mat>> given_A;
+    std::vector<std::pair<int, Vec>> given_b;
+    for (const auto &item : task_list) {
+      auto t = item.cast<py::tuple>();
+      TaskSpec s;
+      s.kind = t[0].cast<int>();
+      s.dim = t[1].cast<int>();
+      const double weight = t[2].cast<double>();
+      s.constant_matrix = t[3].cast<bool>();
+      s.constant = t[4].cast<bool>();
+      const auto ints = t[5].cast<std::vector<int>>();
+      s.row = n_rows;
+      s.param = n_params;
+      switch (s.kind) {
+        case COM:
+          if (s.dim != 1 || ints.size() != 1) throw std::invalid_argument("COM task spec");
+          s.axis = ints[0];
+          n_params += 5;
+          break;
+        case ZMP:
+          if (s.dim != 1 || ints.size() != 1) throw std::invalid_argument("ZMP task spec");
+          s.axis = ints[0];
+          n_params += 2;
+          break;
+        case POSTURE:
+          if (int(ints.size()) != 2 * s.dim) throw std::invalid_argument("posture task spec");
+          s.qidx.assign(ints.begin(), ints.begin() + s.dim);
+          s.vidx.assign(ints.begin() + s.dim, ints.end());
+          n_params += 2 + s.dim;
+          break;
+        case CONSTANT:
+          if (!s.constant) throw std::invalid_argument("constant task spec");
+          break;
+        default:
+          throw std::invalid_argument("unknown task kind");
+      }
+      if (!t[6].is_none()) given_A.emplace_back(n_rows, t[6].cast<Mat>());
+      if (!t[7].is_none()) given_b.emplace_back(n_rows, t[7].cast<Vec>());
+      for (int k = 0; k < s.dim; ++k) w.push_back(weight);
+      n_rows += s.dim;
+      tasks.push_back(std::move(s));
+    }
+    if (n_eq < 0 || n_var < n_eq || n_var > n_rows) throw std::invalid_argument("layout");
+    rows_A = RowMat::Zero(n_rows, nv);
+    rows_b = Vec::Zero(n_rows);
+    weights = Eigen::Map<Vec>(w.data(), Eigen::Index(w.size()));
+    for (auto &[r, A] : given_A) {
+      if (A.cols() != nv || r + A.rows() > n_rows) throw std::invalid_argument("task rows A");
+      rows_A.middleRows(r, A.rows()) = A;
+    }
+    for (auto &[r, b] : given_b) {
+      if (r + b.size() > n_rows) throw std::invalid_argument("task rows b");
+      rows_b.segment(r, b.size()) = b;
+    }
+    neg_weights_soft = -weights.tail(n_rows - n_eq);
+    for (const auto &s : tasks)
+      if (s.row >= n_eq && !s.constant) g_varies = true;
+    // H_fixed: damping on the diagonal plus the soft rows whose matrix is constant
+    H_fixed = QPMat::Zero(nv, nv);
+    if (damping > 0.0) H_fixed.diagonal().setConstant(damping);
+    const auto Af = rows_A.bottomRows(n_rows - n_var);
+    const Vec wf = weights.tail(n_rows - n_var);
+    H_fixed.noalias() += Af.transpose() * (wf.asDiagonal() * Af);
+    H = H_fixed;
+    g = Vec::Zero(nv);
+    for (auto *p : {&qp, &qp_ls}) {
+      p->settings.eps_abs = eps_abs;
+      p->settings.eps_rel = 0.0;
+      p->settings.max_iter = max_iter;
+      p->settings.verbose = false;
+    }
+    // wbc.qp.proxsuite_qp: the main QP with rho 1e-9, mu_eq 1e-8; the fallback with defaults
+    qp.settings.primal_infeasibility_solving = false;
+    qp.settings.default_rho = 1e-9;
+    qp.settings.default_mu_eq = 1e-8;
+    qp_ls.settings.primal_infeasibility_solving = true;
+  }
+
+  // fill the varying rows from the state and the task parameters; returns (h, g changed)
+  std::pair<bool, bool> assemble(const double *p) {
+    const Data &d = core.data;
+    const auto &c = d.com[0];
+    const auto &vc = d.vcom[0];
+    const Vec &drift = core.drift;
+    for (const auto &s : tasks) {
+      if (s.constant) continue;
+      const double *tp = p + s.param;
+      switch (s.kind) {
+        case COM: {
+          const int i = s.axis;
+          const double des = tp[0] + tp[3] * (tp[1] - c[i]) + tp[4] * (tp[2] - vc[i]);
+          if (!s.constant_matrix) rows_A.row(s.row) = d.Jcom.row(i);
+          rows_b[s.row] = des - core.com_drift[i];
+          break;
+        }
+        case ZMP: {
+          const double point = tp[0], height = tp[1];
+          const double sc = 1.0 / (core.mass * core.gravity);
+          const double zc = c[2] - height;
+          double w[6];
+          double off;
+          if (s.axis == 0) {
+            off = c[0] - point;
+            w[0] = -zc * sc, w[1] = 0.0, w[2] = off * sc, w[3] = 0.0, w[4] = -sc, w[5] = 0.0;
+          } else {
+            off = c[1] - point;
+            w[0] = 0.0, w[1] = -zc * sc, w[2] = off * sc, w[3] = sc, w[4] = 0.0, w[5] = 0.0;
+          }
+          const double wd =
+              w[0] * drift[0] + w[1] * drift[1] + w[2] * drift[2] + w[3] * drift[3] + w[4] * drift[4];
+          if (!s.constant_matrix) {
+            auto row = rows_A.row(s.row);
+            for (int j = 0; j < nv; ++j) {
+              double acc = 0.0;
+              for (int k = 0; k < 6; ++k) acc += w[k] * d.Ag(k, j);
+              row[j] = acc;
+            }
+          }
+          rows_b[s.row] = -off - wd;
+          break;
+        }
+        case POSTURE: {
+          const double kp = tp[0], kd = tp[1];
+          const Vec &q = q_now, &v = v_now;
+          for (int k = 0; k < s.dim; ++k)
+            rows_b[s.row + k] = kp * (tp[2 + k] - q[s.qidx[k]]) - kd * v[s.vidx[k]];
+          break;
+        }
+        default:
+          break;
+      }
+    }
+    const bool h_changed = n_var > n_eq;
+    if (h_changed) {
+      const auto S = rows_A.middleRows(n_eq, n_var - n_eq);
+      const Vec wv = weights.segment(n_eq, n_var - n_eq);
+      H = H_fixed;
+      H.noalias() += S.transpose() * (wv.asDiagonal() * S);
+    }
+    if (g_varies || !assembled_once) {
+      const Vec wb = neg_weights_soft.cwiseProduct(rows_b.tail(n_rows - n_eq));
+      g.noalias() = rows_A.bottomRows(n_rows - n_eq).transpose() * wb;
+    }
+    assembled_once = true;
+    return {h_changed, g_varies};
+  }
+
+  pqp::dense::QP<double> &solve_with(bool ls, bool h_changed, bool g_changed) {
+    auto &p = ls ? qp_ls : qp;
+    bool &ready = ls ? qp_ls_ready : qp_ready;
+    const QPMat A = rows_A.topRows(n_eq);
+    const Vec b = rows_b.head(n_eq);
+    if (!ready) {
+      p.init(H, g, A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
+      p.solve();
+      // warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
+      p.settings.initial_guess = pqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
+      ready = true;
+      return p;
+    }
+    using OM = proxsuite::optional<Eigen::Ref<const QPMat>>;
+    using OV = proxsuite::optional<Eigen::Ref<const Vec>>;
+    p.update(h_changed ? OM(H) : OM(proxsuite::nullopt), g_changed ? OV(g) : OV(proxsuite::nullopt),
+             A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
+    p.solve();
+    return p;
+  }
+
+  Vec q_now, v_now;
+  Vec x, tau, r;
+  int code = 0, raw_status = 0, iterations = 0;
+  double solve_us = 0.0;
+
+  void update(const CRef &q, const CRef &v) {
+    core.update(q, v);
+    q_now = q;
+    v_now = v;
+  }
+
+  // code: 0 solved, 1 least squares, 2 not converged (max iter), 3 infeasible
+  void solve_current(const double *params) {
+    auto [h_changed, g_changed] = assemble(params);
+    const auto start = std::chrono::steady_clock::now();
+    auto *p = &solve_with(false, h_changed, g_changed);
+    auto status = p->results.info.status;
+    code = 0;
+    if (status != pqp::QPSolverOutput::PROXQP_SOLVED) {
+      p = &solve_with(true, true, true);
+      status = p->results.info.status;
+      code = 1;
+    }
+    solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+                   .count();
+    x = p->results.x;
+    r.noalias() = rows_A * x;
+    r -= rows_b;
+    raw_status = int(status);
+    iterations = int(p->results.info.iter);
+    if ((status != pqp::QPSolverOutput::PROXQP_SOLVED &&
+         status != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
+        !std::isfinite(x.dot(core.zero_v))) {
+      code = status == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? 2 : 3;
+      return;
+    }
+    if (code == 0 && n_eq > 0) {
+      const double hard_res = r.head(n_eq).cwiseAbs().maxCoeff();
+      const double b_max = std::max(1.0, rows_b.head(n_eq).cwiseAbs().maxCoeff());
+      if (hard_res > 1e3 * eps_abs * b_max) code = 1;
+    }
+    tau.noalias() = core.data.M * x;
+    tau += core.data.nle;
+  }
+};
+
+// -- helpers for Python --------------------------------------------------------------------
+py::array_t<double> to_array(const Vec &v) {
+  py::array_t<double> out(v.size());
+  std::copy(v.data(), v.data() + v.size(), out.mutable_data());
+  return out;
+}
+
+// a Python list (or tuple) of floats into a buffer, without a numpy round trip
+void read_params(const py::handle &seq, std::vector<double> &buf, int n) {
+  PyObject *o = seq.ptr();
+  PyObject *fast = PySequence_Fast(o, "parameters: a list of floats expected");
+  if (!fast) throw py::error_already_set();
+  const Py_ssize_t len = PySequence_Fast_GET_SIZE(fast);
+  if (len != n) {
+    Py_DECREF(fast);
+    throw std::invalid_argument("parameters: " + std::to_string(n) + " values expected, got " +
+                                std::to_string(len));
+  }
+  buf.resize(size_t(n));
+  PyObject **items = PySequence_Fast_ITEMS(fast);
+  for (Py_ssize_t i = 0; i < len; ++i) {
+    const double value = PyFloat_AsDouble(items[i]);
+    if (value == -1.0 && PyErr_Occurred()) {
+      Py_DECREF(fast);
+      throw py::error_already_set();
+    }
+    buf[size_t(i)] = value;
+  }
+  Py_DECREF(fast);
+}
+
+py::tuple result_tuple(const Stack &s) {
+  const bool ok = s.code <= 1;
+  return py::make_tuple(to_array(s.x), ok ? py::object(to_array(s.tau)) : py::object(py::none()),
+                        to_array(s.r), s.code, s.raw_status, s.iterations, s.solve_us);
+}
+
+py::tuple feedback_tuple(const Core &c) {
+  const auto &com = c.data.com[0], &vcom = c.data.vcom[0];
+  const auto hg = c.data.hg.toVector();
+  return py::make_tuple(py::make_tuple(com[0], com[1], com[2]),
+                        py::make_tuple(vcom[0], vcom[1], vcom[2]),
+                        py::make_tuple(hg[0], hg[1], hg[2], hg[3], hg[4], hg[5]));
+}
+
+// RK4 of xdot = (v, aba(q, v, tau)) on the stacked x = (q, v), torque held (sim/simulate.py)
+struct Integrator {
+  Core core;
+  Vec x, y, k1, k2, k3, k4;
+  int nq, nv;
+
+  Integrator(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature)
+      : core(joints, gravity, armature), nq(core.model.nq), nv(core.model.nv) {
+    if (nq != nv) throw std::invalid_argument("RK4 on the stacked (q, v) needs nq == nv");
+    x.resize(nq + nv), y.resize(nq + nv), k1.resize(nq + nv), k2.resize(nq + nv);
+    k3.resize(nq + nv), k4.resize(nq + nv);
+  }
+
+  void aba_into(const Vec &state, const CRef &tau, Vec &k) {
+    k.head(nq) = state.tail(nv);
+    k.tail(nv) = pinocchio::aba(core.model, core.data, state.head(nq), state.tail(nv), tau);
+  }
+
+  // _Phase._rk4, operation for operation
+  void rk4(const CRef &tau, double h, const double *a) {
+    if (a) {
+      k1.head(nq) = x.tail(nv);
+      k1.tail(nv) = Eigen::Map<const Vec>(a, nv);
+    } else {
+      aba_into(x, tau, k1);
+    }
+    y = x + (0.5 * h) * k1;
+    aba_into(y, tau, k2);
+    y = x + (0.5 * h) * k2;
+    aba_into(y, tau, k3);
+    y = x + h * k3;
+    aba_into(y, tau, k4);
+    k2 += k3;
+    k2 *= 2.0;
+    k2 += k1;
+    k2 += k4;
+    k2 *= h / 6.0;
+    k2 += x;
+    x = k2;
+  }
+
+  py::tuple step(const CRef &q, const CRef &v, const CRef &tau, double h, int substeps,
+                 const py::object &a_obj) {
+    if (q.size() != nq || v.size() != nv || tau.size() != nv) throw BadState("shape");
+    if (substeps < 1) throw std::invalid_argument("substeps >= 1");
+    Vec a;
+    const double *ap = nullptr;
+    if (!a_obj.is_none()) {
+      a = a_obj.cast<Vec>();
+      if (a.size() != nv) throw BadState("shape of a");
+      ap = a.data();
+    }
+    x.head(nq) = q;
+    x.tail(nv) = v;
+    const double hs = h / substeps;
+    for (int i = 0; i < substeps; ++i) {
+      rk4(tau, hs, ap);
+      ap = nullptr;
+    }
+    return py::make_tuple(to_array(x.head(nq)), to_array(x.tail(nv)));
+  }
+};
+
+const char *status_name(int s) {
+  switch (pqp::QPSolverOutput(s)) {
+    case pqp::QPSolverOutput::PROXQP_SOLVED:
+      return "PROXQP_SOLVED";
+    case pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED:
+      return "PROXQP_MAX_ITER_REACHED";
+    case pqp::QPSolverOutput::PROXQP_PRIMAL_INFEASIBLE:
+      return "PROXQP_PRIMAL_INFEASIBLE";
+    case pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE:
+      return "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE";
+    case pqp::QPSolverOutput::PROXQP_DUAL_INFEASIBLE:
+      return "PROXQP_DUAL_INFEASIBLE";
+    case pqp::QPSolverOutput::PROXQP_NOT_RUN:
+      return "PROXQP_NOT_RUN";
+  }
+  return "PROXQP_UNKNOWN";
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
+  py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
+  m.def("status_name", &status_name, "ProxSuite status code -> its enumerator's name");
+
+  py::class_<Core>(m, "Dynamics", "The model rebuilt from a description; Pinocchio's terms")
+      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &>(), py::arg("joints"),
+           py::arg("gravity"), py::arg("armature"))
+      .def_property_readonly("nq", [](const Core &c) { return c.model.nq; })
+      .def_property_readonly("nv", [](const Core &c) { return c.model.nv; })
+      .def_property_readonly("mass", [](const Core &c) { return c.mass; })
+      .def_property_readonly("idx_q",
+                             [](const Core &c) {
+                               std::vector<int> out;
+                               for (std::size_t i = 1; i < c.model.joints.size(); ++i)
+                                 out.push_back(int(c.model.joints[i].idx_q()));
+                               return out;
+                             })
+      .def_property_readonly("idx_v",
+                             [](const Core &c) {
+                               std::vector<int> out;
+                               for (std::size_t i = 1; i < c.model.joints.size(); ++i)
+                                 out.push_back(int(c.model.joints[i].idx_v()));
+                               return out;
+                             })
+      .def(
+          "terms",
+          [](Core &c, const CRef &q, const CRef &v) {
+            c.update(q, v);
+            const Data &d = c.data;
+            py::dict out;
+            out["M"] = Mat(d.M);
+            out["nle"] = Vec(d.nle);
+            out["com"] = Vec(d.com[0]);
+            out["vcom"] = Vec(d.vcom[0]);
+            out["Jcom"] = Mat(d.Jcom);
+            out["Ag"] = Mat(d.Ag);
+            out["drift"] = Vec(c.drift);
+            out["dAg_v"] = Vec(d.dAg * v);
+            out["hg"] = Vec(d.hg.toVector());
+            return out;
+          },
+          py::arg("q"), py::arg("v"), "computeAllTerms and the centroidal drift, as a dict")
+      .def(
+          "aba",
+          [](Core &c, const CRef &q, const CRef &v, const CRef &tau) {
+            c.check(q, v);
+            return Vec(pinocchio::aba(c.model, c.data, q, v, tau));
+          },
+          py::arg("q"), py::arg("v"), py::arg("tau"))
+      .def(
+          "rnea",
+          [](Core &c, const CRef &q, const CRef &v, const CRef &a) {
+            c.check(q, v);
+            return Vec(pinocchio::rnea(c.model, c.data, q, v, a));
+          },
+          py::arg("q"), py::arg("v"), py::arg("a"))
+      .def(
+          "crba",
+          [](Core &c, const CRef &q) {
+            c.check(q, c.zero_v);
+            pinocchio::crba(c.model, c.data, q);
+            Mat M = c.data.M;
+            M.triangularView<Eigen::StrictlyLower>() = M.transpose();
+            return M;
+          },
+          py::arg("q"));
+
+  py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP (wbc/qp.py)")
+      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &, const py::list &, int,
+                    int, double, double, int>(),
+           py::arg("joints"), py::arg("gravity"), py::arg("armature"), py::arg("tasks"),
+           py::arg("n_eq"), py::arg("n_var"), py::arg("damping"), py::arg("eps_abs"),
+           py::arg("max_iter"))
+      .def_readonly("n_params", &Stack::n_params)
+      .def(
+          "solve",
+          [](Stack &s, const CRef &q, const CRef &v, const py::handle &params) {
+            thread_local std::vector<double> buf;
+            read_params(params, buf, s.n_params);
+            s.update(q, v);
+            s.solve_current(buf.data());
+            return result_tuple(s);
+          },
+          py::arg("q"), py::arg("v"), py::arg("params"),
+          "update at (q, v), solve: (x, tau or None, r, code, status, iterations, solve_us)")
+      .def(
+          "update",
+          [](Stack &s, const CRef &q, const CRef &v) {
+            s.update(q, v);
+            return feedback_tuple(s.core);
+          },
+          py::arg("q"), py::arg("v"), "update at (q, v): (com, com velocity, momentum h_G)")
+      .def(
+          "solve_current",
+          [](Stack &s, const py::handle &params) {
+            if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
+            thread_local std::vector<double> buf;
+            read_params(params, buf, s.n_params);
+            s.solve_current(buf.data());
+            return result_tuple(s);
+          },
+          py::arg("params"), "solve at the state of the last update")
+      .def("problem",
+           [](const Stack &s) {
+             return py::make_tuple(Mat(s.H), Vec(s.g), Mat(s.rows_A.topRows(s.n_eq)),
+                                   Vec(s.rows_b.head(s.n_eq)));
+           })
+      .def("dynamics_terms", [](const Stack &s) {
+        return py::make_tuple(Mat(s.core.data.M), Vec(s.core.data.nle));
+      });
+
+  py::class_<Integrator>(m, "Integrator", "RK4 with ABA, torque held (sim/simulate.py)")
+      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &>(), py::arg("joints"),
+           py::arg("gravity"), py::arg("armature"))
+      .def("step", &Integrator::step, py::arg("q"), py::arg("v"), py::arg("tau"), py::arg("h"),
+           py::arg("substeps"), py::arg("a") = py::none(),
+           "substeps RK4 steps of h / substeps: (q, v)");
+}
