@@ -99,21 +99,27 @@ def _pushoff_controllers(models):
     data = models.stance.createData()
     q0 = initial_crouch(models, p.crouch)
     profile = p.profile(pin.centerOfMass(models.stance, data, q0)[2])
-    return {
+    out = {
         solver: PushOffController(models, "com-zmp", solver, profile, p.c1, p.c2, p.C1)
         for solver in ("closed-form", "qp")
     }
+    # the breakdown times the Python backend's parts (the compiled tick is one C++ call)
+    out["qp-python"] = PushOffController(
+        models, "com-zmp", "qp", profile, p.c1, p.c2, p.C1, backend="python"
+    )
+    return out
 
 
 def control_step(models, states, repeats: int) -> dict:
     """Comparison 1: the whole push-off tick, closed form vs QP, and the QP's breakdown."""
     ctl = _pushoff_controllers(models)
-    cf, qp = ctl["closed-form"], ctl["qp"]
+    cf, qp_auto, qp = ctl["closed-form"], ctl["qp"], ctl["qp-python"]
     worst = 0.0
-    for q, v, t in states:  # warm up, and check both give the same answer
+    for q, v, t in states:  # warm up, and check all give the same answer
         a, _ = cf(q, v, t)
-        b, _ = qp(q, v, t)
-        worst = max(worst, float(np.abs(a - b).max()))
+        b, _ = qp_auto(q, v, t)
+        c, _ = qp(q, v, t)
+        worst = max(worst, float(np.abs(a - b).max()), float(np.abs(a - c).max()))
 
     def loop(c):
         def run():
@@ -164,7 +170,8 @@ def control_step(models, states, repeats: int) -> dict:
     timed = interleaved(
         {
             "closed_form": loop(cf),
-            "qp": loop(qp),
+            "qp": loop(qp_auto),
+            "qp_python": loop(qp),
             "pinocchio": pinocchio_terms,
             "pinocchio_floor": pinocchio_floor,
             "assembly": assembly,
@@ -184,6 +191,8 @@ def control_step(models, states, repeats: int) -> dict:
     return {
         "closed_form_step_us": cf_us,
         "qp_step_us": qp_us,
+        "qp_backend": qp_auto.qp.backend,
+        "qp_python_step_us": timed["qp_python"]["median"],
         "qp_over_closed_form": qp_us / cf_us,
         "closed_form_step": timed["closed_form"],
         "qp_step": timed["qp"],
@@ -234,13 +243,11 @@ def _our_peer_problem(models):
     com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
     posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, p.crouch, strict=True)), 16.0, 8.0)
     qp = wbc.QPController(models.stance, [com_x, com_z], [posture])
-    state = qp.state
 
     def step(q, v, acc):
-        state.update(q, v)
         com_x.set_reference(acc[0])
         com_z.set_reference(acc[2])
-        return qp.solve_state(state)
+        return qp.solve(q, v)
 
     return step
 
@@ -396,11 +403,9 @@ def _landing_problems(models, n: int):
     )
     out = []
     for q, v, t in pushoff_states(models, n, SEED + 1):
-        ctl(q, v, t)
+        qdd, _ = ctl(q, v, t)
         pr = ctl.qp.problem
-        out.append(
-            (pr.H.copy(), pr.g.copy(), pr.A.copy(), pr.b.copy(), ctl.qp._qp.results.x.copy())
-        )
+        out.append((pr.H.copy(), pr.g.copy(), pr.A.copy(), pr.b.copy(), qdd.copy()))
     return out
 
 
@@ -544,6 +549,9 @@ def table(r: dict) -> str:
             f"   {label:28s} {st['median']:8.1f}   IQR {st['iqr'][0]:.1f}-{st['iqr'][1]:.1f}"
         )
     lines.append(f"   {'QP / closed form':28s} {r['qp_over_closed_form']:8.2f}")
+    lines.append(f"   QP backend: {r['qp_backend']}")
+    lines.append(f"   {'QP, Python backend':28s} {r['qp_python_step_us']:8.1f}")
+    lines.append("   breakdown of the Python backend's tick:")
     for k, v in r["qp_breakdown"].items():
         lines.append(f"     {k:26s} {v:8.1f}")
     lines.append(f"   max |qdd_QP - qdd_closed_form| = {r['max_abs_qdd_difference']:.1e} rad/s^2")

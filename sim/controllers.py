@@ -45,6 +45,7 @@ class PushOffController:
         C1: float,
         kp_x: float = 0.0,
         kd_x: float = 0.0,
+        backend: str = "auto",
     ):
         self.controller = check_choice("controller", controller, CONTROLLERS)
         self.solver = check_choice("solver", solver, SOLVERS)
@@ -63,10 +64,15 @@ class PushOffController:
                 tasks, reg = [self.com_z, self.zmp], [wbc.CouplingTask.eq9(c1, c2)]
             else:
                 tasks, reg = [self.com_x, self.com_z, self.zmp], [wbc.CouplingTask.eq15(C1)]
-            self.qp = wbc.QPController(models.stance, tasks, reg)
+            self.qp = wbc.QPController(models.stance, tasks, reg, backend=backend)
+        self._compiled = self.qp is not None and self.qp.backend == "compiled"
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state ``(q, v)`` and time t [s]."""
+        if self._compiled:  # the terms are computed in C++: no Python state update
+            self.com_z.set_reference(self.profile.acceleration(t))
+            res = self.qp.solve(q, v)
+            return res.qdd, res.tau
         state = self.state.update(q, v)
         self.com_z.set_reference(self.profile.acceleration(t))
         if self.qp is not None:
@@ -136,9 +142,11 @@ class LandingController:
         kp_posture: float,
         kd_posture: float,
         posture_weight: float,
+        backend: str = "auto",
     ):
         self.models = models
         self.state = wbc.RobotState(models.stance)
+        self.mass = self.state.mass
         self.zmp = wbc.ZmpTask(point=models.toe_x)
         self.kp_x, self.kd_x, self.kl_x = float(kp_x), float(kd_x), float(kl_x)
         self.com_x = wbc.ComTask("x", 0.0)
@@ -151,10 +159,23 @@ class LandingController:
             wbc.TaskEntry(self.com_z, hard=False, weight=1.0),
             wbc.TaskEntry(self.posture, hard=False, weight=posture_weight),
         ]
-        self.qp = wbc.QPController(models.stance, self.entries) if solver == "qp" else None
+        self.qp = None
+        if solver == "qp":
+            self.qp = wbc.QPController(models.stance, self.entries, backend=backend)
+        self._compiled = self.qp is not None and self.qp.backend == "compiled"
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state."""
+        if self._compiled:  # COM, its velocity and h_G from C++: no Python state update
+            com, vcom, momentum = self.qp.prepare(q, v)
+            xdd = (
+                -self.kp_x * (com[0] - self.models.toe_x)
+                - self.kd_x * vcom[0]
+                + self.kl_x * momentum[4] / (self.mass * com[2])
+            )
+            self.com_x.set_reference(xdd)
+            res = self.qp.solve_prepared()
+            return res.qdd, res.tau
         state = self.state.update(q, v)
         m = state.mass
         ang_y = state.centroidal_momentum[4]

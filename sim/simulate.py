@@ -222,6 +222,8 @@ class _Phase:
         # bound once: Pinocchio overwrites these in place
         self.heel_position = self.data.oMf[self.heel_id].translation
         self.ground_reaction = wbc.GroundReaction(model, self.data) if self.stance else None
+        # the compiled RK4 (wbc._core) where built, unless JUMPER_BACKEND=python
+        self._integrator = wbc._compiled.integrator(model)
 
     def controls(self, q, v, t):
         """Return (qdd_cmd, tau_requested, tau_applied, a_actual).
@@ -246,6 +248,8 @@ class _Phase:
         (:meth:`controls` returns it): the first RK4 stage uses it instead of one more ABA.
         """
         n = self.substeps
+        if self._integrator is not None:
+            return self._integrator.step(q, v, tau, h, n, a)
         x = np.concatenate((q, v))
         for _ in range(n):
             x = self._rk4(x, tau, h / n, a)

@@ -174,7 +174,7 @@ def test_qp_soft_tasks_weighted_least_squares(models, rng):
 
 def test_qp_reuses_its_solver(models, rng):
     tasks, reg = stack(17, 5.0)
-    qp = wbc.QPController(models.stance, tasks, reg)
+    qp = wbc.QPController(models.stance, tasks, reg, backend="python")
     q, v = random_stance_state(rng)
     qp.solve(q, v)
     first = qp._qp

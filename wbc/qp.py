@@ -24,6 +24,10 @@ The ProxSuite object is built on the first solve and then updated and warm-start
 controller assembles the QP in place, into buffers it allocates once: tasks whose matrix is
 constant (:attr:`Task.constant_matrix`: the couplings, the posture selection) enter the Hessian
 once, and ProxSuite's ``update`` is sent H and g only when they can have changed.
+
+Backends: the same stack, layout, settings and answers in pure Python (numpy, ProxSuite's
+Python bindings) or compiled (``wbc._core``: Pinocchio and ProxSuite in C++, one call per
+tick); see :class:`QPController`'s ``backend``.
 """
 
 from __future__ import annotations
@@ -36,9 +40,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import proxsuite
 
-from .exceptions import InfeasibleQP, InvalidInput, QPNotConverged
+from . import _compiled
+from .exceptions import CompiledBackendError, InfeasibleQP, InvalidInput, QPNotConverged
 from .state import RobotState
 from .tasks.base import Task
+from .tasks.com import ComTask
+from .tasks.posture import PostureTask
+from .tasks.zmp import ZmpTask
 
 
 @dataclass(frozen=True)
@@ -186,6 +194,18 @@ class QPController:
         damping: λ >= 0 added to the Hessian's diagonal (0: none, exact closed-form answer).
         eps_abs: ProxSuite's absolute tolerance.
         max_iter: ProxSuite's iteration limit.
+        backend: "python", "compiled" (``wbc._core``; raises
+            :class:`~wbc.exceptions.CompiledBackendError` if it is not built or a task or joint
+            is unsupported) or "auto" (compiled where it can be, else Python; the environment
+            variable ``JUMPER_BACKEND`` overrides "auto"). The compiled backend supports
+            :class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` and any task with
+            ``constant = True``, on models of revolute and prismatic joints about x, y, z and
+            composites of them. Both give the same answers (to ~1e-12); with the compiled one,
+            :meth:`solve` does not update :attr:`state` (the terms are computed in C++).
+
+    Attributes:
+        backend: "python" or "compiled", the one in use.
+        backend_reason: why "auto" chose Python (None otherwise).
     """
 
     def __init__(
@@ -197,6 +217,7 @@ class QPController:
         damping: float = 0.0,
         eps_abs: float = 1e-11,
         max_iter: int = 1000,
+        backend: str = "auto",
     ):
         self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
         if not self.entries and not regularization:
@@ -221,7 +242,54 @@ class QPController:
         self._qp = None
         self._qp_ls = None
         self._layout: _Layout | None = None
-        self.problem: QPProblem | None = None
+        self._problem: QPProblem | None = None
+        self._stack = None  # the compiled stack, built at the first solve
+        self.backend, self.backend_reason = self._choose_backend(backend)
+        if self.backend == "compiled":
+            self.solve = self._solve_compiled
+            self.solve_state = self._solve_state_compiled
+
+    # -- backend selection -------------------------------------------------------------------
+    def _choose_backend(self, backend: str) -> tuple[str, str | None]:
+        requested = _compiled.requested_backend(backend)
+        if requested == "python":
+            return "python", "backend python requested"
+        try:
+            self._check_compiled()
+        except CompiledBackendError as exc:
+            if requested == "compiled":
+                raise
+            return "python", str(exc)
+        return "compiled", None
+
+    def _check_compiled(self) -> None:
+        if not _compiled.compiled_available():
+            raise CompiledBackendError("build of wbc._core", _compiled.compiled_import_error())
+        self._export = _compiled.export_model(self.model)
+        for _, task, _ in self._ordered()[0]:
+            if type(task) not in _KINDS and not task.constant:
+                raise CompiledBackendError(
+                    "task", f"{task.name!r} is a {type(task).__name__}, which varies"
+                )
+
+    @property
+    def problem(self) -> QPProblem | None:
+        """The QP of the last solve (None before the first): H, g, A_hard, b_hard."""
+        if self._stack is not None:
+            return QPProblem(*self._stack.problem())
+        return self._problem
+
+    def _ordered(self):
+        """The stacked tasks (origin, task, weight): hard, soft varying, soft constant matrix."""
+        entries = list(enumerate(self.entries))
+        hard = [(("e", i), e.task, 1.0) for i, e in entries if e.hard]
+        soft = [(("e", i), e.task, e.weight) for i, e in entries if not e.hard]
+        soft += [
+            (("r", j), t, self.regularization_weight) for j, t in enumerate(self.regularization)
+        ]
+        varying = [item for item in soft if not item[1].constant_matrix]
+        fixed = [item for item in soft if item[1].constant_matrix]
+        return hard + varying + fixed, hard, varying, soft
 
     def _new_qp(self, least_squares: bool):
         return proxsuite_qp(self.model.nv, self.n_eq, self.eps_abs, self.max_iter, least_squares)
@@ -368,7 +436,7 @@ class QPController:
                 out=lay.problem.g,
             )
         lay = self._layout
-        problem = self.problem = lay.problem
+        problem = self._problem = lay.problem
         start = time.perf_counter()
         qp = self._solve_with(False, problem, h_changed, g_changed)
         status = qp.results.info.status
@@ -406,6 +474,135 @@ class QPController:
             solve_time_us=elapsed,
         )
 
+    # -- compiled backend ----------------------------------------------------------------------
+    def _build_stack(self):
+        """The compiled stack: the layout of :meth:`_make_layout`, built at the first solve."""
+        state = self.state
+        ordered, hard, varying, _ = self._ordered()
+        specs, getters = [], []
+        ranges = {}
+        r = 0
+        for origin, task, w in ordered:
+            kind = _KINDS.get(type(task), _CONSTANT) if not task.constant else _CONSTANT
+            ints: list[int] = []
+            if kind == _COM:
+                ints = [task._i]
+                getters.append((kind, task))
+            elif kind == _ZMP:
+                ints = [0 if task.axis == "x" else 1]
+                getters.append((kind, task))
+            elif kind == _POSTURE:
+                model = self.model
+                vidx = [state.velocity_index(j) for j in task.reference]
+                qidx = [model.joints[model.getJointId(j)].idx_q for j in task.reference]
+                ints = qidx + vidx
+                getters.append((kind, task))
+            A = b = None
+            if task.constant_matrix or task.constant:
+                rows = task.rows(state)
+                A = np.asarray(rows.A, dtype=float)
+                b = np.asarray(rows.b, dtype=float) if task.constant else None
+            specs.append(
+                (kind, task.dim, w, bool(task.constant_matrix), bool(task.constant), ints, A, b)
+            )
+            ranges[origin] = (r, r + task.dim)
+            r += task.dim
+        named = [(("e", i), e.task.name) for i, e in enumerate(self.entries)]
+        named += [(("r", j), t.name) for j, t in enumerate(self.regularization)]
+        self._ranges = {name: ranges[origin] for origin, name in named}
+        self._getters = getters
+        n_var = self.n_eq + sum(t.dim for _, t, _ in varying)
+        joints, gravity, armature = self._export
+        self._stack = _compiled._core.Stack(
+            joints,
+            gravity,
+            armature,
+            specs,
+            self.n_eq,
+            n_var,
+            self.damping,
+            self.eps_abs,
+            self.max_iter,
+        )
+        return self._stack
+
+    def _params(self) -> list[float]:
+        """The varying task parameters, gathered at each solve (set_reference between solves)."""
+        out: list[float] = []
+        for kind, t in self._getters:
+            if kind == _COM:
+                out += (t.acceleration, t.position, t.velocity, t.kp, t.kd)
+            elif kind == _ZMP:
+                out += (t.point, t.ground_height)
+            else:
+                out += (t.kp, t.kd, *t.reference.values())
+        return out
+
+    def _compiled_result(self, out) -> QPResult:
+        x, tau, r, code, status, iterations, elapsed = out
+        residuals = TaskResiduals(r, self._ranges)
+        if code >= 2:
+            name = _compiled._core.status_name(status)
+            if code == 2:
+                raise QPNotConverged(name, residuals, f"after {iterations} iterations")
+            raise InfeasibleQP(name, residuals)
+        return QPResult(
+            qdd=x,
+            tau=tau,
+            toe_torque=float(tau[0]),
+            residuals=residuals,
+            status="solved" if code == 0 else "least_squares",
+            iterations=iterations,
+            solve_time_us=elapsed,
+        )
+
+    def _bad_state(self, q, v) -> None:
+        """The compiled side refused (q, v): raise what the Python state raises for them."""
+        try:
+            self.state.update(q, v)
+        except InvalidInput as exc:
+            raise exc from None
+
+    def _solve_compiled(self, q: np.ndarray, v: np.ndarray) -> QPResult:
+        stack = self._stack or self._build_stack()
+        try:
+            out = stack.solve(q, v, self._params())
+        except (ValueError, TypeError):
+            self._bad_state(q, v)
+            raise
+        return self._compiled_result(out)
+
+    def _solve_state_compiled(self, state: RobotState) -> QPResult:
+        if state.model is not self.model:
+            raise InvalidInput("state.model", state.model.name, "the controller's model")
+        return self._solve_compiled(state.q, state.v)
+
+    # -- two-step tick (feedback from the state, then solve), for either backend ---------------
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the terms at ``(q, v)``; return (COM, COM velocity, centroidal momentum).
+
+        Then set the task references from them and call :meth:`solve_prepared`. With the
+        compiled backend the three are tuples computed in C++ (no Python state update).
+        """
+        if self.backend == "compiled":
+            stack = self._stack or self._build_stack()
+            try:
+                return stack.update(q, v)
+            except (ValueError, TypeError):
+                self._bad_state(q, v)
+                raise
+        state = self.state.update(q, v)
+        return state.com, state.com_velocity, state.centroidal_momentum
+
+    def solve_prepared(self) -> QPResult:
+        """Solve the stack at the state of the last :meth:`prepare`."""
+        if self.backend == "compiled":
+            return self._compiled_result(self._stack.solve_current(self._params()))
+        return self.solve_state(self.state)
+
+
+_COM, _ZMP, _POSTURE, _CONSTANT = 0, 1, 2, 3
+_KINDS = {ComTask: _COM, ZmpTask: _ZMP, PostureTask: _POSTURE}
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _CLOSEST = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE

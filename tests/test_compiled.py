@@ -1,0 +1,363 @@
+"""The compiled backend (wbc._core) against the pure-Python one: same dynamics, QP, integrator.
+
+Skipped where the extension is not built, except under CI (``CI`` set), where that fails.
+"""
+
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import wbc
+from sim.controllers import LandingController, PushOffController
+from sim.simulate import JumpParameters, _Phase, initial_crouch, simulate
+from wbc import _compiled
+
+from .conftest import random_stance_state
+from .test_controllers import stack, straight_leg_state
+
+
+@pytest.fixture(autouse=True)
+def needs_compiled(monkeypatch):
+    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
+    if not wbc.compiled_available():
+        reason = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
+        if os.environ.get("CI"):
+            pytest.fail(reason + " (CI is set: the compiled backend is required)")
+        pytest.skip(reason)
+
+
+def close(a, b, tol):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    scale = max(1.0, float(np.abs(b).max(initial=0.0)))
+    err = float(np.abs(a - b).max(initial=0.0))
+    assert err <= tol * scale, (err, scale)
+
+
+# -- dynamics --------------------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["stance", "flight"])
+def test_dynamics_equal_python_bindings(models, rng, which):
+    model = getattr(models, which)
+    dyn = _compiled._core.Dynamics(*_compiled.export_model(model))
+    assert dyn.nq == model.nq and dyn.nv == model.nv
+    assert dyn.idx_q == [model.joints[i].idx_q for i in range(1, model.njoints)]
+    assert dyn.idx_v == [model.joints[i].idx_v for i in range(1, model.njoints)]
+    assert dyn.mass == pytest.approx(pin.computeTotalMass(model), abs=1e-14)
+    data = model.createData()
+    for _ in range(30):
+        q = rng.uniform(-2.0, 2.0, model.nq)
+        v = rng.normal(scale=2.0, size=model.nv)
+        a = rng.normal(scale=5.0, size=model.nv)
+        tau = rng.normal(scale=20.0, size=model.nv)
+        terms = dyn.terms(q, v)
+        pin.computeAllTerms(model, data, q, v)
+        close(terms["M"], data.M, 1e-12)  # both triangles
+        close(terms["M"], terms["M"].T, 0.0)
+        close(terms["nle"], data.nle, 1e-12)
+        close(terms["com"], data.com[0], 1e-12)
+        close(terms["vcom"], data.vcom[0], 1e-12)
+        close(terms["Jcom"], data.Jcom, 1e-12)
+        close(terms["Ag"], data.Ag, 1e-12)
+        close(terms["dAg_v"], data.dAg @ v, 1e-12)
+        close(terms["hg"], data.hg.vector, 1e-12)
+        state = wbc.RobotState(model).update(q, v)
+        close(terms["drift"], state.centroidal_drift, 1e-12)
+        close(dyn.crba(q), pin.crba(model, model.createData(), q), 1e-12)
+        close(dyn.aba(q, v, tau), pin.aba(model, model.createData(), q, v, tau), 1e-12)
+        close(dyn.rnea(q, v, a), pin.rnea(model, model.createData(), q, v, a), 1e-12)
+
+
+def test_unsupported_joint_falls_back_to_python():
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+    with pytest.raises(wbc.UnsupportedJoint) as info:
+        _compiled.export_model(model)
+    assert info.value.joint == "base" and "FreeFlyer" in str(info.value)
+    qp = wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3)
+    assert qp.backend == "python" and "FreeFlyer" in qp.backend_reason
+    with pytest.raises(wbc.CompiledBackendError):
+        wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3, backend="compiled")
+    assert _compiled.integrator(model) is None
+
+
+def test_unsupported_task_named(models):
+    class Custom(wbc.ComTask):
+        pass
+
+    task = Custom("z", name="custom_z")
+    assert wbc.QPController(models.stance, [task]).backend == "python"
+    with pytest.raises(wbc.CompiledBackendError, match="custom_z"):
+        wbc.QPController(models.stance, [task], backend="compiled")
+    with pytest.raises(wbc.InvalidInput):
+        wbc.QPController(models.stance, [task], backend="fortran")
+
+
+def test_env_forces_python(models, monkeypatch):
+    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "python"
+    assert _compiled.integrator(models.stance) is None
+    monkeypatch.delenv("JUMPER_BACKEND")
+    assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "compiled"
+
+
+# -- the QP --------------------------------------------------------------------------------------
+def pair(model, make):
+    """The same stack (``make()`` -> tasks, kwargs) on both backends, tasks not shared."""
+    tasks_p, kw_p = make()
+    tasks_c, kw_c = make()
+    py = wbc.QPController(model, tasks_p, backend="python", **kw_p)
+    cc = wbc.QPController(model, tasks_c, backend="compiled", **kw_c)
+    return py, cc
+
+
+def agree(a, b, tol=1e-9):
+    close(b.qdd, a.qdd, tol)
+    close(b.tau, a.tau, tol)
+    assert b.status == a.status
+    assert abs(b.iterations - a.iterations) <= 1, (a.iterations, b.iterations)
+    assert set(b.residuals) == set(a.residuals)
+    for name in a.residuals:
+        assert b.residuals[name] == pytest.approx(a.residuals[name], abs=1e-8)
+    assert b.toe_torque == pytest.approx(a.toe_torque, abs=1e-7)
+
+
+@pytest.mark.parametrize("equation", [11, 14, 17])
+def test_qp_push_off_stacks_agree(models, rng, equation):
+    def make():
+        tasks, reg = stack(equation, 0.0)
+        return tasks, {"regularization": reg}
+
+    py, cc = pair(models.stance, make)
+    for _ in range(150):
+        q, v = random_stance_state(rng)
+        zdd = rng.uniform(-5, 15)
+        for qp in (py, cc):
+            qp.entries[1 if equation != 14 else 0].task.set_reference(zdd)
+        agree(py.solve(q, v), cc.solve(q, v))
+    close(cc.problem.H, py.problem.H, 1e-12)
+    close(cc.problem.g, py.problem.g, 1e-12)
+    close(cc.problem.A, py.problem.A, 1e-12)
+    close(cc.problem.b, py.problem.b, 1e-12)
+
+
+def test_qp_soft_posture_damping_and_set_reference(models, rng):
+    def make():
+        cx = wbc.ComTask("x", 0.3, position=0.1, velocity=0.0, kp=20.0, kd=3.0)
+        cz = wbc.ComTask("z", 4.0)
+        zmp = wbc.ZmpTask(0.02, ground_height=0.01)
+        posture = wbc.PostureTask({"hip": 0.5, "ankle": 0.0, "knee": -1.0}, 10.0, 5.0)
+        entries = [
+            wbc.TaskEntry(cx, hard=False, weight=10.0),
+            wbc.TaskEntry(cz, hard=True),
+            wbc.TaskEntry(zmp, hard=False, weight=3.0),
+            wbc.TaskEntry(wbc.CouplingTask.eq15(-1.2), hard=False, weight=0.5),
+        ]
+        return entries, {"regularization": [posture], "damping": 1e-4}
+
+    py, cc = pair(models.stance, make)
+    for k in range(120):
+        q, v = random_stance_state(rng)
+        if k % 3 == 0:  # references and gains changed between solves, on both
+            acc, pos, point = rng.uniform(-2, 2, 3)
+            for qp in (py, cc):
+                qp.entries[0].task.set_reference(acc, pos, 0.1 * acc)
+                qp.entries[0].task.kp = 5.0 + k
+                qp.entries[2].task.set_point(0.1 * point)
+                qp.regularization[0].reference["knee"] = -1.0 + 0.01 * k
+                qp.regularization[0].kd = 1.0 + 0.1 * k
+        agree(py.solve(q, v), cc.solve(q, v))
+
+
+def test_qp_soft_only(models, rng):
+    def make():
+        return [
+            wbc.TaskEntry(wbc.ComTask("x", 0.3), hard=False, weight=10.0),
+            wbc.TaskEntry(wbc.ComTask("z", 4.0), hard=False, weight=5.0),
+        ], {
+            "regularization": [wbc.PostureTask({"toe": 0.3, "ankle": 0.0, "knee": -1.0}, 9, 2)],
+            "regularization_weight": 0.1,
+        }
+
+    py, cc = pair(models.stance, make)
+    for _ in range(50):
+        q, v = random_stance_state(rng)
+        agree(py.solve(q, v), cc.solve(q, v))
+
+
+@pytest.mark.parametrize("equation", [11, 14, 17])
+def test_qp_least_squares_agree(models, rng, equation):
+    def make():
+        tasks, reg = stack(equation, 5.0)
+        return tasks, {"regularization": reg}
+
+    py, cc = pair(models.stance, make)
+    q, v = straight_leg_state(models)
+    a, b = py.solve(q, v), cc.solve(q, v)
+    assert a.status == "least_squares"
+    agree(a, b, 1e-8)
+    for _ in range(20):  # and back to regular states, then singular again
+        q2, v2 = random_stance_state(rng)
+        agree(py.solve(q2, v2), cc.solve(q2, v2))
+    agree(py.solve(q, v), cc.solve(q, v), 1e-8)
+
+
+def test_qp_errors_agree(models):
+    q, v = straight_leg_state(models)
+    for bad in (np.array([np.nan, 0, 0, 0]), np.zeros(3), [0.1, 0.2, 0.3, np.inf]):
+        errors = []
+        for backend in ("python", "compiled"):
+            qp = wbc.QPController(models.stance, [wbc.ComTask("z")], backend=backend)
+            with pytest.raises(wbc.InvalidInput) as info:
+                qp.solve(bad, v)
+            errors.append(str(info.value))
+        assert errors[0] == errors[1]
+    errors = []
+    for backend in ("python", "compiled"):
+        qp = wbc.QPController(models.stance, [wbc.PostureTask({"elbow": 0.0})], backend=backend)
+        with pytest.raises(wbc.UnknownJoint) as info:
+            qp.solve(q, v)
+        errors.append(str(info.value))
+    assert errors[0] == errors[1]
+    # the iteration limit: QPNotConverged from both, with the same status
+    tasks, reg = stack(17, 5.0)
+    outcomes = []
+    for backend in ("python", "compiled"):
+        tasks, reg = stack(17, 5.0)
+        qp = wbc.QPController(models.stance, tasks, reg, max_iter=1, backend=backend)
+        try:
+            res = qp.solve(q, v)
+            outcomes.append(res.status)
+        except wbc.QPError as exc:
+            outcomes.append((type(exc).__name__, exc.status))
+    assert outcomes[0] == outcomes[1]
+
+
+def test_solve_state_and_prepare(models, rng):
+    def make():
+        tasks, reg = stack(17, 3.0)
+        return tasks, {"regularization": reg}
+
+    py, cc = pair(models.stance, make)
+    state = wbc.RobotState(models.stance)
+    for _ in range(20):
+        q, v = random_stance_state(rng)
+        state.update(q, v)
+        agree(py.solve_state(state), cc.solve_state(state))
+        com_p, vcom_p, h_p = py.prepare(q, v)
+        com_p, vcom_p, h_p = com_p.copy(), vcom_p.copy(), h_p.copy()
+        com_c, vcom_c, h_c = cc.prepare(q, v)
+        close(com_c, com_p, 1e-12)
+        close(vcom_c, vcom_p, 1e-12)
+        close(h_c, h_p, 1e-12)
+        agree(py.solve_prepared(), cc.solve_prepared())
+    with pytest.raises(wbc.InvalidInput):
+        cc.solve_state(wbc.RobotState(models.flight))
+
+
+# -- controllers ----------------------------------------------------------------------------
+def _profile(models):
+    p = JumpParameters()
+    q0 = initial_crouch(models, p.crouch)
+    return p, q0, p.profile(pin.centerOfMass(models.stance, models.stance.createData(), q0)[2])
+
+
+@pytest.mark.parametrize("controller", ["com", "zmp", "com-zmp"])
+def test_push_off_controller_agrees_without_python_state(models, rng, controller):
+    p, q0, profile = _profile(models)
+    ctl = {
+        b: PushOffController(models, controller, "qp", profile, p.c1, p.c2, p.C1, 4.0, 1.0, b)
+        for b in ("python", "compiled")
+    }
+    assert ctl["compiled"].qp.backend == "compiled"
+    before = ctl["compiled"].state.q.copy()
+    for _ in range(100):
+        q = q0 + rng.normal(scale=0.05, size=4)
+        v = rng.normal(scale=0.5, size=4)
+        t = rng.uniform(0.0, p.pushoff_duration + 0.05)
+        (a1, t1), (a2, t2) = ctl["python"](q, v, t), ctl["compiled"](q, v, t)
+        close(a2, a1, 1e-9)
+        close(t2, t1, 1e-9)
+    np.testing.assert_array_equal(ctl["compiled"].state.q, before)  # not updated
+
+
+def test_landing_controller_agrees(models, rng):
+    p, q0, _ = _profile(models)
+
+    def make(backend):
+        return LandingController(
+            models,
+            "qp",
+            np.asarray(p.crouch),
+            0.8,
+            p.landing_kp_x,
+            p.landing_kd_x,
+            p.landing_kl_x,
+            p.landing_kp_z,
+            p.landing_kd_z,
+            p.landing_kp_posture,
+            p.landing_kd_posture,
+            p.landing_posture_weight,
+            backend=backend,
+        )
+
+    a, b = make("python"), make("compiled")
+    assert b.qp.backend == "compiled"
+    for _ in range(100):
+        q = q0 + rng.normal(scale=0.05, size=4)
+        v = rng.normal(scale=0.5, size=4)
+        (x1, t1), (x2, t2) = a(q, v, 0.0), b(q, v, 0.0)
+        close(x2, x1, 1e-9)
+        close(t2, t1, 1e-9)
+        assert b.com_x.acceleration == pytest.approx(a.com_x.acceleration, abs=1e-10)
+
+
+# -- integrator -----------------------------------------------------------------------------
+@pytest.mark.parametrize("which, substeps", [("stance", 1), ("stance", 4), ("flight", 4)])
+def test_integrator_matches_python(models, rng, monkeypatch, which, substeps):
+    model = getattr(models, which)
+    compiled = _Phase("p", models, model, None, False, substeps)
+    assert compiled._integrator is not None
+    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    python = _Phase("p", models, model, None, False, substeps)
+    assert python._integrator is None
+    for _ in range(30):
+        q = rng.uniform(-1.0, 1.0, model.nq)
+        v = rng.normal(size=model.nv)
+        tau = rng.normal(scale=10.0, size=model.nv)
+        h = rng.uniform(1e-4, 2e-3)
+        a = pin.aba(model, model.createData(), q, v, tau)
+        for given in (None, a):
+            q1, v1 = python.step(q, v, tau, h, given)
+            q2, v2 = compiled.step(q, v, tau, h, given)
+            close(q2, q1, 1e-12)
+            close(v2, v1, 1e-12)
+    # a closed loop of 300 steps stays together
+    q, v = rng.uniform(-0.5, 0.5, model.nq), np.zeros(model.nv)
+    qa, va, qb, vb = q, v, q, v
+    for _ in range(300):
+        tau = -5.0 * qa - 1.0 * va
+        qa, va = python.step(qa, va, tau, 1e-3)
+        qb, vb = compiled.step(qb, vb, -5.0 * qb - 1.0 * vb, 1e-3)
+    close(qb, qa, 1e-12)
+    close(vb, va, 1e-11)
+
+
+# -- a whole jump --------------------------------------------------------------------------------
+def test_whole_jump_same_csv(monkeypatch):
+    compiled = simulate("com-zmp", "qp", "ideal")
+    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    python = simulate("com-zmp", "qp", "ideal")
+    assert compiled.status == python.status == "landed"
+    assert len(compiled.rows) == len(python.rows)
+    assert compiled.column("phase").tolist() == python.column("phase").tolist()
+    for name in compiled.columns:
+        if name == "phase":
+            continue
+        a, b = compiled.column(name), python.column(name)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        ok = ~np.isnan(a)
+        assert np.abs(a[ok] - b[ok]).max(initial=0.0) <= 1e-7, name
+    assert compiled.summary["jump_height"] == pytest.approx(python.summary["jump_height"], 1e-9)
