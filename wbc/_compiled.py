@@ -12,15 +12,18 @@ module to the ``pin`` wheel's binary.
 
 from __future__ import annotations
 
+import importlib
 import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
 try:
-    from . import _core
-except ImportError as exc:  # no compiler at install time, or a broken build
+    _core = importlib.import_module("._core", __package__)
+except ImportError as exc:  # not built (no compiler at install time), or a broken build
     _core = None
     IMPORT_ERROR: str | None = f"{type(exc).__name__}: {exc}"
+    if isinstance(exc, ModuleNotFoundError):
+        IMPORT_ERROR += " (not built at install time: no C++ compiler, or JUMPER_BUILD_EXT=0)"
 else:
     IMPORT_ERROR = None
 
