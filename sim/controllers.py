@@ -102,9 +102,13 @@ class FlightController:
         self.data = self.model.createData()
         self.landing_posture = np.asarray(landing_posture, dtype=float)
         self.kp, self.kd = float(kp), float(kd)
+        # the same computation in C++ (wbc._core) where built, unless JUMPER_BACKEND=python
+        self._compiled = wbc._compiled.dynamics(self.model)
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` with τ = (0, 0, 0, τ_ankle, τ_knee, τ_hip)."""
+        if self._compiled is not None:
+            return self._compiled.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
         joint_qdd = self.kp * (self.landing_posture - q[3:]) - self.kd * v[3:]
         qdd, tau_j = wbc.flight_accelerations(self.model, self.data, q, v, joint_qdd)
         return qdd, np.concatenate((np.zeros(3), tau_j))

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 import wbc
-from sim.controllers import LandingController, PushOffController
+from sim.controllers import FlightController, LandingController, PushOffController
 from sim.simulate import JumpParameters, _Phase, initial_crouch, simulate
 from wbc import _compiled
 
@@ -312,6 +312,21 @@ def test_landing_controller_agrees(models, rng):
         close(x2, x1, 1e-9)
         close(t2, t1, 1e-9)
         assert b.com_x.acceleration == pytest.approx(a.com_x.acceleration, abs=1e-10)
+
+
+def test_flight_controller_agrees(models, rng, monkeypatch):
+    posture = np.array([0.4, -1.5, 1.2])
+    compiled = FlightController(models, posture, 400.0, 40.0)
+    assert compiled._compiled is not None
+    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    python = FlightController(models, posture, 400.0, 40.0)
+    assert python._compiled is None
+    for _ in range(50):
+        q = rng.uniform(-1.0, 1.0, 6)
+        v = rng.normal(size=6)
+        (a1, t1), (a2, t2) = python(q, v, 0.0), compiled(q, v, 0.0)
+        close(a2, a1, 1e-12)
+        close(t2, t1, 1e-12)
 
 
 # -- integrator -----------------------------------------------------------------------------

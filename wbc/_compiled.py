@@ -104,15 +104,24 @@ def integrator(model):
     Raises:
         CompiledBackendError: ``JUMPER_BACKEND=compiled`` and it cannot be used.
     """
+    return _make(model, "Integrator")
+
+
+def dynamics(model):
+    """The compiled model of ``model`` (``wbc._core.Dynamics``), or None (as :func:`integrator`)."""
+    return _make(model, "Dynamics")
+
+
+def _make(model, kind: str):
     backend = requested_backend("auto")
     if backend == "python":
         return None
     try:
         if _core is None:
-            raise CompiledBackendError("wbc._core", IMPORT_ERROR)
+            raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
         if model.nq != model.nv:
             raise CompiledBackendError("model", f"nq {model.nq} != nv {model.nv}")
-        return _core.Integrator(*export_model(model))
+        return getattr(_core, kind)(*export_model(model))
     except CompiledBackendError:
         if backend == "compiled":
             raise

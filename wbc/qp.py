@@ -33,6 +33,7 @@ tick); see :class:`QPController`'s ``backend``.
 from __future__ import annotations
 
 import math
+import operator
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -487,16 +488,16 @@ class QPController:
             ints: list[int] = []
             if kind == _COM:
                 ints = [task._i]
-                getters.append((kind, task))
+                getters.append((_COM_PARAMS, task))
             elif kind == _ZMP:
                 ints = [0 if task.axis == "x" else 1]
-                getters.append((kind, task))
+                getters.append((_ZMP_PARAMS, task))
             elif kind == _POSTURE:
                 model = self.model
                 vidx = [state.velocity_index(j) for j in task.reference]
                 qidx = [model.joints[model.getJointId(j)].idx_q for j in task.reference]
                 ints = qidx + vidx
-                getters.append((kind, task))
+                getters.append((_posture_params, task))
             A = b = None
             if task.constant_matrix or task.constant:
                 rows = task.rows(state)
@@ -529,13 +530,8 @@ class QPController:
     def _params(self) -> list[float]:
         """The varying task parameters, gathered at each solve (set_reference between solves)."""
         out: list[float] = []
-        for kind, t in self._getters:
-            if kind == _COM:
-                out += (t.acceleration, t.position, t.velocity, t.kp, t.kd)
-            elif kind == _ZMP:
-                out += (t.point, t.ground_height)
-            else:
-                out += (t.kp, t.kd, *t.reference.values())
+        for get, task in self._getters:
+            out += get(task)
         return out
 
     def _compiled_result(self, out) -> QPResult:
@@ -603,6 +599,14 @@ class QPController:
 
 _COM, _ZMP, _POSTURE, _CONSTANT = 0, 1, 2, 3
 _KINDS = {ComTask: _COM, ZmpTask: _ZMP, PostureTask: _POSTURE}
+# the per-tick parameters of each kind, in the order wbc/_core.cpp reads them
+_COM_PARAMS = operator.attrgetter("acceleration", "position", "velocity", "kp", "kd")
+_ZMP_PARAMS = operator.attrgetter("point", "ground_height")
+
+
+def _posture_params(task: PostureTask) -> tuple[float, ...]:
+    return (task.kp, task.kd, *task.reference.values())
+
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _CLOSEST = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE
