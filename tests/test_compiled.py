@@ -17,15 +17,20 @@ from wbc import _compiled
 from .conftest import random_stance_state
 from .test_controllers import stack, straight_leg_state
 
+REASON = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
+# skipped without the extension locally; under CI they run, and fail, without it
+pytestmark = pytest.mark.skipif(
+    not wbc.compiled_available() and not os.environ.get("CI"), reason=REASON
+)
+
 
 @pytest.fixture(autouse=True)
-def needs_compiled(monkeypatch):
+def no_backend_override(monkeypatch):
     monkeypatch.delenv("JUMPER_BACKEND", raising=False)
-    if not wbc.compiled_available():
-        reason = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
-        if os.environ.get("CI"):
-            pytest.fail(reason + " (CI is set: the compiled backend is required)")
-        pytest.skip(reason)
+
+
+def test_compiled_backend_is_built():
+    assert wbc.compiled_available(), REASON + " (CI is set: the compiled backend is required)"
 
 
 def close(a, b, tol):
