@@ -192,6 +192,40 @@ def test_qp_soft_only(models, rng):
         agree(py.solve(q, v), cc.solve(q, v))
 
 
+def test_qp_3d_robot_y_axes_agree(rng):
+    """ur5 (RZ and RY joints, 3-D): COM x, y, z, ZMP x and y, posture, both backends."""
+    from wbc.robots import load_example_robot
+
+    model = load_example_robot("ur5")
+    dyn = _compiled._core.Dynamics(*_compiled.export_model(model))
+    data = model.createData()
+    names = [model.names[i] for i in range(1, model.njoints)]
+
+    def make():
+        return [
+            wbc.ComTask("x", 0.1, kp=4.0, kd=1.0),
+            wbc.ComTask("y", -0.2, position=0.1, kp=9.0),
+            wbc.TaskEntry(wbc.ComTask("z", 0.3), hard=False, weight=2.0),
+            wbc.TaskEntry(wbc.ZmpTask(0.05, axis="y", ground_height=-0.1), hard=False, weight=1.0),
+            wbc.TaskEntry(wbc.ZmpTask(-0.02, axis="x"), hard=False, weight=0.5),
+        ], {
+            "regularization": [wbc.PostureTask(dict.fromkeys(names, 0.2), 16.0, 8.0)],
+            "damping": 1e-3,
+        }
+
+    py, cc = pair(model, make)
+    assert cc.backend == "compiled"
+    for _ in range(60):
+        q = rng.uniform(-2.0, 2.0, model.nq)
+        v = rng.normal(scale=0.5, size=model.nv)
+        agree(py.solve(q, v), cc.solve(q, v))
+        terms = dyn.terms(q, v)
+        pin.computeAllTerms(model, data, q, v)
+        close(terms["M"], data.M, 1e-12)
+        close(terms["Ag"], data.Ag, 1e-12)
+        close(terms["dAg_v"], data.dAg @ v, 1e-12)
+
+
 @pytest.mark.parametrize("equation", [11, 14, 17])
 def test_qp_least_squares_agree(models, rng, equation):
     def make():
