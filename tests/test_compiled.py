@@ -245,7 +245,8 @@ def test_qp_least_squares_agree(models, rng, equation):
 
 def test_qp_errors_agree(models):
     q, v = straight_leg_state(models)
-    for bad in (np.array([np.nan, 0, 0, 0]), np.zeros(3), [0.1, 0.2, 0.3, np.inf]):
+    bad_inputs = (np.array([np.nan, 0, 0, 0]), np.zeros(3), [0.1, 0.2, 0.3, np.inf], q[:, None])
+    for bad in bad_inputs:
         errors = []
         for backend in ("python", "compiled"):
             qp = wbc.QPController(models.stance, [wbc.ComTask("z")], backend=backend)

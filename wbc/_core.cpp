@@ -451,6 +451,14 @@ struct Stack {
 };
 
 // -- helpers for Python --------------------------------------------------------------------
+// q or v from Python: a list or any real array, converted; one-dimensional of size n (as
+// RobotState.update demands: a (4, 1) array is refused too)
+using InArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+Eigen::Map<const Vec> vector_of(const InArray &a, Eigen::Index n) {
+  if (a.ndim() != 1 || a.shape(0) != n) throw BadState("shape");
+  return Eigen::Map<const Vec>(a.data(), n);
+}
 py::array_t<double> to_array(const Vec &v) {
   py::array_t<double> out(v.size());
   std::copy(v.data(), v.data() + v.size(), out.mutable_data());
@@ -682,10 +690,10 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("n_params", &Stack::n_params)
       .def(
           "solve",
-          [](Stack &s, const CRef &q, const CRef &v, const py::handle &params) {
+          [](Stack &s, const InArray &q, const InArray &v, const py::handle &params) {
             thread_local std::vector<double> buf;
             read_params(params, buf, s.n_params);
-            s.update(q, v);
+            s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
             s.solve_current(buf.data());
             return result_tuple(s);
           },
@@ -693,8 +701,8 @@ PYBIND11_MODULE(_core, m) {
           "update at (q, v), solve: (x, tau or None, r, code, status, iterations, solve_us)")
       .def(
           "update",
-          [](Stack &s, const CRef &q, const CRef &v) {
-            s.update(q, v);
+          [](Stack &s, const InArray &q, const InArray &v) {
+            s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
             return feedback_tuple(s.core);
           },
           py::arg("q"), py::arg("v"), "update at (q, v): (com, com velocity, momentum h_G)")
