@@ -26,6 +26,13 @@ except ImportError as exc:  # not built (no compiler at install time), or a brok
         IMPORT_ERROR += " (not built at install time: no C++ compiler, or JUMPER_BUILD_EXT=0)"
 else:
     IMPORT_ERROR = None
+    if getattr(_core, "API_VERSION", None) != 1:  # built from another wbc/_core.cpp
+        IMPORT_ERROR = (
+            f"wbc._core at {_core.__file__} has API_VERSION "
+            f"{getattr(_core, 'API_VERSION', None)}, this wbc needs 1: a stale build, "
+            "rebuild with pip install -e ."
+        )
+        _core = None
 
 BACKENDS = ("auto", "python", "compiled")
 

@@ -591,6 +591,9 @@ const char *status_name(int s) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
+  // the interface wbc/_compiled.py and wbc/qp.py expect (task specs, parameter layout,
+  // result tuples); bump on any change so that a stale build is not used
+  m.attr("API_VERSION") = 1;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
   m.def("status_name", &status_name, "ProxSuite status code -> its enumerator's name");
 
