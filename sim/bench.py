@@ -20,6 +20,7 @@ candidate once, in rotating order, so drift of the machine hits all of them alik
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -203,11 +204,30 @@ def control_step(models, states, repeats: int) -> dict:
 
 
 # -- whole jump ------------------------------------------------------------------------------------
+@contextlib.contextmanager
+def _backend(name: str | None):
+    """``JUMPER_BACKEND=name`` inside the block (nothing when ``name`` is None)."""
+    if name is None:
+        yield
+        return
+    before = os.environ.get("JUMPER_BACKEND")
+    os.environ["JUMPER_BACKEND"] = name
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["JUMPER_BACKEND"]
+        else:
+            os.environ["JUMPER_BACKEND"] = before
+
+
 def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
     """Comparison 2: wall time of one simulated jump per solver and dt (com-zmp, ideal)."""
     models = wbc.load_models()
     runs = {}
     cases = [(solver, dt) for dt in dts for solver in ("closed-form", "qp")]
+    # the same QP jump with the pure-Python backend, where the compiled one is the default
+    cases.append(("qp-python", dts[0]))
     results: dict[tuple, list[float]] = {c: [] for c in cases}
     simulated: dict[tuple, float] = {}
     status: dict[tuple, str] = {}
@@ -215,9 +235,12 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
         for k in range(len(cases)):
             solver, dt = cases[(r + k) % len(cases)]
             params = JumpParameters(dt=dt)
-            start = time.perf_counter()
-            result = Simulator("com-zmp", solver, "ideal", params, models).run()
-            results[(solver, dt)].append(time.perf_counter() - start)
+            with _backend("python" if solver == "qp-python" else None):
+                start = time.perf_counter()
+                result = Simulator(
+                    "com-zmp", solver.removesuffix("-python"), "ideal", params, models
+                ).run()
+                results[(solver, dt)].append(time.perf_counter() - start)
             simulated[(solver, dt)] = float(result.summary["duration"])
             status[(solver, dt)] = result.status
     for solver, dt in cases:
