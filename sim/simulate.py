@@ -61,6 +61,9 @@ FZ_TOLERANCE = 1e-6
 """Take-off when the normal force falls below this [N]: a force that is zero to rounding at a
 step boundary is found in the same step by every solver."""
 
+RANGE_MARGIN = 0.05
+"""A stance ends as fallen when a joint leaves its URDF range by more than this [rad]."""
+
 
 @dataclass(frozen=True)
 class JumpParameters:
@@ -222,6 +225,11 @@ class _Phase:
         self.heel_id = model.getFrameId(wbc.robot.HEEL_FRAME)
         # bound once: Pinocchio overwrites these in place
         self.heel_position = self.data.oMf[self.heel_id].translation
+        self.com_position = self.data.com[0]
+        self.com_velocity = self.data.vcom[0]
+        # the stance failure check's joint ranges, widened by RANGE_MARGIN
+        self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
+        self.range_hi = [float(x) + RANGE_MARGIN for x in models.upper_limit]
         self.ground_reaction = wbc.GroundReaction(model, self.data) if self.stance else None
         # the compiled RK4 (wbc._core) where built, unless JUMPER_BACKEND=python
         self._integrator = wbc._compiled.integrator(model)
@@ -318,7 +326,7 @@ class Simulator:
         models = phase.models
         model, data = phase.model, phase.data
         pin.centerOfMass(model, data, q, v)
-        com, vcom = data.com[0].tolist(), data.vcom[0].tolist()
+        com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
         if phase.stance:
             if grf is None:
                 grf, _ = phase.ground_reaction(q, v, a)
@@ -371,17 +379,24 @@ class Simulator:
             return "fallen", f"COM {com[0] - models.toe_x:+.3f} m from the toe: toppled"
         if com[2] < 0.35:
             return "fallen", f"COM height {com[2]:.3f} m: collapsed"
-        margin = 0.05
-        for name, value, lo, hi in zip(
-            wbc.robot.JOINT_NAMES, joints, models.lower_limit, models.upper_limit, strict=True
-        ):
-            if value < lo - margin or value > hi + margin:
-                return "fallen", f"{name} at {value:.3f} rad, outside its range [{lo}, {hi}]"
+        # the joint ranges widened by the margin, as floats bound once per phase
+        for value, lo, hi in zip(joints, phase.range_lo, phase.range_hi, strict=True):
+            if value < lo or value > hi:
+                return self._out_of_range(models, joints)
         if self.contact == "physical" and grf[1] > 0 and abs(grf[0]) > self.params.mu * grf[1]:
             return "slipped", (
                 f"friction ratio |grf_x|/grf_z = {abs(grf[0]) / grf[1]:.3f} > mu = {self.params.mu}"
             )
         return None
+
+    @staticmethod
+    def _out_of_range(models, joints):
+        for name, value, lo, hi in zip(
+            wbc.robot.JOINT_NAMES, joints, models.lower_limit, models.upper_limit, strict=True
+        ):
+            if value < lo - RANGE_MARGIN or value > hi + RANGE_MARGIN:
+                return "fallen", f"{name} at {value:.3f} rad, outside its range [{lo}, {hi}]"
+        raise AssertionError("no joint out of range")  # only called when one is
 
     # -- run ------------------------------------------------------------------------------
     def run(self) -> JumpResult:

@@ -322,3 +322,26 @@ def test_summary_keys(runs, tmp_path):
     ):
         assert key in s, key
     assert s["jump_height"] == pytest.approx(s["apex_com_z"] - r.summary["takeoff_com_z"])
+
+
+@pytest.mark.parametrize("joint", [1, 2, 3])
+def test_stance_failure_joint_range(models, joint):
+    # a joint just past its URDF range widened by the margin ends the stance, one just inside
+    # does not; the reason names the joint and its range
+    from sim.simulate import RANGE_MARGIN, Simulator, _Phase
+
+    simulator = Simulator("com-zmp", "qp", "ideal", models=models)
+    phase = _Phase("push_off", models, models.stance, None, False, 1)
+    upright = [0.0, 0.0, 0.9]  # COM over the toe (x, y, z), well above the collapse height
+    name = wbc.robot.JOINT_NAMES[joint - 1]
+    hi = float(models.upper_limit[joint - 1])
+    for delta, fails in ((-1e-6, False), (1e-6, True)):
+        q = np.zeros(4)
+        q[1:] = np.clip(0.0, models.lower_limit, models.upper_limit)
+        q[joint] = hi + RANGE_MARGIN + delta
+        failure = simulator._stance_failure(phase, q, np.zeros(4), upright, np.zeros(2))
+        if fails:
+            assert failure is not None and failure[1].startswith(f"{name} at ")
+            assert "outside its range" in failure[1]
+        elif failure is not None:
+            assert "outside its range" not in failure[1]
