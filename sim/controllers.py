@@ -108,7 +108,10 @@ class FlightController:
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` with τ = (0, 0, 0, τ_ankle, τ_knee, τ_hip)."""
         if self._compiled is not None:
-            return self._compiled.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
+            try:
+                return self._compiled.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
+            except ValueError:  # wbc._core.BadState: a non-finite state or a wrong shape
+                pass  # the Python path answers as without the backend (NaN, or its own error)
         joint_qdd = self.kp * (self.landing_posture - q[3:]) - self.kd * v[3:]
         qdd, tau_j = wbc.flight_accelerations(self.model, self.data, q, v, joint_qdd)
         return qdd, np.concatenate((np.zeros(3), tau_j))

@@ -261,17 +261,15 @@ def test_qp_errors_agree(models):
             qp.solve(q, v)
         errors.append(str(info.value))
     assert errors[0] == errors[1]
-    # the iteration limit: QPNotConverged from both, with the same status
-    tasks, reg = stack(17, 5.0)
+    # the iteration limit: QPNotConverged from both, with the same status (max_iter=0: no
+    # iteration at all, so neither the solve nor the least-squares fallback can converge)
     outcomes = []
     for backend in ("python", "compiled"):
         tasks, reg = stack(17, 5.0)
-        qp = wbc.QPController(models.stance, tasks, reg, max_iter=1, backend=backend)
-        try:
-            res = qp.solve(q, v)
-            outcomes.append(res.status)
-        except wbc.QPError as exc:
-            outcomes.append((type(exc).__name__, exc.status))
+        qp = wbc.QPController(models.stance, tasks, reg, max_iter=0, backend=backend)
+        with pytest.raises(wbc.QPNotConverged) as info:
+            qp.solve(q, v)
+        outcomes.append((type(info.value).__name__, info.value.status))
     assert outcomes[0] == outcomes[1]
 
 
@@ -402,6 +400,12 @@ def test_integrator_matches_python(models, rng, monkeypatch, which, substeps):
 
 # -- a whole jump --------------------------------------------------------------------------------
 def test_whole_jump_same_csv(monkeypatch):
+    # the jump below does run compiled: its controller's QP and its phases' integrator
+    models = wbc.load_models()
+    p = JumpParameters()
+    push = PushOffController(models, "com-zmp", "qp", p.profile(0.9), p.c1, p.c2, p.C1)
+    assert push.qp.backend == "compiled"
+    assert _Phase("push_off", models, models.stance, push, False, 1)._integrator is not None
     compiled = simulate("com-zmp", "qp", "ideal")
     monkeypatch.setenv("JUMPER_BACKEND", "python")
     python = simulate("com-zmp", "qp", "ideal")
@@ -416,3 +420,16 @@ def test_whole_jump_same_csv(monkeypatch):
         ok = ~np.isnan(a)
         assert np.abs(a[ok] - b[ok]).max(initial=0.0) <= 1e-7, name
     assert compiled.summary["jump_height"] == pytest.approx(python.summary["jump_height"], 1e-9)
+
+
+def test_unstable_flight_ends_as_fallen_on_both_backends(monkeypatch):
+    # a flight PD stiff enough to make RK4 diverge: the state turns non-finite in flight, and
+    # the simulator ends the jump with a status on both backends (the compiled flight controls
+    # refuse a non-finite state; the controller then answers as the Python one does)
+    outcomes = []
+    for backend in ("auto", "python"):
+        monkeypatch.setenv("JUMPER_BACKEND", backend)
+        r = simulate("com-zmp", "closed-form", "ideal", flight_kd=1e5)
+        outcomes.append((r.status, r.summary["reason"]))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[0][0] == "fallen" and "non-finite" in outcomes[0][1]
