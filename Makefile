@@ -18,8 +18,10 @@ demo: $(STAMP)
 	$(BIN)/jumper compare --out results/
 	@echo "results written to $(CURDIR)/results/ (comparison.md, figures, one folder per case with animation.html)"
 
+# the suite twice: on the compiled backend where it is built, then on the pure-Python one
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+	JUMPER_BACKEND=python $(BIN)/python -m pytest -q
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 

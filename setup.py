@@ -5,7 +5,8 @@ The extension is compiled against the headers of the ``pin``, ``proxsuite`` and
 used header-only, nothing is linked. It is optional: without a compiler, without the headers,
 or on any build error, the install goes on without it and ``wbc`` runs in pure Python
 (``wbc.compiled_available()`` is False, ``wbc.compiled_import_error()`` says why).
-``JUMPER_BUILD_EXT=0`` skips it. One translation unit, ~1.5 min and ~2.5 GB at -O2.
+``JUMPER_BUILD_EXT=0`` skips it; with ``CI`` or ``JUMPER_REQUIRE_EXT=1`` set, a failed build
+fails the install. One translation unit, ~1.5 min and ~3.5 GB peak at -O2.
 """
 
 from __future__ import annotations
@@ -67,6 +68,10 @@ class OptionalBuildExt(build_ext):
 
     @staticmethod
     def _warn(exc):
+        # where the backend is required (CI, or JUMPER_REQUIRE_EXT=1), a failed build fails the
+        # install, with the compiler's output, instead of a warning pip hides without -v
+        if os.environ.get("JUMPER_REQUIRE_EXT") == "1" or os.environ.get("CI"):
+            raise exc
         print(
             f"WARNING: wbc._core (compiled backend) not built: {type(exc).__name__}: {exc}; "
             "wbc runs in pure Python",

@@ -352,7 +352,7 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
 
 
 # -- scaling ---------------------------------------------------------------------------------------
-def _scaling_controller(model: pin.Model):
+def _scaling_controller(model: pin.Model, backend: str = "auto"):
     names = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv == 1]
     q_ref = pin.neutral(model)
     ref = {n: float(q_ref[model.joints[model.getJointId(n)].idx_q]) for n in names}
@@ -360,7 +360,7 @@ def _scaling_controller(model: pin.Model):
     posture = wbc.PostureTask(ref, kp=16.0, kd=8.0)
     # the free-flyer's base is in no posture row: a damping keeps the Hessian definite (1e-6
     # is below ProxSuite's dual-infeasibility tolerance and gets the QP declared unbounded)
-    return wbc.QPController(model, tasks, [posture], damping=1e-3)
+    return wbc.QPController(model, tasks, [posture], damping=1e-3, backend=backend)
 
 
 def _random_states(model: pin.Model, n: int, rng) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -374,30 +374,46 @@ def _random_states(model: pin.Model, n: int, rng) -> list[tuple[np.ndarray, np.n
 
 
 def scaling(n_states: int, repeats: int, robots=SCALING_ROBOTS) -> list[dict]:
-    """Comparison 4: one QP tick (state, COM + posture QP, torques) on growing robots."""
+    """Comparison 4: one QP tick (state, COM + posture QP, torques) on growing robots.
+
+    ``qp_step_us`` is the default ("auto") backend's, named in ``backend`` (the compiled one
+    needs 1-DoF or planar joints: the free flyers run in Python); ``python_step_us`` is the
+    pure-Python backend's, timed in the same interleaved run.
+    """
     rng = np.random.default_rng(SEED)
     loops = {}
     sizes = {}
+    backend = {}
     models = {"jumper": wbc.load_models().stance}
     for name in robots:
         models[name] = load_example_robot(name)
     for name, model in models.items():
-        qp = _scaling_controller(model)
         states = _random_states(model, n_states, rng)
-        for q, v in states:
-            qp.solve(q, v)
-
-        def run(qp=qp, states=states):
+        for key, which in ((name, "auto"), (f"{name}/python", "python")):
+            qp = _scaling_controller(model, which)
             for q, v in states:
                 qp.solve(q, v)
-            return len(states)
 
-        loops[name] = run
+            def run(qp=qp, states=states):
+                for q, v in states:
+                    qp.solve(q, v)
+                return len(states)
+
+            loops[key] = run
+            if which == "auto":
+                backend[name] = qp.backend
         sizes[name] = model.nv
     timed = interleaved(loops, repeats)
     return [
-        {"robot": n, "nv": sizes[n], "qp_step_us": timed[n]["median"], "iqr": timed[n]["iqr"]}
-        for n in sorted(timed, key=lambda n: sizes[n])
+        {
+            "robot": n,
+            "nv": sizes[n],
+            "backend": backend[n],
+            "qp_step_us": timed[n]["median"],
+            "iqr": timed[n]["iqr"],
+            "python_step_us": timed[f"{n}/python"]["median"],
+        }
+        for n in sorted(models, key=lambda n: sizes[n])
     ]
 
 
@@ -594,9 +610,12 @@ def table(r: dict) -> str:
         else:
             lines.append(f"   {name:10s} not available: {p['how_to_install']}")
     lines.append("")
-    lines.append("4. scaling: COM + posture QP tick (median µs)")
+    lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
     for s in r["scaling"]:
-        lines.append(f"   {s['robot']:8s} nv {s['nv']:3d}   {s['qp_step_us']:8.1f}")
+        lines.append(
+            f"   {s['robot']:8s} nv {s['nv']:3d}   {s['qp_step_us']:8.1f} ({s['backend']})"
+            f"   python {s['python_step_us']:8.1f}"
+        )
     lines.append("")
     b = r["qp_backends"]
     lines.append(
