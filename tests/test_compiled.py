@@ -433,3 +433,17 @@ def test_unstable_flight_ends_as_fallen_on_both_backends(monkeypatch):
         outcomes.append((r.status, r.summary["reason"]))
     assert outcomes[0] == outcomes[1]
     assert outcomes[0][0] == "fallen" and "non-finite" in outcomes[0][1]
+
+
+def test_solve_prepared_before_prepare(models):
+    # both backends start at the model's neutral state
+    answers = []
+    for backend in ("python", "compiled"):
+        qp = wbc.QPController(
+            models.stance,
+            [wbc.ComTask("z", 0.3), wbc.ComTask("x")],
+            [wbc.CouplingTask.eq15(1.0)],
+            backend=backend,
+        )
+        answers.append(qp.solve_prepared().qdd)
+    np.testing.assert_allclose(answers[1], answers[0], atol=1e-8)

@@ -182,3 +182,18 @@ def test_qp_reuses_its_solver(models, rng):
         q, v = random_stance_state(rng)
         qp.solve(q, v)
     assert qp._qp is first
+
+
+def test_qp_settings_are_read_only(models):
+    # both backends build their ProxSuite objects and the Hessian's constant part from these
+    # once: changing one afterwards would silently apply to part of the solve only
+    qp = wbc.QPController(models.stance, [wbc.ComTask("z")], damping=1e-3, eps_abs=1e-10)
+    assert (qp.eps_abs, qp.damping, qp.max_iter, qp.regularization_weight) == (
+        1e-10,
+        1e-3,
+        1000,
+        1e-2,
+    )
+    for name in ("eps_abs", "damping", "max_iter", "regularization_weight"):
+        with pytest.raises(AttributeError):
+            setattr(qp, name, 1.0)

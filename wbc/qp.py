@@ -233,10 +233,12 @@ class QPController:
         if not (np.isfinite(eps_abs) and eps_abs > 0.0):
             raise InvalidInput("eps_abs", eps_abs, "a tolerance > 0")
         self.regularization = list(regularization)
-        self.regularization_weight = float(regularization_weight)
-        self.damping = float(damping)
-        self.eps_abs = float(eps_abs)
-        self.max_iter = int(max_iter)
+        # fixed at construction (read-only properties below): both backends build their
+        # Hessian's constant part and their ProxSuite objects from them once
+        self._regularization_weight = float(regularization_weight)
+        self._damping = float(damping)
+        self._eps_abs = float(eps_abs)
+        self._max_iter = int(max_iter)
         self.state = RobotState(model)
         self.model = model
         self.n_eq = sum(e.task.dim for e in self.entries if e.hard)
@@ -272,6 +274,26 @@ class QPController:
                 raise CompiledBackendError(
                     "task", f"{task.name!r} is a {type(task).__name__}, which varies"
                 )
+
+    @property
+    def regularization_weight(self) -> float:
+        """ε of the regularization tasks (read-only: set at construction)."""
+        return self._regularization_weight
+
+    @property
+    def damping(self) -> float:
+        """λ on the Hessian's diagonal (read-only: set at construction)."""
+        return self._damping
+
+    @property
+    def eps_abs(self) -> float:
+        """ProxSuite's absolute tolerance (read-only: set at construction)."""
+        return self._eps_abs
+
+    @property
+    def max_iter(self) -> int:
+        """ProxSuite's iteration limit (read-only: set at construction)."""
+        return self._max_iter
 
     @property
     def problem(self) -> QPProblem | None:
@@ -591,8 +613,10 @@ class QPController:
         return state.com, state.com_velocity, state.centroidal_momentum
 
     def solve_prepared(self) -> QPResult:
-        """Solve the stack at the state of the last :meth:`prepare`."""
+        """Solve the stack at the state of the last :meth:`prepare` (neutral before one)."""
         if self.backend == "compiled":
+            if self._stack is None:  # as the Python state, which starts at the neutral state
+                self.prepare(self.state.q, self.state.v)
             return self._compiled_result(self._stack.solve_current(self._params()))
         return self.solve_state(self.state)
 
