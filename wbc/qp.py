@@ -201,8 +201,11 @@ class QPController:
             variable ``JUMPER_BACKEND`` overrides "auto"). The compiled backend supports
             :class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` and any task with
             ``constant = True``, on models of revolute and prismatic joints about x, y, z and
-            composites of them. Both give the same answers (to ~1e-12); with the compiled one,
-            :meth:`solve` does not update :attr:`state` (the terms are computed in C++).
+            composites of them. Both give the same answers (to ~1e-12, so a tolerance or an
+            iteration limit at the edge of machine precision can end one solve differently);
+            with the compiled one, :meth:`solve` does not update :attr:`state` (the terms are
+            computed in C++), and the model is copied into C++ here: edit the model (masses,
+            gravity, armature) before building the controller, not after.
 
     Attributes:
         backend: "python" or "compiled", the one in use.

@@ -50,13 +50,18 @@ class ComTask(Task):
     ):
         if axis not in _AXES:
             raise InvalidInput("axis", axis, f"one of {sorted(_AXES)}")
-        self.axis = axis
+        self._axis = axis
         self._i = _AXES[axis]
         self.kp = _check_gain("kp", kp)
         self.kd = _check_gain("kd", kd)
         self.set_reference(acceleration, position, velocity)
         self.name = name or f"com_{axis}"
         self.dim = 1
+
+    @property
+    def axis(self) -> str:
+        """The world axis (read-only: the rows and the compiled backend are built for it)."""
+        return self._axis
 
     def set_reference(
         self, acceleration: float, position: float | None = None, velocity: float | None = None

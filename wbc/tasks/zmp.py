@@ -50,11 +50,16 @@ class ZmpTask(Task):
         for label, value in (("point", point), ("ground_height", ground_height)):
             if not np.isfinite(value):
                 raise InvalidInput(label, value, "a finite coordinate [m]")
-        self.axis = axis
+        self._axis = axis
         self.point = float(point)
         self.ground_height = float(ground_height)
         self.name = name or f"zmp_{axis}"
         self.dim = 1
+
+    @property
+    def axis(self) -> str:
+        """The world axis (read-only: the rows and the compiled backend are built for it)."""
+        return self._axis
 
     def rows(self, state: RobotState) -> TaskRows:
         """Return the ZMP row ``(N - p D) / (m g) = 0`` as ``A q̈ = b``."""
