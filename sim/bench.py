@@ -260,12 +260,12 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
 
 
 # -- peers -----------------------------------------------------------------------------------------
-def _our_peer_problem(models):
+def _our_peer_problem(models, backend: str = "auto"):
     """Ours on the peers' problem: COM x, z hard, posture soft (weight 1e-2), torques."""
     p = JumpParameters()
     com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
     posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, p.crouch, strict=True)), 16.0, 8.0)
-    qp = wbc.QPController(models.stance, [com_x, com_z], [posture])
+    qp = wbc.QPController(models.stance, [com_x, com_z], [posture], backend=backend)
 
     def step(q, v, acc):
         com_x.set_reference(acc[0])
@@ -291,9 +291,11 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
     """Comparison 3: PlaCo and TSID against ours on the same states and tasks."""
     accs = [(0.0, 0.0, 5.0 * math.sin(7.0 * t)) for _, _, t in states]
     step = _our_peer_problem(models)
+    step_python = _our_peer_problem(models, "python")
     peer_states = [(q, v, a) for (q, v, _), a in zip(states, accs, strict=True)]
     for s in peer_states:
         step(*s)
+        step_python(*s)
     spec = {
         "urdf": str(models.urdf_path),
         "toe_x": models.toe_x,
@@ -304,6 +306,7 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
     pythons = {name: peer_python(name, explicit) for name in PEERS}
     out: dict[str, dict] = {}
     ours_samples: list[float] = []
+    python_samples: list[float] = []
     peer_samples: dict[str, list[float]] = {n: [] for n, py in pythons.items() if py}
     errors: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -316,6 +319,11 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
                 for s in peer_states:
                     step(*s)
             ours_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
+            start = time.perf_counter()
+            for _ in range(repeats):
+                for s in peer_states:
+                    step_python(*s)
+            python_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
             for name in list(peer_samples):
                 script = Path(__file__).with_name(f"peer_{name}.py")
                 try:
@@ -334,6 +342,12 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
                     del peer_samples[name]
     ours = _stats(ours_samples)
     out["jumper"] = {"step_us": ours["median"], "ratio_to_ours": 1.0, "iqr": ours["iqr"]}
+    py = _stats(python_samples)  # ours on the pure-Python backend, where auto is compiled
+    out["jumper-python"] = {
+        "step_us": py["median"],
+        "ratio_to_ours": py["median"] / ours["median"],
+        "iqr": py["iqr"],
+    }
     for name in PEERS:
         if name in peer_samples:
             st = _stats(peer_samples[name])
@@ -606,9 +620,9 @@ def table(r: dict) -> str:
     lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
     for name, p in r["peers"].items():
         if p.get("available", True):
-            lines.append(f"   {name:10s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours")
+            lines.append(f"   {name:14s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours")
         else:
-            lines.append(f"   {name:10s} not available: {p['how_to_install']}")
+            lines.append(f"   {name:14s} not available: {p['how_to_install']}")
     lines.append("")
     lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
     for s in r["scaling"]:
