@@ -440,20 +440,7 @@ def _landing_problems(models, n: int):
     from .controllers import LandingController
 
     p = JumpParameters()
-    ctl = LandingController(
-        models,
-        "qp",
-        np.asarray(p.crouch),
-        0.8,
-        p.landing_kp_x,
-        p.landing_kd_x,
-        p.landing_kl_x,
-        p.landing_kp_z,
-        p.landing_kd_z,
-        p.landing_kp_posture,
-        p.landing_kd_posture,
-        p.landing_posture_weight,
-    )
+    ctl = LandingController.from_parameters(models, "qp", p, 0.8)
     out = []
     for q, v, t in pushoff_states(models, n, SEED + 1):
         qdd, _ = ctl(q, v, t)

@@ -171,6 +171,31 @@ class LandingController:
             self.qp = wbc.QPController(models.stance, self.entries, backend=backend)
         self._compiled = self.qp is not None and self.qp.backend == "compiled"
 
+    @classmethod
+    def from_parameters(
+        cls, models: JumperModels, solver: str, params, com_z_rest: float, backend: str = "auto"
+    ) -> LandingController:
+        """The landing controller with the gains of a :class:`~sim.simulate.JumpParameters`.
+
+        The rest posture is the crouch; ``com_z_rest`` the COM height to come to rest at [m].
+        """
+        p = params
+        return cls(
+            models,
+            solver,
+            np.asarray(p.crouch),
+            com_z_rest,
+            p.landing_kp_x,
+            p.landing_kd_x,
+            p.landing_kl_x,
+            p.landing_kp_z,
+            p.landing_kd_z,
+            p.landing_kp_posture,
+            p.landing_kd_posture,
+            p.landing_posture_weight,
+            backend=backend,
+        )
+
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state."""
         if self._compiled:  # COM, its velocity and h_G from C++: no Python state update

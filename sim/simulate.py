@@ -523,19 +523,8 @@ class Simulator:
                         break
                     d = models.flight.createData()
                     z_td = pin.centerOfMass(models.flight, d, qe)[2]
-                    land = LandingController(
-                        stance_models,
-                        self.solver,
-                        np.asarray(p.crouch),
-                        z_td - p.landing_depth,
-                        p.landing_kp_x,
-                        p.landing_kd_x,
-                        p.landing_kl_x,
-                        p.landing_kp_z,
-                        p.landing_kd_z,
-                        p.landing_kp_posture,
-                        p.landing_kd_posture,
-                        p.landing_posture_weight,
+                    land = LandingController.from_parameters(
+                        stance_models, self.solver, p, z_td - p.landing_depth
                     )
                     phase = _Phase(
                         "landing",

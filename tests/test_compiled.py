@@ -325,21 +325,7 @@ def test_landing_controller_agrees(models, rng):
     p, q0, _ = _profile(models)
 
     def make(backend):
-        return LandingController(
-            models,
-            "qp",
-            np.asarray(p.crouch),
-            0.8,
-            p.landing_kp_x,
-            p.landing_kd_x,
-            p.landing_kl_x,
-            p.landing_kp_z,
-            p.landing_kd_z,
-            p.landing_kp_posture,
-            p.landing_kd_posture,
-            p.landing_posture_weight,
-            backend=backend,
-        )
+        return LandingController.from_parameters(models, "qp", p, 0.8, backend=backend)
 
     a, b = make("python"), make("compiled")
     assert b.qp.backend == "compiled"
