@@ -263,14 +263,13 @@ def _bench(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jumper`` console script."""
-    from sim.exceptions import SimError
-    from wbc.exceptions import WbcError
+    from wbc.exceptions import JumperError
 
     args = _parser().parse_args(argv)
     commands = {"simulate": _simulate, "compare": _compare, "view": _view, "bench": _bench}
     try:
         return commands[args.command](args)
-    except (SimError, WbcError, _UsageError) as exc:
+    except (JumperError, _UsageError) as exc:
         sys.stderr.write(f"jumper: error: {exc}\n")
         return 2
     except KeyboardInterrupt:

@@ -1,20 +1,25 @@
-"""Exceptions of the ``sim`` package: one root, each carrying the offending value."""
+"""Exceptions of the ``sim`` package, under the project's one root :class:`wbc.JumperError`."""
 
 from __future__ import annotations
 
-
-class SimError(Exception):
-    """Root of every error raised by :mod:`sim`."""
+from wbc.exceptions import InvalidInput, JumperError
 
 
-class InvalidParameter(SimError, ValueError):
-    """A simulation parameter out of its range (dt, μ, jump height, gains, ...)."""
+class SimError(JumperError):
+    """Root of the errors raised by :mod:`sim` (a :class:`wbc.JumperError`)."""
 
-    def __init__(self, name: str, value: object, expected: str):
-        self.name = name
-        self.value = value
-        self.expected = expected
-        super().__init__(f"{name} = {value!r}: expected {expected}")
+
+class InvalidParameter(SimError, InvalidInput):
+    """A simulation parameter out of its range (dt, μ, jump height, gains, ...).
+
+    :class:`wbc.InvalidInput` (``field``, ``value``, ``expected``, the same message), raised
+    by ``sim``; ``name`` is ``field``.
+    """
+
+    @property
+    def name(self) -> str:
+        """The parameter's name (``field``)."""
+        return self.field
 
 
 class UnknownChoice(SimError, ValueError):

@@ -1,12 +1,23 @@
-"""Exceptions of the ``wbc`` package: one root, each carrying the offending value."""
+"""The project's exceptions: one root, :class:`JumperError`, each carrying the offending value.
+
+``wbc`` raises :class:`WbcError` and its subclasses, ``sim`` raises :class:`sim.SimError` and
+its subclasses; both derive from :class:`JumperError`, so ``except wbc.JumperError`` catches
+every error either package raises on purpose. A bad value (wrong shape, out of range, unknown
+name) is an :class:`InvalidInput` wherever it is found (``sim.InvalidParameter`` is its
+simulation-parameter subclass): one class, ``field``, ``value`` and ``expected`` on both.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
 
-class WbcError(Exception):
-    """Root of every error raised by :mod:`wbc`."""
+class JumperError(Exception):
+    """Root of every error the project raises (``wbc`` and ``sim``)."""
+
+
+class WbcError(JumperError):
+    """Root of the errors raised by :mod:`wbc`."""
 
 
 class UrdfError(WbcError):
