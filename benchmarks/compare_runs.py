@@ -4,8 +4,9 @@
 
 The older commit is exported with ``git archive`` into a temporary folder (nothing is checked
 out here) and its compiled backend built there in place (unless ``--backend python``, which
-runs both trees in pure Python). Each tree runs ``jumper simulate`` (as ``python -m sim.cli``, with ``PYTHONPATH`` at
-that tree) for every controller x solver x contact, ``--no-animation``, into its own folder.
+runs both trees in pure Python). Each tree runs ``jumper simulate`` (as ``python -m
+sim.cli``, with ``PYTHONPATH`` at that tree) for every controller x solver x contact,
+``--no-animation``, into its own folder.
 Then, per case: the same CSV columns, the same number of rows, the same ``phase`` strings,
 every numeric column equal within ``tol`` (absolute, or relative to the value where it is
 larger than 1; NaN equals NaN), and every ``summary.json`` value likewise (nested dicts and
