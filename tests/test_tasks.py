@@ -146,3 +146,34 @@ def test_com_task_feedback(models, rng):
     assert task.desired_acceleration(state) == pytest.approx(expected)
     A, b = task.rows(state)
     assert b[0] == pytest.approx(expected - state.com_drift[0])
+
+
+BACKENDS = ["python"] + (["compiled"] if wbc.compiled_available() else [])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_posture_reference_read_by_joint_name(models, rng, backend):
+    """Reordering the reference dict (a key removed and re-inserted) changes nothing; a new
+    value is used at the next solve; another set of joints is refused."""
+    ref = {"ankle": 0.1, "knee": -1.0, "hip": 0.6}
+
+    def controller():
+        posture = wbc.PostureTask(dict(ref), 16.0, 8.0)
+        return posture, wbc.QPController(
+            models.stance, [wbc.ComTask("z", 2.0)], [posture], backend=backend
+        )
+
+    posture, qp = controller()
+    q, v = random_stance_state(rng)
+    before = qp.solve(q, v).qdd.copy()
+    knee = posture.reference.pop("knee")
+    posture.reference["knee"] = knee  # now ankle, hip, knee
+    assert list(posture.reference) != list(posture.joints)
+    np.testing.assert_array_equal(qp.solve(q, v).qdd, before)
+    posture.reference["ankle"] = 0.4
+    ref["ankle"] = 0.4
+    _, fresh = controller()
+    np.testing.assert_allclose(qp.solve(q, v).qdd, fresh.solve(q, v).qdd, atol=1e-12)
+    posture.reference["toe"] = 0.0
+    with pytest.raises(wbc.InvalidInput, match="joints"):
+        qp.solve(q, v)

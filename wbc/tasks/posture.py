@@ -14,6 +14,12 @@ from .base import Task, TaskRows
 class PostureTask(Task):
     """``q̈_j = kp (q_ref,j - q_j) - kd q̇_j`` for each named 1-DoF joint j.
 
+    The task's joints (:attr:`joints`, one row each, in the order given) are fixed at
+    construction. :attr:`reference` stays a dict whose values may be changed between solves;
+    they are read by joint name, so removing and re-inserting a key (which moves it to the end
+    of the dict) changes nothing. Adding or removing a joint raises :class:`InvalidInput`
+    at the next solve (the QP's rows are laid out for these joints).
+
     Args:
         reference: joint name -> reference angle [rad].
         kp [1/s^2], kd [1/s]: gains, >= 0.
@@ -37,6 +43,7 @@ class PostureTask(Task):
             if not np.isfinite(value):
                 raise InvalidInput(f"reference[{joint!r}]", value, "a finite angle [rad]")
         self.reference = {k: float(v) for k, v in reference.items()}
+        self.joints = tuple(self.reference)
         self.kp = float(kp)
         self.kd = float(kd)
         self.name = name
@@ -44,19 +51,40 @@ class PostureTask(Task):
         self._cache: tuple | None = None
         self._ref: tuple | None = None  # (reference values, as an array)
 
+    @property
+    def reference_values(self) -> tuple[float, ...]:
+        """The reference angles in :attr:`joints` order [rad].
+
+        Raises:
+            InvalidInput: :attr:`reference` no longer names exactly :attr:`joints`.
+        """
+        ref = self.reference
+        try:
+            values = tuple(map(ref.__getitem__, self.joints))
+        except KeyError:
+            values = ()
+        if len(values) != len(ref) or len(values) != self.dim:
+            raise InvalidInput(
+                "reference",
+                sorted(ref),
+                f"the task's joints {list(self.joints)} (fixed at "
+                "construction: build a new PostureTask for other joints)",
+            )
+        return values
+
     def rows(self, state: RobotState) -> TaskRows:
         """Return selection rows and the PD acceleration."""
         key = id(state.model)
         if self._cache is None or self._cache[0] != key:
-            idx = np.array([state.velocity_index(j) for j in self.reference])
+            idx = np.array([state.velocity_index(j) for j in self.joints])
             A = np.zeros((self.dim, state.model.nv))
             A[np.arange(self.dim), idx] = 1.0
             model = state.model
-            qidx = np.array([model.joints[model.getJointId(j)].idx_q for j in self.reference])
+            qidx = np.array([model.joints[model.getJointId(j)].idx_q for j in self.joints])
             # consecutive indices (the usual case) as slices: views instead of gathers
             self._cache = (key, A, _as_slice(idx), _as_slice(qidx))
         _, A, idx, qidx = self._cache
-        values = tuple(self.reference.values())
+        values = self.reference_values
         if self._ref is None or self._ref[0] != values:
             self._ref = (values, np.array(values))
         b = self.kp * (self._ref[1] - state.q[qidx])
