@@ -45,7 +45,7 @@ def close(a, b, tol):
 @pytest.mark.parametrize("which", ["stance", "flight"])
 def test_dynamics_equal_python_bindings(models, rng, which):
     model = getattr(models, which)
-    dyn = _compiled._core.Dynamics(*_compiled.export_model(model))
+    dyn = _compiled._core.Dynamics(_compiled.export_model(model))
     assert dyn.nq == model.nq and dyn.nv == model.nv
     assert dyn.idx_q == [model.joints[i].idx_q for i in range(1, model.njoints)]
     assert dyn.idx_v == [model.joints[i].idx_v for i in range(1, model.njoints)]
@@ -197,7 +197,7 @@ def test_qp_3d_robot_y_axes_agree(rng):
     from wbc.robots import load_example_robot
 
     model = load_example_robot("ur5")
-    dyn = _compiled._core.Dynamics(*_compiled.export_model(model))
+    dyn = _compiled._core.Dynamics(_compiled.export_model(model))
     data = model.createData()
     names = [model.names[i] for i in range(1, model.njoints)]
 

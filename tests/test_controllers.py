@@ -177,11 +177,11 @@ def test_qp_reuses_its_solver(models, rng):
     qp = wbc.QPController(models.stance, tasks, reg, backend="python")
     q, v = random_stance_state(rng)
     qp.solve(q, v)
-    first = qp._qp
+    first = qp._backend.solver._qp
     for _ in range(5):
         q, v = random_stance_state(rng)
         qp.solve(q, v)
-    assert qp._qp is first
+    assert qp._backend.solver._qp is first
 
 
 def test_qp_settings_are_read_only(models):

@@ -18,6 +18,7 @@ from .dynamics import (
     zmp_from_toe_torque,
 )
 from .exceptions import (
+    BackendFallbackWarning,
     CompiledBackendError,
     InfeasibleQP,
     InvalidInput,
@@ -30,7 +31,9 @@ from .exceptions import (
     UrdfError,
     WbcError,
 )
-from .qp import QPController, QPProblem, QPResult, TaskEntry, build_qp
+from .formulation import QPProblem, StackLayout, TaskEntry, build_qp
+from .limits import JointAccelerationLimit, Limit, LimitRows
+from .qp import QPController, QPResult
 from .robot import (
     JumperModels,
     default_urdf_path,
@@ -38,12 +41,14 @@ from .robot import (
     load_models,
     stance_to_flight,
 )
+from .solver import SolverSettings, SolveStatus
 from .state import RobotState
 from .tasks import ComTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BackendFallbackWarning",
     "CONDITION_THRESHOLD",
     "ClosedFormResult",
     "ComTask",
@@ -52,8 +57,11 @@ __all__ = [
     "GroundReaction",
     "InfeasibleQP",
     "InvalidInput",
+    "JointAccelerationLimit",
     "JumperError",
     "JumperModels",
+    "Limit",
+    "LimitRows",
     "PostureTask",
     "QPController",
     "QPError",
@@ -62,6 +70,9 @@ __all__ = [
     "QPResult",
     "RobotState",
     "SingularTaskMatrix",
+    "SolveStatus",
+    "SolverSettings",
+    "StackLayout",
     "Task",
     "TaskEntry",
     "TaskRows",

@@ -17,6 +17,9 @@ import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
+API_VERSION = 2
+"""The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
+
 try:
     _core = importlib.import_module("._core", __package__)
 except ImportError as exc:  # not built (no compiler at install time), or a broken build
@@ -26,10 +29,10 @@ except ImportError as exc:  # not built (no compiler at install time), or a brok
         IMPORT_ERROR += " (not built at install time: no C++ compiler, or JUMPER_BUILD_EXT=0)"
 else:
     IMPORT_ERROR = None
-    if getattr(_core, "API_VERSION", None) != 1:  # built from another wbc/_core.cpp
+    if getattr(_core, "API_VERSION", None) != API_VERSION:  # built from another _core.cpp
         IMPORT_ERROR = (
             f"wbc._core at {_core.__file__} has API_VERSION "
-            f"{getattr(_core, 'API_VERSION', None)}, this wbc needs 1: a stale build, "
+            f"{getattr(_core, 'API_VERSION', None)}, this wbc needs {API_VERSION}: a stale build, "
             "rebuild with pip install -e ."
         )
         _core = None
@@ -66,15 +69,18 @@ def requested_backend(backend: str = "auto") -> str:
     return backend
 
 
-def export_model(model) -> tuple[list, list[float], list[float]]:
-    """The description the C++ side rebuilds ``model`` from: (joints, gravity, armature).
+def export_model(model):
+    """The description the C++ side rebuilds ``model`` from: a ``wbc._core.ModelSpec``.
 
-    One tuple per joint: (parent, type, placement 4x4, mass, lever, rotational inertia, name,
-    [(type, placement 4x4) of each sub-joint of a composite]).
+    One ``JointSpec`` per joint (parent, type, placement, its body's mass, lever and rotational
+    inertia, name, and the sub-joints of a composite), gravity and armature.
 
     Raises:
+        CompiledBackendError: the extension is not built.
         UnsupportedJoint: a joint other than R{X,Y,Z}, P{X,Y,Z} or a composite of those.
     """
+    if _core is None:
+        raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
     joints = []
     for i in range(1, model.njoints):
         joint = model.joints[i]
@@ -86,23 +92,25 @@ def export_model(model) -> tuple[list, list[float], list[float]]:
             for sub, placement in zip(composite.joints, composite.jointPlacements, strict=True):
                 if sub.shortname() not in SIMPLE_JOINTS:
                     raise UnsupportedJoint(name, f"{kind} of {sub.shortname()}")
-                subs.append((sub.shortname(), placement.homogeneous))
+                subs.append(_core.SubJointSpec(sub.shortname(), placement.homogeneous))
         elif kind not in SIMPLE_JOINTS:
             raise UnsupportedJoint(name, kind)
         inertia = model.inertias[i]
         joints.append(
-            (
-                int(model.parents[i]),
-                kind,
-                model.jointPlacements[i].homogeneous,
-                float(inertia.mass),
-                inertia.lever.copy(),
-                inertia.inertia.copy(),
-                name,
-                subs,
+            _core.JointSpec(
+                parent=int(model.parents[i]),
+                type=kind,
+                placement=model.jointPlacements[i].homogeneous,
+                mass=float(inertia.mass),
+                lever=inertia.lever.copy(),
+                inertia=inertia.inertia.copy(),
+                name=name,
+                subjoints=subs,
             )
         )
-    return joints, model.gravity.linear.copy(), model.armature.copy()
+    return _core.ModelSpec(
+        joints=joints, gravity=model.gravity.linear.copy(), armature=model.armature.copy()
+    )
 
 
 def integrator(model):
@@ -128,7 +136,7 @@ def _make(model, kind: str):
             raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
         if model.nq != model.nv:
             raise CompiledBackendError("model", f"nq {model.nq} != nv {model.nv}")
-        return getattr(_core, kind)(*export_model(model))
+        return getattr(_core, kind)(export_model(model))
     except CompiledBackendError:
         if backend == "compiled":
             raise

@@ -9,8 +9,13 @@
 // description can name (revolute and prismatic about x, y, z, and a composite of those), which
 // keeps the compile at a fraction of the default collection's time and memory.
 //
-// The task stack mirrors wbc/qp.py exactly (layout, assembly, ProxSuite settings, warm start,
-// least-squares fallback, hard-residual check, Eq. 18 torques); see QPController there.
+// The task stack mirrors the Python backend exactly (wbc/formulation.py's layout and assembly,
+// wbc/solver.py's warm start, least-squares fallback and hard-residual check, Eq. 18 torques).
+// The seam is typed: Python hands over a ModelSpec (JointSpec per joint), one TaskSpec per task
+// (a TaskKind and its named fields), the SolverSettings defined once in wbc/solver.py and the
+// layout of wbc/formulation.py; a solve returns a Solution with a SolveStatus. The per-tick task
+// parameters are read in the order parameter_names(kind) declares, which is where Python reads
+// that order from (wbc/backends/compiled.py).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
@@ -32,6 +37,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -110,47 +116,58 @@ void with_simple_joint(const std::string &type, F &&f) {
 
 bool constant_subspace(const std::string &type) { return type != "JointModelComposite"; }
 
-// A joint of the description: (parent, type, placement 4x4, mass, lever 3, inertia 3x3, name,
-// [(sub type, sub placement 4x4), ...] for a composite)
-Model build_model(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature,
-                  bool &drift_from_dag) {
+// The model description of wbc/backends/compiled.py's export_model: one JointSpec per joint.
+struct SubJointSpec {
+  std::string type;
+  Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
+};
+
+struct JointSpec {
+  int parent = 0;
+  std::string type;
+  Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
+  double mass = 0.0;
+  Eigen::Vector3d lever = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+  std::string name;
+  std::vector<SubJointSpec> subjoints;  // the joints of a composite, in order
+};
+
+struct ModelSpec {
+  std::vector<JointSpec> joints;
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
+  Vec armature;
+};
+
+Model build_model(const ModelSpec &spec, bool &drift_from_dag) {
   Model model;
   drift_from_dag = true;
-  for (const auto &item : joints) {
-    auto t = item.cast<py::tuple>();
-    if (t.size() != 8) throw std::invalid_argument("joint description: 8 fields expected");
-    const auto parent = t[0].cast<int>();
-    const auto type = t[1].cast<std::string>();
-    const SE3 placement = se3_from(t[2].cast<Eigen::Matrix4d>());
-    const auto mass = t[3].cast<double>();
-    const auto lever = t[4].cast<Eigen::Vector3d>();
-    const auto rot_inertia = t[5].cast<Eigen::Matrix3d>();
-    const auto name = t[6].cast<std::string>();
-    if (parent < 0 || parent >= int(model.njoints))
-      throw std::invalid_argument("joint " + name + ": parent out of range");
+  for (const auto &j : spec.joints) {
+    if (j.parent < 0 || j.parent >= int(model.njoints))
+      throw std::invalid_argument("joint " + j.name + ": parent out of range");
     pinocchio::JointIndex id = 0;
-    if (type == "JointModelComposite") {
+    const SE3 placement = se3_from(j.placement);
+    if (j.type == "JointModelComposite") {
       JC::JointModelComposite composite;
-      for (const auto &sub_item : t[7].cast<py::list>()) {
-        auto sub = sub_item.cast<py::tuple>();
-        const auto sub_type = sub[0].cast<std::string>();
-        const SE3 sub_placement = se3_from(sub[1].cast<Eigen::Matrix4d>());
-        with_simple_joint(sub_type, [&](const auto &jm) { composite.addJoint(jm, sub_placement); });
-      }
+      for (const auto &sub : j.subjoints)
+        with_simple_joint(sub.type, [&](const auto &jm) {
+          composite.addJoint(jm, se3_from(sub.placement));
+        });
       if (composite.joints.empty())
-        throw std::invalid_argument("joint " + name + ": empty composite");
-      id = model.addJoint(pinocchio::JointIndex(parent), JointModel(composite), placement, name);
+        throw std::invalid_argument("joint " + j.name + ": empty composite");
+      id = model.addJoint(pinocchio::JointIndex(j.parent), JointModel(composite), placement,
+                          j.name);
     } else {
-      with_simple_joint(type, [&](const auto &jm) {
-        id = model.addJoint(pinocchio::JointIndex(parent), JointModel(jm), placement, name);
+      with_simple_joint(j.type, [&](const auto &jm) {
+        id = model.addJoint(pinocchio::JointIndex(j.parent), JointModel(jm), placement, j.name);
       });
     }
-    drift_from_dag = drift_from_dag && constant_subspace(type);
-    model.inertias[id] = Inertia(mass, lever, rot_inertia);
+    drift_from_dag = drift_from_dag && constant_subspace(j.type);
+    model.inertias[id] = Inertia(j.mass, j.lever, j.inertia);
   }
-  model.gravity.linear(gravity);
-  if (armature.size() != model.nv) throw std::invalid_argument("armature: size nv expected");
-  model.armature = armature;
+  model.gravity.linear(spec.gravity);
+  if (spec.armature.size() != model.nv) throw std::invalid_argument("armature: size nv expected");
+  model.armature = spec.armature;
   return model;
 }
 
@@ -170,8 +187,7 @@ struct Core {
   Vec zero_v, drift;  // drift: centroidal drift (6)
   Vec com_drift;      // (3)
 
-  Core(const py::list &joints, const Eigen::Vector3d &g, const Vec &armature)
-      : model(build_model(joints, g, armature, drift_from_dag)), data(model) {
+  explicit Core(const ModelSpec &spec) : model(build_model(spec, drift_from_dag)), data(model) {
     mass = total_mass(model);
     gravity = model.gravity.linear().norm();
     inv_mass = 1.0 / mass;
@@ -201,16 +217,73 @@ struct Core {
 };
 
 // -- the task stack ------------------------------------------------------------------------
-enum Kind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3 };
+// The kinds of task whose rows are computed here; any task whose rows are constant (couplings)
+// is CONSTANT, its rows given once by Python.
+enum class TaskKind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3 };
 
+// The per-tick parameters of a kind, in the order assemble() reads them. A name with
+// per_row = true stands for `dim` values (one per row of the task).
+struct Parameter {
+  std::string name;
+  bool per_row = false;
+};
+
+std::vector<Parameter> parameter_names(TaskKind kind) {
+  switch (kind) {
+    case TaskKind::COM:
+      return {{"acceleration"}, {"position"}, {"velocity"}, {"kp"}, {"kd"}};
+    case TaskKind::ZMP:
+      return {{"point"}, {"ground_height"}};
+    case TaskKind::POSTURE:
+      return {{"kp"}, {"kd"}, {"reference_values", true}};
+    case TaskKind::CONSTANT:
+      return {};
+  }
+  return {};
+}
+
+int parameter_count(TaskKind kind, int dim) {
+  int n = 0;
+  for (const auto &p : parameter_names(kind)) n += p.per_row ? dim : 1;
+  return n;
+}
+
+// One task of the stack, in the order of wbc/formulation.py's layout (hard, soft with a varying
+// matrix, soft with a constant one).
 struct TaskSpec {
-  int kind = CONSTANT;
+  TaskKind kind = TaskKind::CONSTANT;
   int dim = 0;
+  double weight = 1.0;
+  bool constant_matrix = false, constant = false;
+  int axis = 0;                 // COM: 0, 1, 2; ZMP: 0 (x) or 1 (y)
+  std::vector<int> qidx, vidx;  // POSTURE: the joints' indices in q and v
+  std::optional<Mat> A;         // the rows' matrix where it is constant
+  std::optional<Vec> b;         // and their right-hand side where the task is constant
+  // filled by the stack
   int row = 0;    // first row in the stacked rows
   int param = 0;  // first parameter in the per-tick parameter vector
-  bool constant_matrix = false, constant = false;
-  int axis = 0;                    // COM: 0, 1, 2; ZMP: 0 (x) or 1 (y)
-  std::vector<int> qidx, vidx;     // posture
+};
+
+// wbc.solver.SolverSettings: defined once in Python, handed over here.
+struct SolverSettings {
+  double eps_abs = 1e-11;
+  int max_iter = 1000;
+  double rho = 1e-9;
+  double mu_eq = 1e-8;
+  double hard_residual_factor = 1e3;
+};
+
+enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEASIBLE = 3 };
+
+const char *status_name(int s);
+
+// One solve's answer (wbc.solver.SolveStatus for status; solver_status ProxSuite's own).
+struct Solution {
+  Vec x, tau, residual;
+  SolveStatus status = SolveStatus::SOLVED;
+  std::string solver_status;
+  int iterations = 0;
+  double solve_us = 0.0;
 };
 
 struct Stack {
@@ -222,73 +295,58 @@ struct Stack {
   QPMat H_fixed, H;
   Vec g;
   bool g_varies = false;
-  double eps_abs;
-  int max_iter;
+  SolverSettings settings;
   pqp::dense::QP<double> qp, qp_ls;
   bool qp_ready = false, qp_ls_ready = false, assembled_once = false;
 
-  // tasks: (kind, dim, weight, constant_matrix, constant, ints, A or None, b or None), in the
-  // order of the layout of wbc/qp.py (hard, soft with varying matrix, soft with constant one)
-  Stack(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature,
-        const py::list &task_list, int n_eq_, int n_var_, double damping, double eps_abs_,
-        int max_iter_)
-      : core(joints, gravity, armature), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_),
-        n_rows(0), n_params(0), eps_abs(eps_abs_), max_iter(max_iter_), qp(nv, n_eq_, 0),
-        qp_ls(nv, n_eq_, 0) {
+  // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
+  // (wbc.formulation.StackLayout)
+  Stack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
+        double damping, const SolverSettings &settings_)
+      : core(model), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_), n_rows(0), n_params(0),
+        tasks(std::move(task_list)), settings(settings_), qp(nv, n_eq_, 0), qp_ls(nv, n_eq_, 0) {
     std::vector<double> w;
-    std::vector<std::pair<int, Mat>> given_A;
-    std::vector<std::pair<int, Vec>> given_b;
-    for (const auto &item : task_list) {
-      auto t = item.cast<py::tuple>();
-      TaskSpec s;
-      s.kind = t[0].cast<int>();
-      s.dim = t[1].cast<int>();
-      const double weight = t[2].cast<double>();
-      s.constant_matrix = t[3].cast<bool>();
-      s.constant = t[4].cast<bool>();
-      const auto ints = t[5].cast<std::vector<int>>();
+    for (auto &s : tasks) {
       s.row = n_rows;
       s.param = n_params;
       switch (s.kind) {
-        case COM:
-          if (s.dim != 1 || ints.size() != 1) throw std::invalid_argument("COM task spec");
-          s.axis = ints[0];
-          n_params += 5;
+        case TaskKind::COM:
+        case TaskKind::ZMP:
+          if (s.dim != 1) throw std::invalid_argument("COM and ZMP tasks have one row");
+          if (s.axis < 0 || s.axis > (s.kind == TaskKind::COM ? 2 : 1))
+            throw std::invalid_argument("task axis out of range");
           break;
-        case ZMP:
-          if (s.dim != 1 || ints.size() != 1) throw std::invalid_argument("ZMP task spec");
-          s.axis = ints[0];
-          n_params += 2;
+        case TaskKind::POSTURE:
+          if (int(s.qidx.size()) != s.dim || int(s.vidx.size()) != s.dim)
+            throw std::invalid_argument("posture task: one q and v index per row");
+          for (int k = 0; k < s.dim; ++k)
+            if (s.qidx[k] < 0 || s.qidx[k] >= core.model.nq || s.vidx[k] < 0 || s.vidx[k] >= nv)
+              throw std::invalid_argument("posture task: joint index out of range");
           break;
-        case POSTURE:
-          if (int(ints.size()) != 2 * s.dim) throw std::invalid_argument("posture task spec");
-          s.qidx.assign(ints.begin(), ints.begin() + s.dim);
-          s.vidx.assign(ints.begin() + s.dim, ints.end());
-          n_params += 2 + s.dim;
+        case TaskKind::CONSTANT:
+          if (!s.constant || !s.A || !s.b)
+            throw std::invalid_argument("constant task: rows A and b expected");
           break;
-        case CONSTANT:
-          if (!s.constant) throw std::invalid_argument("constant task spec");
-          break;
-        default:
-          throw std::invalid_argument("unknown task kind");
       }
-      if (!t[6].is_none()) given_A.emplace_back(n_rows, t[6].cast<Mat>());
-      if (!t[7].is_none()) given_b.emplace_back(n_rows, t[7].cast<Vec>());
-      for (int k = 0; k < s.dim; ++k) w.push_back(weight);
+      if ((s.constant_matrix || s.constant) && !s.A)
+        throw std::invalid_argument("task with a constant matrix: rows A expected");
+      n_params += parameter_count(s.kind, s.dim);
+      for (int k = 0; k < s.dim; ++k) w.push_back(s.weight);
       n_rows += s.dim;
-      tasks.push_back(std::move(s));
     }
     if (n_eq < 0 || n_var < n_eq || n_var > n_rows) throw std::invalid_argument("layout");
     rows_A = RowMat::Zero(n_rows, nv);
     rows_b = Vec::Zero(n_rows);
     weights = Eigen::Map<Vec>(w.data(), Eigen::Index(w.size()));
-    for (auto &[r, A] : given_A) {
-      if (A.cols() != nv || r + A.rows() > n_rows) throw std::invalid_argument("task rows A");
-      rows_A.middleRows(r, A.rows()) = A;
-    }
-    for (auto &[r, b] : given_b) {
-      if (r + b.size() > n_rows) throw std::invalid_argument("task rows b");
-      rows_b.segment(r, b.size()) = b;
+    for (const auto &s : tasks) {
+      if (s.A) {
+        if (s.A->cols() != nv || s.A->rows() != s.dim) throw std::invalid_argument("task rows A");
+        rows_A.middleRows(s.row, s.dim) = *s.A;
+      }
+      if (s.b) {
+        if (s.b->size() != s.dim) throw std::invalid_argument("task rows b");
+        rows_b.segment(s.row, s.dim) = *s.b;
+      }
     }
     neg_weights_soft = -weights.tail(n_rows - n_eq);
     for (const auto &s : tasks)
@@ -301,16 +359,17 @@ struct Stack {
     H_fixed.noalias() += Af.transpose() * (wf.asDiagonal() * Af);
     H = H_fixed;
     g = Vec::Zero(nv);
+    // wbc.solver.proxsuite_qp: the main QP with the settings' rho and mu_eq, the fallback
+    // (primal infeasibility solving) with ProxSuite's defaults
     for (auto *p : {&qp, &qp_ls}) {
-      p->settings.eps_abs = eps_abs;
+      p->settings.eps_abs = settings.eps_abs;
       p->settings.eps_rel = 0.0;
-      p->settings.max_iter = max_iter;
+      p->settings.max_iter = settings.max_iter;
       p->settings.verbose = false;
     }
-    // wbc.qp.proxsuite_qp: the main QP with rho 1e-9, mu_eq 1e-8; the fallback with defaults
     qp.settings.primal_infeasibility_solving = false;
-    qp.settings.default_rho = 1e-9;
-    qp.settings.default_mu_eq = 1e-8;
+    qp.settings.default_rho = settings.rho;
+    qp.settings.default_mu_eq = settings.mu_eq;
     qp_ls.settings.primal_infeasibility_solving = true;
   }
 
@@ -324,14 +383,14 @@ struct Stack {
       if (s.constant) continue;
       const double *tp = p + s.param;
       switch (s.kind) {
-        case COM: {
+        case TaskKind::COM: {
           const int i = s.axis;
           const double des = tp[0] + tp[3] * (tp[1] - c[i]) + tp[4] * (tp[2] - vc[i]);
           if (!s.constant_matrix) rows_A.row(s.row) = d.Jcom.row(i);
           rows_b[s.row] = des - core.com_drift[i];
           break;
         }
-        case ZMP: {
+        case TaskKind::ZMP: {
           const double point = tp[0], height = tp[1];
           const double sc = 1.0 / (core.mass * core.gravity);
           const double zc = c[2] - height;
@@ -357,7 +416,7 @@ struct Stack {
           rows_b[s.row] = -off - wd;
           break;
         }
-        case POSTURE: {
+        case TaskKind::POSTURE: {
           const double kp = tp[0], kd = tp[1];
           const Vec &q = q_now, &v = v_now;
           for (int k = 0; k < s.dim; ++k)
@@ -405,9 +464,6 @@ struct Stack {
   }
 
   Vec q_now, v_now;
-  Vec x, tau, r;
-  int code = 0, raw_status = 0, iterations = 0;
-  double solve_us = 0.0;
 
   void update(const CRef &q, const CRef &v) {
     core.update(q, v);
@@ -415,38 +471,45 @@ struct Stack {
     v_now = v;
   }
 
-  // code: 0 solved, 1 least squares, 2 not converged (max iter), 3 infeasible
-  void solve_current(const double *params) {
+  // status as wbc.solver: SOLVED, else LEAST_SQUARES (the fallback answered, or the hard rows
+  // are not met to the tolerance), NOT_CONVERGED (iteration limit), INFEASIBLE
+  Solution solve_current(const double *params) {
     auto [h_changed, g_changed] = assemble(params);
     const auto start = std::chrono::steady_clock::now();
     auto *p = &solve_with(false, h_changed, g_changed);
     auto status = p->results.info.status;
-    code = 0;
+    Solution out;
+    out.status = SolveStatus::SOLVED;
     if (status != pqp::QPSolverOutput::PROXQP_SOLVED) {
       p = &solve_with(true, true, true);
       status = p->results.info.status;
-      code = 1;
+      out.status = SolveStatus::LEAST_SQUARES;
     }
-    solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
-                   .count();
-    x = p->results.x;
-    r.noalias() = rows_A * x;
-    r -= rows_b;
-    raw_status = int(status);
-    iterations = int(p->results.info.iter);
+    out.solve_us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+            .count();
+    out.x = p->results.x;
+    out.residual.noalias() = rows_A * out.x;
+    out.residual -= rows_b;
+    out.solver_status = status_name(int(status));
+    out.iterations = int(p->results.info.iter);
     if ((status != pqp::QPSolverOutput::PROXQP_SOLVED &&
          status != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
-        !std::isfinite(x.dot(core.zero_v))) {
-      code = status == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? 2 : 3;
-      return;
+        !std::isfinite(out.x.dot(core.zero_v))) {
+      out.status = status == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED
+                       ? SolveStatus::NOT_CONVERGED
+                       : SolveStatus::INFEASIBLE;
+      return out;
     }
-    if (code == 0 && n_eq > 0) {
-      const double hard_res = r.head(n_eq).cwiseAbs().maxCoeff();
+    if (out.status == SolveStatus::SOLVED && n_eq > 0) {
+      const double hard_res = out.residual.head(n_eq).cwiseAbs().maxCoeff();
       const double b_max = std::max(1.0, rows_b.head(n_eq).cwiseAbs().maxCoeff());
-      if (hard_res > 1e3 * eps_abs * b_max) code = 1;
+      if (hard_res > settings.hard_residual_factor * settings.eps_abs * b_max)
+        out.status = SolveStatus::LEAST_SQUARES;
     }
-    tau.noalias() = core.data.M * x;
-    tau += core.data.nle;
+    out.tau.noalias() = core.data.M * out.x;
+    out.tau += core.data.nle;
+    return out;
   }
 };
 
@@ -489,12 +552,6 @@ void read_params(const py::handle &seq, std::vector<double> &buf, int n) {
   Py_DECREF(fast);
 }
 
-py::tuple result_tuple(const Stack &s) {
-  const bool ok = s.code <= 1;
-  return py::make_tuple(to_array(s.x), ok ? py::object(to_array(s.tau)) : py::object(py::none()),
-                        to_array(s.r), s.code, s.raw_status, s.iterations, s.solve_us);
-}
-
 py::tuple feedback_tuple(const Core &c) {
   const auto &com = c.data.com[0], &vcom = c.data.vcom[0];
   const auto hg = c.data.hg.toVector();
@@ -509,8 +566,8 @@ struct Integrator {
   Vec x, y, k1, k2, k3, k4;
   int nq, nv;
 
-  Integrator(const py::list &joints, const Eigen::Vector3d &gravity, const Vec &armature)
-      : core(joints, gravity, armature), nq(core.model.nq), nv(core.model.nv) {
+  explicit Integrator(const ModelSpec &spec)
+      : core(spec), nq(core.model.nq), nv(core.model.nv) {
     if (nq != nv) throw std::invalid_argument("RK4 on the stacked (q, v) needs nq == nv");
     x.resize(nq + nv), y.resize(nq + nv), k1.resize(nq + nv), k2.resize(nq + nv);
     k3.resize(nq + nv), k4.resize(nq + nv);
@@ -593,13 +650,95 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
   // the interface wbc/_compiled.py and wbc/qp.py expect (task specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 1;
+  m.attr("API_VERSION") = 2;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
-  m.def("status_name", &status_name, "ProxSuite status code -> its enumerator's name");
+
+  py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
+      .def(py::init<std::string, Eigen::Matrix4d>(), py::arg("type"), py::arg("placement"))
+      .def_readonly("type", &SubJointSpec::type)
+      .def_readonly("placement", &SubJointSpec::placement);
+  py::class_<JointSpec>(m, "JointSpec", "One joint of a model description and its body")
+      .def(py::init([](int parent, std::string type, Eigen::Matrix4d placement, double mass,
+                       Eigen::Vector3d lever, Eigen::Matrix3d inertia, std::string name,
+                       std::vector<SubJointSpec> subjoints) {
+             return JointSpec{parent,  std::move(type), placement,           mass,
+                              lever,   inertia,         std::move(name),     std::move(subjoints)};
+           }),
+           py::kw_only(), py::arg("parent"), py::arg("type"), py::arg("placement"),
+           py::arg("mass"), py::arg("lever"), py::arg("inertia"), py::arg("name"),
+           py::arg("subjoints") = std::vector<SubJointSpec>{})
+      .def_readonly("parent", &JointSpec::parent)
+      .def_readonly("type", &JointSpec::type)
+      .def_readonly("name", &JointSpec::name)
+      .def_readonly("mass", &JointSpec::mass)
+      .def_readonly("subjoints", &JointSpec::subjoints);
+  py::class_<ModelSpec>(m, "ModelSpec", "A model description: joints, gravity, armature")
+      .def(py::init([](std::vector<JointSpec> joints, Eigen::Vector3d gravity, Vec armature) {
+             return ModelSpec{std::move(joints), gravity, std::move(armature)};
+           }),
+           py::kw_only(), py::arg("joints"), py::arg("gravity"), py::arg("armature"))
+      .def_readonly("joints", &ModelSpec::joints)
+      .def_readonly("gravity", &ModelSpec::gravity)
+      .def_readonly("armature", &ModelSpec::armature);
+
+  py::enum_<TaskKind>(m, "TaskKind", "The task kinds whose rows the compiled stack computes")
+      .value("COM", TaskKind::COM)
+      .value("ZMP", TaskKind::ZMP)
+      .value("POSTURE", TaskKind::POSTURE)
+      .value("CONSTANT", TaskKind::CONSTANT);
+  py::class_<Parameter>(m, "Parameter", "A per-tick task parameter: its attribute name")
+      .def_readonly("name", &Parameter::name)
+      .def_readonly("per_row", &Parameter::per_row);
+  m.def("parameter_names", &parameter_names, py::arg("kind"),
+        "The per-tick parameters of a kind, in the order the stack reads them");
+  py::class_<TaskSpec>(m, "TaskSpec", "One task of a compiled stack")
+      .def(py::init([](TaskKind kind, int dim, double weight, bool constant_matrix,
+                       bool constant, int axis, std::vector<int> qidx, std::vector<int> vidx,
+                       std::optional<Mat> A, std::optional<Vec> b) {
+             TaskSpec s;
+             s.kind = kind, s.dim = dim, s.weight = weight;
+             s.constant_matrix = constant_matrix, s.constant = constant, s.axis = axis;
+             s.qidx = std::move(qidx), s.vidx = std::move(vidx);
+             s.A = std::move(A), s.b = std::move(b);
+             return s;
+           }),
+           py::kw_only(), py::arg("kind"), py::arg("dim"), py::arg("weight"),
+           py::arg("constant_matrix"), py::arg("constant"), py::arg("axis") = 0,
+           py::arg("qidx") = std::vector<int>{}, py::arg("vidx") = std::vector<int>{},
+           py::arg("A") = py::none(), py::arg("b") = py::none())
+      .def_readonly("kind", &TaskSpec::kind)
+      .def_readonly("dim", &TaskSpec::dim)
+      .def_readonly("weight", &TaskSpec::weight)
+      .def_readonly("row", &TaskSpec::row)
+      .def_readonly("param", &TaskSpec::param);
+  py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
+      .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor) {
+             return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor};
+           }),
+           py::kw_only(), py::arg("eps_abs"), py::arg("max_iter"), py::arg("rho"),
+           py::arg("mu_eq"), py::arg("hard_residual_factor"))
+      .def_readonly("eps_abs", &SolverSettings::eps_abs)
+      .def_readonly("max_iter", &SolverSettings::max_iter)
+      .def_readonly("rho", &SolverSettings::rho)
+      .def_readonly("mu_eq", &SolverSettings::mu_eq)
+      .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor);
+  py::enum_<SolveStatus>(m, "SolveStatus", "wbc.solver.SolveStatus")
+      .value("SOLVED", SolveStatus::SOLVED)
+      .value("LEAST_SQUARES", SolveStatus::LEAST_SQUARES)
+      .value("NOT_CONVERGED", SolveStatus::NOT_CONVERGED)
+      .value("INFEASIBLE", SolveStatus::INFEASIBLE);
+  py::class_<Solution>(m, "Solution", "One solve: x, tau (empty unless solved), residuals")
+      // writable views of the Solution's own arrays (each Solution is a new object)
+      .def_property_readonly("x", [](Solution &s) -> Vec & { return s.x; })
+      .def_property_readonly("tau", [](Solution &s) -> Vec & { return s.tau; })
+      .def_property_readonly("residual", [](Solution &s) -> Vec & { return s.residual; })
+      .def_readonly("status", &Solution::status)
+      .def_readonly("solver_status", &Solution::solver_status)
+      .def_readonly("iterations", &Solution::iterations)
+      .def_readonly("solve_us", &Solution::solve_us);
 
   py::class_<Core>(m, "Dynamics", "The model rebuilt from a description; Pinocchio's terms")
-      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &>(), py::arg("joints"),
-           py::arg("gravity"), py::arg("armature"))
+      .def(py::init<const ModelSpec &>(), py::arg("model"))
       .def_property_readonly("nq", [](const Core &c) { return c.model.nq; })
       .def_property_readonly("nv", [](const Core &c) { return c.model.nv; })
       .def_property_readonly("mass", [](const Core &c) { return c.mass; })
@@ -684,24 +823,22 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q"));
 
-  py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP (wbc/qp.py)")
-      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &, const py::list &, int,
-                    int, double, double, int>(),
-           py::arg("joints"), py::arg("gravity"), py::arg("armature"), py::arg("tasks"),
-           py::arg("n_eq"), py::arg("n_var"), py::arg("damping"), py::arg("eps_abs"),
-           py::arg("max_iter"))
+  py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP")
+      .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
+                    const SolverSettings &>(),
+           py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
+           py::arg("damping"), py::arg("settings"))
       .def_readonly("n_params", &Stack::n_params)
+      .def_readonly("tasks", &Stack::tasks)
       .def(
           "solve",
           [](Stack &s, const InArray &q, const InArray &v, const py::handle &params) {
             thread_local std::vector<double> buf;
             read_params(params, buf, s.n_params);
             s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
-            s.solve_current(buf.data());
-            return result_tuple(s);
+            return s.solve_current(buf.data());
           },
-          py::arg("q"), py::arg("v"), py::arg("params"),
-          "update at (q, v), solve: (x, tau or None, r, code, status, iterations, solve_us)")
+          py::arg("q"), py::arg("v"), py::arg("params"), "update at (q, v), solve: a Solution")
       .def(
           "update",
           [](Stack &s, const InArray &q, const InArray &v) {
@@ -715,22 +852,20 @@ PYBIND11_MODULE(_core, m) {
             if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
             thread_local std::vector<double> buf;
             read_params(params, buf, s.n_params);
-            s.solve_current(buf.data());
-            return result_tuple(s);
+            return s.solve_current(buf.data());
           },
           py::arg("params"), "solve at the state of the last update")
-      .def("problem",
-           [](const Stack &s) {
-             return py::make_tuple(Mat(s.H), Vec(s.g), Mat(s.rows_A.topRows(s.n_eq)),
-                                   Vec(s.rows_b.head(s.n_eq)));
-           })
-      .def("dynamics_terms", [](const Stack &s) {
-        return py::make_tuple(Mat(s.core.data.M), Vec(s.core.data.nle));
+      .def("problem", [](const Stack &s) {
+        py::dict out;  // wbc.formulation.QPProblem's fields
+        out["H"] = Mat(s.H);
+        out["g"] = Vec(s.g);
+        out["A"] = Mat(s.rows_A.topRows(s.n_eq));
+        out["b"] = Vec(s.rows_b.head(s.n_eq));
+        return out;
       });
 
-  py::class_<Integrator>(m, "Integrator", "RK4 with ABA, torque held (sim/simulate.py)")
-      .def(py::init<const py::list &, const Eigen::Vector3d &, const Vec &>(), py::arg("joints"),
-           py::arg("gravity"), py::arg("armature"))
+  py::class_<Integrator>(m, "Integrator", "RK4 with ABA, torque held (the simulator's step)")
+      .def(py::init<const ModelSpec &>(), py::arg("model"))
       .def("step", &Integrator::step, py::arg("q"), py::arg("v"), py::arg("tau"), py::arg("h"),
            py::arg("substeps"), py::arg("a") = py::none(),
            "substeps RK4 steps of h / substeps: (q, v)");

@@ -100,3 +100,12 @@ class UnsupportedJoint(CompiledBackendError):
         super().__init__("joint", f"{joint!r} is a {kind}")
         self.joint = joint
         self.kind = kind
+
+
+class BackendFallbackWarning(UserWarning):
+    """``backend="auto"`` runs a stack on the Python backend because of a task or a limit.
+
+    The compiled backend computes the rows of the built-in task kinds only; a stack with any
+    other task (a user's own class, a subclass of a built-in one) or with a limit runs on the
+    Python backend whole. ``backend="python"`` chooses that explicitly, without this warning.
+    """

@@ -1,0 +1,223 @@
+"""The compiled backend: the stack's tick in C++ (``wbc._core.Stack``), one call per solve.
+
+The seam with the C++ side is typed: the model goes over as a ``ModelSpec``, each task as a
+``TaskSpec`` of a ``TaskKind`` (:data:`COMPILED_KINDS` maps the task classes the C++ side
+computes rows for; any task with ``constant = True`` goes over as its constant rows), the
+solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
+:class:`~wbc.formulation.StackLayout`'s row counts. At each tick the tasks' current parameters
+are gathered by name, in the order ``wbc._core.parameter_names(kind)`` declares them, and the
+answer comes back as a ``wbc._core.Solution`` with its ``SolveStatus``.
+
+A task of another class (a user's own, a subclass of a built-in one) or a limit cannot run here:
+:func:`unsupported` names it, and ``backend="auto"`` then runs the whole stack on the Python
+backend with a :class:`~wbc.exceptions.BackendFallbackWarning` (``backend="python"`` chooses
+that explicitly, without the warning).
+"""
+
+from __future__ import annotations
+
+import operator
+
+import numpy as np
+
+from .. import _compiled
+from ..exceptions import InvalidInput
+from ..formulation import QPProblem, StackLayout, TaskResiduals
+from ..solver import SolveStatus
+from ..state import RobotState
+from ..tasks.com import ComTask
+from ..tasks.posture import PostureTask
+from ..tasks.zmp import ZmpTask
+from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+
+_core = _compiled._core
+
+
+def _kinds() -> dict:
+    if _core is None:
+        return {}
+    kind = _core.TaskKind
+    return {ComTask: kind.COM, ZmpTask: kind.ZMP, PostureTask: kind.POSTURE}
+
+
+COMPILED_KINDS = _kinds()
+"""Task class -> ``wbc._core.TaskKind``: the classes (exactly, not subclasses) whose rows the
+compiled stack computes."""
+
+_STATUS = (
+    {}
+    if _core is None
+    else {
+        _core.SolveStatus.SOLVED: SolveStatus.SOLVED,
+        _core.SolveStatus.LEAST_SQUARES: SolveStatus.LEAST_SQUARES,
+        _core.SolveStatus.NOT_CONVERGED: SolveStatus.NOT_CONVERGED,
+        _core.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,
+    }
+)
+
+
+def unsupported(layout: StackLayout) -> str | None:
+    """Why the compiled stack cannot run this layout (a task or a limit), or None."""
+    for item in layout.items:
+        task = item.task
+        if type(task) not in COMPILED_KINDS and not task.constant:
+            return f"task {task.name!r} is a {type(task).__name__}, which varies"
+    if layout.limits:
+        return f"limit {layout.limits[0].name!r}: limits run on the Python backend only"
+    return None
+
+
+def _gather(kind, task):
+    """A function of the task that returns its per-tick parameters as one flat tuple."""
+    params = _core.parameter_names(kind)
+    names = [p.name for p in params]
+    per_row = [p.per_row for p in params]
+    if not names:
+        return None
+    get = operator.attrgetter(*names) if len(names) > 1 else (lambda t: (getattr(t, names[0]),))
+    if not any(per_row):
+        return get
+    if per_row[-1] and not any(per_row[:-1]):  # the posture's case: (kp, kd, *values)
+        return lambda t: (lambda vals: vals[:-1] + tuple(vals[-1]))(get(t))
+
+    def flat(t):
+        out = []
+        for value, vector in zip(get(t), per_row, strict=True):
+            out.extend(value) if vector else out.append(value)
+        return out
+
+    return flat
+
+
+class CompiledBackend(Backend):
+    """The stack built once as a ``wbc._core.Stack`` at the first solve, then one call a tick.
+
+    With it, :meth:`solve` does not update the controller's Python state (the terms are
+    computed in C++), and the model is copied into C++ at construction: edit the model (masses,
+    gravity, armature) before building the controller, not after.
+    """
+
+    name = "compiled"
+
+    def __init__(self, config: StackConfig, model_spec):
+        self.config = config
+        self.model = config.model
+        self.state = config.state
+        self.layout = config.layout
+        self._model_spec = model_spec
+        self._stack = None  # built at the first solve
+        self._getters: list = []
+
+    def _build(self):
+        state, layout, model = self.state, self.layout, self.model
+        specs = []
+        self._getters = []
+        for item in layout.items:
+            task = item.task
+            kind = _core.TaskKind.CONSTANT if task.constant else COMPILED_KINDS[type(task)]
+            extra = {}
+            if kind == _core.TaskKind.COM:
+                extra["axis"] = "xyz".index(task.axis)
+            elif kind == _core.TaskKind.ZMP:
+                extra["axis"] = "xy".index(task.axis)
+            elif kind == _core.TaskKind.POSTURE:
+                extra["vidx"] = [state.velocity_index(j) for j in task.joints]
+                extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
+            if task.constant_matrix or task.constant:
+                rows = task.rows(state)
+                extra["A"] = np.asarray(rows.A, dtype=float)
+                if task.constant:
+                    extra["b"] = np.asarray(rows.b, dtype=float)
+            specs.append(
+                _core.TaskSpec(
+                    kind=kind,
+                    dim=task.dim,
+                    weight=item.weight,
+                    constant_matrix=bool(task.constant_matrix),
+                    constant=bool(task.constant),
+                    **extra,
+                )
+            )
+            get = _gather(kind, task)
+            if get is not None:
+                self._getters.append((get, task))
+        s = self.config.settings
+        self._stack = _core.Stack(
+            model=self._model_spec,
+            tasks=specs,
+            n_eq=layout.n_eq,
+            n_var=layout.n_var,
+            damping=self.config.damping,
+            settings=_core.SolverSettings(
+                eps_abs=s.eps_abs,
+                max_iter=s.max_iter,
+                rho=s.rho,
+                mu_eq=s.mu_eq,
+                hard_residual_factor=s.hard_residual_factor,
+            ),
+        )
+        return self._stack
+
+    @property
+    def problem(self) -> QPProblem | None:
+        """The QP of the last solve, copied out of C++ (None before the first)."""
+        return None if self._stack is None else QPProblem(**self._stack.problem())
+
+    def _params(self) -> list[float]:
+        """The varying task parameters, gathered at each solve (set_reference between solves)."""
+        out: list[float] = []
+        for get, task in self._getters:
+            out += get(task)
+        return out
+
+    def _result(self, sol) -> QPResult:
+        residuals = TaskResiduals(sol.residual, self.layout.ranges)
+        status = _STATUS[sol.status]
+        raise_for_status(status, sol.solver_status, sol.iterations, residuals)
+        tau = sol.tau
+        return QPResult(
+            qdd=sol.x,
+            tau=tau,
+            toe_torque=float(tau[0]),
+            residuals=residuals,
+            status=status,
+            iterations=sol.iterations,
+            solve_time_us=sol.solve_us,
+        )
+
+    def _bad_state(self, q, v) -> None:
+        """The compiled side refused (q, v): raise what the Python state raises for them."""
+        try:
+            self.state.update(q, v)
+        except InvalidInput as exc:
+            raise exc from None
+
+    def solve(self, q: np.ndarray, v: np.ndarray) -> QPResult:
+        """Update the C++ terms at ``(q, v)`` and solve, in one call."""
+        stack = self._stack or self._build()
+        try:
+            sol = stack.solve(q, v, self._params())
+        except (ValueError, TypeError):
+            self._bad_state(q, v)
+            raise
+        return self._result(sol)
+
+    def solve_state(self, state: RobotState) -> QPResult:
+        """Solve at the state's ``(q, v)`` (the terms are recomputed in C++)."""
+        check_model(state, self.model)
+        return self.solve(state.q, state.v)
+
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the C++ terms; return (COM, COM velocity, momentum) as tuples of floats."""
+        stack = self._stack or self._build()
+        try:
+            return stack.update(q, v)
+        except (ValueError, TypeError):
+            self._bad_state(q, v)
+            raise
+
+    def solve_prepared(self) -> QPResult:
+        """Solve at the state of the last :meth:`prepare` (neutral before one, as Python)."""
+        if self._stack is None:
+            self.prepare(self.state.q, self.state.v)
+        return self._result(self._stack.solve_current(self._params()))

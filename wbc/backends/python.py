@@ -1,0 +1,76 @@
+"""The pure-Python backend: numpy assembly (wbc.formulation) and ProxSuite's Python bindings.
+
+The reference of the compiled backend and the extension point: any :class:`~wbc.tasks.Task`
+and :class:`~wbc.limits.Limit` runs here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..formulation import QPProblem, StackAssembly, TaskResiduals
+from ..solver import ProxQPSolver, SolveStatus
+from ..state import RobotState
+from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+
+
+class PythonBackend(Backend):
+    """The stack assembled in numpy and solved by :class:`~wbc.solver.ProxQPSolver`."""
+
+    name = "python"
+
+    def __init__(self, config: StackConfig):
+        self.config = config
+        self.model = config.model
+        self.state = config.state
+        layout = config.layout
+        self.layout = layout
+        self.solver = ProxQPSolver(self.model.nv, layout.n_eq, layout.n_in, config.settings)
+        self.assembly: StackAssembly | None = None  # built at the first solve
+
+    @property
+    def problem(self) -> QPProblem | None:
+        """The QP of the last solve: the assembly's buffers (None before the first)."""
+        return None if self.assembly is None else self.assembly.problem
+
+    def solve(self, q: np.ndarray, v: np.ndarray) -> QPResult:
+        """Update the controller's state at ``(q, v)`` and solve."""
+        return self.solve_state(self.state.update(q, v))
+
+    def solve_state(self, state: RobotState) -> QPResult:
+        """Assemble in place at the state, solve, check the hard rows, Eq. 18 torques."""
+        check_model(state, self.model)
+        asm = self.assembly
+        if asm is None:
+            asm = self.assembly = StackAssembly(self.layout, state, self.config.damping)
+        h_changed, g_changed = asm.assemble(state)
+        out = self.solver.solve(asm.problem, h_changed, g_changed)
+        x = out.x
+        r = asm.residuals(x)
+        residuals = TaskResiduals(r, self.layout.ranges)
+        raise_for_status(out.status, out.solver_status, out.iterations, residuals)
+        status = out.status
+        n_eq = self.layout.n_eq
+        if status is SolveStatus.SOLVED and n_eq:
+            if not self.solver.check_hard_rows(r[:n_eq].tolist(), asm.rows_b[:n_eq].tolist()):
+                status = SolveStatus.LEAST_SQUARES
+        tau = state.mass_matrix @ x
+        tau += state.bias
+        return QPResult(
+            qdd=x,
+            tau=tau,
+            toe_torque=float(tau[0]),
+            residuals=residuals,
+            status=status,
+            iterations=out.iterations,
+            solve_time_us=out.solve_time_us,
+        )
+
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the state; return its (COM, COM velocity, centroidal momentum) views."""
+        state = self.state.update(q, v)
+        return state.com, state.com_velocity, state.centroidal_momentum
+
+    def solve_prepared(self) -> QPResult:
+        """Solve at the state of the last :meth:`prepare` (neutral before one)."""
+        return self.solve_state(self.state)

@@ -1,0 +1,277 @@
+"""The formulation: a stack of task entries as the matrices of one QP over the accelerations.
+
+Problem (``x = q̈``)::
+
+    minimize    1/2 x^T H x + g^T x
+    subject to  A_hard x = b_hard,    l <= C x <= u
+
+    H = sum_soft w_k A_k^T A_k + ε sum_reg A_r^T A_r + λ I,   g = -(sum_soft w_k A_k^T b_k + ...)
+
+Hard tasks are equality constraints; soft tasks are weighted least squares; the posture
+couplings of Eq. 9 / Eq. 15 enter as a regularization with a small weight ε. With the paper's
+tasks hard and its coupling as the regularization, the hard rows and the coupling rows together
+are exactly the square system the closed form inverts: the QP's minimum is the closed form's
+answer (the coupling residual is zero there, whatever ε). Limits (:class:`wbc.limits.Limit`)
+add the inequality rows ``l <= C x <= u``.
+
+:class:`StackLayout` orders the rows once (hard, soft whose matrix varies, soft whose matrix is
+constant); :class:`StackAssembly` fills them in place, into buffers it allocates once, at every
+tick: tasks whose matrix is constant (:attr:`Task.constant_matrix`: the couplings, the posture
+selection) enter the Hessian once, and the assembly says whether H and g can have changed (so
+that the solver sends ProxSuite only what did). :func:`build_qp` assembles the same problem into
+new arrays, in the order the entries are given: the reference tests and the closed-form landing
+controller read.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exceptions import InvalidInput
+from .limits.base import Limit
+from .state import RobotState
+from .tasks.base import Task
+
+
+@dataclass(frozen=True)
+class TaskEntry:
+    """A task in the stack: hard (equality constraint) or soft with a weight."""
+
+    task: Task
+    hard: bool = True
+    weight: float = 1.0
+
+    def __post_init__(self):
+        if not isinstance(self.task, Task):
+            raise InvalidInput("task", self.task, "a wbc.tasks.Task")
+        if not np.isfinite(self.weight) or self.weight <= 0.0:
+            raise InvalidInput(f"weight of {self.task.name!r}", self.weight, "a finite weight > 0")
+
+
+@dataclass
+class QPProblem:
+    """The assembled QP (inspectable): ``min 1/2 x^T H x + g^T x  s.t.  A x = b, l <= C x <= u``.
+
+    ``C``, ``l``, ``u`` are None when the stack has no limit.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray | None = None
+    l: np.ndarray | None = None  # noqa: E741 (the QP literature's name)
+    u: np.ndarray | None = None
+
+
+def build_qp(
+    state: RobotState,
+    entries: Sequence[TaskEntry],
+    regularization: Sequence[Task] = (),
+    regularization_weight: float = 1e-2,
+    damping: float = 0.0,
+) -> QPProblem:
+    """Assemble the QP of the task stack at the state into new arrays (the module docstring)."""
+    nv = state.model.nv
+    H = np.zeros((nv, nv))
+    g = np.zeros(nv)
+    hard_A = []
+    hard_b = []
+    for entry in entries:
+        A, b = entry.task.rows(state)
+        if entry.hard:
+            hard_A.append(A)
+            hard_b.append(b)
+        else:
+            H += entry.weight * (A.T @ A)
+            g -= entry.weight * (A.T @ b)
+    for task in regularization:
+        A, b = task.rows(state)
+        H += regularization_weight * (A.T @ A)
+        g -= regularization_weight * (A.T @ b)
+    if damping > 0.0:
+        H[np.diag_indices(nv)] += damping
+    A_eq = np.vstack(hard_A) if hard_A else np.zeros((0, nv))
+    b_eq = np.concatenate(hard_b) if hard_b else np.zeros(0)
+    return QPProblem(H, g, A_eq, b_eq)
+
+
+@dataclass(frozen=True)
+class StackItem:
+    """One task of the layout: its weight (1 for hard ones), whether it is hard, and its place.
+
+    ``origin`` is the task's place in the user's order (the entries, then the regularization).
+    """
+
+    task: Task
+    weight: float
+    hard: bool
+    origin: int
+
+
+class StackLayout:
+    """The order of the stacked rows, fixed once: hard, soft varying, soft constant matrix.
+
+    Args:
+        entries: the task entries, in the user's order.
+        regularization: tasks added with ``regularization_weight``.
+        limits: :class:`~wbc.limits.Limit` objects (their inequality rows, in this order).
+
+    Attributes:
+        items: the :class:`StackItem` in row order.
+        n_eq: rows of the hard tasks (the first rows).
+        n_var: ``n_eq`` plus the rows of the soft tasks whose matrix varies (the next rows).
+        n_rows: all task rows; n_in: the limits' rows.
+        ranges: task name -> its (first, end) row, in the user's order; for a name used
+            twice, the later task's rows.
+    """
+
+    def __init__(
+        self,
+        entries: Sequence[TaskEntry],
+        regularization: Sequence[Task],
+        regularization_weight: float,
+        limits: Sequence[Limit] = (),
+    ):
+        n = len(entries)
+        hard = [StackItem(e.task, 1.0, True, i) for i, e in enumerate(entries) if e.hard]
+        soft = [StackItem(e.task, e.weight, False, i) for i, e in enumerate(entries) if not e.hard]
+        soft += [
+            StackItem(t, regularization_weight, False, n + j) for j, t in enumerate(regularization)
+        ]
+        varying = [item for item in soft if not item.task.constant_matrix]
+        fixed = [item for item in soft if item.task.constant_matrix]
+        self.items = tuple(hard + varying + fixed)
+        self.n_eq = sum(item.task.dim for item in hard)
+        self.n_var = self.n_eq + sum(item.task.dim for item in varying)
+        self.n_rows = sum(item.task.dim for item in self.items)
+        self.g_varies = any(not item.task.constant for item in soft)
+        self.limits = tuple(limits)
+        self.n_in = sum(limit.dim for limit in self.limits)
+        rows = {}
+        r = 0
+        for item in self.items:
+            rows[item.origin] = (r, r + item.task.dim)
+            r += item.task.dim
+        self.ranges = {}
+        for item in sorted(self.items, key=lambda i: i.origin):
+            self.ranges[item.task.name] = rows[item.origin]
+
+
+class TaskResiduals(Mapping):
+    """Task name -> ``||A q̈ - b||``, computed from the stacked residual on first access."""
+
+    def __init__(self, residual: np.ndarray, ranges: dict[str, tuple[int, int]]):
+        self._residual = residual
+        self._ranges = ranges
+        self._values: dict[str, float] | None = None
+
+    def _dict(self) -> dict[str, float]:
+        if self._values is None:
+            r = self._residual.tolist()
+            self._values = {
+                name: math.sqrt(sum(v * v for v in r[a:b])) for name, (a, b) in self._ranges.items()
+            }
+        return self._values
+
+    def __getitem__(self, name: str) -> float:
+        return self._dict()[name]
+
+    def __iter__(self):
+        return iter(self._ranges)
+
+    def __len__(self) -> int:
+        return len(self._ranges)
+
+    def __repr__(self) -> str:
+        return repr(self._dict())
+
+
+class StackAssembly:
+    """The layout's QP, assembled in place at each tick into buffers allocated once.
+
+    Every task's rows are stacked in layout order with their weights; :attr:`problem` holds H,
+    g and views of the hard rows (and the limits' C, l, u). Constant rows are filled once, at
+    construction, from the state given there.
+    """
+
+    def __init__(self, layout: StackLayout, state: RobotState, damping: float = 0.0):
+        nv = state.model.nv
+        self.layout = layout
+        n_rows, n_eq, n_var = layout.n_rows, layout.n_eq, layout.n_var
+        self.rows_A = rows_A = np.zeros((n_rows, nv))
+        self.rows_b = rows_b = np.zeros(n_rows)
+        weights = np.zeros(n_rows)
+        self.fill = []  # (task, A view, b view, whether A varies)
+        r = 0
+        for item in layout.items:
+            task, k = item.task, item.task.dim
+            A, b = task.rows(state)
+            rows_A[r : r + k] = A
+            rows_b[r : r + k] = b
+            weights[r : r + k] = item.weight
+            if not task.constant:
+                self.fill.append(
+                    (task, rows_A[r : r + k], rows_b[r : r + k], not task.constant_matrix)
+                )
+            r += k
+        self.neg_weights = -weights[n_eq:]
+        self.H_fixed = np.zeros((nv, nv))
+        if damping > 0.0:
+            self.H_fixed[np.diag_indices(nv)] = damping
+        Af = rows_A[n_var:]
+        self.H_fixed += Af.T @ (weights[n_var:, None] * Af)
+        C = lo = up = None
+        if layout.n_in:
+            C, lo, up = np.zeros((layout.n_in, nv)), np.zeros(layout.n_in), np.zeros(layout.n_in)
+        self.problem = QPProblem(self.H_fixed.copy(), np.zeros(nv), rows_A[:n_eq], rows_b[:n_eq])
+        self.problem.C, self.problem.l, self.problem.u = C, lo, up
+        # views and scratch arrays for the in-place products of assemble()
+        self._S_var = rows_A[n_eq:n_var]
+        self._w_var = weights[n_eq:n_var, None].copy()
+        self._WS = np.zeros((n_var - n_eq, nv))
+        self._H_var = np.zeros((nv, nv))
+        self._A_soft_T = rows_A[n_eq:].T
+        self._b_soft = rows_b[n_eq:]
+        self._wb = np.zeros(n_rows - n_eq)
+        self._assembled = False
+
+    def assemble(self, state: RobotState) -> tuple[bool, bool]:
+        """Fill the buffers at the state; return whether H and g changed."""
+        for task, A_out, b_out, fill_A in self.fill:
+            if fill_A:
+                task.write_rows(state, A_out, b_out)
+            else:  # constant matrix, only b can change
+                b_out[:] = task.rows(state).b
+        layout, problem = self.layout, self.problem
+        h_changed = layout.n_var > layout.n_eq
+        if h_changed:  # H = H_fixed + S^T W S over the soft rows whose matrix varies
+            np.multiply(self._S_var, self._w_var, out=self._WS)
+            np.matmul(self._S_var.T, self._WS, out=self._H_var)
+            np.add(self.H_fixed, self._H_var, out=problem.H)
+        if layout.g_varies:  # g = -A_soft^T W b_soft
+            np.multiply(self.neg_weights, self._b_soft, out=self._wb)
+            np.matmul(self._A_soft_T, self._wb, out=problem.g)
+        if not self._assembled:
+            # g holds the constant terms too: compute it once even if it never varies
+            np.matmul(self._A_soft_T, self.neg_weights * self._b_soft, out=problem.g)
+            self._assembled = True
+        if layout.n_in:
+            r = 0
+            for limit in layout.limits:
+                k = limit.dim
+                limit.write_rows(
+                    state, problem.C[r : r + k], problem.l[r : r + k], problem.u[r : r + k]
+                )
+                r += k
+        return h_changed, layout.g_varies
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        """The stacked task residual ``A x - b`` (all rows, layout order)."""
+        r = self.rows_A @ x
+        r -= self.rows_b
+        return r

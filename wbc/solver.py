@@ -1,0 +1,187 @@
+"""The one ProxSuite wrapper: its settings, warm start, least-squares fallback, typed status.
+
+Both backends solve with the same settings (:class:`SolverSettings`, defined here once: the
+compiled backend receives them as ``wbc._core.SolverSettings``) and report the same
+:class:`SolveStatus`:
+
+- ``SOLVED``: ProxSuite solved the QP, and its hard rows are met to the tolerance
+  (``|A x - b|_inf <= hard_residual_factor * eps_abs * max(1, |b|_inf)``);
+- ``LEAST_SQUARES``: the hard rows are inconsistent (the closed form is singular there), so the
+  answer is ProxSuite's ``primal_infeasibility_solving`` fallback: the ``x`` whose hard
+  residual is minimal in the least-squares sense, then the objective over that set; or the
+  first solve stopped with hard rows not met;
+- ``NOT_CONVERGED``: the iteration limit was reached, even by the fallback;
+- ``INFEASIBLE``: no answer, not even in the least-squares sense (or a non-finite one).
+
+The ProxSuite objects (main and fallback) are built at their first solve and updated and
+warm-started (``WARM_START_WITH_PREVIOUS_RESULT``) at every later one: no QP object per step.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from .exceptions import InvalidInput
+
+
+class SolveStatus(enum.StrEnum):
+    """How a solve ended (a ``str``: ``SolveStatus.SOLVED == "solved"``)."""
+
+    SOLVED = "solved"
+    LEAST_SQUARES = "least_squares"
+    NOT_CONVERGED = "not_converged"
+    INFEASIBLE = "infeasible"
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """ProxSuite's settings for the task stack (both backends, main and fallback QP).
+
+    Attributes:
+        eps_abs: absolute tolerance (``eps_rel`` is 0).
+        max_iter: iteration limit.
+        rho: proximal step of the main QP. With ``mu_eq`` below ProxSuite's defaults (1e-6,
+            1e-3), the equality-constrained problems of a task stack converge in 1-3 ALM
+            iterations instead of 3-6, and closer to the closed form. The least-squares fallback
+            keeps ProxSuite's defaults, which its search needs.
+        mu_eq: equality penalty of the main QP.
+        hard_residual_factor: a "solved" answer whose hard rows miss by more than this times
+            ``eps_abs`` (scaled by ``max(1, |b|_inf)``) is reported as least squares.
+    """
+
+    eps_abs: float = 1e-11
+    max_iter: int = 1000
+    rho: float = 1e-9
+    mu_eq: float = 1e-8
+    hard_residual_factor: float = 1e3
+
+    def __post_init__(self):
+        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise InvalidInput(name, value, "a finite value > 0")
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int | np.integer):
+            raise InvalidInput("max_iter", self.max_iter, "an integer >= 0")
+        if self.max_iter < 0:
+            raise InvalidInput("max_iter", self.max_iter, "an integer >= 0")
+
+
+def proxsuite_qp(
+    n: int, n_eq: int, n_in: int = 0, settings: SolverSettings = SolverSettings(), fallback=False
+):
+    """A ProxSuite dense QP (``n`` variables, ``n_eq`` equalities, ``n_in`` inequalities).
+
+    ``fallback``: ProxSuite's ``primal_infeasibility_solving`` with its default rho and mu_eq
+    (the least-squares answer of an inconsistent hard stack); otherwise the settings' rho and
+    mu_eq.
+    """
+    qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
+    qp.settings.eps_abs = settings.eps_abs
+    qp.settings.eps_rel = 0.0
+    qp.settings.max_iter = int(settings.max_iter)
+    qp.settings.verbose = False
+    qp.settings.primal_infeasibility_solving = fallback
+    if not fallback:
+        qp.settings.default_rho = settings.rho
+        qp.settings.default_mu_eq = settings.mu_eq
+    return qp
+
+
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_CLOSEST = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE
+_MAX_ITER = proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+_WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+
+
+@dataclass
+class SolverOutput:
+    """One solve: the answer, its status, ProxSuite's own status name, iterations, time."""
+
+    x: np.ndarray
+    status: SolveStatus
+    solver_status: str
+    iterations: int
+    solve_time_us: float
+
+
+class ProxQPSolver:
+    """A main and a fallback ProxSuite QP for problems of one size, each built once.
+
+    Args:
+        n: number of variables; n_eq, n_in: equality and inequality rows.
+        settings: :class:`SolverSettings`.
+    """
+
+    def __init__(self, n: int, n_eq: int, n_in: int = 0, settings: SolverSettings | None = None):
+        self.n, self.n_eq, self.n_in = int(n), int(n_eq), int(n_in)
+        self.settings = settings or SolverSettings()
+        self._qp = None  # built at the first solve
+        self._qp_fallback = None
+        self._zero = np.zeros(self.n)  # x · 0 is NaN iff x has a NaN or an infinity
+
+    def _run(self, fallback: bool, problem, h_changed: bool, g_changed: bool):
+        qp = self._qp_fallback if fallback else self._qp
+        if qp is None:
+            qp = proxsuite_qp(self.n, self.n_eq, self.n_in, self.settings, fallback)
+            qp.init(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u)
+            qp.solve()
+            # warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
+            qp.settings.initial_guess = _WARM
+            if fallback:
+                self._qp_fallback = qp
+            else:
+                self._qp = qp
+            return qp
+        # only what changed: None keeps ProxSuite's copy of H or g
+        qp.update(
+            problem.H if h_changed else None,
+            problem.g if g_changed else None,
+            problem.A,
+            problem.b,
+            problem.C,
+            problem.l,
+            problem.u,
+        )
+        qp.solve()
+        return qp
+
+    def solve(self, problem, h_changed: bool = True, g_changed: bool = True) -> SolverOutput:
+        """Solve ``problem`` (a :class:`~wbc.formulation.QPProblem` of this size).
+
+        The status is ``SOLVED``, ``LEAST_SQUARES`` (the fallback answered),
+        ``NOT_CONVERGED`` or ``INFEASIBLE``; the hard-residual check that can demote a
+        ``SOLVED`` to ``LEAST_SQUARES`` is :meth:`check_hard_rows`, done by the caller, which
+        has the residuals.
+        """
+        start = time.perf_counter()
+        qp = self._run(False, problem, h_changed, g_changed)
+        raw = qp.results.info.status
+        status = SolveStatus.SOLVED
+        if raw != _SOLVED:
+            qp = self._run(True, problem, True, True)
+            raw = qp.results.info.status
+            status = SolveStatus.LEAST_SQUARES
+        elapsed = (time.perf_counter() - start) * 1e6
+        x = qp.results.x.copy()
+        if (raw != _SOLVED and raw != _CLOSEST) or not math.isfinite(x.dot(self._zero)):
+            status = SolveStatus.NOT_CONVERGED if raw == _MAX_ITER else SolveStatus.INFEASIBLE
+        name = str(raw).rsplit(".", 1)[-1]
+        return SolverOutput(x, status, name, int(qp.results.info.iter), elapsed)
+
+    def check_hard_rows(self, hard_residual: list[float], hard_b: list[float]) -> bool:
+        """True when the hard rows are met: ``|r|_inf <= factor eps_abs max(1, |b|_inf)``.
+
+        Python floats: for a few rows they are cheaper than numpy reductions.
+        """
+        if not hard_residual:
+            return True
+        res = max(map(abs, hard_residual))
+        b_max = max(1.0, max(map(abs, hard_b)))
+        s = self.settings
+        return res <= s.hard_residual_factor * s.eps_abs * b_max
