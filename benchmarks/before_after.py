@@ -1,23 +1,25 @@
 """Before/after: the same timings on an older commit and on this tree, interleaved.
 
-    python benchmarks/before_after.py [--before d96222b] [--rounds 3]
+    python benchmarks/before_after.py [--before 7342c50] [--rounds 3] [--backend python]
 
 The older commit is exported with ``git archive`` into a temporary folder (nothing is checked
-out here) and both trees are timed by the same snippet, in alternating subprocesses of this
-interpreter with ``PYTHONPATH`` pointing at one tree or the other: the push-off tick of both
-solvers on the same seeded states, ``RobotState.update`` on them, and one whole jump per solver
-at dt = 1 ms. Prints medians
-over rounds (each round's number is itself a median over repeats).
+out here) and its compiled backend built there (``benchmarks/_trees.py``; not with
+``--backend python``, which times both trees in pure Python). Both trees are timed by the same
+snippet, in alternating subprocesses of this interpreter with ``PYTHONPATH`` pointing at one
+tree or the other: the push-off tick of both solvers on the same seeded states,
+``RobotState.update`` on them, and one whole jump per solver at dt = 1 ms. Prints medians over
+rounds (each round's number is itself a median over repeats).
 """
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from _trees import HERE, build_extension, export_tree, tree_env
 
 SNIPPET = r"""
 import json, statistics, time
@@ -71,23 +73,19 @@ CHECK = "\nassert wbc.__file__.startswith(__import__('os').getcwd()), wbc.__file
 def main() -> int:
     """Export the old tree, run both alternately, print a table."""
     parser = argparse.ArgumentParser()
-    parser.add_argument("--before", default="d96222b", help="commit to compare against")
+    parser.add_argument("--before", default="7342c50", help="commit to compare against")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--backend", choices=("auto", "python", "compiled"), default=None)
     args = parser.parse_args()
-    here = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
-        old = Path(tmp) / "before"
-        old.mkdir()
-        archive = subprocess.run(
-            ["git", "-C", str(here), "archive", args.before], check=True, capture_output=True
-        ).stdout
-        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
-        trees = {"before": old, "after": here}
+        old = export_tree(args.before, Path(tmp) / "before")
+        if args.backend != "python":
+            build_extension(old)
+        trees = {"before": old, "after": HERE}
         results = {name: [] for name in trees}
         for r in range(args.rounds):
             for name in trees if r % 2 == 0 else list(trees)[::-1]:
-                env = dict(os.environ, PYTHONPATH=str(trees[name]))
-                env["JUMPER_URDF"] = str(trees[name] / "urdf" / "jumper.urdf")
+                env = tree_env(trees[name], args.backend)
                 # cwd: ``python -c`` puts the working folder first on sys.path
                 proc = subprocess.run(
                     [sys.executable, "-c", SNIPPET + CHECK],

@@ -18,11 +18,12 @@ import argparse
 import csv
 import json
 import math
-import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from _trees import HERE, build_extension, export_tree, tree_env
 
 CONTROLLERS = ("com", "zmp", "com-zmp")
 SOLVERS = ("closed-form", "qp")
@@ -31,9 +32,7 @@ CONTACTS = ("ideal", "physical")
 
 def run_tree(tree: Path, out: Path, backend: str | None) -> None:
     """All twelve cases of one tree, each in a subprocess of this interpreter."""
-    env = dict(os.environ, PYTHONPATH=str(tree), JUMPER_URDF=str(tree / "urdf" / "jumper.urdf"))
-    if backend:
-        env["JUMPER_BACKEND"] = backend
+    env = tree_env(tree, backend)
     for controller in CONTROLLERS:
         for solver in SOLVERS:
             for contact in CONTACTS:
@@ -44,19 +43,6 @@ def run_tree(tree: Path, out: Path, backend: str | None) -> None:
                 proc = subprocess.run(cmd, env=env, cwd=tree, capture_output=True, text=True)
                 if proc.returncode != 0:
                     raise SystemExit(f"{tree}: {' '.join(cmd[3:])} failed:\n{proc.stderr}")
-
-
-def build_extension(tree: Path) -> None:
-    """Build the old tree's compiled backend in place (~1.5 min), as its ``pip install`` would.
-
-    Without it the old tree would run on the pure-Python backend and the new one on the
-    compiled one: the comparison would measure the backends, not the change.
-    """
-    env = dict(os.environ, JUMPER_REQUIRE_EXT="1")
-    cmd = [sys.executable, "setup.py", "-q", "build_ext", "--inplace"]
-    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(f"{tree}: building wbc._core failed:\n{proc.stderr[-3000:]}")
 
 
 def close(a: float, b: float, tol: float) -> bool:
@@ -125,19 +111,13 @@ def main() -> int:
     parser.add_argument("--tol", type=float, default=1e-9)
     parser.add_argument("--backend", choices=("auto", "python", "compiled"), default=None)
     args = parser.parse_args()
-    here = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
-        old_tree = Path(tmp) / "before"
-        old_tree.mkdir()
-        archive = subprocess.run(
-            ["git", "-C", str(here), "archive", args.against], check=True, capture_output=True
-        ).stdout
-        subprocess.run(["tar", "-x", "-C", str(old_tree)], input=archive, check=True)
-        if args.backend != "python" and (old_tree / "setup.py").is_file():
+        old_tree = export_tree(args.against, Path(tmp) / "before")
+        if args.backend != "python":
             build_extension(old_tree)
         runs = {"before": Path(tmp) / "runs-before", "after": Path(tmp) / "runs-after"}
         run_tree(old_tree, runs["before"], args.backend)
-        run_tree(here, runs["after"], args.backend)
+        run_tree(HERE, runs["after"], args.backend)
         failed = 0
         for case in sorted(p.name for p in runs["before"].iterdir()):
             worst = {"csv": 0.0, "summary": 0.0}

@@ -433,3 +433,26 @@ def test_solve_prepared_before_prepare(models):
         )
         answers.append(qp.solve_prepared().qdd)
     np.testing.assert_allclose(answers[1], answers[0], atol=1e-8)
+
+
+def test_qp_constant_limits_agree(models, rng):
+    """A binding constant limit: the same answer, status and iterations on both backends."""
+
+    def make():
+        bounds = {"knee": (-2.0, 2.0), "hip": (-np.inf, 1.0)}
+        tasks = [wbc.ComTask("x"), wbc.TaskEntry(wbc.ComTask("z", 12.0), hard=False)]
+        return tasks, {
+            "regularization": [wbc.CouplingTask.eq15(-1.2)],
+            "damping": 1e-3,
+            "limits": [wbc.JointAccelerationLimit(bounds)],
+        }
+
+    py, cc = pair(models.stance, make)
+    assert cc.backend == "compiled"
+    for _ in range(30):
+        q, v = random_stance_state(rng)
+        a, b = py.solve(q, v), cc.solve(q, v)
+        agree(a, b, 1e-8)
+        assert b.qdd[2] <= 2.0 + 1e-9 and b.qdd[3] <= 1.0 + 1e-9
+    np.testing.assert_array_equal(cc.problem.C, py.problem.C)
+    np.testing.assert_array_equal(cc.problem.u, py.problem.u)

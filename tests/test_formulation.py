@@ -150,12 +150,19 @@ def test_auto_says_when_a_stack_falls_back_to_python(models, monkeypatch):
     with pytest.warns(wbc.BackendFallbackWarning, match="custom_z"):
         qp = wbc.QPController(models.stance, [Custom("z", name="custom_z")])
     assert qp.backend == "python" and "custom_z" in qp.backend_reason
-    limit = wbc.JointAccelerationLimit({"knee": (-1.0, 1.0)})
+
+    class Varying(wbc.JointAccelerationLimit):
+        constant = False  # e.g. a bound that depends on the state
+
+    limit = Varying({"knee": (-1.0, 1.0)})
     with pytest.warns(wbc.BackendFallbackWarning, match="qdd_bounds"):
         wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[limit])
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # explicit choices and supported stacks: no warning
         wbc.QPController(models.stance, [Custom("z")], backend="python")
         assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "compiled"
+        constant = wbc.JointAccelerationLimit({"knee": (-1.0, 1.0)})
+        qp = wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[constant])
+        assert qp.backend == "compiled"
     with pytest.raises(wbc.CompiledBackendError, match="qdd_bounds"):
         wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[limit], backend="compiled")

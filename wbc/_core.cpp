@@ -264,6 +264,18 @@ struct TaskSpec {
   int param = 0;  // first parameter in the per-tick parameter vector
 };
 
+// A limit whose rows l <= C x <= u are constant (wbc.limits.Limit with constant = True).
+struct LimitSpec {
+  Mat C;
+  Vec l, u;
+};
+
+int stacked_rows(const std::vector<LimitSpec> &limits) {
+  int n = 0;
+  for (const auto &lim : limits) n += int(lim.C.rows());
+  return n;
+}
+
 // wbc.solver.SolverSettings: defined once in Python, handed over here.
 struct SolverSettings {
   double eps_abs = 1e-11;
@@ -288,12 +300,14 @@ struct Solution {
 
 struct Stack {
   Core core;
-  int nv, n_eq, n_var, n_rows, n_params;
+  int nv, n_eq, n_var, n_rows, n_params, n_in;
   std::vector<TaskSpec> tasks;
   RowMat rows_A;
   Vec rows_b, weights, neg_weights_soft;
   QPMat H_fixed, H;
   Vec g;
+  QPMat C_in;  // the limits' rows, stacked (constant)
+  Vec l_in, u_in;
   bool g_varies = false;
   SolverSettings settings;
   pqp::dense::QP<double> qp, qp_ls;
@@ -302,9 +316,23 @@ struct Stack {
   // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
   // (wbc.formulation.StackLayout)
   Stack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
-        double damping, const SolverSettings &settings_)
+        double damping, const SolverSettings &settings_, const std::vector<LimitSpec> &limits)
       : core(model), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_), n_rows(0), n_params(0),
-        tasks(std::move(task_list)), settings(settings_), qp(nv, n_eq_, 0), qp_ls(nv, n_eq_, 0) {
+        n_in(stacked_rows(limits)), tasks(std::move(task_list)), settings(settings_),
+        qp(nv, n_eq_, n_in), qp_ls(nv, n_eq_, n_in) {
+    C_in = QPMat::Zero(n_in, nv);
+    l_in = Vec::Zero(n_in);
+    u_in = Vec::Zero(n_in);
+    int r = 0;
+    for (const auto &lim : limits) {
+      const auto k = lim.C.rows();
+      if (lim.C.cols() != nv || lim.l.size() != k || lim.u.size() != k)
+        throw std::invalid_argument("limit rows: C (k, nv), l and u (k,) expected");
+      C_in.middleRows(r, k) = lim.C;
+      l_in.segment(r, k) = lim.l;
+      u_in.segment(r, k) = lim.u;
+      r += int(k);
+    }
     std::vector<double> w;
     for (auto &s : tasks) {
       s.row = n_rows;
@@ -448,7 +476,10 @@ struct Stack {
     const QPMat A = rows_A.topRows(n_eq);
     const Vec b = rows_b.head(n_eq);
     if (!ready) {
-      p.init(H, g, A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
+      if (n_in > 0)
+        p.init(H, g, A, b, C_in, l_in, u_in);
+      else
+        p.init(H, g, A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
       p.solve();
       // warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
       p.settings.initial_guess = pqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
@@ -457,6 +488,7 @@ struct Stack {
     }
     using OM = proxsuite::optional<Eigen::Ref<const QPMat>>;
     using OV = proxsuite::optional<Eigen::Ref<const Vec>>;
+    // the limits are constant: ProxSuite keeps C, l, u from init
     p.update(h_changed ? OM(H) : OM(proxsuite::nullopt), g_changed ? OV(g) : OV(proxsuite::nullopt),
              A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
     p.solve();
@@ -711,6 +743,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("weight", &TaskSpec::weight)
       .def_readonly("row", &TaskSpec::row)
       .def_readonly("param", &TaskSpec::param);
+  py::class_<LimitSpec>(m, "LimitSpec", "A constant limit's rows l <= C x <= u")
+      .def(py::init([](Mat C, Vec l, Vec u) { return LimitSpec{std::move(C), std::move(l), std::move(u)}; }),
+           py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"));
   py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
       .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor) {
              return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor};
@@ -825,9 +860,9 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP")
       .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
-                    const SolverSettings &>(),
+                    const SolverSettings &, const std::vector<LimitSpec> &>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
-           py::arg("damping"), py::arg("settings"))
+           py::arg("damping"), py::arg("settings"), py::arg("limits") = std::vector<LimitSpec>{})
       .def_readonly("n_params", &Stack::n_params)
       .def_readonly("tasks", &Stack::tasks)
       .def(
@@ -861,6 +896,11 @@ PYBIND11_MODULE(_core, m) {
         out["g"] = Vec(s.g);
         out["A"] = Mat(s.rows_A.topRows(s.n_eq));
         out["b"] = Vec(s.rows_b.head(s.n_eq));
+        if (s.n_in > 0) {
+          out["C"] = Mat(s.C_in);
+          out["l"] = Vec(s.l_in);
+          out["u"] = Vec(s.u_in);
+        }
         return out;
       });
 

@@ -230,6 +230,12 @@ class StackAssembly:
             C, lo, up = np.zeros((layout.n_in, nv)), np.zeros(layout.n_in), np.zeros(layout.n_in)
         self.problem = QPProblem(self.H_fixed.copy(), np.zeros(nv), rows_A[:n_eq], rows_b[:n_eq])
         self.problem.C, self.problem.l, self.problem.u = C, lo, up
+        self._limit_views = []  # (limit, its rows of C, l, u)
+        r = 0
+        for limit in layout.limits:
+            k = limit.dim
+            self._limit_views.append((limit, C[r : r + k], lo[r : r + k], up[r : r + k]))
+            r += k
         # views and scratch arrays for the in-place products of assemble()
         self._S_var = rows_A[n_eq:n_var]
         self._w_var = weights[n_eq:n_var, None].copy()
@@ -256,18 +262,14 @@ class StackAssembly:
         if layout.g_varies:  # g = -A_soft^T W b_soft
             np.multiply(self.neg_weights, self._b_soft, out=self._wb)
             np.matmul(self._A_soft_T, self._wb, out=problem.g)
-        if not self._assembled:
+        first = not self._assembled
+        if first:
             # g holds the constant terms too: compute it once even if it never varies
             np.matmul(self._A_soft_T, self.neg_weights * self._b_soft, out=problem.g)
             self._assembled = True
-        if layout.n_in:
-            r = 0
-            for limit in layout.limits:
-                k = limit.dim
-                limit.write_rows(
-                    state, problem.C[r : r + k], problem.l[r : r + k], problem.u[r : r + k]
-                )
-                r += k
+        for limit, C, lo, up in self._limit_views:
+            if first or not limit.constant:
+                limit.write_rows(state, C, lo, up)
         return h_changed, layout.g_varies
 
     def residuals(self, x: np.ndarray) -> np.ndarray:

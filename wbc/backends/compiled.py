@@ -8,7 +8,8 @@ solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
 are gathered by name, in the order ``wbc._core.parameter_names(kind)`` declares them, and the
 answer comes back as a ``wbc._core.Solution`` with its ``SolveStatus``.
 
-A task of another class (a user's own, a subclass of a built-in one) or a limit cannot run here:
+A task of another class (a user's own, a subclass of a built-in one) or a limit whose rows vary
+with the state cannot run here (constant limits go over once, as ``LimitSpec`` rows):
 :func:`unsupported` names it, and ``backend="auto"`` then runs the whole stack on the Python
 backend with a :class:`~wbc.exceptions.BackendFallbackWarning` (``backend="python"`` chooses
 that explicitly, without the warning).
@@ -28,7 +29,7 @@ from ..state import RobotState
 from ..tasks.com import ComTask
 from ..tasks.posture import PostureTask
 from ..tasks.zmp import ZmpTask
-from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+from .base import Backend, QPResult, StackConfig, check_model, make_result, raise_for_status
 
 _core = _compiled._core
 
@@ -62,8 +63,9 @@ def unsupported(layout: StackLayout) -> str | None:
         task = item.task
         if type(task) not in COMPILED_KINDS and not task.constant:
             return f"task {task.name!r} is a {type(task).__name__}, which varies"
-    if layout.limits:
-        return f"limit {layout.limits[0].name!r}: limits run on the Python backend only"
+    for limit in layout.limits:
+        if not limit.constant:
+            return f"limit {limit.name!r} is a {type(limit).__name__}, which varies"
     return None
 
 
@@ -141,6 +143,10 @@ class CompiledBackend(Backend):
             get = _gather(kind, task)
             if get is not None:
                 self._getters.append((get, task))
+        limits = []
+        for limit in layout.limits:
+            C, lo, up = limit.rows(state)
+            limits.append(_core.LimitSpec(C=np.asarray(C, float), l=lo, u=up))
         s = self.config.settings
         self._stack = _core.Stack(
             model=self._model_spec,
@@ -155,6 +161,7 @@ class CompiledBackend(Backend):
                 mu_eq=s.mu_eq,
                 hard_residual_factor=s.hard_residual_factor,
             ),
+            limits=limits,
         )
         return self._stack
 
@@ -174,16 +181,7 @@ class CompiledBackend(Backend):
         residuals = TaskResiduals(sol.residual, self.layout.ranges)
         status = _STATUS[sol.status]
         raise_for_status(status, sol.solver_status, sol.iterations, residuals)
-        tau = sol.tau
-        return QPResult(
-            qdd=sol.x,
-            tau=tau,
-            toe_torque=float(tau[0]),
-            residuals=residuals,
-            status=status,
-            iterations=sol.iterations,
-            solve_time_us=sol.solve_us,
-        )
+        return make_result(sol.x, sol.tau, residuals, status, sol.iterations, sol.solve_us)
 
     def _bad_state(self, q, v) -> None:
         """The compiled side refused (q, v): raise what the Python state raises for them."""

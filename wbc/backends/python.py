@@ -11,7 +11,7 @@ import numpy as np
 from ..formulation import QPProblem, StackAssembly, TaskResiduals
 from ..solver import ProxQPSolver, SolveStatus
 from ..state import RobotState
-from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+from .base import Backend, QPResult, StackConfig, check_model, make_result, raise_for_status
 
 
 class PythonBackend(Backend):
@@ -56,15 +56,7 @@ class PythonBackend(Backend):
                 status = SolveStatus.LEAST_SQUARES
         tau = state.mass_matrix @ x
         tau += state.bias
-        return QPResult(
-            qdd=x,
-            tau=tau,
-            toe_torque=float(tau[0]),
-            residuals=residuals,
-            status=status,
-            iterations=out.iterations,
-            solve_time_us=out.solve_time_us,
-        )
+        return make_result(x, tau, residuals, status, out.iterations, out.solve_time_us)
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the state; return its (COM, COM velocity, centroidal momentum) views."""

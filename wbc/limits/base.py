@@ -27,10 +27,13 @@ class Limit(ABC):
     Attributes:
         name: a label used in results.
         dim: number of rows.
+        constant: True when ``C``, ``l`` and ``u`` depend on the model only, never on the
+            state: the QP takes them once (and the compiled backend can run them).
     """
 
     name: str
     dim: int
+    constant: bool = False
 
     @abstractmethod
     def rows(self, state: RobotState) -> LimitRows:

@@ -19,6 +19,8 @@ class JointAccelerationLimit(Limit):
         bounds: joint name -> (lower, upper), ``lower <= upper``; an infinite side is open.
     """
 
+    constant = True
+
     def __init__(self, bounds: Mapping[str, tuple[float, float]], name: str = "qdd_bounds"):
         if not bounds:
             raise InvalidInput("bounds", bounds, "at least one joint name -> (lower, upper)")
