@@ -87,11 +87,11 @@ def test_solver_answers_an_equality_qp_exactly(rng):
         problem = wbc.QPProblem(
             M @ M.T + np.eye(n), rng.normal(size=n), rng.normal(size=(k, n)), rng.normal(size=k)
         )
-        out = solver.solve(problem)
+        status = solver.solve(problem)
         kkt = np.block([[problem.H, problem.A.T], [problem.A, np.zeros((k, k))]])
         ref = np.linalg.solve(kkt, np.concatenate((-problem.g, problem.b)))[:n]
-        assert out.status is wbc.SolveStatus.SOLVED
-        np.testing.assert_allclose(out.x, ref, atol=1e-9)
+        assert status is wbc.SolveStatus.SOLVED and solver.solver_status == "PROXQP_SOLVED"
+        np.testing.assert_allclose(solver.x, ref, atol=1e-9)
 
 
 def test_joint_acceleration_limit_against_an_independent_qp(models, rng):

@@ -289,14 +289,22 @@ enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEA
 
 const char *status_name(int s);
 
-// One solve's answer (wbc.solver.SolveStatus for status; solver_status ProxSuite's own).
+// One solve's answer, built for Python: its arrays are new numpy arrays (the caller keeps them
+// past the next solve), status is the wbc.solver.SolveStatus member of the stack's statuses,
+// solver_status ProxSuite's own.
 struct Solution {
-  Vec x, tau, residual;
-  SolveStatus status = SolveStatus::SOLVED;
+  py::array_t<double> x, tau, residual;
+  py::object status;
   std::string solver_status;
   int iterations = 0;
   double solve_us = 0.0;
 };
+
+py::array_t<double> to_array(const Vec &v) {
+  py::array_t<double> out(v.size());
+  std::copy(v.data(), v.data() + v.size(), out.mutable_data());
+  return out;
+}
 
 struct Stack {
   Core core;
@@ -310,16 +318,25 @@ struct Stack {
   Vec l_in, u_in;
   bool g_varies = false;
   SolverSettings settings;
+  py::object statuses[4];  // the wbc.solver.SolveStatus members, in SolveStatus's order
+  Vec x, tau, r;           // the last solve's answer
   pqp::dense::QP<double> qp, qp_ls;
   bool qp_ready = false, qp_ls_ready = false, assembled_once = false;
 
   // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
   // (wbc.formulation.StackLayout)
   Stack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
-        double damping, const SolverSettings &settings_, const std::vector<LimitSpec> &limits)
+        double damping, const SolverSettings &settings_, const std::vector<LimitSpec> &limits,
+        const py::dict &status_members)
       : core(model), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_), n_rows(0), n_params(0),
         n_in(stacked_rows(limits)), tasks(std::move(task_list)), settings(settings_),
         qp(nv, n_eq_, n_in), qp_ls(nv, n_eq_, n_in) {
+    const char *names[4] = {"SOLVED", "LEAST_SQUARES", "NOT_CONVERGED", "INFEASIBLE"};
+    for (int k = 0; k < 4; ++k) {
+      if (!status_members.contains(names[k]))
+        throw std::invalid_argument(std::string("statuses: no ") + names[k]);
+      statuses[k] = status_members[names[k]];
+    }
     C_in = QPMat::Zero(n_in, nv);
     l_in = Vec::Zero(n_in);
     u_in = Vec::Zero(n_in);
@@ -509,38 +526,42 @@ struct Stack {
     auto [h_changed, g_changed] = assemble(params);
     const auto start = std::chrono::steady_clock::now();
     auto *p = &solve_with(false, h_changed, g_changed);
-    auto status = p->results.info.status;
-    Solution out;
-    out.status = SolveStatus::SOLVED;
-    if (status != pqp::QPSolverOutput::PROXQP_SOLVED) {
+    auto raw = p->results.info.status;
+    SolveStatus status = SolveStatus::SOLVED;
+    if (raw != pqp::QPSolverOutput::PROXQP_SOLVED) {
       p = &solve_with(true, true, true);
-      status = p->results.info.status;
-      out.status = SolveStatus::LEAST_SQUARES;
+      raw = p->results.info.status;
+      status = SolveStatus::LEAST_SQUARES;
     }
+    Solution out;
     out.solve_us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
             .count();
-    out.x = p->results.x;
-    out.residual.noalias() = rows_A * out.x;
-    out.residual -= rows_b;
-    out.solver_status = status_name(int(status));
+    x = p->results.x;
+    r.noalias() = rows_A * x;
+    r -= rows_b;
     out.iterations = int(p->results.info.iter);
-    if ((status != pqp::QPSolverOutput::PROXQP_SOLVED &&
-         status != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
-        !std::isfinite(out.x.dot(core.zero_v))) {
-      out.status = status == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED
-                       ? SolveStatus::NOT_CONVERGED
-                       : SolveStatus::INFEASIBLE;
-      return out;
+    if ((raw != pqp::QPSolverOutput::PROXQP_SOLVED &&
+         raw != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
+        !std::isfinite(x.dot(core.zero_v))) {
+      status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED
+                                                                   : SolveStatus::INFEASIBLE;
+      tau.setZero(nv);
+    } else {
+      if (status == SolveStatus::SOLVED && n_eq > 0) {
+        const double hard_res = r.head(n_eq).cwiseAbs().maxCoeff();
+        const double b_max = std::max(1.0, rows_b.head(n_eq).cwiseAbs().maxCoeff());
+        if (hard_res > settings.hard_residual_factor * settings.eps_abs * b_max)
+          status = SolveStatus::LEAST_SQUARES;
+      }
+      tau.noalias() = core.data.M * x;
+      tau += core.data.nle;
     }
-    if (out.status == SolveStatus::SOLVED && n_eq > 0) {
-      const double hard_res = out.residual.head(n_eq).cwiseAbs().maxCoeff();
-      const double b_max = std::max(1.0, rows_b.head(n_eq).cwiseAbs().maxCoeff());
-      if (hard_res > settings.hard_residual_factor * settings.eps_abs * b_max)
-        out.status = SolveStatus::LEAST_SQUARES;
-    }
-    out.tau.noalias() = core.data.M * out.x;
-    out.tau += core.data.nle;
+    out.status = statuses[int(status)];
+    out.solver_status = status_name(int(raw));
+    out.x = to_array(x);
+    out.tau = to_array(tau);
+    out.residual = to_array(r);
     return out;
   }
 };
@@ -553,11 +574,6 @@ using InArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 Eigen::Map<const Vec> vector_of(const InArray &a, Eigen::Index n) {
   if (a.ndim() != 1 || a.shape(0) != n) throw BadState("shape");
   return Eigen::Map<const Vec>(a.data(), n);
-}
-py::array_t<double> to_array(const Vec &v) {
-  py::array_t<double> out(v.size());
-  std::copy(v.data(), v.data() + v.size(), out.mutable_data());
-  return out;
 }
 
 // a Python list (or tuple) of floats into a buffer, without a numpy round trip
@@ -757,16 +773,10 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("rho", &SolverSettings::rho)
       .def_readonly("mu_eq", &SolverSettings::mu_eq)
       .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor);
-  py::enum_<SolveStatus>(m, "SolveStatus", "wbc.solver.SolveStatus")
-      .value("SOLVED", SolveStatus::SOLVED)
-      .value("LEAST_SQUARES", SolveStatus::LEAST_SQUARES)
-      .value("NOT_CONVERGED", SolveStatus::NOT_CONVERGED)
-      .value("INFEASIBLE", SolveStatus::INFEASIBLE);
-  py::class_<Solution>(m, "Solution", "One solve: x, tau (empty unless solved), residuals")
-      // writable views of the Solution's own arrays (each Solution is a new object)
-      .def_property_readonly("x", [](Solution &s) -> Vec & { return s.x; })
-      .def_property_readonly("tau", [](Solution &s) -> Vec & { return s.tau; })
-      .def_property_readonly("residual", [](Solution &s) -> Vec & { return s.residual; })
+  py::class_<Solution>(m, "Solution", "One solve: x, tau (zeros unless solved), residuals")
+      .def_readonly("x", &Solution::x)
+      .def_readonly("tau", &Solution::tau)
+      .def_readonly("residual", &Solution::residual)
       .def_readonly("status", &Solution::status)
       .def_readonly("solver_status", &Solution::solver_status)
       .def_readonly("iterations", &Solution::iterations)
@@ -860,9 +870,9 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP")
       .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
-                    const SolverSettings &, const std::vector<LimitSpec> &>(),
+                    const SolverSettings &, const std::vector<LimitSpec> &, const py::dict &>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
-           py::arg("damping"), py::arg("settings"), py::arg("limits") = std::vector<LimitSpec>{})
+           py::arg("damping"), py::arg("settings"), py::arg("limits"), py::arg("statuses"))
       .def_readonly("n_params", &Stack::n_params)
       .def_readonly("tasks", &Stack::tasks)
       .def(

@@ -271,9 +271,3 @@ class StackAssembly:
             if first or not limit.constant:
                 limit.write_rows(state, C, lo, up)
         return h_changed, layout.g_varies
-
-    def residuals(self, x: np.ndarray) -> np.ndarray:
-        """The stacked task residual ``A x - b`` (all rows, layout order)."""
-        r = self.rows_A @ x
-        r -= self.rows_b
-        return r

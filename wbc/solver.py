@@ -99,17 +99,6 @@ _MAX_ITER = proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 
 
-@dataclass
-class SolverOutput:
-    """One solve: the answer, its status, ProxSuite's own status name, iterations, time."""
-
-    x: np.ndarray
-    status: SolveStatus
-    solver_status: str
-    iterations: int
-    solve_time_us: float
-
-
 class ProxQPSolver:
     """A main and a fallback ProxSuite QP for problems of one size, each built once.
 
@@ -123,6 +112,10 @@ class ProxQPSolver:
         self.settings = settings or SolverSettings()
         self._qp = None  # built at the first solve
         self._qp_fallback = None
+        self.x = np.zeros(self.n)  # the last solve's answer, iterations, time, raw status
+        self.iterations = 0
+        self.solve_time_us = 0.0
+        self._raw = None
         self._zero = np.zeros(self.n)  # x · 0 is NaN iff x has a NaN or an infinity
 
     def _run(self, fallback: bool, problem, h_changed: bool, g_changed: bool):
@@ -151,11 +144,13 @@ class ProxQPSolver:
         qp.solve()
         return qp
 
-    def solve(self, problem, h_changed: bool = True, g_changed: bool = True) -> SolverOutput:
+    def solve(self, problem, h_changed: bool = True, g_changed: bool = True) -> SolveStatus:
         """Solve ``problem`` (a :class:`~wbc.formulation.QPProblem` of this size).
 
-        The status is ``SOLVED``, ``LEAST_SQUARES`` (the fallback answered),
-        ``NOT_CONVERGED`` or ``INFEASIBLE``; the hard-residual check that can demote a
+        Returns the status, ``SOLVED``, ``LEAST_SQUARES`` (the fallback answered),
+        ``NOT_CONVERGED`` or ``INFEASIBLE``; the answer and the rest are attributes until the
+        next solve (no object per solve): :attr:`x` (a new array), :attr:`iterations`,
+        :attr:`solve_time_us`, :attr:`solver_status`. The hard-residual check that can demote
         ``SOLVED`` to ``LEAST_SQUARES`` is :meth:`check_hard_rows`, done by the caller, which
         has the residuals.
         """
@@ -167,12 +162,18 @@ class ProxQPSolver:
             qp = self._run(True, problem, True, True)
             raw = qp.results.info.status
             status = SolveStatus.LEAST_SQUARES
-        elapsed = (time.perf_counter() - start) * 1e6
-        x = qp.results.x.copy()
+        self.solve_time_us = (time.perf_counter() - start) * 1e6
+        self.x = x = qp.results.x.copy()
+        self.iterations = qp.results.info.iter
+        self._raw = raw
         if (raw != _SOLVED and raw != _CLOSEST) or not math.isfinite(x.dot(self._zero)):
             status = SolveStatus.NOT_CONVERGED if raw == _MAX_ITER else SolveStatus.INFEASIBLE
-        name = str(raw).rsplit(".", 1)[-1]
-        return SolverOutput(x, status, name, int(qp.results.info.iter), elapsed)
+        return status
+
+    @property
+    def solver_status(self) -> str:
+        """ProxSuite's own status of the last solve (e.g. ``PROXQP_SOLVED``)."""
+        return str(self._raw).rsplit(".", 1)[-1]
 
     def check_hard_rows(self, hard_residual: list[float], hard_b: list[float]) -> bool:
         """True when the hard rows are met: ``|r|_inf <= factor eps_abs max(1, |b|_inf)``.

@@ -40,11 +40,6 @@ class QPResult:
     solve_time_us: float = 0.0
 
 
-def make_result(x, tau, residuals, status, iterations, solve_time_us) -> QPResult:
-    """A :class:`QPResult` of a solve (``toe_torque`` is ``tau[0]``)."""
-    return QPResult(x, tau, float(tau[0]), residuals, status, iterations, solve_time_us)
-
-
 @dataclass(frozen=True)
 class StackConfig:
     """What a backend is built from: the model, its layout, damping and solver settings.

@@ -6,7 +6,8 @@ computes rows for; any task with ``constant = True`` goes over as its constant r
 solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
 :class:`~wbc.formulation.StackLayout`'s row counts. At each tick the tasks' current parameters
 are gathered by name, in the order ``wbc._core.parameter_names(kind)`` declares them, and the
-answer comes back as a ``wbc._core.Solution`` with its ``SolveStatus``.
+answer comes back as a ``wbc._core.Solution`` whose ``status`` is a
+:class:`~wbc.solver.SolveStatus` member (the stack is given the members by name).
 
 A task of another class (a user's own, a subclass of a built-in one) or a limit whose rows vary
 with the state cannot run here (constant limits go over once, as ``LimitSpec`` rows):
@@ -29,7 +30,7 @@ from ..state import RobotState
 from ..tasks.com import ComTask
 from ..tasks.posture import PostureTask
 from ..tasks.zmp import ZmpTask
-from .base import Backend, QPResult, StackConfig, check_model, make_result, raise_for_status
+from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
 
 _core = _compiled._core
 
@@ -44,17 +45,6 @@ def _kinds() -> dict:
 COMPILED_KINDS = _kinds()
 """Task class -> ``wbc._core.TaskKind``: the classes (exactly, not subclasses) whose rows the
 compiled stack computes."""
-
-_STATUS = (
-    {}
-    if _core is None
-    else {
-        _core.SolveStatus.SOLVED: SolveStatus.SOLVED,
-        _core.SolveStatus.LEAST_SQUARES: SolveStatus.LEAST_SQUARES,
-        _core.SolveStatus.NOT_CONVERGED: SolveStatus.NOT_CONVERGED,
-        _core.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,
-    }
-)
 
 
 def unsupported(layout: StackLayout) -> str | None:
@@ -162,6 +152,7 @@ class CompiledBackend(Backend):
                 hard_residual_factor=s.hard_residual_factor,
             ),
             limits=limits,
+            statuses={member.name: member for member in SolveStatus},
         )
         return self._stack
 
@@ -178,10 +169,12 @@ class CompiledBackend(Backend):
         return out
 
     def _result(self, sol) -> QPResult:
+        status = sol.status  # a SolveStatus member (the stack was given them by name)
         residuals = TaskResiduals(sol.residual, self.layout.ranges)
-        status = _STATUS[sol.status]
-        raise_for_status(status, sol.solver_status, sol.iterations, residuals)
-        return make_result(sol.x, sol.tau, residuals, status, sol.iterations, sol.solve_us)
+        if status is not SolveStatus.SOLVED and status is not SolveStatus.LEAST_SQUARES:
+            raise_for_status(status, sol.solver_status, sol.iterations, residuals)
+        tau = sol.tau
+        return QPResult(sol.x, tau, float(tau[0]), residuals, status, sol.iterations, sol.solve_us)
 
     def _bad_state(self, q, v) -> None:
         """The compiled side refused (q, v): raise what the Python state raises for them."""

@@ -11,7 +11,7 @@ import numpy as np
 from ..formulation import QPProblem, StackAssembly, TaskResiduals
 from ..solver import ProxQPSolver, SolveStatus
 from ..state import RobotState
-from .base import Backend, QPResult, StackConfig, check_model, make_result, raise_for_status
+from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
 
 
 class PythonBackend(Backend):
@@ -39,24 +39,29 @@ class PythonBackend(Backend):
 
     def solve_state(self, state: RobotState) -> QPResult:
         """Assemble in place at the state, solve, check the hard rows, Eq. 18 torques."""
-        check_model(state, self.model)
+        if state.model is not self.model:
+            check_model(state, self.model)
         asm = self.assembly
         if asm is None:
             asm = self.assembly = StackAssembly(self.layout, state, self.config.damping)
         h_changed, g_changed = asm.assemble(state)
-        out = self.solver.solve(asm.problem, h_changed, g_changed)
-        x = out.x
-        r = asm.residuals(x)
+        solver = self.solver
+        status = solver.solve(asm.problem, h_changed, g_changed)
+        x = solver.x
+        r = asm.rows_A @ x
+        r -= asm.rows_b
         residuals = TaskResiduals(r, self.layout.ranges)
-        raise_for_status(out.status, out.solver_status, out.iterations, residuals)
-        status = out.status
-        n_eq = self.layout.n_eq
-        if status is SolveStatus.SOLVED and n_eq:
-            if not self.solver.check_hard_rows(r[:n_eq].tolist(), asm.rows_b[:n_eq].tolist()):
+        if status is SolveStatus.SOLVED:
+            n_eq = self.layout.n_eq
+            if n_eq and not solver.check_hard_rows(r[:n_eq].tolist(), asm.rows_b[:n_eq].tolist()):
                 status = SolveStatus.LEAST_SQUARES
+        elif status is not SolveStatus.LEAST_SQUARES:
+            raise_for_status(status, solver.solver_status, solver.iterations, residuals)
         tau = state.mass_matrix @ x
         tau += state.bias
-        return make_result(x, tau, residuals, status, out.iterations, out.solve_time_us)
+        return QPResult(
+            x, tau, float(tau[0]), residuals, status, solver.iterations, solver.solve_time_us
+        )
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the state; return its (COM, COM velocity, centroidal momentum) views."""
