@@ -456,3 +456,36 @@ def test_qp_constant_limits_agree(models, rng):
         assert b.qdd[2] <= 2.0 + 1e-9 and b.qdd[3] <= 1.0 + 1e-9
     np.testing.assert_array_equal(cc.problem.C, py.problem.C)
     np.testing.assert_array_equal(cc.problem.u, py.problem.u)
+
+
+def test_solver_settings_are_the_python_definition():
+    """Every field of wbc.SolverSettings goes to C++ under its name and reads back equal."""
+    import dataclasses
+
+    settings = wbc.SolverSettings(eps_abs=1e-9, max_iter=77, rho=1e-7, mu_eq=1e-6)
+    core = _compiled._core.SolverSettings(**dataclasses.asdict(settings))
+    for f in dataclasses.fields(settings):
+        assert getattr(core, f.name) == getattr(settings, f.name), f.name
+
+
+@pytest.mark.parametrize("damping", [1e-6, 1e-4])
+def test_small_damping_solves_on_both_backends(models, rng, damping):
+    """A Hessian eigenvalue of ~1e-6: ProxSuite's default dual-infeasibility tolerance (1e-4)
+    failed two solves in three here ("dual infeasible"); the stack's settings solve them all,
+    on both backends, to the optimum: hard row met, gradient orthogonal to its null space."""
+
+    def make():
+        tasks = [wbc.ComTask("x"), wbc.TaskEntry(wbc.ComTask("z", 12.0), hard=False)]
+        return tasks, {"regularization": [wbc.CouplingTask.eq15(-1.2)], "damping": damping}
+
+    py, cc = pair(models.stance, make)
+    for _ in range(60):
+        q, v = random_stance_state(rng)
+        a, b = py.solve(q, v), cc.solve(q, v)
+        agree(a, b, 1e-7)
+        p = py.problem
+        x = a.qdd
+        assert abs(p.A @ x - p.b).max() <= 1e-9 * max(1.0, abs(p.b).max())
+        null = np.linalg.svd(p.A)[2][1:].T  # (4, 3): directions the hard row leaves free
+        gradient = p.H @ x + p.g
+        assert abs(null.T @ gradient).max() <= 1e-8 * max(1.0, abs(p.g).max())

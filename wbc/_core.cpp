@@ -283,6 +283,7 @@ struct SolverSettings {
   double rho = 1e-9;
   double mu_eq = 1e-8;
   double hard_residual_factor = 1e3;
+  double eps_dual_inf = 1e-8;
 };
 
 enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEASIBLE = 3 };
@@ -411,6 +412,7 @@ struct Stack {
       p->settings.eps_rel = 0.0;
       p->settings.max_iter = settings.max_iter;
       p->settings.verbose = false;
+      p->settings.eps_dual_inf = settings.eps_dual_inf;
     }
     qp.settings.primal_infeasibility_solving = false;
     qp.settings.default_rho = settings.rho;
@@ -763,16 +765,18 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init([](Mat C, Vec l, Vec u) { return LimitSpec{std::move(C), std::move(l), std::move(u)}; }),
            py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"));
   py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
-      .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor) {
-             return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor};
+      .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor,
+                       double eps_dual_inf) {
+             return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor, eps_dual_inf};
            }),
            py::kw_only(), py::arg("eps_abs"), py::arg("max_iter"), py::arg("rho"),
-           py::arg("mu_eq"), py::arg("hard_residual_factor"))
+           py::arg("mu_eq"), py::arg("hard_residual_factor"), py::arg("eps_dual_inf"))
       .def_readonly("eps_abs", &SolverSettings::eps_abs)
       .def_readonly("max_iter", &SolverSettings::max_iter)
       .def_readonly("rho", &SolverSettings::rho)
       .def_readonly("mu_eq", &SolverSettings::mu_eq)
-      .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor);
+      .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor)
+      .def_readonly("eps_dual_inf", &SolverSettings::eps_dual_inf);
   py::class_<Solution>(m, "Solution", "One solve: x, tau (zeros unless solved), residuals")
       .def_readonly("x", &Solution::x)
       .def_readonly("tau", &Solution::tau)

@@ -53,6 +53,10 @@ class SolverSettings:
         mu_eq: equality penalty of the main QP.
         hard_residual_factor: a "solved" answer whose hard rows miss by more than this times
             ``eps_abs`` (scaled by ``max(1, |b|_inf)``) is reported as least squares.
+        eps_dual_inf: ProxSuite's dual-infeasibility tolerance (its default is 1e-4). A task
+            stack's Hessian is positive definite but can have an eigenvalue far below 1e-4 (a
+            damping of 1e-6 on a rank-deficient stack): with ProxSuite's default two thirds of
+            such solves end as "dual infeasible", which they are not; at 1e-8 none does.
     """
 
     eps_abs: float = 1e-11
@@ -60,9 +64,10 @@ class SolverSettings:
     rho: float = 1e-9
     mu_eq: float = 1e-8
     hard_residual_factor: float = 1e3
+    eps_dual_inf: float = 1e-8
 
     def __post_init__(self):
-        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor"):
+        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
                 raise InvalidInput(name, value, "a finite value > 0")
@@ -86,6 +91,7 @@ def proxsuite_qp(
     qp.settings.eps_rel = 0.0
     qp.settings.max_iter = int(settings.max_iter)
     qp.settings.verbose = False
+    qp.settings.eps_dual_inf = settings.eps_dual_inf
     qp.settings.primal_infeasibility_solving = fallback
     if not fallback:
         qp.settings.default_rho = settings.rho

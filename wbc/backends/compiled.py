@@ -18,6 +18,7 @@ that explicitly, without the warning).
 
 from __future__ import annotations
 
+import dataclasses
 import operator
 
 import numpy as np
@@ -137,20 +138,14 @@ class CompiledBackend(Backend):
         for limit in layout.limits:
             C, lo, up = limit.rows(state)
             limits.append(_core.LimitSpec(C=np.asarray(C, float), l=lo, u=up))
-        s = self.config.settings
         self._stack = _core.Stack(
             model=self._model_spec,
             tasks=specs,
             n_eq=layout.n_eq,
             n_var=layout.n_var,
             damping=self.config.damping,
-            settings=_core.SolverSettings(
-                eps_abs=s.eps_abs,
-                max_iter=s.max_iter,
-                rho=s.rho,
-                mu_eq=s.mu_eq,
-                hard_residual_factor=s.hard_residual_factor,
-            ),
+            # every field of the one Python definition (a field C++ lacks fails here)
+            settings=_core.SolverSettings(**dataclasses.asdict(self.config.settings)),
             limits=limits,
             statuses={member.name: member for member in SolveStatus},
         )
