@@ -165,8 +165,8 @@ def _positive_int(text: str) -> int:
 def _view(args) -> int:
     import signal
 
-    from . import viewer
     from .simulate import simulate
+    from .viz import viewer
 
     if args.csv is not None:
         given = [f"--{n}" for n in ("controller", "solver", "contact") if getattr(args, n)]
@@ -215,9 +215,9 @@ def _simulate(args) -> int:
 
 
 def _compare(args) -> int:
-    from . import plots
     from .outputs import comparison_table, prepare_out_dir, write_case, write_figure, write_text
     from .simulate import simulate
+    from .viz import plots
 
     out = prepare_out_dir(args.out)
     results = {}

@@ -144,7 +144,7 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
     The files are made in a hidden staging folder inside ``out`` and moved into place together
     at the end (Ctrl-C held over the moves): a failing or interrupted run adds no file.
     """
-    from . import plots
+    from .viz import plots
 
     out = prepare_out_dir(out)
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
@@ -159,7 +159,7 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
             finally:
                 plots.close(fig)
         if animation:
-            from .viewer import static_html
+            from .viz.viewer import static_html
 
             staged.append(write_text(static_html(result), staging / "animation.html"))
         with _sigint_deferred():

@@ -224,7 +224,7 @@ def test_cli_lists_valid_choices():
 
 def test_failing_write_leaves_no_files(tmp_path, monkeypatch):
     result = sim.simulate("zmp", "qp", "physical")  # a short run (it slips)
-    from sim import plots
+    from sim.viz import plots
 
     def broken(_):
         raise RuntimeError("disk full")

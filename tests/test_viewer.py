@@ -23,11 +23,11 @@ import numpy as np
 import psutil
 import pytest
 
-from sim import viewer
 from sim.exceptions import InvalidParameter, TrajectoryFileError, ViewerError
-from sim.meshcat_server import LOOPBACK, MeshcatServer
 from sim.outputs import write_case
 from sim.simulate import simulate
+from sim.viz import viewer
+from sim.viz.meshcat_server import LOOPBACK, MeshcatServer
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
@@ -285,7 +285,7 @@ def test_server_stopped_when_the_block_raises():
 def test_server_dies_with_its_parent():
     """A parent killed by SIGKILL (no clean-up at all) does not leave its server behind."""
     code = (
-        "import sys; from sim.meshcat_server import MeshcatServer; "
+        "import sys; from sim.viz.meshcat_server import MeshcatServer; "
         "s = MeshcatServer(port=0).start(); print(s.pid, flush=True); sys.stdin.read()"
     )
     parent = subprocess.Popen(
@@ -340,7 +340,7 @@ def test_view_ctrl_c_stops_it_and_its_server():
     proc, url = start_view("--controller", "com-zmp", "--contact", "ideal", "--port", "0")
     try:
         servers = psutil.Process(proc.pid).children(recursive=True)
-        assert len(servers) == 1 and "sim.meshcat_server" in " ".join(servers[0].cmdline())
+        assert len(servers) == 1 and "sim.viz.meshcat_server" in " ".join(servers[0].cmdline())
         port = port_of(url)
         assert port in {c.laddr.port for c in listening(servers[0].pid)}
         time.sleep(0.5)  # replaying

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simulate import JumpResult
+from ..simulate import JumpResult
 
 _LINKS = ("foot", "shank", "thigh", "trunk")
 

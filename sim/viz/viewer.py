@@ -12,7 +12,7 @@ body weight is :data:`GRF_ARROW_PER_WEIGHT` long).
 - :func:`show` — that page embedded in a notebook cell.
 - :func:`serve` — a live meshcat server on 127.0.0.1, the jump replayed in real time.
 
-Every meshcat server this module starts is a :class:`~sim.meshcat_server.MeshcatServer`:
+Every meshcat server this module starts is a :class:`~sim.viz.meshcat_server.MeshcatServer`:
 loopback only, and stopped before the function returns (or raises).
 """
 
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import InvalidParameter, TrajectoryFileError
-from .simulate import JumpResult
+from ..exceptions import InvalidParameter, TrajectoryFileError
+from ..simulate import JumpResult
 
 ROBOT_PREFIX = "jumper"
 OVERLAY_PREFIX = "overlays"

@@ -3,7 +3,7 @@
 meshcat 0.3.2's ``meshcat.servers.zmqserver`` binds its ZMQ socket to 127.0.0.1 but its tornado
 HTTP/WebSocket server to every interface (``app.listen(port)`` with no address), with no option
 to change that. This module runs meshcat's own :class:`ZMQWebSocketBridge` with the HTTP server
-bound to 127.0.0.1 only; run as ``python -m sim.meshcat_server`` it is the server subprocess.
+bound to 127.0.0.1 only; run as ``python -m sim.viz.meshcat_server`` it is the server subprocess.
 
 The parent talks to it as meshcat's own launcher does (two lines on stdout: ``zmq_url=...`` and
 ``web_url=...``) and keeps a pipe to its stdin open: the server exits when that pipe closes, so
@@ -19,8 +19,9 @@ import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
-from .exceptions import ViewerError
+from ..exceptions import ViewerError
 
 LOOPBACK = "127.0.0.1"
 """The only address the server listens on."""
@@ -148,11 +149,11 @@ class MeshcatServer:
             raise
 
     def _start(self) -> MeshcatServer:
-        args = [sys.executable, "-u", "-m", "sim.meshcat_server"]
+        args = [sys.executable, "-u", "-m", "sim.viz.meshcat_server"]
         if self.requested_port is not None:
             args += ["--port", str(self.requested_port)]
         env = dict(os.environ)
-        package_root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        package_root = str(Path(__file__).resolve().parents[2])  # the folder holding sim/
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [package_root, env.get("PYTHONPATH")]))
         self.process = subprocess.Popen(
             args,
@@ -234,7 +235,7 @@ def _last_line(data: bytes) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``python -m sim.meshcat_server [--port N]``."""
+    """Entry point of ``python -m sim.viz.meshcat_server [--port N]``."""
     import argparse
 
     parser = argparse.ArgumentParser(description="meshcat server on 127.0.0.1 only")
