@@ -2,7 +2,8 @@
 
 ``simulate`` runs one jump, ``compare`` the paper's three controllers in both contact modes,
 ``view`` replays a jump in a meshcat viewer on 127.0.0.1, ``bench`` prints the timings of
-``docs/performance.md`` and writes them as JSON.
+``docs/performance.md`` and writes them as JSON (from a source checkout: the benchmark is
+``benchmarks/jumper_bench``, beside the package, not installed with it).
 
 User errors print one line on stderr and exit with code 2 (no traceback).
 """
@@ -10,12 +11,16 @@ User errors print one line on stderr and exit with code 2 (no traceback).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
 
 from .controllers import CONTACTS, CONTROLLERS, SOLVERS
 from .exceptions import OutputError
+
+BENCHMARKS_DIR = Path(__file__).resolve().parent.parent / "benchmarks"
+"""The source tree's ``benchmarks`` folder, where ``jumper bench`` finds its package."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -187,7 +192,7 @@ def _view(args) -> int:
 
 
 class _UsageError(Exception):
-    """A combination of options that cannot be used together."""
+    """A command that cannot run as asked: options that cannot go together, no source tree."""
 
 
 def _simulate(args) -> int:
@@ -238,10 +243,22 @@ def _compare(args) -> int:
     return 0
 
 
+def _bench_package():
+    """Import ``benchmarks/jumper_bench`` from the source tree beside the package."""
+    if not (BENCHMARKS_DIR / "jumper_bench" / "__init__.py").is_file():
+        raise _UsageError(
+            f"jumper bench needs a source checkout (git clone, then pip install -e .): "
+            f"its benchmark is not installed with the package ({BENCHMARKS_DIR} not found)"
+        )
+    if str(BENCHMARKS_DIR) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS_DIR))
+    return importlib.import_module("jumper_bench")
+
+
 def _bench(args) -> int:
-    from . import bench
     from .outputs import write_text
 
+    bench = _bench_package()
     peers = bench.parse_peer_pythons(args.peer_python)
     if args.json is not None:  # fail before the run, not after it
         if args.json.is_dir():

@@ -41,3 +41,13 @@ def test_bench_quick_writes_json(tmp_path):
         assert set(entry) >= {"robot", "nv", "qp_step_us", "backend", "python_step_us"}
     assert "proxsuite_dense_warm" in data["qp_backends"]["solvers"]
     assert "closed form" in proc.stdout
+
+
+def test_bench_outside_a_source_checkout_is_one_error_line(tmp_path, monkeypatch, capsys):
+    from sim import cli
+
+    monkeypatch.setattr(cli, "BENCHMARKS_DIR", tmp_path / "benchmarks")
+    assert cli.main(["bench", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("jumper: error: ")
+    assert "source checkout" in err

@@ -2,7 +2,7 @@
 
 Run from the repository root (see README.md for the venv and the build)::
 
-    PYTHONPATH=.:benchmarks/compiled_tick /tmp/venv-cxx/bin/python \
+    PYTHONPATH=.:benchmarks:benchmarks/compiled_tick /tmp/venv-cxx/bin/python \
         benchmarks/compiled_tick/bench_cxx.py [REPEATS]
 
 Prints JSON: agreement with Pinocchio's Python bindings and with the Python controller, then
@@ -17,9 +17,9 @@ import time
 import jumper_cxx
 import numpy as np
 import pinocchio as pin
+from jumper_bench.control import pushoff_controllers, pushoff_states
 
 import wbc
-from sim.bench import _pushoff_controllers, pushoff_states
 from sim.simulate import JumpParameters, _Phase, initial_crouch
 
 N_STATES = 200
@@ -27,7 +27,7 @@ REPEATS = int(sys.argv[1]) if len(sys.argv) > 1 else 15
 
 models = wbc.load_models()
 model = models.stance
-ctl_py = _pushoff_controllers(models)["qp"]
+ctl_py = pushoff_controllers(models)["qp"]
 prof = ctl_py.profile
 states = pushoff_states(models, N_STATES)
 p = JumpParameters()
@@ -79,7 +79,7 @@ for q, v, _ in states[:50]:
 out["max_abs_err_state_and_rows"] = err_rows
 
 # ---------------------------------------------------------------- 2. qdd, tau agreement
-ctl_py = _pushoff_controllers(models)["qp"]  # fresh, same warm-start history as cxx
+ctl_py = pushoff_controllers(models)["qp"]  # fresh, same warm-start history as cxx
 cxx = make_cxx()
 dq = dtau = 0.0
 n_ls = 0
@@ -102,7 +102,7 @@ out["qp_iterations_sum_cxx_py"] = [sum(iters), sum(iters_py)]
 
 # closed loop: 250 steps of push-off (it lasts 0.28 s) from the crouch,
 # Python (controller + _Phase.step) vs C++
-ctl_py = _pushoff_controllers(models)["qp"]
+ctl_py = pushoff_controllers(models)["qp"]
 cxx = make_cxx()
 ph = _Phase("push_off", models, model, ctl_py, False, p.stance_substeps)
 q0 = initial_crouch(models, p.crouch)
@@ -118,7 +118,7 @@ for k in range(250):
 out["closed_loop_250_steps_max_state_diff"] = traj
 
 # ---------------------------------------------------------------- 3. timing, side by side
-ctl_py = _pushoff_controllers(models)["qp"]
+ctl_py = pushoff_controllers(models)["qp"]
 cxx = make_cxx()
 ph = _Phase("push_off", models, model, ctl_py, False, p.stance_substeps)
 zdd = [prof.acceleration(t) for _, _, t in states]

@@ -1,7 +1,8 @@
 """PlaCo's dynamics solver on the jumper: a peer timing run in PlaCo's own interpreter.
 
-Run by ``jumper bench`` as ``PYTHON sim/peer_placo.py INPUT.json`` with an interpreter that has
-``placo`` (it pins its own Pinocchio, so it lives in its own venv). Imports only numpy and placo.
+Run by ``jumper bench`` as ``PYTHON benchmarks/peers/peer_placo.py INPUT.json`` with an
+interpreter that has ``placo`` (it pins its own Pinocchio, so it lives in its own venv). Imports
+only numpy and placo.
 The problem: the jumper URDF on a free-flyer base, a point contact at the toe (origin of
 ``foot``), a COM acceleration task (hard) and a joint posture task (soft, weight 1e-2); per
 step: set the state, update kinematics, solve (q̈, contact force, torques).

@@ -1,10 +1,10 @@
 """TSID on the jumper: a peer timing run in TSID's own interpreter.
 
-Run by ``jumper bench`` as ``PYTHON sim/peer_tsid.py INPUT.json`` with an interpreter that has
-``tsid`` (built against ``pin==4.0.0``, so it lives in its own venv). Imports only numpy,
-pinocchio and tsid. The problem: the jumper URDF on a free-flyer base (TSID needs a 6-DoF
-base), a point contact at the toe (origin of ``foot``, friction cone μ = 0.8), a COM
-acceleration task in x-z (hard) and a joint posture task (weight 1e-2); per step:
+Run by ``jumper bench`` as ``PYTHON benchmarks/peers/peer_tsid.py INPUT.json`` with an
+interpreter that has ``tsid`` (built against ``pin==4.0.0``, so it lives in its own venv).
+Imports only numpy, pinocchio and tsid. The problem: the jumper URDF on a free-flyer base
+(TSID needs a 6-DoF base), a point contact at the toe (origin of ``foot``, friction cone
+μ = 0.8), a COM acceleration task in x-z (hard) and a joint posture task (weight 1e-2); per step:
 ``computeProblemData``, the HQP solve (eiquadprog), accelerations and torques.
 """
 

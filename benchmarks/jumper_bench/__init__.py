@@ -1,0 +1,56 @@
+"""``jumper bench``: timings measured side by side in one run (interleaved, repeated, medians).
+
+Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
+
+1. control step on the same seeded push-off states: the closed form (Eq. 17) against the QP
+   controller (the same three tasks hard, the Eq. 15 coupling as regularization), each the whole
+   tick of :class:`sim.controllers.PushOffController` (Pinocchio terms, task rows, solve, Eq. 18
+   torques), with a breakdown of the QP tick;
+2. a whole jump (push-off, flight, landing) per solver at dt = 1, 0.5 and 0.25 ms;
+3. peers on the same problem (jumper URDF, point contact at the toe, COM task, posture task):
+   PlaCo and TSID, each run in its own interpreter (both pin their own Pinocchio);
+4. scaling: the same QP (COM task, posture regularization, torques) on example robots;
+5. QP backends on the same QPs: ProxSuite dense (warm-started object) against qpsolvers'
+   backends that are installed (daqp, quadprog, osqp), answers checked equal.
+
+Every number is a median over repeats of an inner loop over states; the spread is the
+interquartile range of the repeats. Comparisons are interleaved: each repeat times every
+candidate once, in rotating order, so drift of the machine hits all of them alike.
+
+Lives in the source tree, not in the installed packages: ``jumper bench`` imports it from the
+``benchmarks`` folder beside ``sim`` (a checkout or an editable install).
+"""
+
+from __future__ import annotations
+
+import wbc
+
+from .control import control_step, pushoff_states, whole_jump
+from .peers import parse_peer_pythons, peers
+from .qp import backends, scaling
+from .report import table
+from .timing import SEED, machine
+
+__all__ = ["parse_peer_pythons", "run", "table"]
+
+
+def run(quick: bool = False, peer_pythons: dict[str, str] | None = None, log=print) -> dict:
+    """Run every comparison and return the results (the JSON that ``--json`` writes)."""
+    models = wbc.load_models()
+    n_states = 40 if quick else 200
+    repeats = 7 if quick else 21
+    states = pushoff_states(models, n_states)
+    out: dict = {"quick": quick, "machine": machine(), "seed": SEED}
+    log("control step (push-off, com-zmp) ...")
+    out.update(control_step(models, states, repeats))
+    log("whole jump ...")
+    jump = whole_jump((1e-3,) if quick else (1e-3, 5e-4, 2.5e-4), 3 if quick else 5)
+    out["sim"] = jump["runs"]
+    out["sim_realtime_factor"] = jump["sim_realtime_factor"]
+    log("peers ...")
+    out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {})
+    log("scaling ...")
+    out["scaling"] = scaling(10 if quick else 40, 5 if quick else 15)
+    log("QP backends ...")
+    out["qp_backends"] = backends(models, 20 if quick else 100, 5 if quick else 15)
+    return out

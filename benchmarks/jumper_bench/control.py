@@ -1,0 +1,173 @@
+"""Comparisons 1 and 2: the push-off control step (closed form vs QP) and the whole jump."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+import wbc
+from sim.controllers import PushOffController
+from sim.simulate import JumpParameters, Simulator, initial_crouch
+
+from .timing import SEED, backend_env, interleaved, stats
+
+
+def pushoff_states(models: wbc.JumperModels, n: int, seed: int = SEED):
+    """``n`` seeded states around the push-off: (q, v, t) near the crouch, joints moving."""
+    p = JumpParameters()
+    q0 = initial_crouch(models, p.crouch)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        q = q0 + rng.normal(scale=0.05, size=4)
+        v = rng.normal(scale=0.5, size=4)
+        out.append((q, v, float(rng.uniform(0.0, p.pushoff_duration))))
+    return out
+
+
+def pushoff_controllers(models):
+    p = JumpParameters()
+    data = models.stance.createData()
+    q0 = initial_crouch(models, p.crouch)
+    profile = p.profile(pin.centerOfMass(models.stance, data, q0)[2])
+    out = {
+        solver: PushOffController(models, "com-zmp", solver, profile, p.c1, p.c2, p.C1)
+        for solver in ("closed-form", "qp")
+    }
+    # the breakdown times the Python backend's parts (the compiled tick is one C++ call)
+    out["qp-python"] = PushOffController(
+        models, "com-zmp", "qp", profile, p.c1, p.c2, p.C1, backend="python"
+    )
+    return out
+
+
+def control_step(models, states, repeats: int) -> dict:
+    """Comparison 1: the whole push-off tick, closed form vs QP, and the QP's breakdown."""
+    ctl = pushoff_controllers(models)
+    cf, qp_auto, qp = ctl["closed-form"], ctl["qp"], ctl["qp-python"]
+    worst = 0.0
+    for q, v, t in states:  # warm up, and check all give the same answer
+        a, _ = cf(q, v, t)
+        b, _ = qp_auto(q, v, t)
+        c, _ = qp(q, v, t)
+        worst = max(worst, float(np.abs(a - b).max()), float(np.abs(a - c).max()))
+
+    def loop(c):
+        def run():
+            for q, v, t in states:
+                c(q, v, t)
+            return len(states)
+
+        return run
+
+    # the parts of one QP tick, each timed over the same states (state updated first)
+    state, qpc = qp.state, qp.qp
+    profile = qp.profile
+    updated = [wbc.RobotState(models.stance).update(q, v) for q, v, _ in states]
+    refs = [profile.acceleration(t) for _, _, t in states]
+
+    def pinocchio_terms():
+        for q, v, _ in states:
+            state.update(q, v)
+        return len(states)
+
+    def pinocchio_floor():
+        data = state.data
+        for q, v, _ in states:
+            pin.computeAllTerms(models.stance, data, q, v)
+        return len(states)
+
+    def assembly():
+        for s, acc in zip(updated, refs, strict=True):
+            qp.com_z.set_reference(acc)
+            qpc._assemble(s)
+        return len(states)
+
+    def solve():
+        problem = qpc.problem
+        for s, acc in zip(updated, refs, strict=True):
+            qp.com_z.set_reference(acc)
+            qpc._assemble(s)
+            qpc._solve_with(False, problem, False, True)
+        return len(states)
+
+    def torques():
+        x = np.zeros(4)
+        for s in updated:
+            tau = s.mass_matrix @ x
+            tau += s.bias
+        return len(states)
+
+    timed = interleaved(
+        {
+            "closed_form": loop(cf),
+            "qp": loop(qp_auto),
+            "qp_python": loop(qp),
+            "pinocchio": pinocchio_terms,
+            "pinocchio_floor": pinocchio_floor,
+            "assembly": assembly,
+            "assembly_and_solve": solve,
+            "torques": torques,
+        },
+        repeats,
+    )
+    cf_us, qp_us = timed["closed_form"]["median"], timed["qp"]["median"]
+    breakdown = {
+        "pinocchio_us": timed["pinocchio"]["median"],
+        "task_assembly_us": timed["assembly"]["median"],
+        "qp_update_solve_us": timed["assembly_and_solve"]["median"] - timed["assembly"]["median"],
+        "torques_us": timed["torques"]["median"],
+        "computeAllTerms_alone_us": timed["pinocchio_floor"]["median"],
+    }
+    return {
+        "closed_form_step_us": cf_us,
+        "qp_step_us": qp_us,
+        "qp_backend": qp_auto.qp.backend,
+        "qp_python_step_us": timed["qp_python"]["median"],
+        "qp_over_closed_form": qp_us / cf_us,
+        "closed_form_step": timed["closed_form"],
+        "qp_step": timed["qp"],
+        "qp_breakdown": breakdown,
+        "max_abs_qdd_difference": worst,
+        "states": len(states),
+    }
+
+
+def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
+    """Comparison 2: wall time of one simulated jump per solver and dt (com-zmp, ideal)."""
+    models = wbc.load_models()
+    runs = {}
+    cases = [(solver, dt) for dt in dts for solver in ("closed-form", "qp")]
+    # the same QP jump with the pure-Python backend, where the compiled one is the default
+    cases.append(("qp-python", dts[0]))
+    results: dict[tuple, list[float]] = {c: [] for c in cases}
+    simulated: dict[tuple, float] = {}
+    status: dict[tuple, str] = {}
+    for r in range(repeats):
+        for k in range(len(cases)):
+            solver, dt = cases[(r + k) % len(cases)]
+            params = JumpParameters(dt=dt)
+            with backend_env("python" if solver == "qp-python" else None):
+                start = time.perf_counter()
+                result = Simulator(
+                    "com-zmp", solver.removesuffix("-python"), "ideal", params, models
+                ).run()
+                results[(solver, dt)].append(time.perf_counter() - start)
+            simulated[(solver, dt)] = float(result.summary["duration"])
+            status[(solver, dt)] = result.status
+    for solver, dt in cases:
+        st = stats(results[(solver, dt)])
+        runs[f"{solver}@{dt * 1e3:g}ms"] = {
+            "solver": solver,
+            "dt_ms": dt * 1e3,
+            "wall_s": st["median"],
+            "wall_s_iqr": st["iqr"],
+            "simulated_s": simulated[(solver, dt)],
+            "realtime_factor": simulated[(solver, dt)] / st["median"],
+            "steps": int(round(simulated[(solver, dt)] / dt)),
+            "status": status[(solver, dt)],
+        }
+    qp1 = runs["qp@1ms"]
+    return {"runs": runs, "sim_realtime_factor": qp1["realtime_factor"]}

@@ -1,0 +1,156 @@
+"""Comparison 3: PlaCo and TSID on the jumper's problem, each run in its own interpreter.
+
+The peer scripts are ``benchmarks/peers/peer_<name>.py``: they import only numpy and the peer
+(each pins its own Pinocchio), read the states from a JSON file and print their timings as JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from importlib import metadata
+from pathlib import Path
+
+import wbc
+from sim.exceptions import InvalidParameter
+from sim.simulate import JumpParameters
+
+from .timing import stats
+
+PEERS_DIR = Path(__file__).resolve().parent.parent / "peers"
+"""Where the peer scripts are (``benchmarks/peers``)."""
+
+PEERS = ("placo", "tsid")
+PEER_HOWTO = {
+    "placo": "python3 -m venv /tmp/venv-placo && /tmp/venv-placo/bin/pip install placo "
+    "(PlaCo pins pin==3.8.0, so it cannot share jumper's venv), then "
+    "jumper bench --peer-python placo=/tmp/venv-placo/bin/python",
+    "tsid": "python3 -m venv /tmp/venv-tsid && printf 'pin==4.0.0\\nlibpinocchio==4.0.0\\n' > "
+    "/tmp/c.txt && PIP_CONSTRAINT=/tmp/c.txt /tmp/venv-tsid/bin/pip install tsid "
+    "(~4 min source build of libtsid; tsid built against pin 4.1 crashes), then "
+    "jumper bench --peer-python tsid=/tmp/venv-tsid/bin/python",
+}
+
+
+def _our_peer_problem(models, backend: str = "auto"):
+    """Ours on the peers' problem: COM x, z hard, posture soft (weight 1e-2), torques."""
+    p = JumpParameters()
+    com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
+    posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, p.crouch, strict=True)), 16.0, 8.0)
+    qp = wbc.QPController(models.stance, [com_x, com_z], [posture], backend=backend)
+
+    def step(q, v, acc):
+        com_x.set_reference(acc[0])
+        com_z.set_reference(acc[2])
+        return qp.solve(q, v)
+
+    return step
+
+
+def peer_python(name: str, explicit: dict[str, str]) -> str | None:
+    """The interpreter to run a peer with: --peer-python, JUMPER_<NAME>_PYTHON, or this one."""
+    path = explicit.get(name) or os.environ.get(f"JUMPER_{name.upper()}_PYTHON")
+    if path:
+        return path
+    try:
+        metadata.distribution(name)
+    except metadata.PackageNotFoundError:
+        return None
+    return sys.executable
+
+
+def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
+    """Comparison 3: PlaCo and TSID against ours on the same states and tasks."""
+    accs = [(0.0, 0.0, 5.0 * math.sin(7.0 * t)) for _, _, t in states]
+    step = _our_peer_problem(models)
+    step_python = _our_peer_problem(models, "python")
+    peer_states = [(q, v, a) for (q, v, _), a in zip(states, accs, strict=True)]
+    for s in peer_states:
+        step(*s)
+        step_python(*s)
+    spec = {
+        "urdf": str(models.urdf_path),
+        "toe_x": models.toe_x,
+        "crouch": list(JumpParameters().crouch),
+        "states": [(q.tolist(), v.tolist(), list(a)) for q, v, a in peer_states],
+        "repeats": repeats,
+    }
+    pythons = {name: peer_python(name, explicit) for name in PEERS}
+    out: dict[str, dict] = {}
+    ours_samples: list[float] = []
+    python_samples: list[float] = []
+    peer_samples: dict[str, list[float]] = {n: [] for n, py in pythons.items() if py}
+    errors: dict[str, str] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        spec_path = Path(tmp) / "states.json"
+        spec_path.write_text(json.dumps(spec))
+        # interleave: ours, then each peer's process (which repeats its own loop), three rounds
+        for _ in range(3):
+            start = time.perf_counter()
+            for _ in range(repeats):
+                for s in peer_states:
+                    step(*s)
+            ours_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
+            start = time.perf_counter()
+            for _ in range(repeats):
+                for s in peer_states:
+                    step_python(*s)
+            python_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
+            for name in list(peer_samples):
+                script = PEERS_DIR / f"peer_{name}.py"
+                try:
+                    proc = subprocess.run(
+                        [pythons[name], str(script), str(spec_path)],
+                        capture_output=True,
+                        text=True,
+                        timeout=300,
+                    )
+                    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+                    if proc.returncode != 0 or not lines:
+                        raise RuntimeError(proc.stderr.strip().splitlines()[-1:] or "no output")
+                    peer_samples[name] += json.loads(lines[-1])["samples_us"]
+                except Exception as exc:  # a broken peer install must not stop the benchmark
+                    errors[name] = f"{type(exc).__name__}: {exc}"
+                    del peer_samples[name]
+    ours = stats(ours_samples)
+    out["jumper"] = {"step_us": ours["median"], "ratio_to_ours": 1.0, "iqr": ours["iqr"]}
+    py = stats(python_samples)  # ours on the pure-Python backend, where auto is compiled
+    out["jumper-python"] = {
+        "step_us": py["median"],
+        "ratio_to_ours": py["median"] / ours["median"],
+        "iqr": py["iqr"],
+    }
+    for name in PEERS:
+        if name in peer_samples:
+            st = stats(peer_samples[name])
+            out[name] = {
+                "step_us": st["median"],
+                "ratio_to_ours": st["median"] / ours["median"],
+                "iqr": st["iqr"],
+                "python": pythons[name],
+            }
+        else:
+            entry = {"available": False, "how_to_install": PEER_HOWTO[name]}
+            if name in errors:
+                entry["error"] = errors[name]
+            out[name] = entry
+    return out
+
+
+def parse_peer_pythons(items: list[str]) -> dict[str, str]:
+    """``NAME=PATH`` pairs of ``--peer-python``; raises :class:`InvalidParameter`."""
+    out = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or name not in PEERS or not path:
+            raise InvalidParameter("--peer-python", item, f"NAME=PATH with NAME in {PEERS}")
+        if shutil.which(path) is None and not Path(path).is_file():
+            raise InvalidParameter("--peer-python", item, "a path to an existing interpreter")
+        out[name] = path
+    return out

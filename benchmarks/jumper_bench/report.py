@@ -1,0 +1,60 @@
+"""The plain-text table that ``jumper bench`` prints."""
+
+from __future__ import annotations
+
+
+def table(r: dict) -> str:
+    """A plain-text table of the results."""
+    lines = []
+    m = r["machine"]
+    lines.append(f"machine: {m['cpu']}, {m['nproc']} cores, Python {m['python']}")
+    lines.append("")
+    lines.append("1. control step, push-off com-zmp (median µs per tick, same states)")
+    for key, label in (("closed_form_step", "closed form Eq. 17"), ("qp_step", "QP (ProxSuite)")):
+        st = r[key]
+        lines.append(
+            f"   {label:28s} {st['median']:8.1f}   IQR {st['iqr'][0]:.1f}-{st['iqr'][1]:.1f}"
+        )
+    lines.append(f"   {'QP / closed form':28s} {r['qp_over_closed_form']:8.2f}")
+    lines.append(f"   QP backend: {r['qp_backend']}")
+    lines.append(f"   {'QP, Python backend':28s} {r['qp_python_step_us']:8.1f}")
+    lines.append("   breakdown of the Python backend's tick:")
+    for k, v in r["qp_breakdown"].items():
+        lines.append(f"     {k:26s} {v:8.1f}")
+    lines.append(f"   max |qdd_QP - qdd_closed_form| = {r['max_abs_qdd_difference']:.1e} rad/s^2")
+    lines.append("")
+    lines.append("2. whole jump, com-zmp ideal (median wall time)")
+    for name, run_ in r["sim"].items():
+        lines.append(
+            f"   {name:18s} wall {run_['wall_s']:7.3f} s  simulated {run_['simulated_s']:.3f} s  "
+            f"x{run_['realtime_factor']:5.1f} real time  ({run_['status']})"
+        )
+    lines.append(f"   sim_realtime_factor (qp, 1 ms) = {r['sim_realtime_factor']:.1f}")
+    lines.append("")
+    lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
+    for name, p in r["peers"].items():
+        if p.get("available", True):
+            lines.append(f"   {name:14s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours")
+        else:
+            lines.append(f"   {name:14s} not available: {p['how_to_install']}")
+    lines.append("")
+    lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
+    for s in r["scaling"]:
+        lines.append(
+            f"   {s['robot']:8s} nv {s['nv']:3d}   {s['qp_step_us']:8.1f} ({s['backend']})"
+            f"   python {s['python_step_us']:8.1f}"
+        )
+    lines.append("")
+    b = r["qp_backends"]
+    lines.append(
+        f"5. QP backends: {b['problems']} landing QPs, nv {b['nv']}, {b['n_eq']} equalities"
+    )
+    for name, s in b["solvers"].items():
+        if s.get("available", True):
+            lines.append(
+                f"   {name:28s} {s['solve_us']:8.1f} µs   same answer: {s['same_answer']} "
+                f"(max diff {s['max_abs_diff_to_proxsuite']:.1e})"
+            )
+        else:
+            lines.append(f"   {name:28s} not available: {s['how_to_install']}")
+    return "\n".join(lines)
