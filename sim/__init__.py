@@ -1,16 +1,12 @@
-"""sim: hybrid simulation of the whole jump, outputs, plots, viewer and the ``jumper`` CLI."""
+"""sim: hybrid simulation of the whole jump, its outputs and the CLI; ``sim.viz`` draws it."""
 
 from . import outputs
 from .exceptions import InvalidParameter, OutputError, SimError, UnknownChoice, UnreachableJump
 from .profiles import VerticalProfile
-from .simulate import (
-    COLUMNS,
-    JumpParameters,
-    JumpResult,
-    Simulator,
-    largest_reachable_jump,
-    simulate,
-)
+from .result import JumpResult
+from .schema import COLUMNS, Phase, Status
+from .simulate import JumpParameters, Simulator, largest_reachable_jump, simulate
+from .trajectory import load_trajectory
 
 __version__ = "0.1.0"
 
@@ -20,13 +16,16 @@ __all__ = [
     "JumpParameters",
     "JumpResult",
     "OutputError",
+    "Phase",
     "SimError",
     "Simulator",
+    "Status",
     "UnknownChoice",
     "UnreachableJump",
     "VerticalProfile",
     "__version__",
     "largest_reachable_jump",
+    "load_trajectory",
     "outputs",
     "simulate",
 ]

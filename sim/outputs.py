@@ -20,7 +20,8 @@ import threading
 from pathlib import Path
 
 from .exceptions import OutputError
-from .simulate import JumpResult
+from .result import JumpResult
+from .schema import format_value
 
 
 def _current_umask() -> int:
@@ -68,21 +69,16 @@ def atomic_open(path: Path, mode: str = "w", **kwargs):
         raise
 
 
-def _fmt(value) -> str:
-    if isinstance(value, str):
-        return value
-    if isinstance(value, float) and math.isnan(value):
-        return "nan"
-    return repr(float(value))  # shortest repr that round-trips: full double precision
-
-
 def write_csv(result: JumpResult, path: Path) -> Path:
-    """Write ``trajectory.csv`` (one row per step, full double precision)."""
+    """Write ``trajectory.csv`` (one row per step, full double precision; :mod:`sim.schema`).
+
+    :func:`sim.trajectory.load_trajectory` reads it back, bit for bit.
+    """
     with atomic_open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(result.columns)
         for row in result.rows:
-            writer.writerow([_fmt(v) for v in row])
+            writer.writerow([format_value(v) for v in row])
     return path
 
 

@@ -29,7 +29,7 @@ unilateral with Coulomb friction μ.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -47,15 +47,8 @@ from .controllers import (
 )
 from .exceptions import InvalidParameter, UnreachableJump
 from .profiles import VerticalProfile
-
-COLUMNS = (
-    ["t", "phase"]
-    + [f"{p}_{c}" for p in ("q", "v", "a") for c in wbc.robot.FLIGHT_COORDINATES]
-    + ["tau_alpha", "tau_beta", "tau_gamma", "tau_delta"]
-    + ["com_x", "com_z", "com_vx", "com_vz", "zmp_x", "grf_x", "grf_z", "tau_alpha_required"]
-)
-"""Columns of ``trajectory.csv`` (DESIGN.md's output contract, plus ``tau_alpha_required``)."""
-
+from .result import JumpResult
+from .schema import COLUMNS
 
 FZ_TOLERANCE = 1e-6
 """Take-off when the normal force falls below this [N]: a force that is zero to rounding at a
@@ -161,30 +154,6 @@ class JumpParameters:
     def profile(self, z0: float = 0.0) -> VerticalProfile:
         """The vertical COM profile of these parameters, starting at height ``z0``."""
         return VerticalProfile(self.jump_height, self.pushoff_duration, self.stroke, z0)
-
-
-@dataclass
-class JumpResult:
-    """A simulated jump: the trajectory (one row per step) and its summary."""
-
-    columns: list[str]
-    rows: list[list]
-    summary: dict = field(default_factory=dict)
-
-    @property
-    def status(self) -> str:
-        """``landed``, ``fallen`` or ``slipped``."""
-        return self.summary["status"]
-
-    def column(self, name: str) -> np.ndarray:
-        """One column as an array (``phase`` as an array of strings)."""
-        i = self.columns.index(name)
-        values = [row[i] for row in self.rows]
-        return np.array(values, dtype=object if name == "phase" else float)
-
-    def phase_mask(self, *phases: str) -> np.ndarray:
-        """Boolean mask of the rows in the given phases."""
-        return np.isin(self.column("phase"), phases)
 
 
 def initial_crouch(models: JumperModels, crouch) -> np.ndarray:

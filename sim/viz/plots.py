@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..simulate import JumpResult
+from ..result import JumpResult
+from ..schema import Q_COLUMNS
 
 _LINKS = ("foot", "shank", "thigh", "trunk")
 
@@ -78,7 +79,7 @@ def stick_points(result: JumpResult, rows=None):
     names = ["foot", "ankle", "knee", "hip"]
     ids = [model.getFrameId(n) for n in names]
     trunk = model.getFrameId("trunk")
-    idx = [result.columns.index(f"q_{c}") for c in wbc.robot.FLIGHT_COORDINATES]
+    idx = [result.columns.index(name) for name in Q_COLUMNS]
     rows = range(len(result.rows)) if rows is None else rows
     out = []
     for k in rows:

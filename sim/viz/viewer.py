@@ -1,12 +1,13 @@
 """meshcat: the jump as a self-contained HTML animation, in a notebook, or live in the browser.
 
-The viewer reads the simulation's own trajectory (a :class:`~sim.simulate.JumpResult` or a
-``trajectory.csv`` read back by :func:`load_trajectory`); it never re-simulates. Geometry comes
-from the URDF's visual elements (boxes and cylinders) through Pinocchio's geometry model; each
-link is placed from the trajectory's flight coordinates ``q_xF ... q_delta``. Drawn with it: the
-ground, the COM (a black sphere, ``com_x, com_z``), and in stance the ZMP (a red disc on the
-ground, ``zmp_x``) and the ground-reaction force (a green arrow from the ZMP, ``grf_x, grf_z``;
-body weight is :data:`GRF_ARROW_PER_WEIGHT` long).
+The viewer reads the simulation's own trajectory (a :class:`~sim.result.JumpResult` or a
+``trajectory.csv`` read back by :func:`~sim.trajectory.load_trajectory`); it never re-simulates.
+Geometry comes from the URDF's visual elements (boxes and cylinders) through Pinocchio's
+geometry model; each link is placed from the trajectory's flight coordinates ``q_xF ...
+q_delta`` (:data:`~sim.schema.Q_COLUMNS`). Drawn with it: the ground, the COM (a black
+sphere, ``com_x, com_z``), and in stance the ZMP (a red disc on the ground, ``zmp_x``) and the
+ground-reaction force (a green arrow from the ZMP, ``grf_x, grf_z``; body weight is
+:data:`GRF_ARROW_PER_WEIGHT` long).
 
 - :func:`static_html` — one self-contained page (three.js inlined, no URL fetched), looping.
 - :func:`show` — that page embedded in a notebook cell.
@@ -18,24 +19,22 @@ loopback only, and stopped before the function returns (or raises).
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import os
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidParameter, TrajectoryFileError
-from ..simulate import JumpResult
+from ..exceptions import InvalidParameter
+from ..result import JumpResult
+from ..schema import Q_COLUMNS, Phase
+from ..trajectory import load_trajectory
 
 ROBOT_PREFIX = "jumper"
 OVERLAY_PREFIX = "overlays"
 LINKS = ("foot", "shank", "thigh", "trunk")
-PHASES = ("push_off", "flight", "landing", "rest", "fallen")
 DEFAULT_FPS = 50.0
 """Frames per second of the animation and of the live replay [1/s]."""
 GRF_ARROW_PER_WEIGHT = 0.6
@@ -50,89 +49,6 @@ COM_COLOR = 0x111111
 ZMP_COLOR = 0xD01010
 GRF_COLOR = 0x1E9E3E
 GROUND_COLOR = 0x9A9A9A
-
-
-# ---------------------------------------------------------------------------------------------
-# reading a trajectory
-
-
-def load_trajectory(path: str | os.PathLike) -> JumpResult:
-    """Read a ``trajectory.csv`` written by :func:`sim.outputs.write_csv` back into a result.
-
-    Floats are read at full precision (``write_csv`` writes the shortest round-tripping repr),
-    ``phase`` stays a string, ``nan`` is allowed (the ZMP in flight). The summary is the
-    ``summary.json`` beside the file when there is one, else empty.
-
-    Args:
-        path: the CSV file, or a folder holding ``trajectory.csv``.
-
-    Raises:
-        TrajectoryFileError: the file is missing or unreadable, lacks a required column (``t``,
-            ``phase``, ``q_xF ... q_delta``), has a row of the wrong length, a value that is not
-            a number, an unknown phase, no rows, or times that go backwards.
-    """
-    import wbc
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "trajectory.csv"
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            table = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError) as exc:
-        problem = getattr(exc, "strerror", None) or str(exc)
-        raise TrajectoryFileError(path, f"cannot be read ({problem})") from None
-    except csv.Error as exc:
-        raise TrajectoryFileError(path, f"not a CSV file ({exc})") from None
-    if not table:
-        raise TrajectoryFileError(path, "empty (no header)")
-    columns = table[0]
-    required = ["t", "phase"] + [f"q_{c}" for c in wbc.robot.FLIGHT_COORDINATES]
-    missing = [c for c in required if c not in columns]
-    if missing:
-        raise TrajectoryFileError(path, f"missing column(s) {', '.join(missing)}", line=1)
-    phase_index = columns.index("phase")
-    rows = []
-    for line, raw in enumerate(table[1:], start=2):
-        if not raw:
-            continue
-        if len(raw) != len(columns):
-            raise TrajectoryFileError(
-                path, f"{len(raw)} values for {len(columns)} columns", line=line
-            )
-        row: list = []
-        for i, (name, text) in enumerate(zip(columns, raw, strict=True)):
-            if i == phase_index:
-                if text not in PHASES:
-                    raise TrajectoryFileError(
-                        path, f"unknown phase {text!r}; valid: {', '.join(PHASES)}", line=line
-                    )
-                row.append(text)
-                continue
-            try:
-                row.append(float(text))
-            except ValueError:
-                raise TrajectoryFileError(
-                    path, f"{name} = {text!r} is not a number", line=line
-                ) from None
-        rows.append(row)
-    if not rows:
-        raise TrajectoryFileError(path, "no rows")
-    result = JumpResult(columns=columns, rows=rows, summary=_sibling_summary(path))
-    t = result.column("t")
-    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
-        raise TrajectoryFileError(path, "column t must be finite and non-decreasing")
-    return result
-
-
-def _sibling_summary(csv_path: Path) -> dict:
-    summary = csv_path.with_name("summary.json")
-    if not summary.is_file():
-        return {}
-    try:
-        return json.loads(summary.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise TrajectoryFileError(summary, f"cannot be read ({exc})") from None
 
 
 def _as_result(result_or_path) -> JumpResult:
@@ -246,7 +162,7 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
     gdata = geom.createData()
     weight = _weight(models)
     col = {name: i for i, name in enumerate(result.columns)}
-    q_index = [col[f"q_{c}"] for c in wbc.robot.FLIGHT_COORDINATES]
+    q_index = [col[name] for name in Q_COLUMNS]
     t = result.column("t")
     times = t[0] + np.arange(int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1) / fps
     rows = np.searchsorted(t, times - 1e-12).clip(0, len(t) - 1)
@@ -269,7 +185,7 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
             com_x, com_z = com[0], com[2]
         com = _translation(com_x, OVERLAY_Y, com_z)
         zmp_x = value(row, "zmp_x")
-        stance = row[col["phase"]] != "flight" and math.isfinite(zmp_x)
+        stance = row[col["phase"]] != Phase.FLIGHT and math.isfinite(zmp_x)
         # the disc is a cylinder (three.js: along y) turned to stand on the ground
         zmp = _translation(zmp_x, OVERLAY_Y, 0.005) @ _Y_TO_Z if stance else None
         grf, length = None, 0.0

@@ -1,0 +1,95 @@
+"""``trajectory.csv`` read back: the reader of :mod:`sim.schema` (the writer is in outputs).
+
+:func:`load_trajectory` reads a file that :func:`sim.outputs.write_csv` wrote back into a
+:class:`~sim.result.JumpResult` with the same columns and values (bit for bit), checking it
+against the schema.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .exceptions import TrajectoryFileError
+from .result import JumpResult
+from .schema import PHASE_NAMES, REQUIRED_COLUMNS, Phase
+
+
+def load_trajectory(path: str | os.PathLike) -> JumpResult:
+    """Read a ``trajectory.csv`` written by :func:`sim.outputs.write_csv` back into a result.
+
+    Floats are read at full precision (``write_csv`` writes the shortest round-tripping repr),
+    ``phase`` as a :class:`~sim.schema.Phase`, ``nan`` is allowed (the ZMP in flight). The
+    summary is the ``summary.json`` beside the file when there is one, else empty.
+
+    Args:
+        path: the CSV file, or a folder holding ``trajectory.csv``.
+
+    Raises:
+        TrajectoryFileError: the file is missing or unreadable, lacks a required column (``t``,
+            ``phase``, ``q_xF ... q_delta``), has a row of the wrong length, a value that is not
+            a number, an unknown phase, no rows, or times that go backwards.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "trajectory.csv"
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            table = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError) as exc:
+        problem = getattr(exc, "strerror", None) or str(exc)
+        raise TrajectoryFileError(path, f"cannot be read ({problem})") from None
+    except csv.Error as exc:
+        raise TrajectoryFileError(path, f"not a CSV file ({exc})") from None
+    if not table:
+        raise TrajectoryFileError(path, "empty (no header)")
+    columns = table[0]
+    missing = [c for c in REQUIRED_COLUMNS if c not in columns]
+    if missing:
+        raise TrajectoryFileError(path, f"missing column(s) {', '.join(missing)}", line=1)
+    phase_index = columns.index("phase")
+    rows = []
+    for line, raw in enumerate(table[1:], start=2):
+        if not raw:
+            continue
+        if len(raw) != len(columns):
+            raise TrajectoryFileError(
+                path, f"{len(raw)} values for {len(columns)} columns", line=line
+            )
+        row: list = []
+        for i, (name, text) in enumerate(zip(columns, raw, strict=True)):
+            if i == phase_index:
+                if text not in PHASE_NAMES:
+                    raise TrajectoryFileError(
+                        path, f"unknown phase {text!r}; valid: {', '.join(PHASE_NAMES)}", line=line
+                    )
+                row.append(Phase(text))
+                continue
+            try:
+                row.append(float(text))
+            except ValueError:
+                raise TrajectoryFileError(
+                    path, f"{name} = {text!r} is not a number", line=line
+                ) from None
+        rows.append(row)
+    if not rows:
+        raise TrajectoryFileError(path, "no rows")
+    result = JumpResult(columns=columns, rows=rows, summary=_sibling_summary(path))
+    t = result.column("t")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise TrajectoryFileError(path, "column t must be finite and non-decreasing")
+    return result
+
+
+def _sibling_summary(csv_path: Path) -> dict:
+    summary = csv_path.with_name("summary.json")
+    if not summary.is_file():
+        return {}
+    try:
+        return json.loads(summary.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise TrajectoryFileError(summary, f"cannot be read ({exc})") from None
