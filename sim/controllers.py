@@ -67,6 +67,20 @@ class PushOffController:
             self.qp = wbc.QPController(models.stance, tasks, reg, backend=backend)
         self._compiled = self.qp is not None and self.qp.backend == "compiled"
 
+    @classmethod
+    def from_parameters(
+        cls,
+        models: JumperModels,
+        controller: str,
+        solver: str,
+        profile: VerticalProfile,
+        params,
+        backend: str = "auto",
+    ) -> PushOffController:
+        """The push-off controller with the constants of a :class:`~sim.JumpParameters`."""
+        p = params.push_off
+        return cls(models, controller, solver, profile, p.c1, p.c2, p.C1, p.kp_x, p.kd_x, backend)
+
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state ``(q, v)`` and time t [s]."""
         if self._compiled:  # the terms are computed in C++: no Python state update
@@ -175,24 +189,24 @@ class LandingController:
     def from_parameters(
         cls, models: JumperModels, solver: str, params, com_z_rest: float, backend: str = "auto"
     ) -> LandingController:
-        """The landing controller with the gains of a :class:`~sim.simulate.JumpParameters`.
+        """The landing controller with the gains of a :class:`~sim.JumpParameters`.
 
         The rest posture is the crouch; ``com_z_rest`` the COM height to come to rest at [m].
         """
-        p = params
+        p = params.landing
         return cls(
             models,
             solver,
-            np.asarray(p.crouch),
+            np.asarray(params.push_off.crouch),
             com_z_rest,
-            p.landing_kp_x,
-            p.landing_kd_x,
-            p.landing_kl_x,
-            p.landing_kp_z,
-            p.landing_kd_z,
-            p.landing_kp_posture,
-            p.landing_kd_posture,
-            p.landing_posture_weight,
+            p.kp_x,
+            p.kd_x,
+            p.kl_x,
+            p.kp_z,
+            p.kd_z,
+            p.kp_posture,
+            p.kd_posture,
+            p.posture_weight,
             backend=backend,
         )
 

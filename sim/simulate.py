@@ -29,7 +29,6 @@ unilateral with Coulomb friction μ.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -46,6 +45,7 @@ from .controllers import (
     toe_jacobian_xz,
 )
 from .exceptions import InvalidParameter, UnreachableJump
+from .parameters import JumpParameters
 from .profiles import VerticalProfile
 from .result import JumpResult
 from .schema import COLUMNS
@@ -56,104 +56,6 @@ step boundary is found in the same step by every solver."""
 
 RANGE_MARGIN = 0.05
 """A stance ends as fallen when a joint leaves its URDF range by more than this [rad]."""
-
-
-@dataclass(frozen=True)
-class JumpParameters:
-    """One parameter set shared by the three experiments (SI units).
-
-    Attributes:
-        crouch: initial joint angles (ankle β, knee γ, hip δ) [rad]; the toe angle α is solved
-            so that the COM is above F, at rest.
-        c1, c2: Eq. 9 constants (γ̈ = c1 β̈, δ̈ = c2 β̈).
-        C1: Eq. 15 constant (γ̈ = C1 β̈).
-        jump_height: desired jump height h [m] (apex COM minus take-off COM).
-        pushoff_duration: T [s]; stroke: COM rise over the push-off [m].
-        dt: integration and control step [s].
-        mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
-            dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
-        t_max: the run stops there at the latest [s].
-        kp_x, kd_x: optional COM-x feedback in push-off (0: the paper's feed-forward).
-        flight_kp, flight_kd: joint PD in flight [1/s^2], [1/s].
-        landing_*: landing controller gains.
-        substeps: RK4 steps per control step in flight (the torques are held over all of them).
-        stance_substeps: RK4 steps per control step in push-off and landing.
-        impact_joints: "locked" (default: the joints' servos hold them through the impact, the
-            whole body meets the ground plastically at the toe) or "free" (unactuated joints at
-            impact: the toe stops, the joints fly; the light foot then spins flat).
-    """
-
-    crouch: tuple[float, float, float] = (0.5, -2.0, 1.4)
-    c1: float = -1.2
-    c2: float = 1.0
-    C1: float = -1.2
-    jump_height: float = 0.35
-    pushoff_duration: float = 0.28
-    stroke: float = 0.38
-    dt: float = 1e-3
-    mu: float = 0.8
-    t_max: float = 3.0
-    kp_x: float = 0.0
-    kd_x: float = 0.0
-    flight_kp: float = 400.0
-    flight_kd: float = 40.0
-    landing_kp_x: float = 100.0
-    landing_kd_x: float = 40.0
-    landing_kl_x: float = -20.0
-    landing_kp_z: float = 36.0
-    landing_kd_z: float = 12.0
-    landing_depth: float = 0.15
-    landing_kp_posture: float = 16.0
-    landing_kd_posture: float = 8.0
-    landing_posture_weight: float = 0.05
-    impact_joints: str = "locked"
-    substeps: int = 4
-    stance_substeps: int = 1
-
-    def __post_init__(self):
-        if not (np.isfinite(self.dt) and 1e-5 <= self.dt <= 1e-2):
-            raise InvalidParameter("dt", self.dt, "a step in [1e-5, 1e-2] s")
-        if not (np.isfinite(self.mu) and 0.0 < self.mu <= 5.0):
-            raise InvalidParameter("mu", self.mu, "a friction coefficient in (0, 5]")
-        if not (np.isfinite(self.t_max) and 0.1 <= self.t_max <= 60.0):
-            raise InvalidParameter("t_max", self.t_max, "a duration in [0.1, 60] s")
-        if len(self.crouch) != 3 or not np.all(np.isfinite(self.crouch)):
-            raise InvalidParameter("crouch", self.crouch, "three finite joint angles [rad]")
-        for name in ("c1", "c2", "C1"):
-            if not np.isfinite(getattr(self, name)):
-                raise InvalidParameter(name, getattr(self, name), "a finite constant")
-        for name in (
-            "kp_x",
-            "kd_x",
-            "flight_kp",
-            "flight_kd",
-            "landing_kp_x",
-            "landing_kd_x",
-            "landing_kp_z",
-            "landing_kd_z",
-            "landing_kp_posture",
-            "landing_kd_posture",
-        ):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and 0.0 <= value <= 1e5):
-                raise InvalidParameter(name, value, "a gain in [0, 1e5]")
-        if not (np.isfinite(self.landing_kl_x) and -1e4 <= self.landing_kl_x <= 0.0):
-            raise InvalidParameter("landing_kl_x", self.landing_kl_x, "a gain in [-1e4, 0]")
-        if not (np.isfinite(self.landing_depth) and 0.0 <= self.landing_depth <= 0.5):
-            raise InvalidParameter("landing_depth", self.landing_depth, "a depth in [0, 0.5] m")
-        for name in ("substeps", "stance_substeps"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and 1 <= value <= 64):
-                raise InvalidParameter(name, value, "an integer in [1, 64]")
-        if self.impact_joints not in ("locked", "free"):
-            raise InvalidParameter("impact_joints", self.impact_joints, "'locked' or 'free'")
-        if not (np.isfinite(self.landing_posture_weight) and self.landing_posture_weight > 0):
-            raise InvalidParameter("landing_posture_weight", self.landing_posture_weight, "> 0")
-        self.profile()  # validates the jump height against stroke and duration
-
-    def profile(self, z0: float = 0.0) -> VerticalProfile:
-        """The vertical COM profile of these parameters, starting at height ``z0``."""
-        return VerticalProfile(self.jump_height, self.pushoff_duration, self.stroke, z0)
 
 
 def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
@@ -374,8 +276,8 @@ class Simulator:
         dt = p.dt
         models = self.models
         physical = self.contact == "physical"
-        push = PushOffController(
-            models, self.controller, self.solver, self.profile, p.c1, p.c2, p.C1, p.kp_x, p.kd_x
+        push = PushOffController.from_parameters(
+            models, self.controller, self.solver, self.profile, p
         )
         phase = _Phase("push_off", models, models.stance, push, physical, p.stance_substeps)
         q, v, t = self.q0.copy(), np.zeros(4), 0.0
@@ -386,7 +288,7 @@ class Simulator:
             contact=self.contact,
             dt=dt,
             mu=p.mu,
-            parameters=asdict(p),
+            parameters=p.flat(),
             takeoff_time=None,
             takeoff_com_velocity=None,
             takeoff_com_z=None,
@@ -587,14 +489,7 @@ def simulate(
             this controller reaches within the limits (found by bisection).
     """
     if overrides:
-        base = params or JumpParameters()
-        fields = asdict(base)
-        for key in overrides:
-            if key not in fields:
-                raise InvalidParameter(key, overrides[key], f"one of {', '.join(fields)}")
-        fields.update(overrides)
-        fields["crouch"] = tuple(fields["crouch"])
-        params = JumpParameters(**fields)
+        params = (params or JumpParameters()).replace(**overrides)
     models = wbc.load_models(urdf) if urdf is not None else None
     result = Simulator(controller, solver, contact, params, models).run()
     if enforce_effort_limits:
@@ -631,23 +526,23 @@ def largest_reachable_jump(
     """
     from .profiles import max_jump_height
 
-    base = asdict(params or JumpParameters())
-    base["crouch"] = tuple(base["crouch"])
-    base["t_max"] = max(0.1, base["pushoff_duration"] + 0.05)
+    base = params or JumpParameters()
+    duration, stroke = base.push_off.duration, base.push_off.stroke
+    base = base.replace(t_max=max(0.1, duration + 0.05))
 
     def within(height):
         try:
-            trial = JumpParameters(**{**base, "jump_height": height})
+            trial = base.replace(jump_height=height)
         except InvalidParameter:
             return False
         result = Simulator(controller, solver, contact, trial, models).run()
         return _over_limit(result) is None
 
-    top = max_jump_height(base["pushoff_duration"], base["stroke"]) * (1 - 1e-6)
+    top = max_jump_height(duration, stroke) * (1 - 1e-6)
     grid = []
     for height in np.linspace(0.02, top, 34):
         try:
-            VerticalProfile(height, base["pushoff_duration"], base["stroke"])
+            VerticalProfile(height, duration, stroke)
         except InvalidParameter:
             continue
         grid.append(height)

@@ -16,31 +16,28 @@ from .timing import SEED, backend_env, interleaved, stats
 
 def pushoff_states(models: wbc.JumperModels, n: int, seed: int = SEED):
     """``n`` seeded states around the push-off: (q, v, t) near the crouch, joints moving."""
-    p = JumpParameters()
+    p = JumpParameters().push_off
     q0 = initial_crouch(models, p.crouch)
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
         q = q0 + rng.normal(scale=0.05, size=4)
         v = rng.normal(scale=0.5, size=4)
-        out.append((q, v, float(rng.uniform(0.0, p.pushoff_duration))))
+        out.append((q, v, float(rng.uniform(0.0, p.duration))))
     return out
 
 
 def pushoff_controllers(models):
     p = JumpParameters()
     data = models.stance.createData()
-    q0 = initial_crouch(models, p.crouch)
+    q0 = initial_crouch(models, p.push_off.crouch)
     profile = p.profile(pin.centerOfMass(models.stance, data, q0)[2])
-    out = {
-        solver: PushOffController(models, "com-zmp", solver, profile, p.c1, p.c2, p.C1)
-        for solver in ("closed-form", "qp")
-    }
+
+    def make(solver, backend="auto"):
+        return PushOffController.from_parameters(models, "com-zmp", solver, profile, p, backend)
+
     # the breakdown times the Python backend's parts (the compiled tick is one C++ call)
-    out["qp-python"] = PushOffController(
-        models, "com-zmp", "qp", profile, p.c1, p.c2, p.C1, backend="python"
-    )
-    return out
+    return {"closed-form": make("closed-form"), "qp": make("qp"), "qp-python": make("qp", "python")}
 
 
 def control_step(models, states, repeats: int) -> dict:

@@ -40,9 +40,9 @@ PEER_HOWTO = {
 
 def _our_peer_problem(models, backend: str = "auto"):
     """Ours on the peers' problem: COM x, z hard, posture soft (weight 1e-2), torques."""
-    p = JumpParameters()
+    crouch = JumpParameters().push_off.crouch
     com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
-    posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, p.crouch, strict=True)), 16.0, 8.0)
+    posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, crouch, strict=True)), 16.0, 8.0)
     qp = wbc.QPController(models.stance, [com_x, com_z], [posture], backend=backend)
 
     def step(q, v, acc):
@@ -77,7 +77,7 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
     spec = {
         "urdf": str(models.urdf_path),
         "toe_x": models.toe_x,
-        "crouch": list(JumpParameters().crouch),
+        "crouch": list(JumpParameters().push_off.crouch),
         "states": [(q.tolist(), v.tolist(), list(a)) for q, v, a in peer_states],
         "repeats": repeats,
     }

@@ -1,0 +1,279 @@
+"""The parameters of a jump, grouped by what they set: push-off, flight, landing, integration.
+
+Each group is a frozen dataclass that validates its fields; :class:`JumpParameters` holds the
+four groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
+parameter sweeps name every parameter by its *flat* name (``dt``, ``jump_height``,
+``landing_kp_x``, ...): :data:`FLAT` maps each flat name to its grouped field, the constructor
+and :meth:`JumpParameters.replace` take flat names, :meth:`JumpParameters.flat` gives them back
+(the ``parameters`` dict of ``summary.json``), and each flat name reads as an attribute.
+Errors name the flat parameter, its value and its range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .exceptions import InvalidParameter
+from .profiles import VerticalProfile
+
+GAIN_RANGE = "a gain in [0, 1e5]"
+
+
+def _require(ok: bool, name: str, value, expected: str) -> None:
+    if not ok:
+        raise InvalidParameter(name, value, expected)
+
+
+def _in_range(name: str, value, lo: float, hi: float, expected: str) -> None:
+    _require(bool(np.isfinite(value) and lo <= value <= hi), name, value, expected)
+
+
+@dataclass(frozen=True)
+class PushOffParameters:
+    """The push-off: crouch, COM profile (the paper's Eq. 7) and the controllers' constants.
+
+    Attributes:
+        crouch: initial joint angles (ankle β, knee γ, hip δ) [rad]; the toe angle α is solved
+            so that the COM is above F, at rest. Also the landing's rest posture.
+        c1, c2: Eq. 9 constants (γ̈ = c1 β̈, δ̈ = c2 β̈).
+        C1: Eq. 15 constant (γ̈ = C1 β̈).
+        jump_height: desired jump height h [m] (apex COM minus take-off COM).
+        duration: push-off duration T [s] (flat name ``pushoff_duration``).
+        stroke: COM rise over the push-off [m].
+        kp_x, kd_x: optional COM-x feedback [1/s^2], [1/s] (0: the paper's feed-forward).
+    """
+
+    crouch: tuple[float, float, float] = (0.5, -2.0, 1.4)
+    c1: float = -1.2
+    c2: float = 1.0
+    C1: float = -1.2
+    jump_height: float = 0.35
+    duration: float = 0.28
+    stroke: float = 0.38
+    kp_x: float = 0.0
+    kd_x: float = 0.0
+
+    def __post_init__(self):
+        crouch = self.crouch
+        _require(
+            len(crouch) == 3 and bool(np.all(np.isfinite(crouch))),
+            "crouch",
+            crouch,
+            "three finite joint angles [rad]",
+        )
+        object.__setattr__(self, "crouch", tuple(crouch))
+        for name in ("c1", "c2", "C1"):
+            value = getattr(self, name)
+            _require(bool(np.isfinite(value)), name, value, "a finite constant")
+        for name in ("kp_x", "kd_x"):
+            _in_range(name, getattr(self, name), 0.0, 1e5, GAIN_RANGE)
+        self.profile()  # validates the jump height against stroke and duration
+
+    def profile(self, z0: float = 0.0) -> VerticalProfile:
+        """The vertical COM profile of these parameters, starting at height ``z0`` [m]."""
+        return VerticalProfile(self.jump_height, self.duration, self.stroke, z0)
+
+
+@dataclass(frozen=True)
+class FlightParameters:
+    """Flight: the joint PD that brings the joints to rest at the take-off posture.
+
+    Attributes:
+        kp, kd: joint PD gains [1/s^2], [1/s] (flat names ``flight_kp``, ``flight_kd``).
+    """
+
+    kp: float = 400.0
+    kd: float = 40.0
+
+    def __post_init__(self):
+        _in_range("flight_kp", self.kp, 0.0, 1e5, GAIN_RANGE)
+        _in_range("flight_kd", self.kd, 0.0, 1e5, GAIN_RANGE)
+
+
+@dataclass(frozen=True)
+class LandingParameters:
+    """Touchdown and landing: the impact model and the landing controller's gains.
+
+    Flat names are ``landing_<field>``, except ``impact_joints``.
+
+    Attributes:
+        kp_x, kd_x, kl_x: COM-x balance feedback on the offset, its velocity and the angular
+            momentum (:class:`~sim.controllers.LandingController`).
+        kp_z, kd_z: COM-z PD towards the rest height.
+        depth: how far the COM sinks below its touchdown height to come to rest [m].
+        kp_posture, kd_posture, posture_weight: the soft posture task towards the crouch.
+        impact_joints: "locked" (default: the joints' servos hold them through the impact, the
+            whole body meets the ground plastically at the toe) or "free" (unactuated joints at
+            impact: the toe stops, the joints fly; the light foot then spins flat).
+    """
+
+    kp_x: float = 100.0
+    kd_x: float = 40.0
+    kl_x: float = -20.0
+    kp_z: float = 36.0
+    kd_z: float = 12.0
+    depth: float = 0.15
+    kp_posture: float = 16.0
+    kd_posture: float = 8.0
+    posture_weight: float = 0.05
+    impact_joints: str = "locked"
+
+    def __post_init__(self):
+        for name in ("kp_x", "kd_x", "kp_z", "kd_z", "kp_posture", "kd_posture"):
+            _in_range(f"landing_{name}", getattr(self, name), 0.0, 1e5, GAIN_RANGE)
+        _in_range("landing_kl_x", self.kl_x, -1e4, 0.0, "a gain in [-1e4, 0]")
+        _in_range("landing_depth", self.depth, 0.0, 0.5, "a depth in [0, 0.5] m")
+        _require(
+            self.impact_joints in ("locked", "free"),
+            "impact_joints",
+            self.impact_joints,
+            "'locked' or 'free'",
+        )
+        weight = self.posture_weight
+        _require(bool(np.isfinite(weight) and weight > 0), "landing_posture_weight", weight, "> 0")
+
+
+@dataclass(frozen=True)
+class IntegrationParameters:
+    """The control step and the RK4 steps in it (the torques are held over all of them).
+
+    Attributes:
+        dt: integration and control step [s].
+        flight_substeps: RK4 steps per control step in flight (flat name ``substeps``).
+        stance_substeps: RK4 steps per control step in push-off and landing.
+    """
+
+    dt: float = 1e-3
+    flight_substeps: int = 4
+    stance_substeps: int = 1
+
+    def __post_init__(self):
+        _in_range("dt", self.dt, 1e-5, 1e-2, "a step in [1e-5, 1e-2] s")
+        for name, value in (
+            ("substeps", self.flight_substeps),
+            ("stance_substeps", self.stance_substeps),
+        ):
+            _require(
+                isinstance(value, int) and 1 <= value <= 64, name, value, "an integer in [1, 64]"
+            )
+
+
+FLAT: dict[str, str] = {
+    "crouch": "push_off.crouch",
+    "c1": "push_off.c1",
+    "c2": "push_off.c2",
+    "C1": "push_off.C1",
+    "jump_height": "push_off.jump_height",
+    "pushoff_duration": "push_off.duration",
+    "stroke": "push_off.stroke",
+    "dt": "integration.dt",
+    "mu": "mu",
+    "t_max": "t_max",
+    "kp_x": "push_off.kp_x",
+    "kd_x": "push_off.kd_x",
+    "flight_kp": "flight.kp",
+    "flight_kd": "flight.kd",
+    "landing_kp_x": "landing.kp_x",
+    "landing_kd_x": "landing.kd_x",
+    "landing_kl_x": "landing.kl_x",
+    "landing_kp_z": "landing.kp_z",
+    "landing_kd_z": "landing.kd_z",
+    "landing_depth": "landing.depth",
+    "landing_kp_posture": "landing.kp_posture",
+    "landing_kd_posture": "landing.kd_posture",
+    "landing_posture_weight": "landing.posture_weight",
+    "impact_joints": "landing.impact_joints",
+    "substeps": "integration.flight_substeps",
+    "stance_substeps": "integration.stance_substeps",
+}
+"""Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
+the order of ``summary.json``'s ``parameters`` before the grouping."""
+
+
+@dataclass(frozen=True, init=False)
+class JumpParameters:
+    """One parameter set shared by the three experiments (SI units), in four groups.
+
+    ``JumpParameters(dt=5e-4, jump_height=0.3)`` takes flat names (:data:`FLAT`), the groups
+    themselves, or both (flat names override the groups' fields); each flat name also reads as
+    an attribute (``params.landing_kp_x is params.landing.kp_x``).
+
+    Attributes:
+        push_off: :class:`PushOffParameters`.
+        flight: :class:`FlightParameters`.
+        landing: :class:`LandingParameters`.
+        integration: :class:`IntegrationParameters`.
+        mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
+            dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
+        t_max: the run stops there at the latest [s].
+
+    Raises:
+        InvalidParameter: a value out of its range, or a name that is no parameter (the message
+            lists the flat names).
+    """
+
+    push_off: PushOffParameters = field(default_factory=PushOffParameters)
+    flight: FlightParameters = field(default_factory=FlightParameters)
+    landing: LandingParameters = field(default_factory=LandingParameters)
+    integration: IntegrationParameters = field(default_factory=IntegrationParameters)
+    mu: float = 0.8
+    t_max: float = 3.0
+
+    def __init__(
+        self,
+        push_off: PushOffParameters | None = None,
+        flight: FlightParameters | None = None,
+        landing: LandingParameters | None = None,
+        integration: IntegrationParameters | None = None,
+        mu: float = 0.8,
+        t_max: float = 3.0,
+        **flat,
+    ):
+        groups = {
+            "push_off": push_off or PushOffParameters(),
+            "flight": flight or FlightParameters(),
+            "landing": landing or LandingParameters(),
+            "integration": integration or IntegrationParameters(),
+        }
+        changes: dict[str, dict] = {}
+        for name, value in flat.items():
+            if name not in FLAT:
+                raise InvalidParameter(name, value, f"one of {', '.join(FLAT)}")
+            group, _, attribute = FLAT[name].partition(".")
+            changes.setdefault(group, {})[attribute] = value
+        for group, fields in changes.items():
+            groups[group] = dataclasses.replace(groups[group], **fields)
+        _require(
+            bool(np.isfinite(mu) and 0.0 < mu <= 5.0), "mu", mu, "a friction coefficient in (0, 5]"
+        )
+        _in_range("t_max", t_max, 0.1, 60.0, "a duration in [0.1, 60] s")
+        for name, value in (*groups.items(), ("mu", mu), ("t_max", t_max)):
+            object.__setattr__(self, name, value)
+
+    def replace(self, **changes) -> JumpParameters:
+        """A copy with some parameters changed, by flat or group name (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    def flat(self) -> dict:
+        """Every parameter by its flat name (:data:`FLAT` order): ``summary.json``'s dict."""
+        return {name: self._get(path) for name, path in FLAT.items()}
+
+    def profile(self, z0: float = 0.0) -> VerticalProfile:
+        """The vertical COM profile of these parameters, starting at height ``z0`` [m]."""
+        return self.push_off.profile(z0)
+
+    def _get(self, path: str):
+        group, _, attribute = path.rpartition(".")
+        return getattr(getattr(self, group) if group else self, attribute)
+
+
+def _flat_property(name: str, path: str) -> property:
+    return property(lambda self: self._get(path), doc=f"``{path}`` (flat name ``{name}``).")
+
+
+for _name, _path in FLAT.items():
+    if "." in _path:
+        setattr(JumpParameters, _name, _flat_property(_name, _path))

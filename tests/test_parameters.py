@@ -1,0 +1,112 @@
+"""JumpParameters: four validated groups, addressed by group or by the flat names of the CLI."""
+
+import dataclasses
+
+import pytest
+
+import sim
+from sim.parameters import (
+    FLAT,
+    FlightParameters,
+    IntegrationParameters,
+    JumpParameters,
+    LandingParameters,
+    PushOffParameters,
+)
+
+# summary.json's "parameters" of the default jump before the grouping: names, order and values
+DEFAULT_FLAT = {
+    "crouch": (0.5, -2.0, 1.4),
+    "c1": -1.2,
+    "c2": 1.0,
+    "C1": -1.2,
+    "jump_height": 0.35,
+    "pushoff_duration": 0.28,
+    "stroke": 0.38,
+    "dt": 1e-3,
+    "mu": 0.8,
+    "t_max": 3.0,
+    "kp_x": 0.0,
+    "kd_x": 0.0,
+    "flight_kp": 400.0,
+    "flight_kd": 40.0,
+    "landing_kp_x": 100.0,
+    "landing_kd_x": 40.0,
+    "landing_kl_x": -20.0,
+    "landing_kp_z": 36.0,
+    "landing_kd_z": 12.0,
+    "landing_depth": 0.15,
+    "landing_kp_posture": 16.0,
+    "landing_kd_posture": 8.0,
+    "landing_posture_weight": 0.05,
+    "impact_joints": "locked",
+    "substeps": 4,
+    "stance_substeps": 1,
+}
+GROUPS = {
+    "push_off": PushOffParameters,
+    "flight": FlightParameters,
+    "landing": LandingParameters,
+    "integration": IntegrationParameters,
+}
+
+
+def test_every_flat_name_is_one_grouped_field_and_back():
+    grouped = [f"{g}.{f.name}" for g, cls in GROUPS.items() for f in dataclasses.fields(cls)]
+    top = [f.name for f in dataclasses.fields(JumpParameters) if f.name not in GROUPS]
+    assert sorted(FLAT.values()) == sorted(grouped + top)  # onto, and one flat name each
+    assert len(set(FLAT.values())) == len(FLAT)
+
+
+def test_flat_is_the_summary_dict_of_before():
+    flat = JumpParameters().flat()
+    assert list(flat) == list(DEFAULT_FLAT)
+    assert flat == DEFAULT_FLAT
+    assert list(sim.simulate(t_max=0.1).summary["parameters"]) == list(DEFAULT_FLAT)
+
+
+@pytest.mark.parametrize("name", list(FLAT))
+def test_flat_keyword_sets_the_grouped_field(name):
+    value = {"crouch": (0.45, -1.9, 1.3), "impact_joints": "free"}.get(name)
+    if value is None:
+        value = DEFAULT_FLAT[name] + (1 if isinstance(DEFAULT_FLAT[name], int) else 0.01)
+        if name in ("landing_kl_x", "dt", "landing_posture_weight"):
+            value = DEFAULT_FLAT[name] * 0.5
+    p = JumpParameters(**{name: value})
+    group, _, attribute = FLAT[name].rpartition(".")
+    assert getattr(getattr(p, group) if group else p, attribute) == value
+    assert getattr(p, name) == value  # the flat name reads too
+    assert p.flat() == {**DEFAULT_FLAT, name: value}
+    assert JumpParameters(**p.flat()) == p
+    assert JumpParameters().replace(**{name: value}) == p
+
+
+def test_groups_and_flat_names_together():
+    push = PushOffParameters(jump_height=0.3, duration=0.3)
+    p = JumpParameters(push_off=push, dt=5e-4, stroke=0.4)
+    assert p.push_off == dataclasses.replace(push, stroke=0.4)
+    assert p.integration.dt == p.dt == 5e-4
+    assert p.profile().duration == 0.3
+
+
+def test_unknown_name_lists_the_flat_names():
+    with pytest.raises(sim.InvalidParameter) as info:
+        JumpParameters(jump_hieght=0.3)
+    assert "jump_hieght" in str(info.value)
+    assert ", ".join(DEFAULT_FLAT) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "make, needle",
+    [
+        (lambda: FlightParameters(kp=-1.0), "flight_kp = -1.0"),
+        (lambda: LandingParameters(depth=0.9), "landing_depth = 0.9"),
+        (lambda: IntegrationParameters(flight_substeps=0), "substeps = 0"),
+        (lambda: PushOffParameters(duration=9.0), "pushoff_duration = 9.0"),
+        (lambda: JumpParameters(mu=0.0), "mu = 0.0"),
+        (lambda: JumpParameters(t_max=0.0), "t_max = 0.0"),
+    ],
+)
+def test_errors_name_the_flat_parameter(make, needle):
+    with pytest.raises(sim.InvalidParameter, match=needle):
+        make()
