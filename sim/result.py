@@ -1,7 +1,9 @@
-"""A simulated (or read back) jump: its trajectory rows and its summary."""
+"""A simulated (or read back) jump: its trajectory rows and its summary, typed."""
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,15 +12,76 @@ from .schema import Phase, Status
 
 
 @dataclass
+class JumpSummary:
+    """The summary of a simulated jump (``summary.json``), field by field; SI units.
+
+    Attributes:
+        controller, solver, contact: the run's choices.
+        dt: control step [s]; mu: friction coefficient; parameters: every parameter by its
+            flat name (:meth:`~sim.parameters.JumpParameters.flat`).
+        status, reason: how the jump ended, and why.
+        takeoff_time: [s]; takeoff_com_velocity: COM (vx, vz) [m/s]; takeoff_com_z: [m].
+        touchdown_time: the (last) touchdown [s].
+        apex_com_z: highest COM in flight [m]; jump_height: apex minus take-off COM z [m].
+        pushoff_max_abs_com_x: max |x_com - x_F| in push-off [m].
+        pushoff_max_abs_tau_alpha: max |toe torque| applied in push-off [N m]; ``_required``:
+            asked for.
+        pushoff_max_abs_zmp_offset: max |x_zmp - x_F| in push-off [m].
+        pushoff_peak_joint_torque, peak_joint_torque: max |torque| per joint, in push-off and
+            over the whole jump [N m]; effort_limit: the URDF's per joint [N m].
+        min_normal_force: smallest normal ground force in stance [N] (None: no stance row).
+        max_friction_ratio: largest |f_x| / f_z in stance.
+        duration: time of the last row [s]; steps: number of rows.
+    """
+
+    controller: str
+    solver: str
+    contact: str
+    dt: float
+    mu: float
+    parameters: dict
+    status: Status
+    reason: str
+    takeoff_time: float | None
+    takeoff_com_velocity: list[float] | None
+    takeoff_com_z: float | None
+    touchdown_time: float | None
+    apex_com_z: float | None
+    jump_height: float | None
+    pushoff_max_abs_com_x: float
+    pushoff_max_abs_tau_alpha: float
+    pushoff_max_abs_tau_alpha_required: float
+    pushoff_max_abs_zmp_offset: float
+    pushoff_peak_joint_torque: dict[str, float]
+    min_normal_force: float | None
+    max_friction_ratio: float
+    peak_joint_torque: dict[str, float]
+    effort_limit: dict[str, float]
+    duration: float
+    steps: int
+
+    def to_dict(self) -> dict:
+        """The ``summary.json`` dict (a copy; ``status`` as its plain string)."""
+        out = {f.name: copy.deepcopy(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        out["status"] = Status(self.status).value
+        return out
+
+
+@dataclass
 class JumpResult:
     """A simulated jump: the trajectory (rows in :data:`~sim.schema.COLUMNS`) and its summary.
 
-    ``summary`` is the ``summary.json`` dict.
+    Attributes:
+        columns: the column names of the rows.
+        rows: one list per control step.
+        summary: the ``summary.json`` dict (for a trajectory read back, the file beside it).
+        info: the same summary typed (:class:`JumpSummary`); None for a trajectory read back.
     """
 
     columns: list[str]
     rows: list[list]
     summary: dict = field(default_factory=dict)
+    info: JumpSummary | None = None
 
     @property
     def status(self) -> Status:

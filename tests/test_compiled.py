@@ -11,7 +11,8 @@ import pytest
 
 import wbc
 from sim.controllers import FlightController, LandingController, PushOffController
-from sim.simulate import JumpParameters, _Phase, initial_crouch, simulate
+from sim.integrator import RK4
+from sim.simulate import JumpParameters, initial_crouch, simulate
 from wbc import _compiled
 
 from .conftest import random_stance_state
@@ -357,11 +358,11 @@ def test_flight_controller_agrees(models, rng, monkeypatch):
 @pytest.mark.parametrize("which, substeps", [("stance", 1), ("stance", 4), ("flight", 4)])
 def test_integrator_matches_python(models, rng, monkeypatch, which, substeps):
     model = getattr(models, which)
-    compiled = _Phase("p", models, model, None, False, substeps)
-    assert compiled._integrator is not None
+    compiled = RK4(model, substeps)
+    assert compiled.compiled is not None
     monkeypatch.setenv("JUMPER_BACKEND", "python")
-    python = _Phase("p", models, model, None, False, substeps)
-    assert python._integrator is None
+    python = RK4(model, substeps)
+    assert python.compiled is None
     for _ in range(30):
         q = rng.uniform(-1.0, 1.0, model.nq)
         v = rng.normal(size=model.nv)
@@ -391,7 +392,7 @@ def test_whole_jump_same_csv(monkeypatch):
     p = JumpParameters()
     push = PushOffController(models, "com-zmp", "qp", p.profile(0.9), p.c1, p.c2, p.C1)
     assert push.qp.backend == "compiled"
-    assert _Phase("push_off", models, models.stance, push, False, 1)._integrator is not None
+    assert RK4(models.stance, 1).compiled is not None
     compiled = simulate("com-zmp", "qp", "ideal")
     monkeypatch.setenv("JUMPER_BACKEND", "python")
     python = simulate("com-zmp", "qp", "ideal")

@@ -328,10 +328,11 @@ def test_summary_keys(runs, tmp_path):
 def test_stance_failure_joint_range(models, joint):
     # a joint just past its URDF range widened by the margin ends the stance, one just inside
     # does not; the reason names the joint and its range
-    from sim.simulate import RANGE_MARGIN, Simulator, _Phase
+    from sim.phases import RANGE_MARGIN, PushOff
+    from sim.simulate import Simulator
 
     simulator = Simulator("com-zmp", "qp", "ideal", models=models)
-    phase = _Phase("push_off", models, models.stance, None, False, 1)
+    phase = PushOff(simulator._context())
     upright = [0.0, 0.0, 0.9]  # COM over the toe (x, y, z), well above the collapse height
     name = wbc.robot.JOINT_NAMES[joint - 1]
     hi = float(models.upper_limit[joint - 1])
@@ -339,7 +340,7 @@ def test_stance_failure_joint_range(models, joint):
         q = np.zeros(4)
         q[1:] = np.clip(0.0, models.lower_limit, models.upper_limit)
         q[joint] = hi + RANGE_MARGIN + delta
-        failure = simulator._stance_failure(phase, q, np.zeros(4), upright, np.zeros(2))
+        failure = phase.failure(q, upright, np.zeros(2))
         if fails:
             assert failure is not None and failure[1].startswith(f"{name} at ")
             assert "outside its range" in failure[1]

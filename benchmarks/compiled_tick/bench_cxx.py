@@ -20,7 +20,8 @@ import pinocchio as pin
 from jumper_bench.control import pushoff_controllers, pushoff_states
 
 import wbc
-from sim.simulate import JumpParameters, _Phase, initial_crouch
+from sim.integrator import RK4
+from sim.simulate import JumpParameters, initial_crouch
 
 N_STATES = 200
 REPEATS = int(sys.argv[1]) if len(sys.argv) > 1 else 15
@@ -58,8 +59,7 @@ for _ in range(20):
     qn, vn = cxx.rk4(q, v, tau, 0.0)  # h = 0: identity; check aba through a real step below
     k = pin.aba(model, data, q, v, tau)
     qn, vn = cxx.rk4(q, v, tau, 1e-3)
-    ph = _Phase("push_off", models, model, ctl_py, False, 1)
-    x = ph._rk4(np.concatenate((q, v)), tau, 1e-3)
+    x = RK4(model, 1).rk4(np.concatenate((q, v)), tau, 1e-3)
     err_aba = max(err_aba, np.abs(np.concatenate((qn, vn)) - x).max())
 out["max_abs_err_M"] = err_M
 out["max_abs_err_nle"] = err_nle
@@ -101,10 +101,10 @@ out["qp_iterations_median_cxx_py"] = [statistics.median(iters), statistics.media
 out["qp_iterations_sum_cxx_py"] = [sum(iters), sum(iters_py)]
 
 # closed loop: 250 steps of push-off (it lasts 0.28 s) from the crouch,
-# Python (controller + _Phase.step) vs C++
+# Python (controller + RK4.step) vs C++
 ctl_py = pushoff_controllers(models)["qp"]
 cxx = make_cxx()
-ph = _Phase("push_off", models, model, ctl_py, False, p.stance_substeps)
+ph = RK4(model, p.integration.stance_substeps)
 q0 = initial_crouch(models, p.crouch)
 qa, va = q0.copy(), np.zeros(4)
 qb, vb = q0.copy(), np.zeros(4)
@@ -120,7 +120,7 @@ out["closed_loop_250_steps_max_state_diff"] = traj
 # ---------------------------------------------------------------- 3. timing, side by side
 ctl_py = pushoff_controllers(models)["qp"]
 cxx = make_cxx()
-ph = _Phase("push_off", models, model, ctl_py, False, p.stance_substeps)
+ph = RK4(model, p.integration.stance_substeps)
 zdd = [prof.acceleration(t) for _, _, t in states]
 qs = [q for q, _, _ in states]
 vs = [v for _, v, _ in states]
@@ -165,7 +165,7 @@ cases = {
     "python PushOffController.__call__": t_py_call,
     "cxx tick(q, v, zdd_ref) from Python": t_cxx_tick,
     "cxx control(q, v, t) from Python": t_cxx_control,
-    "python step (controller + _Phase.step RK4)": t_py_step,
+    "python step (controller + RK4.step)": t_py_step,
     "cxx step(q, v, t) from Python": t_cxx_step,
     "cxx run: 200 steps in one C++ call": t_cxx_run,
 }
@@ -189,7 +189,7 @@ timing = {
 out["timing_us_per_call"] = timing
 step_us = timing["cxx step(q, v, t) from Python"]["median_us"]
 run_us = timing["cxx run: 200 steps in one C++ call"]["median_us"]
-py_step_us = timing["python step (controller + _Phase.step RK4)"]["median_us"]
+py_step_us = timing["python step (controller + RK4.step)"]["median_us"]
 n_jump, t_sim = 2465, 2.463
 out["whole_jump_estimate"] = {
     "steps": n_jump,

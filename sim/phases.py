@@ -1,0 +1,309 @@
+"""The phases of the paper's toe-only jump: push-off, flight, landing.
+
+``PushOff`` --take-off--> ``Flight`` --touchdown--> ``Landing`` --rest--> end, and from
+``Landing`` a take-off again leads to ``Flight``. Push-off and landing are :class:`ToeStance`
+phases (the stance model: the virtual toe hinge α at F, then the joints); flight integrates the
+floating model under gravity. Take-off: the normal ground force that the stance dynamics needs
+falls below :data:`FZ_TOLERANCE`. Touchdown: the toe height reaches zero, then an inelastic
+impact at the toe (Pinocchio's impulse dynamics). Both are located inside the step by
+bisection.
+
+Contact modes: ``ideal`` - the toe hinge holds whatever torque the controller asks for (the
+paper's "required torque", recorded as ``tau_alpha``); ``physical`` - the hinge is passive
+(``tau_alpha`` = 0 is applied; the request is kept as ``tau_alpha_required``), the contact is
+unilateral with Coulomb friction μ.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+import wbc
+
+from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
+from .hybrid import Context, Controls, End, HybridPhase, Transition
+from .schema import Phase, Status
+
+FZ_TOLERANCE = 1e-6
+"""Take-off when the normal force falls below this [N]: a force that is zero to rounding at a
+step boundary is found in the same step by every solver."""
+
+RANGE_MARGIN = 0.05
+"""A stance ends as fallen when a joint leaves its URDF range by more than this [rad]."""
+
+_AIRBORNE = (math.nan, 0.0, 0.0, 0.0)  # no ZMP, no ground force, no toe torque
+
+
+class _HeelFrame:
+    """The heel frame's world position in a phase's data (bound once: Pinocchio updates it)."""
+
+    def __init__(self, phase: HybridPhase):
+        self.model, self.data = phase.model, phase.data
+        frame = phase.model.getFrameId(wbc.robot.HEEL_FRAME)
+        self.position = phase.data.oMf[frame].translation
+
+    def height(self, q) -> float:
+        """Heel height above the ground at ``q`` [m] (updates the frames)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.position[2]
+
+
+class ToeStance(HybridPhase):
+    """Stance on the toe: the stance model, its toe hinge α at the contact point F.
+
+    Events: take-off (normal force reaches zero) to :class:`Flight`. Checks at every step: the
+    heel on the ground, the foot over the toe, the COM toppled or collapsed, a joint out of its
+    range (widened by :data:`RANGE_MARGIN`), and in physical contact a slip (|f_x| > μ f_z).
+    Subclasses add :meth:`settled`.
+    """
+
+    contacts = ("toe",)
+
+    def __init__(self, context: Context, models: wbc.JumperModels, controller):
+        stance_substeps = context.params.integration.stance_substeps
+        super().__init__(context, models, models.stance, controller, stance_substeps)
+        self.toe_x = models.toe_x
+        self.passive_toe = context.physical
+        self.mu = context.params.mu
+        self.ground_reaction = wbc.GroundReaction(self.model, self.data)
+        self.heel = _HeelFrame(self)
+        # the joint ranges widened by the margin, as floats bound once
+        self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
+        self.range_hi = [float(x) + RANGE_MARGIN for x in models.upper_limit]
+
+    def evaluate(self, q, v, t: float) -> Controls:
+        """The controls and the ground force at a stance state.
+
+        The actual acceleration is ABA's under the applied torques; when nothing is withheld
+        (ideal contact) the applied torques are the controller's Eq. 18 torques ``H q̈ + C + g``
+        of its own q̈, so ABA would return that q̈ (to rounding) and is skipped.
+        """
+        qdd, tau = self.controller(q, v, t)
+        if self.passive_toe:
+            applied = tau.copy()
+            applied[0] = 0.0
+            a = pin.aba(self.model, self.data, q, v, applied)
+        else:
+            applied, a = tau, qdd
+        grf, _ = self.ground_reaction(q, v, a)
+        return Controls(qdd, tau, applied, a, grf)
+
+    def coordinates(self, q, v, a, tau) -> list[float]:
+        """The stance state in flight coordinates: the toe at ``(x_F, 0)``, at rest."""
+        x_f = self.toe_x
+        return [x_f, 0.0, *q.tolist(), 0.0, 0.0, *v.tolist(), 0.0, 0.0, *a.tolist(), *tau.tolist()]
+
+    def ground(self, tau, tau_requested, grf) -> tuple[float, float, float, float]:
+        """ZMP ``x_F - τ_α / f_z``, the ground force and the toe torque asked for."""
+        fz = float(grf[1])
+        zmp = self.toe_x - float(tau[0]) / fz if fz != 0.0 else math.nan
+        return zmp, float(grf[0]), fz, float(tau_requested[0])
+
+    def check(self, t: float, q, v, com: list, vcom: list, controls: Controls) -> End | None:
+        """A failure of the stance (:meth:`failure`), else :meth:`settled`."""
+        return self.failure(q, com, controls.grf) or self.settled(t, v, vcom)
+
+    def settled(self, t: float, v, vcom: list) -> End | None:
+        """The end this stance reaches at time ``t`` [s] on its own, or None."""
+        return None
+
+    def failure(self, q, com, grf) -> End | None:
+        """Why the stance cannot go on at ``q`` (COM ``com`` [m], ground force ``grf`` [N])."""
+        joints = q.tolist()[1:]
+        if self.heel.height(q) < 0.0:
+            return End(
+                Status.FALLEN, f"heel hit the ground (foot rotated flat, alpha = {q[0]:.3f} rad)"
+            )
+        if q[0] > math.pi / 2:
+            return End(Status.FALLEN, f"foot rotated over the toe (alpha = {q[0]:.3f} rad)")
+        if abs(com[0] - self.toe_x) > 0.4:
+            return End(Status.FALLEN, f"COM {com[0] - self.toe_x:+.3f} m from the toe: toppled")
+        if com[2] < 0.35:
+            return End(Status.FALLEN, f"COM height {com[2]:.3f} m: collapsed")
+        for value, lo, hi in zip(joints, self.range_lo, self.range_hi, strict=True):
+            if value < lo or value > hi:
+                return self._out_of_range(joints)
+        if self.passive_toe and grf[1] > 0 and abs(grf[0]) > self.mu * grf[1]:
+            ratio = abs(grf[0]) / grf[1]
+            return End(
+                Status.SLIPPED, f"friction ratio |grf_x|/grf_z = {ratio:.3f} > mu = {self.mu}"
+            )
+        return None
+
+    def _out_of_range(self, joints) -> End:
+        models = self.models
+        for name, value, lo, hi in zip(
+            wbc.robot.JOINT_NAMES, joints, models.lower_limit, models.upper_limit, strict=True
+        ):
+            if value < lo - RANGE_MARGIN or value > hi + RANGE_MARGIN:
+                return End(
+                    Status.FALLEN, f"{name} at {value:.3f} rad, outside its range [{lo}, {hi}]"
+                )
+        raise AssertionError("no joint out of range")  # only called when one is
+
+    def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
+        """Take-off: the normal force at the step's end is below :data:`FZ_TOLERANCE`."""
+        if not controls_next.grf[1] < FZ_TOLERANCE:
+            return None
+        q_off, v_off, t_off = self.locate(q, v, tau, t, self._lift)
+        return self.take_off(q_off, v_off, t_off)
+
+    def _lift(self, q, v, t: float) -> float:
+        """Normal force above the take-off tolerance [N]: positive while in contact."""
+        return self.evaluate(q, v, t).grf[1] - FZ_TOLERANCE
+
+    def take_off(self, q, v, t: float) -> Transition:
+        """The map to flight: the floating state, the take-off COM recorded, joints to rest."""
+        context = self.context
+        flight_model = context.models.flight
+        q_flight, v_flight = wbc.stance_to_flight(self.models, q, v)
+        data = flight_model.createData()
+        pin.centerOfMass(flight_model, data, q_flight, v_flight)
+        context.recorder.take_off(t, data.com[0], data.vcom[0])
+        flight = Flight(context, self.models, q_flight[3:].copy(), t)
+        return Transition(flight, q_flight, v_flight, t)
+
+
+class PushOff(ToeStance):
+    """The push-off: one of the paper's controllers (Eq. 11, 14, 17) on the toe.
+
+    Ends as fallen when there is no take-off within 0.2 s after the profile's end.
+    """
+
+    name = Phase.PUSH_OFF
+    pushoff = True
+
+    def __init__(self, context: Context):
+        controller = PushOffController.from_parameters(
+            context.models, context.controller, context.solver, context.profile, context.params
+        )
+        super().__init__(context, context.models, controller)
+        self.deadline = context.profile.duration + 0.2
+
+    def settled(self, t: float, v, vcom: list) -> End | None:
+        """No take-off within 0.2 s after the push-off."""
+        if t > self.deadline:
+            return End(Status.FALLEN, "no take-off within 0.2 s after the push-off")
+        return None
+
+
+class Landing(ToeStance):
+    """Landing on the toe after touchdown: ZMP at F, the COM brought to rest over it.
+
+    Args:
+        com_z_rest: the COM height to come to rest at [m].
+        touchdown_time: when the toe touched down [s].
+    """
+
+    name = Phase.LANDING
+
+    def __init__(
+        self, context: Context, models: wbc.JumperModels, com_z_rest: float, touchdown_time: float
+    ):
+        controller = LandingController.from_parameters(
+            models, context.solver, context.params, com_z_rest
+        )
+        super().__init__(context, models, controller)
+        self.touchdown_time = touchdown_time
+
+    def settled(self, t: float, v, vcom: list) -> End | None:
+        """At rest balanced: 0.2 s after touchdown, COM speed < 1 mm/s and joints < 0.01 rad/s."""
+        if t - self.touchdown_time > 0.2:
+            if math.hypot(*vcom) < 1e-3 and np.abs(v).max() < 1e-2:
+                return End(Status.LANDED, "came to rest balanced on the toe")
+        return None
+
+
+def _toe_height(q, v, t: float) -> float:
+    return q[1]
+
+
+class Flight(HybridPhase):
+    """Flight: the floating model under gravity alone, joints brought to rest and to a posture.
+
+    Events: touchdown (the toe height reaches zero, armed once the toe is 0.1 mm up or 20 ms
+    after take-off) to :class:`Landing` through the toe impact; the heel reaching the ground
+    before the toe ends the jump as fallen.
+
+    Args:
+        landing_posture: joint angles the flight controller holds [rad] (the take-off posture).
+        start: the take-off time [s].
+    """
+
+    name = Phase.FLIGHT
+
+    def __init__(
+        self, context: Context, models: wbc.JumperModels, landing_posture: np.ndarray, start: float
+    ):
+        p = context.params
+        flight = FlightController(context.models, landing_posture, p.flight.kp, p.flight.kd)
+        model = context.models.flight
+        super().__init__(context, models, model, flight, p.integration.flight_substeps)
+        self.start = start
+        self.armed = False
+        self.heel = _HeelFrame(self)
+
+    def evaluate(self, q, v, t: float) -> Controls:
+        """The flight controls: nothing withheld, no ground force."""
+        qdd, tau = self.controller(q, v, t)
+        return Controls(qdd, tau, tau, qdd, None)
+
+    def coordinates(self, q, v, a, tau) -> list[float]:
+        """The floating state as it is; ``tau_alpha`` is 0 (no toe torque in the air)."""
+        return [*q.tolist(), *v.tolist(), *a.tolist(), 0.0, *tau.tolist()[3:]]
+
+    def ground(self, tau, tau_requested, grf) -> tuple[float, float, float, float]:
+        """No ZMP (NaN), no ground force, no toe torque."""
+        return _AIRBORNE
+
+    def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
+        """Touchdown of the toe, or the heel reaching the ground first."""
+        if q_next[1] > 1e-4 or t_next - self.start > 0.02:
+            self.armed = True
+        if self.armed and q_next[1] <= 0.0:
+            q_touch, v_touch, t_touch = self.locate(q, v, tau, t, _toe_height)
+            q_touch[1] = 0.0
+            return self.touch_down(q_touch, v_touch, t_touch)
+        if self.heel.height(q_next) < 0.0 and q_next[1] > 0.0:
+            return End(Status.FALLEN, "heel reached the ground before the toe")
+        return None
+
+    def touch_down(self, q, v, t: float) -> Transition | End:
+        """The map to landing: the toe impact, then stance on the toe where it touched down."""
+        context = self.context
+        failure, stance_models, q_stance, v_stance = self.impact(q, v)
+        context.recorder.touch_down(t)
+        if failure is not None:
+            return failure
+        flight_model = context.models.flight
+        z_touch = pin.centerOfMass(flight_model, flight_model.createData(), q)[2]
+        depth = context.params.landing.depth
+        landing = Landing(context, stance_models, z_touch - depth, t)
+        return Transition(landing, q_stance, v_stance, t)
+
+    def impact(self, q, v):
+        """Inelastic impact at the toe; returns (failure or None, stance models, q, v)."""
+        context = self.context
+        models, data = context.models, self.data
+        J = toe_jacobian_xz(models, data, q)
+        if context.params.landing.impact_joints == "locked":
+            # the joint servos are stiff over the impact's few milliseconds: impulsive joint
+            # torques stop the joints together with the toe (a plastic impact of the whole body)
+            J = np.vstack((J, np.eye(6)[3:]))
+        v_after = pin.impulseDynamics(models.flight, data, q, v, J, 0.0, 0.0).copy()
+        impulse = np.array(data.impulse_c).copy()[:2]
+        # Pinocchio's impulse is the one the constraint applies (world x, z at the toe)
+        normal, tangent = impulse[1], impulse[0]
+        if normal <= 0.0:
+            reason = f"touchdown impulse {normal:.3f} N s is not compressive"
+            return End(Status.FALLEN, reason), None, q, v
+        mu = context.params.mu
+        if context.physical and abs(tangent) > mu * normal:
+            reason = f"touchdown impulse ratio {abs(tangent) / normal:.3f} > mu"
+            return End(Status.SLIPPED, reason), None, q, v
+        v_after[:2] = 0.0  # the toe velocity after impact is zero (to ~1e-15)
+        stance_models, q_stance, v_stance = wbc.flight_to_stance(models, q, v_after)
+        return None, stance_models, q_stance, v_stance

@@ -1,0 +1,171 @@
+"""The recorder: a row of ``trajectory.csv`` per control step, and the summary made from them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.robot import JOINT_NAMES, JumperModels
+
+from .parameters import JumpParameters
+from .result import JumpSummary
+from .schema import COLUMNS, Phase, Status
+
+_ACCELERATIONS = slice(COLUMNS.index("a_xF"), COLUMNS.index("a_delta") + 1)
+_TAIL = COLUMNS.index("tau_alpha")  # tau_alpha ... tau_alpha_required: what the statistics read
+_AT = {name: i - _TAIL for i, name in enumerate(COLUMNS) if i >= _TAIL}
+_JOINT_TORQUES = slice(_AT["tau_beta"], _AT["tau_delta"] + 1)
+
+
+class Recorder:
+    """Rows in :data:`~sim.schema.COLUMNS` order, and the summary's statistics from them.
+
+    Each phase announces itself (:meth:`begin`) and hands every state to :meth:`record`; the
+    phases' events report :meth:`take_off` and :meth:`touch_down`; :meth:`finish` reduces the
+    rows to the summary's peaks and extremes (rows of phases in contact for the ground force,
+    push-off phases for the ``pushoff_*`` values, airborne phases for the apex), marks the last
+    row and returns the typed summary.
+
+    Args:
+        models: the jumper's models at the start (effort limits).
+        controller, solver, contact: the run's choices, for the summary.
+        params: the run's parameters, for the summary.
+    """
+
+    def __init__(
+        self,
+        models: JumperModels,
+        controller: str,
+        solver: str,
+        contact: str,
+        params: JumpParameters,
+    ):
+        self.models = models
+        self.controller, self.solver, self.contact = controller, solver, contact
+        self.params = params
+        self.rows: list[list] = []
+        self.phases: list[tuple[object, int]] = []  # each phase and the index of its first row
+        self.takeoff_time = self.takeoff_com_velocity = self.takeoff_com_z = None
+        self.touchdown_time = None
+
+    def begin(self, phase) -> None:
+        """``phase`` makes the rows from the next one on."""
+        self.phases.append((phase, len(self.rows)))
+
+    def record(self, phase, t: float, q, v, controls) -> tuple[list, list]:
+        """Append the row of ``phase`` at ``(q, v, t)``; return the COM position and velocity.
+
+        The COM comes from the phase's own data ([m], [m/s], as lists of x, y, z).
+        """
+        _, tau_requested, tau, a, grf = controls
+        pin.centerOfMass(phase.model, phase.data, q, v)
+        com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
+        row = [t, phase.name, *phase.coordinates(q, v, a, tau)]
+        row += (com[0], com[2], vcom[0], vcom[2], *phase.ground(tau, tau_requested, grf))
+        self.rows.append(row)
+        return com, vcom
+
+    def take_off(self, t: float, com, vcom) -> None:
+        """The first take-off: its time [s], COM position [m] and velocity [m/s]."""
+        if self.takeoff_time is None:
+            self.takeoff_time = t
+            self.takeoff_com_velocity = [vcom[0], vcom[2]]
+            self.takeoff_com_z = com[2]
+
+    def touch_down(self, t: float) -> None:
+        """A touchdown at ``t`` [s] (the summary keeps the last)."""
+        self.touchdown_time = t
+
+    def finish(self, end) -> JumpSummary:
+        """The summary of the run that ended with ``end``; marks the last row.
+
+        The last row becomes ``rest`` when landed, ``fallen`` when fallen.
+        """
+        stats = self._statistics()
+        last = self.rows[-1]
+        if end.status == Status.LANDED:
+            last[1] = Phase.REST
+        elif end.status == Status.FALLEN:
+            last[1] = Phase.FALLEN
+        apex = stats.pop("apex_com_z")
+        jump_height = None
+        if self.takeoff_time is not None and apex > -math.inf:
+            jump_height = apex - self.takeoff_com_z
+        else:
+            apex = None
+        p = self.params
+        return JumpSummary(
+            controller=self.controller,
+            solver=self.solver,
+            contact=self.contact,
+            dt=p.integration.dt,
+            mu=p.mu,
+            parameters=p.flat(),
+            status=end.status,
+            reason=end.reason,
+            takeoff_time=self.takeoff_time,
+            takeoff_com_velocity=self.takeoff_com_velocity,
+            takeoff_com_z=self.takeoff_com_z,
+            touchdown_time=self.touchdown_time,
+            apex_com_z=apex,
+            jump_height=jump_height,
+            effort_limit=_per_joint(self.models.effort_limit),
+            duration=last[0],
+            steps=len(self.rows),
+            **stats,
+        )
+
+    def _statistics(self) -> dict:
+        """Peaks and extremes over the rows whose acceleration is finite.
+
+        That is every row but the last of a run that ended on a non-finite acceleration. Torque
+        peaks propagate NaN (as ``np.maximum``); the other extremes pass over NaN (as ``max``).
+        """
+        rows = self.rows
+        counted = len(rows)
+        if not all(map(math.isfinite, rows[-1][_ACCELERATIONS])):
+            counted -= 1
+        tail = np.array([row[_TAIL:] for row in rows[:counted]], dtype=float)
+        tail = tail.reshape(counted, len(COLUMNS) - _TAIL)
+        contact = np.zeros(counted, dtype=bool)
+        pushoff = np.zeros(counted, dtype=bool)
+        toe_x = np.zeros(counted)
+        stops = [start for _, start in self.phases[1:]] + [len(rows)]
+        for (phase, start), stop in zip(self.phases, stops, strict=True):
+            rows_of_phase = slice(start, min(stop, counted))
+            contact[rows_of_phase] = bool(phase.contacts)
+            if phase.pushoff:
+                pushoff[rows_of_phase] = True
+                toe_x[rows_of_phase] = phase.models.toe_x
+
+        def column(name, mask):
+            return tail[mask, _AT[name]]
+
+        joint_torque = np.abs(tail[:, _JOINT_TORQUES])
+        fz, fx = column("grf_z", contact), column("grf_x", contact)
+        pulling = fz > 0
+        toe = toe_x[pushoff]
+        min_fz = float(np.fmin.reduce(fz, initial=math.inf))
+        return dict(
+            pushoff_max_abs_com_x=_largest(np.abs(column("com_x", pushoff) - toe)),
+            pushoff_max_abs_tau_alpha=_largest(np.abs(column("tau_alpha", pushoff))),
+            pushoff_max_abs_tau_alpha_required=_largest(
+                np.abs(column("tau_alpha_required", pushoff))
+            ),
+            pushoff_max_abs_zmp_offset=_largest(np.abs(column("zmp_x", pushoff) - toe)),
+            pushoff_peak_joint_torque=_per_joint(joint_torque[pushoff].max(axis=0, initial=0.0)),
+            peak_joint_torque=_per_joint(joint_torque.max(axis=0, initial=0.0)),
+            min_normal_force=min_fz if min_fz < math.inf else None,
+            max_friction_ratio=_largest(np.abs(fx[pulling]) / fz[pulling]),
+            apex_com_z=_largest(column("com_z", ~contact), -math.inf),
+        )
+
+
+def _largest(values: np.ndarray, initial: float = 0.0) -> float:
+    return float(np.fmax.reduce(values, initial=initial))
+
+
+def _per_joint(values: np.ndarray) -> dict[str, float]:
+    return dict(zip(JOINT_NAMES, values.tolist(), strict=True))
