@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -147,24 +148,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid port {text!r}: expected 0..65535") from None
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"invalid port {text!r}: expected 0..65535")
-    return value
+def _whole_number(kind: str, lo: int, hi: float, expected: str):
+    """An argparse type: a whole number in [lo, hi], else "invalid <kind> ...: expected ..."."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"invalid {kind} {text!r}: expected {expected}")
+        return value
+
+    return parse
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: expected 1, 2, ...") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: expected 1, 2, ...")
-    return value
+_port = _whole_number("port", 0, 65535, "0..65535")
+_positive_int = _whole_number("count", 1, math.inf, "1, 2, ...")
 
 
 def _view(args) -> int:
