@@ -61,6 +61,7 @@ def control_step(models, states, repeats: int) -> dict:
 
     # the parts of one QP tick, each timed over the same states (state updated first)
     state, qpc = qp.state, qp.qp
+    backend = qpc._backend  # the Python backend's parts: its assembly and its solver
     profile = qp.profile
     updated = [wbc.RobotState(models.stance).update(q, v) for q, v, _ in states]
     refs = [profile.acceleration(t) for _, _, t in states]
@@ -79,15 +80,15 @@ def control_step(models, states, repeats: int) -> dict:
     def assembly():
         for s, acc in zip(updated, refs, strict=True):
             qp.com_z.set_reference(acc)
-            qpc._assemble(s)
+            backend.assembly.assemble(s)
         return len(states)
 
     def solve():
         problem = qpc.problem
         for s, acc in zip(updated, refs, strict=True):
             qp.com_z.set_reference(acc)
-            qpc._assemble(s)
-            qpc._solve_with(False, problem, False, True)
+            backend.assembly.assemble(s)
+            backend.solver.solve(problem, False, True)
         return len(states)
 
     def torques():

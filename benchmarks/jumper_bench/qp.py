@@ -105,7 +105,7 @@ def backends(models, n: int, repeats: int) -> dict:
 
     problems = _landing_problems(models, n)
     nv, n_eq = problems[0][0].shape[0], problems[0][2].shape[0]
-    qp = wbc.qp.proxsuite_qp(nv, n_eq)  # the controller's settings
+    qp = wbc.solver.proxsuite_qp(nv, n_eq)  # the controller's settings
     H, g, A, b, _ = problems[0]
     qp.init(H, g, A, b, None, None, None)
     qp.solve()
@@ -124,7 +124,7 @@ def backends(models, n: int, repeats: int) -> dict:
     def prox_new():
         xs = []
         for H, g, A, b, _ in problems:
-            fresh = wbc.qp.proxsuite_qp(nv, n_eq)
+            fresh = wbc.solver.proxsuite_qp(nv, n_eq)
             fresh.init(H, g, A, b, None, None, None)
             fresh.solve()
             xs.append(fresh.results.x.copy())
