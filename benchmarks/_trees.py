@@ -6,6 +6,7 @@ run on the same backend: without it the old tree would run in pure Python and th
 compiled, and a comparison would measure the backends, not the change.
 """
 
+import argparse
 import os
 import subprocess
 import sys
@@ -42,3 +43,19 @@ def tree_env(tree: Path, backend: str | None = None) -> dict:
     if backend:
         env["JUMPER_BACKEND"] = backend
     return env
+
+
+BACKENDS = ("auto", "python", "compiled")
+
+
+def add_backend_option(parser: argparse.ArgumentParser) -> None:
+    """``--backend``: ``JUMPER_BACKEND`` for both trees (``python`` skips the old build)."""
+    parser.add_argument("--backend", choices=BACKENDS, default=None)
+
+
+def old_tree(commit: str, tmp: Path, backend: str | None) -> Path:
+    """``commit`` exported into ``tmp/before`` and, unless ``backend`` is python, built."""
+    tree = export_tree(commit, Path(tmp) / "before")
+    if backend != "python":
+        build_extension(tree)
+    return tree

@@ -17,9 +17,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
-from pathlib import Path
 
-from _trees import HERE, build_extension, export_tree, tree_env
+from _trees import HERE, add_backend_option, old_tree, tree_env
 
 SNIPPET = r"""
 import json, statistics, time
@@ -75,12 +74,10 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--before", default="7342c50", help="commit to compare against")
     parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--backend", choices=("auto", "python", "compiled"), default=None)
+    add_backend_option(parser)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        old = export_tree(args.before, Path(tmp) / "before")
-        if args.backend != "python":
-            build_extension(old)
+        old = old_tree(args.before, tmp, args.backend)
         trees = {"before": old, "after": HERE}
         results = {name: [] for name in trees}
         for r in range(args.rounds):

@@ -23,7 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _trees import HERE, build_extension, export_tree, tree_env
+from _trees import HERE, add_backend_option, old_tree, tree_env
 
 CONTROLLERS = ("com", "zmp", "com-zmp")
 SOLVERS = ("closed-form", "qp")
@@ -107,16 +107,14 @@ def compare_case(old: Path, new: Path, tol: float, worst: dict) -> str | None:
 def main() -> int:
     """Export the old tree, run both, compare case by case."""
     parser = argparse.ArgumentParser()
-    parser.add_argument("--against", default="7339246", help="commit to compare against")
+    parser.add_argument("--against", default="7342c50", help="commit to compare against")
     parser.add_argument("--tol", type=float, default=1e-9)
-    parser.add_argument("--backend", choices=("auto", "python", "compiled"), default=None)
+    add_backend_option(parser)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        old_tree = export_tree(args.against, Path(tmp) / "before")
-        if args.backend != "python":
-            build_extension(old_tree)
+        before = old_tree(args.against, tmp, args.backend)
         runs = {"before": Path(tmp) / "runs-before", "after": Path(tmp) / "runs-after"}
-        run_tree(old_tree, runs["before"], args.backend)
+        run_tree(before, runs["before"], args.backend)
         run_tree(HERE, runs["after"], args.backend)
         failed = 0
         for case in sorted(p.name for p in runs["before"].iterdir()):

@@ -290,16 +290,35 @@ enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEA
 
 const char *status_name(int s);
 
-// One solve's answer, built for Python: its arrays are new numpy arrays (the caller keeps them
-// past the next solve), status is the wbc.solver.SolveStatus member of the stack's statuses,
-// solver_status ProxSuite's own.
-struct Solution {
-  py::array_t<double> x, tau, residual;
-  py::object status;
-  std::string solver_status;
-  int iterations = 0;
-  double solve_us = 0.0;
-};
+// ProxSuite's status name as a new reference to a Python str (made once per status and kept
+// for the process: no Python object is released after the interpreter's end)
+PyObject *status_str(int s) {
+  static PyObject *cache[8] = {};
+  const int k = (s >= 0 && s < 7) ? s : 7;
+  if (!cache[k]) {
+    cache[k] = PyUnicode_FromString(status_name(s));
+    if (!cache[k]) throw py::error_already_set();
+  }
+  Py_INCREF(cache[k]);
+  return cache[k];
+}
+
+// One solve's answer, for Python: a structseq type (named, read-only fields, as os.stat_result),
+// made once at import. Its arrays are new numpy arrays (the caller keeps them past the next
+// solve), status is the wbc.solver.SolveStatus member of the stack's statuses, solver_status
+// ProxSuite's own status name.
+PyStructSequence_Field solution_fields[] = {
+    {"x", "the decision variables: q'' [rad/s^2]"},
+    {"tau", "Eq. 18 torques M q'' + h [N m] (zeros unless solved)"},
+    {"residual", "the stacked task residual A q'' - b, layout order"},
+    {"status", "a wbc.solver.SolveStatus member"},
+    {"solver_status", "ProxSuite's status name"},
+    {"iterations", "ProxSuite iterations"},
+    {"solve_us", "wall time of update + solve [us]"},
+    {nullptr, nullptr}};
+PyStructSequence_Desc solution_desc = {"wbc._core.Solution", "One solve of a compiled stack",
+                                       solution_fields, 7};
+PyTypeObject *solution_type = nullptr;
 
 py::array_t<double> to_array(const Vec &v) {
   py::array_t<double> out(v.size());
@@ -524,7 +543,7 @@ struct Stack {
 
   // status as wbc.solver: SOLVED, else LEAST_SQUARES (the fallback answered, or the hard rows
   // are not met to the tolerance), NOT_CONVERGED (iteration limit), INFEASIBLE
-  Solution solve_current(const double *params) {
+  py::object solve_current(const double *params) {
     auto [h_changed, g_changed] = assemble(params);
     const auto start = std::chrono::steady_clock::now();
     auto *p = &solve_with(false, h_changed, g_changed);
@@ -535,14 +554,13 @@ struct Stack {
       raw = p->results.info.status;
       status = SolveStatus::LEAST_SQUARES;
     }
-    Solution out;
-    out.solve_us =
+    const double solve_us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
             .count();
     x = p->results.x;
     r.noalias() = rows_A * x;
     r -= rows_b;
-    out.iterations = int(p->results.info.iter);
+    const int iterations = int(p->results.info.iter);
     if ((raw != pqp::QPSolverOutput::PROXQP_SOLVED &&
          raw != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
         !std::isfinite(x.dot(core.zero_v))) {
@@ -559,12 +577,17 @@ struct Stack {
       tau.noalias() = core.data.M * x;
       tau += core.data.nle;
     }
-    out.status = statuses[int(status)];
-    out.solver_status = status_name(int(raw));
-    out.x = to_array(x);
-    out.tau = to_array(tau);
-    out.residual = to_array(r);
-    return out;
+    PyObject *out = PyStructSequence_New(solution_type);
+    if (!out) throw py::error_already_set();
+    // SetItem steals the references
+    PyStructSequence_SetItem(out, 0, to_array(x).release().ptr());
+    PyStructSequence_SetItem(out, 1, to_array(tau).release().ptr());
+    PyStructSequence_SetItem(out, 2, to_array(r).release().ptr());
+    PyStructSequence_SetItem(out, 3, statuses[int(status)].inc_ref().ptr());
+    PyStructSequence_SetItem(out, 4, status_str(int(raw)));
+    PyStructSequence_SetItem(out, 5, PyLong_FromLong(iterations));
+    PyStructSequence_SetItem(out, 6, PyFloat_FromDouble(solve_us));
+    return py::reinterpret_steal<py::object>(out);
   }
 };
 
@@ -777,14 +800,10 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("mu_eq", &SolverSettings::mu_eq)
       .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor)
       .def_readonly("eps_dual_inf", &SolverSettings::eps_dual_inf);
-  py::class_<Solution>(m, "Solution", "One solve: x, tau (zeros unless solved), residuals")
-      .def_readonly("x", &Solution::x)
-      .def_readonly("tau", &Solution::tau)
-      .def_readonly("residual", &Solution::residual)
-      .def_readonly("status", &Solution::status)
-      .def_readonly("solver_status", &Solution::solver_status)
-      .def_readonly("iterations", &Solution::iterations)
-      .def_readonly("solve_us", &Solution::solve_us);
+  solution_type = PyStructSequence_NewType(&solution_desc);
+  if (!solution_type) throw py::error_already_set();
+  m.add_object("Solution", py::reinterpret_borrow<py::object>(
+                               reinterpret_cast<PyObject *>(solution_type)));
 
   py::class_<Core>(m, "Dynamics", "The model rebuilt from a description; Pinocchio's terms")
       .def(py::init<const ModelSpec &>(), py::arg("model"))

@@ -39,6 +39,9 @@ __all__ = [
 ]
 
 
+_DELEGATED = ("solve", "solve_state", "prepare", "solve_prepared")
+
+
 class QPController:
     """A task stack solved as one ProxSuite dense QP, built once and warm-started.
 
@@ -115,6 +118,11 @@ class QPController:
         config = StackConfig(model, self.state, self.layout, self._damping, self.settings)
         self._backend, self.backend_reason = backends.choose(config, backend)
         self.backend = self._backend.name
+        # each tick goes straight to the backend's method (one Python call less per solve);
+        # a subclass that overrides one of them keeps its override
+        for name in _DELEGATED:
+            if getattr(type(self), name) is getattr(QPController, name):
+                setattr(self, name, getattr(self._backend, name))
 
     @property
     def regularization_weight(self) -> float:

@@ -103,6 +103,7 @@ _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _CLOSEST = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE
 _MAX_ITER = proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+_STATUS_SOLVED = SolveStatus.SOLVED
 
 
 class ProxQPSolver:
@@ -123,31 +124,19 @@ class ProxQPSolver:
         self.solve_time_us = 0.0
         self._raw = None
         self._zero = np.zeros(self.n)  # x · 0 is NaN iff x has a NaN or an infinity
+        self._hard_tolerance = self.settings.hard_residual_factor * self.settings.eps_abs
 
-    def _run(self, fallback: bool, problem, h_changed: bool, g_changed: bool):
-        qp = self._qp_fallback if fallback else self._qp
-        if qp is None:
-            qp = proxsuite_qp(self.n, self.n_eq, self.n_in, self.settings, fallback)
-            qp.init(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u)
-            qp.solve()
-            # warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
-            qp.settings.initial_guess = _WARM
-            if fallback:
-                self._qp_fallback = qp
-            else:
-                self._qp = qp
-            return qp
-        # only what changed: None keeps ProxSuite's copy of H or g
-        qp.update(
-            problem.H if h_changed else None,
-            problem.g if g_changed else None,
-            problem.A,
-            problem.b,
-            problem.C,
-            problem.l,
-            problem.u,
-        )
+    def _first(self, fallback: bool, problem):
+        """Build the main or the fallback QP, solve it once, warm-start it from then on."""
+        qp = proxsuite_qp(self.n, self.n_eq, self.n_in, self.settings, fallback)
+        qp.init(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u)
         qp.solve()
+        # warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
+        qp.settings.initial_guess = _WARM
+        if fallback:
+            self._qp_fallback = qp
+        else:
+            self._qp = qp
         return qp
 
     def solve(self, problem, h_changed: bool = True, g_changed: bool = True) -> SolveStatus:
@@ -157,20 +146,36 @@ class ProxQPSolver:
         ``NOT_CONVERGED`` or ``INFEASIBLE``; the answer and the rest are attributes until the
         next solve (no object per solve): :attr:`x` (a new array), :attr:`iterations`,
         :attr:`solve_time_us`, :attr:`solver_status`. The hard-residual check that can demote
-        ``SOLVED`` to ``LEAST_SQUARES`` is :meth:`check_hard_rows`, done by the caller, which
-        has the residuals.
+        ``SOLVED`` to ``LEAST_SQUARES`` is :meth:`hard_rows_met`, done by the caller, which
+        has the residuals. ProxSuite is sent H and g only where they changed (None keeps its
+        copy).
         """
         start = time.perf_counter()
-        qp = self._run(False, problem, h_changed, g_changed)
+        qp = self._qp
+        if qp is None:
+            qp = self._first(False, problem)
+        else:
+            H = problem.H if h_changed else None
+            g = problem.g if g_changed else None
+            qp.update(H, g, problem.A, problem.b, problem.C, problem.l, problem.u)
+            qp.solve()
         raw = qp.results.info.status
-        status = SolveStatus.SOLVED
+        status = _STATUS_SOLVED
         if raw != _SOLVED:
-            qp = self._run(True, problem, True, True)
+            qp = self._qp_fallback
+            if qp is None:
+                qp = self._first(True, problem)
+            else:
+                qp.update(
+                    problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u
+                )
+                qp.solve()
             raw = qp.results.info.status
             status = SolveStatus.LEAST_SQUARES
         self.solve_time_us = (time.perf_counter() - start) * 1e6
-        self.x = x = qp.results.x.copy()
-        self.iterations = qp.results.info.iter
+        results = qp.results
+        self.x = x = results.x.copy()
+        self.iterations = results.info.iter
         self._raw = raw
         if (raw != _SOLVED and raw != _CLOSEST) or not math.isfinite(x.dot(self._zero)):
             status = SolveStatus.NOT_CONVERGED if raw == _MAX_ITER else SolveStatus.INFEASIBLE
@@ -181,14 +186,12 @@ class ProxQPSolver:
         """ProxSuite's own status of the last solve (e.g. ``PROXQP_SOLVED``)."""
         return str(self._raw).rsplit(".", 1)[-1]
 
-    def check_hard_rows(self, hard_residual: list[float], hard_b: list[float]) -> bool:
+    def hard_rows_met(self, hard_residual: list[float], hard_b: list[float]) -> bool:
         """True when the hard rows are met: ``|r|_inf <= factor eps_abs max(1, |b|_inf)``.
 
         Python floats: for a few rows they are cheaper than numpy reductions.
         """
         if not hard_residual:
             return True
-        res = max(map(abs, hard_residual))
         b_max = max(1.0, max(map(abs, hard_b)))
-        s = self.settings
-        return res <= s.hard_residual_factor * s.eps_abs * b_max
+        return max(map(abs, hard_residual)) <= self._hard_tolerance * b_max

@@ -48,6 +48,9 @@ COMPILED_KINDS = _kinds()
 compiled stack computes."""
 
 
+_SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
+
+
 def unsupported(layout: StackLayout) -> str | None:
     """Why the compiled stack cannot run this layout (a task or a limit), or None."""
     for item in layout.items:
@@ -166,7 +169,7 @@ class CompiledBackend(Backend):
     def _result(self, sol) -> QPResult:
         status = sol.status  # a SolveStatus member (the stack was given them by name)
         residuals = TaskResiduals(sol.residual, self.layout.ranges)
-        if status is not SolveStatus.SOLVED and status is not SolveStatus.LEAST_SQUARES:
+        if status is not _SOLVED and status is not _LEAST_SQUARES:
             raise_for_status(status, sol.solver_status, sol.iterations, residuals)
         tau = sol.tau
         return QPResult(sol.x, tau, float(tau[0]), residuals, status, sol.iterations, sol.solve_us)

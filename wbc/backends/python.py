@@ -13,6 +13,8 @@ from ..solver import ProxQPSolver, SolveStatus
 from ..state import RobotState
 from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
 
+_SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
+
 
 class PythonBackend(Backend):
     """The stack assembled in numpy and solved by :class:`~wbc.solver.ProxQPSolver`."""
@@ -51,11 +53,11 @@ class PythonBackend(Backend):
         r = asm.rows_A @ x
         r -= asm.rows_b
         residuals = TaskResiduals(r, self.layout.ranges)
-        if status is SolveStatus.SOLVED:
+        if status is _SOLVED:
             n_eq = self.layout.n_eq
-            if n_eq and not solver.check_hard_rows(r[:n_eq].tolist(), asm.rows_b[:n_eq].tolist()):
+            if n_eq and not solver.hard_rows_met(r[:n_eq].tolist(), asm.rows_b[:n_eq].tolist()):
                 status = SolveStatus.LEAST_SQUARES
-        elif status is not SolveStatus.LEAST_SQUARES:
+        elif status is not _LEAST_SQUARES:
             raise_for_status(status, solver.solver_status, solver.iterations, residuals)
         tau = state.mass_matrix @ x
         tau += state.bias
