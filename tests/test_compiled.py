@@ -490,3 +490,20 @@ def test_small_damping_solves_on_both_backends(models, rng, damping):
         null = np.linalg.svd(p.A)[2][1:].T  # (4, 3): directions the hard row leaves free
         gradient = p.H @ x + p.g
         assert abs(null.T @ gradient).max() <= 1e-8 * max(1.0, abs(p.g).max())
+
+
+def test_compiled_solution_is_typed(models, rng):
+    """The C++ answer is a named structseq whose status is the Python SolveStatus member."""
+    tasks, reg = stack(17, 5.0)
+    qp = wbc.QPController(models.stance, tasks, reg, backend="compiled")
+    q, v = random_stance_state(rng)
+    res = qp.solve(q, v)
+    backend = qp._backend
+    sol = backend._stack.solve(q, v, backend._params())
+    assert isinstance(sol, _compiled._core.Solution)
+    assert sol.status is wbc.SolveStatus.SOLVED and sol.solver_status == "PROXQP_SOLVED"
+    np.testing.assert_array_equal(sol.x, res.qdd)
+    np.testing.assert_array_equal(sol.tau, res.tau)
+    names = [p.name for p in _compiled._core.parameter_names(_compiled._core.TaskKind.COM)]
+    assert names == ["acceleration", "position", "velocity", "kp", "kd"]
+    assert all(hasattr(wbc.ComTask("x"), n) for n in names)
