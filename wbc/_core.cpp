@@ -424,8 +424,12 @@ struct Stack {
     H_fixed.noalias() += Af.transpose() * (wf.asDiagonal() * Af);
     H = H_fixed;
     g = Vec::Zero(nv);
-    // wbc.solver.proxsuite_qp: the main QP with the settings' rho and mu_eq, the fallback
-    // (primal infeasibility solving) with ProxSuite's defaults
+    configure();
+  }
+
+  // wbc.solver.proxsuite_qp: the main QP with the settings' rho and mu_eq, the fallback
+  // (primal infeasibility solving) with ProxSuite's defaults
+  void configure() {
     for (auto *p : {&qp, &qp_ls}) {
       p->settings.eps_abs = settings.eps_abs;
       p->settings.eps_rel = 0.0;
@@ -437,6 +441,15 @@ struct Stack {
     qp.settings.default_rho = settings.rho;
     qp.settings.default_mu_eq = settings.mu_eq;
     qp_ls.settings.primal_infeasibility_solving = true;
+  }
+
+  // after a failed solve: new ProxSuite objects, built (cold) at the next solve, so that a
+  // failed answer is never the next one's warm start (wbc.solver.ProxQPSolver.reset)
+  void reset() {
+    qp = pqp::dense::QP<double>(nv, n_eq, n_in);
+    qp_ls = pqp::dense::QP<double>(nv, n_eq, n_in);
+    qp_ready = qp_ls_ready = false;
+    configure();
   }
 
   // fill the varying rows from the state and the task parameters; returns (h, g changed)
@@ -567,6 +580,7 @@ struct Stack {
       status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED
                                                                    : SolveStatus::INFEASIBLE;
       tau.setZero(nv);
+      reset();
     } else {
       if (status == SolveStatus::SOLVED && n_eq > 0) {
         const double hard_res = r.head(n_eq).cwiseAbs().maxCoeff();

@@ -179,7 +179,17 @@ class ProxQPSolver:
         self._raw = raw
         if (raw != _SOLVED and raw != _CLOSEST) or not math.isfinite(x.dot(self._zero)):
             status = SolveStatus.NOT_CONVERGED if raw == _MAX_ITER else SolveStatus.INFEASIBLE
+            self.reset()
         return status
+
+    def reset(self) -> None:
+        """Forget both ProxSuite objects: the next solve builds them again, cold.
+
+        Done after every failed solve, so that a failed answer (a NaN, or the iterate where the
+        iteration limit stopped) is never the next solve's warm start: one bad reference or
+        state does not fail every later solve.
+        """
+        self._qp = self._qp_fallback = None
 
     @property
     def solver_status(self) -> str:

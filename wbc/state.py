@@ -111,9 +111,16 @@ class RobotState:
         return self
 
     def velocity_index(self, joint_name: str) -> int:
-        """Index in ``v`` of a 1-DoF joint."""
+        """Index in ``v`` of a 1-DoF joint.
+
+        Raises:
+            UnknownJoint: no such joint, or not a 1-DoF one (``universe``, the flight model's
+                planar base); the valid names are listed.
+        """
         from .exceptions import UnknownJoint
 
-        if not self.model.existJointName(joint_name):
-            raise UnknownJoint(joint_name, list(self.model.names)[1:])
-        return self.model.joints[self.model.getJointId(joint_name)].idx_v
+        model = self.model
+        names = [n for i, n in enumerate(model.names) if i > 0 and model.joints[i].nv == 1]
+        if joint_name not in names:
+            raise UnknownJoint(joint_name, names)
+        return model.joints[model.getJointId(joint_name)].idx_v

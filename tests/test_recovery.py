@@ -1,0 +1,112 @@
+"""A controller recovers: after a failed solve, the next sane one equals a fresh controller's.
+
+Issue "Hardening", items 1 and 2: a failed solve (an extreme reference, a NaN reaching the QP)
+must not leave its answer as the next solve's warm start, on either backend; a posture task on
+a joint without one velocity (``universe``) is refused, not read out of bounds.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import wbc
+
+from .test_controllers import stack
+
+BACKENDS = ["python"] + (["compiled"] if wbc.compiled_available() else [])
+Q = np.array([0.45, 0.5, -2.0, 1.4])
+V = np.array([0.3, -0.2, 0.5, 0.1])
+
+
+def controller(backend):
+    zmp = wbc.ZmpTask(0.0)
+    com_z = wbc.ComTask("z", 5.0)
+    tasks = [wbc.ComTask("x"), com_z, wbc.TaskEntry(zmp, hard=False, weight=1.0)]
+    reg = [wbc.CouplingTask.eq15(-1.2)]
+    return wbc.QPController(models(), tasks, reg, backend=backend), zmp, com_z
+
+
+_MODELS = []
+
+
+def models():
+    if not _MODELS:
+        _MODELS.append(wbc.load_models().stance)
+    return _MODELS[0]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_extreme_reference_then_sane_one(backend):
+    qp, zmp, _ = controller(backend)
+    fresh, _, _ = controller(backend)
+    expected = fresh.solve(Q, V).qdd
+    qp.solve(Q, V)
+    zmp.set_point(1e8)
+    with pytest.raises(wbc.QPError):
+        qp.solve(Q, V)
+    zmp.set_point(0.0)
+    np.testing.assert_allclose(qp.solve(Q, V).qdd, expected, atol=1e-9)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_nan_reaching_the_qp_then_sane_state(backend):
+    qp, _, com_z = controller(backend)
+    fresh, _, _ = controller(backend)
+    expected = fresh.solve(Q, V).qdd
+    com_z.acceleration = math.nan  # an attribute set past the setter: the QP sees a NaN
+    with pytest.raises(wbc.QPError):
+        qp.solve(Q, V)
+    com_z.set_reference(5.0)
+    np.testing.assert_allclose(qp.solve(Q, V).qdd, expected, atol=1e-9)
+    with pytest.raises(wbc.QPError):  # a finite state whose terms overflow
+        qp.solve(Q, np.full(4, 1e200))
+    np.testing.assert_allclose(qp.solve(Q, V).qdd, expected, atol=1e-9)
+
+
+references = st.one_of(
+    st.floats(-1e3, 1e3),
+    st.sampled_from([1e8, -1e12, 1e300]),
+    st.sampled_from([math.nan, math.inf, -math.inf]),
+)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.parametrize("backend", BACKENDS)
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(sequence=st.lists(st.tuples(references, references), min_size=1, max_size=6))
+def test_any_sequence_then_a_sane_reference_equals_a_fresh_controller(backend, sequence):
+    """Random references, non-finite ones refused by the setters: a sane solve after any of
+    them equals a fresh controller's answer (<= 1e-9)."""
+    qp, zmp, com_z = controller(backend)
+    for point, acceleration in sequence:
+        try:
+            zmp.set_point(point)
+            com_z.set_reference(acceleration)
+        except wbc.InvalidInput:
+            assert not (math.isfinite(point) and math.isfinite(acceleration))
+            continue
+        try:
+            qp.solve(Q, V)
+        except wbc.QPError:
+            pass
+    zmp.set_point(0.0)
+    com_z.set_reference(5.0)
+    fresh, _, _ = controller(backend)
+    np.testing.assert_allclose(qp.solve(Q, V).qdd, fresh.solve(Q, V).qdd, atol=1e-9)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_posture_on_universe_is_refused(backend):
+    tasks, reg = stack(17, 5.0)
+    posture = wbc.PostureTask({"universe": 0.0})
+    qp = wbc.QPController(models(), tasks, [*reg, posture], backend=backend)
+    with pytest.raises(wbc.UnknownJoint, match="universe") as info:
+        qp.solve(Q, V)
+    assert "universe" not in info.value.valid_names
+    assert info.value.valid_names == ["toe", "ankle", "knee", "hip"]
