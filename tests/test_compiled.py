@@ -497,13 +497,16 @@ def test_compiled_solution_is_typed(models, rng):
     tasks, reg = stack(17, 5.0)
     qp = wbc.QPController(models.stance, tasks, reg, backend="compiled")
     q, v = random_stance_state(rng)
-    res = qp.solve(q, v)
     backend = qp._backend
+    qp.solve(q, v)  # builds the stack
     sol = backend._stack.solve(q, v, backend._params())
     assert isinstance(sol, _compiled._core.Solution)
     assert sol.status is wbc.SolveStatus.SOLVED and sol.solver_status == "PROXQP_SOLVED"
-    np.testing.assert_array_equal(sol.x, res.qdd)
-    np.testing.assert_array_equal(sol.tau, res.tau)
+    kept = sol.x.copy(), sol.tau.copy()
+    res = qp.solve(*random_stance_state(rng))  # another state: the first answer's arrays stay
+    assert not np.allclose(res.qdd, kept[0])
+    np.testing.assert_array_equal(sol.x, kept[0])
+    np.testing.assert_array_equal(sol.tau, kept[1])
     names = [p.name for p in _compiled._core.parameter_names(_compiled._core.TaskKind.COM)]
     assert names == ["acceleration", "position", "velocity", "kp", "kd"]
     assert all(hasattr(wbc.ComTask("x"), n) for n in names)

@@ -110,3 +110,73 @@ def test_posture_on_universe_is_refused(backend):
         qp.solve(Q, V)
     assert "universe" not in info.value.valid_names
     assert info.value.valid_names == ["toe", "ankle", "knee", "hip"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_after_a_least_squares_stretch_the_main_qp_solves_again(backend):
+    """Inconsistent hard rows (two COM x references) answer in least squares; once they agree
+    again, the controller reports "solved" in a few iterations, as a fresh one does."""
+
+    def make():
+        x2 = wbc.ComTask("x", 0.0, name="x2")
+        tasks = [wbc.ComTask("x", 0.0), x2, wbc.ComTask("z", 5.0), wbc.ZmpTask(0.0)]
+        return (
+            wbc.QPController(
+                models(), tasks, [wbc.CouplingTask.eq15(-1.2)], damping=1e-3, backend=backend
+            ),
+            x2,
+        )
+
+    qp, x2 = make()
+    fresh, _ = make()
+    expected = fresh.solve(Q, V)
+    x2.set_reference(0.5)
+    for _ in range(3):
+        assert qp.solve(Q, V).status == "least_squares"
+    x2.set_reference(0.0)
+    for _ in range(3):
+        res = qp.solve(Q, V)
+        assert res.status == "solved" and res.iterations <= expected.iterations + 2
+    np.testing.assert_allclose(res.qdd, expected.qdd, atol=1e-9)
+
+
+def test_a_subclass_override_sees_every_call():
+    calls = []
+
+    class Counting(wbc.QPController):
+        def solve_state(self, state):
+            calls.append(state)
+            return super().solve_state(state)
+
+    qp = Counting(models(), [wbc.ComTask("z")], damping=1e-3, backend="python")
+    qp.solve_state(qp.state.update(Q, V))
+    assert len(calls) == 1
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"max_iter": 2.7}, "max_iter"),
+        ({"max_iter": None, "eps_abs": "1e-9"}, "eps_abs"),
+        ({"max_iter": 2**40}, "max_iter"),
+        ({"eps_abs": math.nan}, "eps_abs"),
+        ({"max_iter": True}, "max_iter"),
+    ],
+)
+def test_solver_settings_refused_by_name(kwargs, field):
+    with pytest.raises(wbc.InvalidInput, match=field):
+        wbc.QPController(models(), [wbc.ComTask("z")], **kwargs)
+
+
+@pytest.mark.skipif(not wbc.compiled_available(), reason="compiled backend not built")
+@pytest.mark.parametrize("value", [None, "1.0", np.zeros(2)])
+def test_a_task_attribute_past_its_setter_is_named_on_the_compiled_backend(value):
+    """The C++ side refuses a parameter that is not a number: the error names the task, not a
+    raw TypeError (the Python backend computes with the attribute as numpy does; closing the
+    attributes that bypass the setters is the hardening issue's, item 8)."""
+    task = wbc.ComTask("z", 1.0)
+    qp = wbc.QPController(models(), [task], damping=1e-3, backend="compiled")
+    qp.solve(Q, V)
+    task.acceleration = value
+    with pytest.raises(wbc.InvalidInput, match="com_z"):
+        qp.solve(Q, V)

@@ -116,7 +116,7 @@ void with_simple_joint(const std::string &type, F &&f) {
 
 bool constant_subspace(const std::string &type) { return type != "JointModelComposite"; }
 
-// The model description of wbc/backends/compiled.py's export_model: one JointSpec per joint.
+// The model description of wbc/_compiled.py's export_model: one JointSpec per joint.
 struct SubJointSpec {
   std::string type;
   Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
@@ -446,9 +446,15 @@ struct Stack {
   // after a failed solve: new ProxSuite objects, built (cold) at the next solve, so that a
   // failed answer is never the next one's warm start (wbc.solver.ProxQPSolver.reset)
   void reset() {
-    qp = pqp::dense::QP<double>(nv, n_eq, n_in);
     qp_ls = pqp::dense::QP<double>(nv, n_eq, n_in);
-    qp_ready = qp_ls_ready = false;
+    qp_ls_ready = false;
+    reset_main();
+  }
+
+  // the main QP alone, when the fallback answered (wbc.solver.ProxQPSolver.solve)
+  void reset_main() {
+    qp = pqp::dense::QP<double>(nv, n_eq, n_in);
+    qp_ready = false;
     configure();
   }
 
@@ -563,6 +569,8 @@ struct Stack {
     auto raw = p->results.info.status;
     SolveStatus status = SolveStatus::SOLVED;
     if (raw != pqp::QPSolverOutput::PROXQP_SOLVED) {
+      // the main QP's own iterate failed: it must not warm-start the next solve
+      reset_main();
       p = &solve_with(true, true, true);
       raw = p->results.info.status;
       status = SolveStatus::LEAST_SQUARES;
@@ -735,7 +743,7 @@ const char *status_name(int s) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
-  // the interface wbc/_compiled.py and wbc/qp.py expect (task specs, parameter layout,
+  // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
   m.attr("API_VERSION") = 2;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);

@@ -106,6 +106,7 @@ class BackendFallbackWarning(UserWarning):
     """``backend="auto"`` runs a stack on the Python backend because of a task or a limit.
 
     The compiled backend computes the rows of the built-in task kinds only; a stack with any
-    other task (a user's own class, a subclass of a built-in one) or with a limit runs on the
-    Python backend whole. ``backend="python"`` chooses that explicitly, without this warning.
+    other task (a user's own class, a subclass of a built-in one) or with a limit whose rows
+    vary with the state runs on the Python backend whole. ``backend="python"`` chooses that
+    explicitly, without this warning.
     """

@@ -18,9 +18,9 @@ add the inequality rows ``l <= C x <= u``.
 constant); :class:`StackAssembly` fills them in place, into buffers it allocates once, at every
 tick: tasks whose matrix is constant (:attr:`Task.constant_matrix`: the couplings, the posture
 selection) enter the Hessian once, and the assembly says whether H and g can have changed (so
-that the solver sends ProxSuite only what did). :func:`build_qp` assembles the same problem into
-new arrays, in the order the entries are given: the reference tests and the closed-form landing
-controller read.
+that the solver sends ProxSuite only what did). :func:`build_qp` assembles the same task rows
+(H, g, A, b; no limits) into new arrays, in the order the entries are given: the reference
+tests and the closed-form landing controller read.
 """
 
 from __future__ import annotations

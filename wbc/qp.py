@@ -51,22 +51,23 @@ class QPController:
         regularization: tasks added with weight ``regularization_weight`` (the couplings).
         regularization_weight: ε > 0.
         damping: λ >= 0 added to the Hessian's diagonal (0: none, exact closed-form answer).
-        eps_abs: ProxSuite's absolute tolerance.
-        max_iter: ProxSuite's iteration limit.
+        eps_abs: ProxSuite's absolute tolerance (default: :class:`~wbc.solver.SolverSettings`'s,
+            1e-11).
+        max_iter: ProxSuite's iteration limit (default: SolverSettings's, 1000).
         backend: "python", "compiled" (``wbc._core``; raises
             :class:`~wbc.exceptions.CompiledBackendError` if it is not built or a task, limit
             or joint is unsupported) or "auto" (compiled where it can be, else Python; the
             environment variable ``JUMPER_BACKEND`` overrides "auto"). The compiled backend
             supports :class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` (those classes
-            exactly) and any task with ``constant = True``, on models of revolute and
-            prismatic joints about x, y, z and composites of them, without limits. Where a
+            exactly), any task with ``constant = True`` and limits with ``constant = True``, on
+            models of revolute and prismatic joints about x, y, z and composites of them. Where a
             task or a limit is what it does not support, "auto" runs the stack in Python with
             a :class:`~wbc.exceptions.BackendFallbackWarning`. Both give the same answers (to
             ~1e-12, so a tolerance or an iteration limit at the edge of machine precision can
             end one solve differently); with the compiled one, :meth:`solve` does not update
             :attr:`state` (the terms are computed in C++), and the model is copied into C++
             here: edit the model (masses, gravity, armature) before building the controller.
-        limits: :class:`~wbc.limits.Limit` objects: hard inequality rows (Python backend).
+        limits: :class:`~wbc.limits.Limit` objects: hard inequality rows.
 
     Attributes:
         backend: "python" or "compiled", the one in use.
@@ -82,8 +83,8 @@ class QPController:
         regularization: Sequence[Task] = (),
         regularization_weight: float = 1e-2,
         damping: float = 0.0,
-        eps_abs: float = 1e-11,
-        max_iter: int = 1000,
+        eps_abs: float | None = None,
+        max_iter: int | None = None,
         backend: str = "auto",
         limits: Sequence[Limit] = (),
     ):
@@ -100,15 +101,14 @@ class QPController:
             raise InvalidInput("regularization_weight", regularization_weight, "a weight > 0")
         if not np.isfinite(damping) or damping < 0.0:
             raise InvalidInput("damping", damping, "a finite value >= 0")
-        if not (np.isfinite(eps_abs) and eps_abs > 0.0):
-            raise InvalidInput("eps_abs", eps_abs, "a tolerance > 0")
         self.regularization = list(regularization)
         self.limits = list(limits)
         # fixed at construction (read-only properties below): both backends build their
         # Hessian's constant part and their ProxSuite objects from them once
         self._regularization_weight = float(regularization_weight)
         self._damping = float(damping)
-        self.settings = SolverSettings(eps_abs=float(eps_abs), max_iter=int(max_iter))
+        given = {"eps_abs": eps_abs, "max_iter": max_iter}
+        self.settings = SolverSettings(**{k: v for k, v in given.items() if v is not None})
         self.state = RobotState(model)
         self.model = model
         self.layout = StackLayout(
@@ -118,10 +118,10 @@ class QPController:
         config = StackConfig(model, self.state, self.layout, self._damping, self.settings)
         self._backend, self.backend_reason = backends.choose(config, backend)
         self.backend = self._backend.name
-        # each tick goes straight to the backend's method (one Python call less per solve);
-        # a subclass that overrides one of them keeps its override
-        for name in _DELEGATED:
-            if getattr(type(self), name) is getattr(QPController, name):
+        # each tick goes straight to the backend's method (one Python call less per solve),
+        # unless a subclass overrides any of them (its override then sees every call)
+        if all(getattr(type(self), n) is getattr(QPController, n) for n in _DELEGATED):
+            for name in _DELEGATED:
                 setattr(self, name, getattr(self._backend, name))
 
     @property

@@ -69,12 +69,14 @@ class SolverSettings:
     def __post_init__(self):
         for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+            real = isinstance(value, int | float | np.floating | np.integer)
+            if isinstance(value, bool) or not (real and math.isfinite(value) and value > 0.0):
                 raise InvalidInput(name, value, "a finite value > 0")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int | np.integer):
-            raise InvalidInput("max_iter", self.max_iter, "an integer >= 0")
-        if self.max_iter < 0:
-            raise InvalidInput("max_iter", self.max_iter, "an integer >= 0")
+            object.__setattr__(self, name, float(value))
+        n = self.max_iter
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 0 <= n <= 2**31 - 1:
+            raise InvalidInput("max_iter", n, "an integer in [0, 2**31 - 1]")
+        object.__setattr__(self, "max_iter", int(n))
 
 
 def proxsuite_qp(
@@ -162,6 +164,8 @@ class ProxQPSolver:
         raw = qp.results.info.status
         status = _STATUS_SOLVED
         if raw != _SOLVED:
+            # the main QP's own iterate failed: it must not warm-start the next solve
+            self._qp = None
             qp = self._qp_fallback
             if qp is None:
                 qp = self._first(True, problem)
@@ -187,7 +191,10 @@ class ProxQPSolver:
 
         Done after every failed solve, so that a failed answer (a NaN, or the iterate where the
         iteration limit stopped) is never the next solve's warm start: one bad reference or
-        state does not fail every later solve.
+        state does not fail every later solve. The main QP alone is dropped whenever its own
+        solve fails and the fallback answers (an inconsistent hard stack): once the stack is
+        consistent again, the main QP starts cold and solves it, instead of warm-starting from
+        its failed iterate.
         """
         self._qp = self._qp_fallback = None
 

@@ -74,7 +74,12 @@ def _gather(kind, task):
     if not any(per_row):
         return get
     if per_row[-1] and not any(per_row[:-1]):  # the posture's case: (kp, kd, *values)
-        return lambda t: (lambda vals: vals[:-1] + tuple(vals[-1]))(get(t))
+        head = operator.attrgetter(*names[:-1]) if len(names) > 2 else None
+        last = names[-1]
+        if head is not None:
+            return lambda t: (*head(t), *getattr(t, last))
+        first = names[0]
+        return lambda t: (getattr(t, first), *getattr(t, last))
 
     def flat(t):
         out = []
@@ -174,12 +179,24 @@ class CompiledBackend(Backend):
         tau = sol.tau
         return QPResult(sol.x, tau, float(tau[0]), residuals, status, sol.iterations, sol.solve_us)
 
-    def _bad_state(self, q, v) -> None:
-        """The compiled side refused (q, v): raise what the Python state raises for them."""
+    def _refused(self, q, v) -> None:
+        """The compiled side refused a call: raise the project's error for what it refused.
+
+        Only on that error path: (q, v) as the Python state checks them, then each task's
+        parameters (an attribute set to something other than a finite number).
+
+        Raises:
+            InvalidInput: naming the bad state or task parameter.
+        """
+        check = RobotState(self.model)
         try:
-            self.state.update(q, v)
+            check.update(q, v)
         except InvalidInput as exc:
             raise exc from None
+        for get, task in self._getters:
+            for value in get(task):
+                if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                    raise InvalidInput(f"a parameter of task {task.name!r}", value, "a number")
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> QPResult:
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""
@@ -187,7 +204,7 @@ class CompiledBackend(Backend):
         try:
             sol = stack.solve(q, v, self._params())
         except (ValueError, TypeError):
-            self._bad_state(q, v)
+            self._refused(q, v)
             raise
         return self._result(sol)
 
@@ -202,11 +219,16 @@ class CompiledBackend(Backend):
         try:
             return stack.update(q, v)
         except (ValueError, TypeError):
-            self._bad_state(q, v)
+            self._refused(q, v)
             raise
 
     def solve_prepared(self) -> QPResult:
         """Solve at the state of the last :meth:`prepare` (neutral before one, as Python)."""
         if self._stack is None:
             self.prepare(self.state.q, self.state.v)
-        return self._result(self._stack.solve_current(self._params()))
+        try:
+            sol = self._stack.solve_current(self._params())
+        except (ValueError, TypeError):
+            self._refused(self.state.q, self.state.v)
+            raise
+        return self._result(sol)

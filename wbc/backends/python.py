@@ -32,7 +32,11 @@ class PythonBackend(Backend):
 
     @property
     def problem(self) -> QPProblem | None:
-        """The QP of the last solve: the assembly's buffers (None before the first)."""
+        """The QP of the last solve (None before the first).
+
+        The assembly's own buffers, overwritten by the next solve (copy them to keep them);
+        the compiled backend's :attr:`problem` is a copy.
+        """
         return None if self.assembly is None else self.assembly.problem
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> QPResult:
