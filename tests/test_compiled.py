@@ -510,3 +510,24 @@ def test_compiled_solution_is_typed(models, rng):
     names = [p.name for p in _compiled._core.parameter_names(_compiled._core.TaskKind.COM)]
     assert names == ["acceleration", "position", "velocity", "kp", "kd"]
     assert all(hasattr(wbc.ComTask("x"), n) for n in names)
+
+
+def test_parameter_gathering_follows_the_declared_names(monkeypatch):
+    """Whatever names and per-row flags the C++ side declares, the flat tuple follows them."""
+    from types import SimpleNamespace
+
+    from wbc.backends import compiled
+
+    task = SimpleNamespace(a=1.0, b=2.0, c=3.0, rows=(4.0, 5.0))
+    cases = {
+        ("rows",): (4.0, 5.0),
+        ("a", "rows"): (1.0, 4.0, 5.0),
+        ("a", "b", "c", "rows"): (1.0, 2.0, 3.0, 4.0, 5.0),
+        ("a", "b"): (1.0, 2.0),
+        ("a",): (1.0,),
+        ("rows", "a"): (4.0, 5.0, 1.0),
+    }
+    for names, expected in cases.items():
+        declared = [SimpleNamespace(name=n, per_row=n == "rows") for n in names]
+        monkeypatch.setattr(compiled._core, "parameter_names", lambda kind, d=declared: d)
+        assert tuple(compiled._gather(None, task)(task)) == expected, names

@@ -74,12 +74,14 @@ def _gather(kind, task):
     if not any(per_row):
         return get
     if per_row[-1] and not any(per_row[:-1]):  # the posture's case: (kp, kd, *values)
-        head = operator.attrgetter(*names[:-1]) if len(names) > 2 else None
         last = names[-1]
-        if head is not None:
-            return lambda t: (*head(t), *getattr(t, last))
-        first = names[0]
-        return lambda t: (getattr(t, first), *getattr(t, last))
+        if len(names) == 1:
+            return lambda t: tuple(getattr(t, last))
+        if len(names) == 2:
+            first = names[0]
+            return lambda t: (getattr(t, first), *getattr(t, last))
+        head = operator.attrgetter(*names[:-1])
+        return lambda t: (*head(t), *getattr(t, last))
 
     def flat(t):
         out = []
