@@ -8,6 +8,8 @@ from .closed_form import (
     com_zmp_control,
     zmp_control,
 )
+from .contact_qp import ContactQPController, ContactQPResult
+from .contacts import ContactState, PointContact
 from .dynamics import (
     GroundReaction,
     flight_accelerations,
@@ -23,6 +25,7 @@ from .exceptions import (
     InfeasibleQP,
     InvalidInput,
     JumperError,
+    LimitsInfeasible,
     QPError,
     QPNotConverged,
     SingularTaskMatrix,
@@ -32,7 +35,16 @@ from .exceptions import (
     WbcError,
 )
 from .formulation import QPProblem, StackLayout, TaskEntry, build_qp
-from .limits import JointAccelerationLimit, Limit, LimitRows
+from .limits import (
+    CopLimit,
+    FrictionLimit,
+    JointAccelerationLimit,
+    JointRangeLimit,
+    Limit,
+    LimitRows,
+    NormalForceLimit,
+    TorqueLimit,
+)
 from .qp import QPController, QPResult
 from .robot import (
     JumperModels,
@@ -48,6 +60,16 @@ from .tasks import ComTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
 __version__ = "0.1.0"
 
 __all__ = [
+    "TorqueLimit",
+    "NormalForceLimit",
+    "JointRangeLimit",
+    "FrictionLimit",
+    "CopLimit",
+    "LimitsInfeasible",
+    "PointContact",
+    "ContactState",
+    "ContactQPResult",
+    "ContactQPController",
     "BackendFallbackWarning",
     "CONDITION_THRESHOLD",
     "ClosedFormResult",

@@ -77,6 +77,20 @@ class InfeasibleQP(QPError):
     """The hard tasks and constraints have no common solution (even in least squares)."""
 
 
+class LimitsInfeasible(InfeasibleQP):
+    """The limits, the dynamics and the contacts cannot be met together at this state.
+
+    E.g. effort limits too low to hold the body up: no acceleration and force satisfy them,
+    whatever the tasks ask (those were already given up to the limits).
+    """
+
+    def __init__(self, what: str, status: str):
+        self.what = what
+        WbcError.__init__(self, f"QP {status}: {what} cannot all be met at this state")
+        self.status = status
+        self.residuals = {}
+
+
 class QPNotConverged(QPError):
     """The solver stopped (iteration limit) before reaching its tolerance."""
 

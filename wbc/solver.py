@@ -114,10 +114,20 @@ class ProxQPSolver:
     Args:
         n: number of variables; n_eq, n_in: equality and inequality rows.
         settings: :class:`SolverSettings`.
+        fallback: False: no least-squares fallback (a failed main solve is ``INFEASIBLE`` or
+            ``NOT_CONVERGED``, for a caller with its own second stage).
     """
 
-    def __init__(self, n: int, n_eq: int, n_in: int = 0, settings: SolverSettings | None = None):
+    def __init__(
+        self,
+        n: int,
+        n_eq: int,
+        n_in: int = 0,
+        settings: SolverSettings | None = None,
+        fallback: bool = True,
+    ):
         self.n, self.n_eq, self.n_in = int(n), int(n_eq), int(n_in)
+        self.fallback = fallback
         self.settings = settings or SolverSettings()
         self._qp = None  # built at the first solve
         self._qp_fallback = None
@@ -163,7 +173,7 @@ class ProxQPSolver:
             qp.solve()
         raw = qp.results.info.status
         status = _STATUS_SOLVED
-        if raw != _SOLVED:
+        if raw != _SOLVED and self.fallback:
             # the main QP's own iterate failed: it must not warm-start the next solve
             self._qp = None
             qp = self._qp_fallback

@@ -1,6 +1,23 @@
-"""Limits: inequality rows ``l <= C q̈ <= u`` beside the tasks (as pink and mink separate them)."""
+"""Limits: inequality rows ``l <= C x <= u`` beside the tasks (as pink and mink separate them).
+
+Over the accelerations (:class:`JointAccelerationLimit`, :class:`JointRangeLimit`) on any
+state; over ``x = (q̈, f)`` of the inverse-dynamics QP (:class:`TorqueLimit`,
+:class:`NormalForceLimit`, :class:`FrictionLimit`, :class:`CopLimit`) on a
+:class:`~wbc.contacts.ContactState`.
+"""
 
 from .base import Limit, LimitRows
+from .contact import CopLimit, FrictionLimit, NormalForceLimit
+from .dynamics import JointRangeLimit, TorqueLimit
 from .joint_acceleration import JointAccelerationLimit
 
-__all__ = ["JointAccelerationLimit", "Limit", "LimitRows"]
+__all__ = [
+    "CopLimit",
+    "FrictionLimit",
+    "JointAccelerationLimit",
+    "JointRangeLimit",
+    "Limit",
+    "LimitRows",
+    "NormalForceLimit",
+    "TorqueLimit",
+]

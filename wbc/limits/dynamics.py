@@ -1,0 +1,194 @@
+"""Limits of the inverse-dynamics QP: joint torques, joint ranges and velocities.
+
+:class:`TorqueLimit` reads the torques through the dynamics, ``τ = S(M q̈ + h - J_fᵀ f)``, so it
+needs a :class:`~wbc.contacts.ContactState` (its columns are all of ``x = (q̈, f)``).
+:class:`JointRangeLimit` bounds the accelerations only (on any state).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..state import RobotState
+from .base import Limit, LimitRows
+
+
+def check_scale(name: str, value) -> float:
+    """Return ``value`` as a float if it is a finite number > 0, else raise InvalidInput."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InvalidInput(name, value, "a finite number > 0")
+    if not math.isfinite(value) or value <= 0.0:
+        raise InvalidInput(name, value, "a finite number > 0")
+    return float(value)
+
+
+class TorqueLimit(Limit):
+    """``|τ_j| <= scale · effort_j`` for every actuated joint, through the dynamics.
+
+    Args:
+        effort: joint name -> effort limit [N·m]; None: the model's ``effortLimit`` (the
+            URDF's ``effort``) of every actuated joint.
+        scale: a factor > 0 on every effort limit (0.7: 70 % of the URDF's efforts).
+    """
+
+    def __init__(
+        self, effort: Mapping[str, float] | None = None, scale: float = 1.0, name: str = "torque"
+    ):
+        self.scale = check_scale("effort scale", scale)
+        if effort is not None:
+            if not effort:
+                raise InvalidInput("effort", effort, "joint name -> effort limit [N·m]")
+            for joint, value in effort.items():
+                check_scale(f"effort[{joint!r}]", value)
+            effort = {k: float(v) for k, v in effort.items()}
+        self.effort = effort
+        self.name = name
+        self.dim = 0  # known at the first rows(): the actuated joints of the state
+        self._bound: tuple[int, np.ndarray] | None = None
+
+    def bind(self, state) -> None:
+        """Fix the rows for the state's model (its actuated joints); sets :attr:`dim`."""
+        if not hasattr(state, "torque_map"):
+            raise InvalidInput("state", type(state).__name__, "a wbc.ContactState (torques)")
+        model = state.model
+        actuated = [int(i) for i in state.actuated]
+        names = {}
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            for i in range(joint.idx_v, joint.idx_v + joint.nv):
+                names[i] = model.names[j]
+        if self.effort is None:
+            limit = np.array([model.effortLimit[i] for i in actuated], dtype=float)
+            for i, value in zip(actuated, limit, strict=True):
+                check_scale(f"effort limit of {names[i]!r} in the model", value)
+        else:
+            missing = [names[i] for i in actuated if names[i] not in self.effort]
+            extra = sorted(set(self.effort) - {names[i] for i in actuated})
+            if missing or extra:
+                raise InvalidInput(
+                    "effort",
+                    sorted(self.effort),
+                    f"the actuated joints {[names[i] for i in actuated]}",
+                )
+            limit = np.array([self.effort[names[i]] for i in actuated])
+        self.joints = tuple(names[i] for i in actuated)
+        self.bound = self.scale * limit
+        self.dim = len(actuated)
+        self._bound = (id(model), self.bound)
+
+    def rows(self, state: RobotState) -> LimitRows:
+        """``-τmax - S h <= S [M, -J_fᵀ] x <= τmax - S h``."""
+        if self._bound is None or self._bound[0] != id(state.model):
+            self.bind(state)
+        offset = state.torque_offset
+        return LimitRows(state.torque_map, -self.bound - offset, self.bound - offset)
+
+    def write_rows(self, state, C_out, l_out, u_out) -> None:
+        """:meth:`rows` into the QP's buffers, without temporaries."""
+        C_out[:] = state.torque_map
+        np.subtract(-self.bound, state.torque_offset, out=l_out)
+        np.subtract(self.bound, state.torque_offset, out=u_out)
+
+
+class JointRangeLimit(Limit):
+    """Joint positions and velocities kept in their ranges by acceleration bounds.
+
+    For a joint with range ``[lo, hi]`` and ``e = hi - q`` (and ``q - lo``), the bound is a
+    second-order barrier (an exponential control barrier function)::
+
+        q̈ <=  rate² (hi - q) - 2 rate q̇,      q̈ >= -rate² (q - lo) - 2 rate q̇
+
+    It keeps ``s = ė + rate e >= 0`` (``ṡ >= -rate s``), hence ``ė >= -rate e`` and
+    ``e(t) >= e(0) exp(-rate t) > 0``: a joint that starts inside its range with ``s >= 0``
+    (e.g. at rest) never leaves it, however hard a task drives it; it approaches the limit no
+    faster than exponentially. The velocity limit ``|q̇| <= vmax`` is a first-order barrier:
+    ``q̈ <= rate (vmax - q̇)``, ``q̈ >= -rate (vmax + q̇)``. The tighter of the two is the row.
+
+    Args:
+        ranges: joint name -> (lower, upper) [rad]; None: every 1-DoF joint's URDF range in
+            the model.
+        velocity: joint name -> velocity limit [rad/s] (> 0); None: the model's
+            ``velocityLimit``; ``math.inf`` for none.
+        rate: the barrier's rate [1/s], > 0.
+    """
+
+    def __init__(
+        self,
+        ranges: Mapping[str, tuple[float, float]] | None = None,
+        velocity: Mapping[str, float] | None = None,
+        rate: float = 40.0,
+        name: str = "joint_range",
+    ):
+        self.rate = check_scale("joint range rate", rate)
+        if ranges is not None:
+            if not ranges:
+                raise InvalidInput("ranges", ranges, "joint name -> (lower, upper) [rad]")
+            for joint, pair in ranges.items():
+                try:
+                    lo, up = (float(x) for x in pair)
+                except (TypeError, ValueError):
+                    raise InvalidInput(f"range of {joint!r}", pair, "(lower, upper)") from None
+                if math.isnan(lo) or math.isnan(up) or lo > up:
+                    raise InvalidInput(
+                        f"range of {joint!r}", pair, "(lower, upper), lower <= upper"
+                    )
+        if velocity is not None:
+            for joint, value in velocity.items():
+                if value != math.inf:
+                    check_scale(f"velocity limit of {joint!r}", value)
+        self.ranges, self.velocity = ranges, velocity
+        self.name = name
+        self.dim = 0 if ranges is None else len(ranges)
+        self._bound = None
+
+    def bind(self, state: RobotState) -> None:
+        """Fix the joints, their indices and bounds for the state's model; sets :attr:`dim`."""
+        model = state.model
+        if self.ranges is None:
+            joints = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv == 1]
+            joints = [
+                n
+                for n in joints
+                if math.isfinite(model.lowerPositionLimit[model.joints[model.getJointId(n)].idx_q])
+                and model.upperPositionLimit[model.joints[model.getJointId(n)].idx_q] < 1e10
+            ]
+            ranges = {}
+            for n in joints:
+                iq = model.joints[model.getJointId(n)].idx_q
+                ranges[n] = (
+                    float(model.lowerPositionLimit[iq]),
+                    float(model.upperPositionLimit[iq]),
+                )
+        else:
+            ranges = self.ranges
+        self.joints = tuple(ranges)
+        iv = [state.velocity_index(n) for n in self.joints]
+        iq = [model.joints[model.getJointId(n)].idx_q for n in self.joints]
+        if self.velocity is None:
+            vmax = [float(model.velocityLimit[i]) for i in iv]
+        else:
+            vmax = [float(self.velocity.get(n, math.inf)) for n in self.joints]
+        self.dim = len(self.joints)
+        C = np.zeros((self.dim, model.nv))
+        C[np.arange(self.dim), iv] = 1.0
+        self._C = C
+        self._iq, self._iv = np.array(iq), np.array(iv)
+        self._lo = np.array([ranges[n][0] for n in self.joints])
+        self._hi = np.array([ranges[n][1] for n in self.joints])
+        self._vmax = np.array(vmax)
+        self._bound = id(model)
+
+    def rows(self, state: RobotState) -> LimitRows:
+        """The acceleration bounds at the state (the class docstring)."""
+        if self._bound != id(state.model):
+            self.bind(state)
+        k = self.rate
+        q = state.q[self._iq]
+        v = state.v[self._iv]
+        up = np.minimum(k * k * (self._hi - q) - 2.0 * k * v, k * (self._vmax - v))
+        lo = np.maximum(-k * k * (q - self._lo) - 2.0 * k * v, -k * (self._vmax + v))
+        return LimitRows(self._C, lo, up)
