@@ -17,7 +17,7 @@ import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 2
+API_VERSION = 3
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:

@@ -284,6 +284,7 @@ struct SolverSettings {
   double mu_eq = 1e-8;
   double hard_residual_factor = 1e3;
   double eps_dual_inf = 1e-8;
+  double mu_in = 1e-4;
 };
 
 enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEASIBLE = 3 };
@@ -440,6 +441,7 @@ struct Stack {
     qp.settings.primal_infeasibility_solving = false;
     qp.settings.default_rho = settings.rho;
     qp.settings.default_mu_eq = settings.mu_eq;
+    qp.settings.default_mu_in = settings.mu_in;
     qp_ls.settings.primal_infeasibility_solving = true;
   }
 
@@ -745,7 +747,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 2;
+  m.attr("API_VERSION") = 3;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -811,17 +813,19 @@ PYBIND11_MODULE(_core, m) {
            py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"));
   py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
       .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor,
-                       double eps_dual_inf) {
-             return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor, eps_dual_inf};
+                       double eps_dual_inf, double mu_in) {
+             return SolverSettings{eps_abs, max_iter, rho, mu_eq, factor, eps_dual_inf, mu_in};
            }),
            py::kw_only(), py::arg("eps_abs"), py::arg("max_iter"), py::arg("rho"),
-           py::arg("mu_eq"), py::arg("hard_residual_factor"), py::arg("eps_dual_inf"))
+           py::arg("mu_eq"), py::arg("hard_residual_factor"), py::arg("eps_dual_inf"),
+           py::arg("mu_in"))
       .def_readonly("eps_abs", &SolverSettings::eps_abs)
       .def_readonly("max_iter", &SolverSettings::max_iter)
       .def_readonly("rho", &SolverSettings::rho)
       .def_readonly("mu_eq", &SolverSettings::mu_eq)
       .def_readonly("hard_residual_factor", &SolverSettings::hard_residual_factor)
-      .def_readonly("eps_dual_inf", &SolverSettings::eps_dual_inf);
+      .def_readonly("eps_dual_inf", &SolverSettings::eps_dual_inf)
+      .def_readonly("mu_in", &SolverSettings::mu_in);
   solution_type = PyStructSequence_NewType(&solution_desc);
   if (!solution_type) throw py::error_already_set();
   m.add_object("Solution", py::reinterpret_borrow<py::object>(

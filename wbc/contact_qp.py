@@ -25,6 +25,7 @@ matrices in place.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -38,6 +39,9 @@ from .formulation import QPProblem, StackAssembly, StackLayout, TaskEntry, TaskR
 from .limits.base import Limit
 from .solver import ProxQPSolver, SolverSettings, SolveStatus
 from .tasks.base import Task
+
+RELAXED_TOLERANCE_FACTOR = 100.0
+"""The second stage's ``eps_abs`` is the settings' times this (1e-9 by default)."""
 
 ACTIVE_TOLERANCE = 1e-6
 """A limit row is active when ``C x`` is within this (times ``max(1, |bound|)``) of a bound."""
@@ -181,7 +185,12 @@ class ContactQPController:
         self._limit_starts = np.cumsum([0] + [limit.dim for limit in self.limits])[:-1]
         self._force_diag = (np.arange(nv, n), np.arange(nv, n))
         self.solver = ProxQPSolver(n, self.n_eq, n_in, self.settings, fallback=False)
-        self.relaxed_solver = ProxQPSolver(n, n_phys, n_in, self.settings, fallback=False)
+        # its Hessian carries hard_weight: its dual residual cannot reach the first stage's
+        # absolute tolerance (measured: it stalls at ~1e-10 with hard_weight 1e4)
+        relaxed = dataclasses.replace(
+            self.settings, eps_abs=RELAXED_TOLERANCE_FACTOR * self.settings.eps_abs
+        )
+        self.relaxed_solver = ProxQPSolver(n, n_phys, n_in, relaxed, fallback=False)
         self._assembled = False
 
     def assemble(self, state: ContactState) -> None:

@@ -111,6 +111,10 @@ class QPController:
         self.settings = SolverSettings(**{k: v for k, v in given.items() if v is not None})
         self.state = RobotState(model)
         self.model = model
+        for limit in self.limits:  # limits whose rows depend on the model (their joints)
+            bind = getattr(limit, "bind", None)
+            if bind is not None:
+                bind(self.state)
         self.layout = StackLayout(
             self.entries, self.regularization, self._regularization_weight, self.limits
         )

@@ -57,6 +57,10 @@ class SolverSettings:
             stack's Hessian is positive definite but can have an eigenvalue far below 1e-4 (a
             damping of 1e-6 on a rank-deficient stack): with ProxSuite's default two thirds of
             such solves end as "dual infeasible", which they are not; at 1e-8 none does.
+        mu_in: inequality penalty of the main QP (ProxSuite's default is 1e-1). With the
+            default, a contact QP whose torque limits are near their bounds can end as "primal
+            infeasible" when it is not (measured: an effort scale of 0.6 at a push-off state);
+            at 1e-4 it solves in 3 iterations.
     """
 
     eps_abs: float = 1e-11
@@ -65,9 +69,10 @@ class SolverSettings:
     mu_eq: float = 1e-8
     hard_residual_factor: float = 1e3
     eps_dual_inf: float = 1e-8
+    mu_in: float = 1e-4
 
     def __post_init__(self):
-        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf"):
+        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf", "mu_in"):
             value = getattr(self, name)
             real = isinstance(value, int | float | np.floating | np.integer)
             if isinstance(value, bool) or not (real and math.isfinite(value) and value > 0.0):
@@ -98,6 +103,7 @@ def proxsuite_qp(
     if not fallback:
         qp.settings.default_rho = settings.rho
         qp.settings.default_mu_eq = settings.mu_eq
+        qp.settings.default_mu_in = settings.mu_in
     return qp
 
 

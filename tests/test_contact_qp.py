@@ -1,0 +1,286 @@
+"""The inverse-dynamics QP x = (q̈, f): equal to the toe-hinge QP, the dynamics, the limits."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import qpsolvers
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import wbc
+
+from .conftest import random_stance_state
+
+MU = 0.8
+
+
+def paper_stack(name, c1=1.2, c2=0.7, C1=1.5, xdd=0.3, zdd=2.0):
+    """The paper's three stacks (tasks hard, coupling as the regularization)."""
+    cx, cz, zmp = wbc.ComTask("x", xdd), wbc.ComTask("z", zdd), wbc.ZmpTask(point=0.0)
+    if name == "com":
+        return [cx, cz], [wbc.CouplingTask.eq9(c1, c2)]
+    if name == "zmp":
+        return [cz, zmp], [wbc.CouplingTask.eq9(c1, c2)]
+    return [cx, cz, zmp], [wbc.CouplingTask.eq15(C1)]
+
+
+def contact_limits(scale=1.0, mu=MU, minimum=0.0):
+    return [
+        wbc.TorqueLimit(scale=scale),
+        wbc.NormalForceLimit("toe", minimum),
+        wbc.FrictionLimit("toe", mu),
+        wbc.JointRangeLimit(),
+    ]
+
+
+def toe(moment):
+    return [wbc.PointContact("foot", "toe", moment=moment)]
+
+
+def closed_form(state, name, c1=1.2, c2=0.7, C1=1.5, xdd=0.3, zdd=2.0):
+    if name == "com":
+        return wbc.com_control(state, c1, c2, xdd, zdd).qdd
+    if name == "zmp":
+        return wbc.zmp_control(state, c1, c2, zdd, 0.0).qdd
+    return wbc.com_zmp_control(state, C1, xdd, zdd, 0.0).qdd
+
+
+def independent_torques(models, qf, vf, qdd, forces):
+    """τ from Pinocchio's RNEA on the flight model minus J_fᵀ f, J from computeFrameJacobian."""
+    model = models.flight
+    data = model.createData()
+    J = pin.computeFrameJacobian(model, data, qf, models.toe_frame_flight, pin.LOCAL_WORLD_ALIGNED)
+    rows = J[[0, 2, 4][: len(forces)]]
+    return pin.rnea(model, data, qf, vf, qdd) - rows.T @ forces
+
+
+@pytest.mark.parametrize("name", ["com", "zmp", "com-zmp"])
+def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
+    """Ideal contact (a toe moment): the toe-hinge QP's q̈, the closed form's, Eq. 11/14/17."""
+    for _ in range(8):
+        q, v = random_stance_state(rng)
+        state = wbc.RobotState(models.stance).update(q, v)
+        tasks, reg = paper_stack(name)
+        hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
+        hinge = hinge.solve(q, v)
+        tasks, reg = paper_stack(name)
+        ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, eps_abs=1e-12)
+        res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
+        assert res.status == "solved"
+        np.testing.assert_allclose(res.qdd[:2], 0.0, atol=1e-12)  # the toe stays put
+        # to 1e-10 of the largest acceleration (1e-9 for the ~10 rad/s^2 of a push-off): where
+        # the closed form's matrix is ill-conditioned every solution carries ~1e-11 relative
+        tol = 1e-10 * max(10.0, np.abs(hinge.qdd).max())
+        np.testing.assert_allclose(res.qdd[2:], hinge.qdd, atol=tol, rtol=0)
+        np.testing.assert_allclose(res.qdd[2:], closed_form(state, name), atol=tol, rtol=0)
+        # the contact moment is the stance model's virtual toe torque, the joint torques Eq. 18
+        assert res.toe_torque == pytest.approx(hinge.toe_torque, abs=1e-7)
+        np.testing.assert_allclose(res.tau[3:], hinge.tau[1:], atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["zmp", "com-zmp"])
+def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
+    """Physical contact (no moment): a stack with the ZMP at F is the same stack (τ_α = 0)."""
+    for _ in range(5):
+        q, v = random_stance_state(rng)
+        tasks, reg = paper_stack(name)
+        hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
+        hinge = hinge.solve(q, v)
+        tasks, reg = paper_stack(name)
+        ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, eps_abs=1e-12)
+        res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
+        assert res.status == "solved" and res.toe_torque == 0.0
+        np.testing.assert_allclose(
+            res.qdd[2:], hinge.qdd, atol=1e-9 * max(1, np.abs(hinge.qdd).max())
+        )
+
+
+@pytest.mark.parametrize("name", ["com", "zmp", "com-zmp"])
+def test_with_no_limit_active_the_answer_is_the_equality_only_one(models, name):
+    """Loose limits: nothing active, the answer is the same QP's without limits and Eq. 17's."""
+    q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
+    qf, vf = wbc.stance_to_flight(models, q, v)
+    state = wbc.RobotState(models.stance).update(q, v)
+    answers = []
+    for limits in ([], contact_limits(scale=10.0)):
+        tasks, reg = paper_stack(name)
+        ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, limits=limits)
+        res = ctrl.solve(qf, vf)
+        assert res.status == "solved"
+        assert sum(res.active_limits.values()) == 0
+        answers.append(res.qdd)
+    np.testing.assert_allclose(answers[1], answers[0], atol=1e-9)
+    np.testing.assert_allclose(answers[1][2:], closed_form(state, name), atol=1e-9 * 50)
+
+
+def test_dynamics_identity_and_an_independent_solver(models, rng):
+    """M q̈ + h = Sᵀτ + J_fᵀ f (RNEA, to 1e-9); the same QP solved by quadprog (to 1e-7)."""
+    for k in range(10):
+        q, v = random_stance_state(rng, speed=0.5)
+        qf, vf = wbc.stance_to_flight(models, q, v)
+        moment = bool(k % 2)
+        tasks = [wbc.ComTask("x", 0.0, kp=10.0), wbc.TaskEntry(wbc.ComTask("z", 3.0), False)]
+        posture = wbc.PostureTask({"ankle": 0.1, "knee": -1.0, "hip": 0.6}, 16.0, 8.0)
+        tasks.append(wbc.TaskEntry(posture, hard=False, weight=1e-2))
+        ctrl = wbc.ContactQPController(
+            models.flight,
+            toe(moment),
+            tasks,
+            limits=contact_limits(scale=0.8)
+            + ([wbc.CopLimit("toe", -0.05, 0.0)] if moment else []),
+            damping=1e-6,
+            force_regularization=1e-8,
+        )
+        try:
+            res = ctrl.solve(qf, vf)
+        except wbc.LimitsInfeasible:
+            continue
+        tau = independent_torques(models, qf, vf, res.qdd, res.x[6:])
+        np.testing.assert_allclose(tau[:3], 0.0, atol=1e-9)  # the base carries no torque
+        np.testing.assert_allclose(tau[3:], res.tau[3:], atol=1e-9)
+        assert res.dynamics_residual < 1e-9
+        if res.status != "solved":
+            continue
+        p = ctrl.problem
+        x = qpsolvers.solve_qp(
+            p.H,
+            p.g,
+            G=np.vstack((p.C, -p.C)),
+            h=np.concatenate((p.u, -p.l)),
+            A=p.A,
+            b=p.b,
+            solver="quadprog",
+        )
+        assert x is not None
+        np.testing.assert_allclose(res.x, x, atol=1e-7 * max(1.0, np.abs(x).max()))
+
+
+def check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop):
+    """Every limit from the answer alone: RNEA torques, the forces, the joint barrier."""
+    tol = 1e-6
+    f = res.x[6:]
+    tau = independent_torques(models, qf, vf, res.qdd, f)
+    assert np.all(np.abs(tau[3:]) <= scale * models.effort_limit + tol * max(1, scale * 650))
+    fx, fz = f[0], f[1]
+    assert fz >= minimum - tol * max(1.0, minimum)
+    assert abs(fx) <= mu * fz + tol * max(1.0, abs(fz))
+    if cop is not None:
+        cop_x = -f[2] / fz  # CoP offset from the toe
+        assert cop[0] - 1e-6 <= cop_x <= cop[1] + 1e-6
+    rate = 40.0
+    qj, vj, aj = qf[3:], vf[3:], res.qdd[3:]
+    up = np.minimum(rate**2 * (models.upper_limit - qj) - 2 * rate * vj, rate * (25.0 - vj))
+    lo = np.maximum(-(rate**2) * (qj - models.lower_limit) - 2 * rate * vj, -rate * (25.0 + vj))
+    assert np.all(aj <= up + tol * np.maximum(1, np.abs(up)))
+    assert np.all(aj >= lo - tol * np.maximum(1, np.abs(lo)))
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    seed=st.integers(0, 2**31),
+    scale=st.floats(0.05, 2.0),
+    mu=st.floats(0.05, 1.5),
+    minimum=st.floats(0.0, 2000.0),
+    moment=st.booleans(),
+    zdd=st.floats(-5.0, 15.0),
+)
+def test_random_states_and_limits_hold_or_are_reported(
+    models, seed, scale, mu, minimum, moment, zdd
+):
+    """Every limit holds to 1e-6 (checked from the answer alone), or LimitsInfeasible."""
+    rng = np.random.default_rng(seed)
+    q, v = random_stance_state(rng, speed=0.5)
+    qf, vf = wbc.stance_to_flight(models, q, v)
+    cop = (-0.2, 0.0) if moment else None
+    limits = contact_limits(scale, mu, minimum)
+    if moment:
+        limits.append(wbc.CopLimit("toe", *cop))
+    tasks, reg = paper_stack("com-zmp", zdd=zdd)
+    ctrl = wbc.ContactQPController(models.flight, toe(moment), tasks, reg, limits=limits)
+    try:
+        res = ctrl.solve(qf, vf)
+    except wbc.LimitsInfeasible as exc:
+        assert "cannot all be met" in str(exc)
+        return
+    assert res.status in ("solved", "least_squares")
+    assert np.all(np.isfinite(res.x))
+    assert res.limit_violation <= 1e-6 * max(1.0, 650 * scale, minimum)
+    check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop)
+
+
+def test_limits_win_over_hard_tasks_and_say_which_are_active(models):
+    """An effort scale too low for the COM acceleration asked: the torques stay within it."""
+    q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
+    qf, vf = wbc.stance_to_flight(models, q, v)
+    tasks, reg = paper_stack("com-zmp", zdd=8.0)
+    ctrl = wbc.ContactQPController(
+        models.flight, toe(False), tasks, reg, limits=contact_limits(0.3)
+    )
+    res = ctrl.solve(qf, vf)
+    assert res.status == "least_squares"
+    assert res.active_limits["torque"] >= 1
+    assert np.all(np.abs(res.tau[3:]) <= 0.3 * models.effort_limit * (1 + 1e-9))
+    assert res.residuals["com_z"] > 0.1  # the height given up...
+    # ... and the next state without the conflict is solved exactly again (no state kept)
+    tasks[1].set_reference(2.0)
+    assert ctrl.solve(qf, vf).status == "solved"
+
+
+def test_limits_that_cannot_be_met_raise_a_typed_error(models):
+    """A normal force of five body weights with 5 % of the efforts: no q̈, f can give it."""
+    q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
+    qf, vf = wbc.stance_to_flight(models, q, v)
+    tasks, reg = paper_stack("com-zmp")
+    limits = contact_limits(0.05, minimum=5 * models.mass * 9.81)
+    ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits)
+    with pytest.raises(wbc.LimitsInfeasible, match="cannot all be met"):
+        ctrl.solve(qf, vf)
+    assert isinstance(wbc.LimitsInfeasible("x", "y"), wbc.InfeasibleQP)
+
+
+@pytest.mark.parametrize(
+    "make, named",
+    [
+        (lambda: wbc.TorqueLimit(scale=0.0), "effort scale"),
+        (lambda: wbc.TorqueLimit(scale=-1.0), "effort scale"),
+        (lambda: wbc.TorqueLimit(scale=math.nan), "effort scale"),
+        (lambda: wbc.TorqueLimit({"ankle": -5.0, "knee": 1.0, "hip": 1.0}), "effort['ankle']"),
+        (lambda: wbc.TorqueLimit({"ankle": math.nan}), "effort['ankle']"),
+        (lambda: wbc.FrictionLimit("toe", -0.1), "friction coefficient mu"),
+        (lambda: wbc.FrictionLimit("toe", math.nan), "friction coefficient mu"),
+        (lambda: wbc.NormalForceLimit("toe", -1.0), "minimum normal force"),
+        (lambda: wbc.NormalForceLimit("toe", math.nan), "minimum normal force"),
+        (lambda: wbc.CopLimit("toe", 0.1, -0.1), "CoP segment"),
+        (lambda: wbc.CopLimit("toe", math.nan, 0.0), "CoP lower"),
+        (lambda: wbc.JointRangeLimit({"knee": (0.5, -0.5)}), "range of 'knee'"),
+        (lambda: wbc.JointRangeLimit({"knee": (math.nan, 0.0)}), "range of 'knee'"),
+        (lambda: wbc.JointRangeLimit(rate=-1.0), "joint range rate"),
+        (lambda: wbc.JointRangeLimit(velocity={"knee": -2.0}), "velocity limit of 'knee'"),
+        (lambda: wbc.PointContact("foot", kp=-1.0), "contact 'foot' kp"),
+    ],
+)
+def test_bad_limits_are_named(make, named):
+    with pytest.raises(wbc.InvalidInput, match=f"^{named.replace('[', '.').replace(']', '.')}"):
+        make()
+
+
+def test_bad_contact_setups_are_named(models):
+    tasks, reg = paper_stack("com-zmp")
+    with pytest.raises(wbc.InvalidInput, match="contact frame"):
+        wbc.ContactQPController(models.flight, [wbc.PointContact("nose")], tasks, reg)
+    with pytest.raises(wbc.InvalidInput, match="contact names"):
+        wbc.ContactQPController(models.flight, toe(False) + toe(True), tasks, reg)
+    with pytest.raises(wbc.InvalidInput, match="CoP contact"):
+        wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=[wbc.CopLimit("toe", -0.1, 0.0)]
+        )
+    with pytest.raises(wbc.InvalidInput, match="^contact"):
+        wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=[wbc.FrictionLimit("heel", 0.5)]
+        )
+    with pytest.raises(wbc.InvalidInput, match="ContactState"):
+        wbc.QPController(models.flight, tasks, reg, limits=[wbc.TorqueLimit()], backend="python")
