@@ -34,8 +34,16 @@ from .timing import SEED, machine
 __all__ = ["parse_peer_pythons", "run", "table"]
 
 
-def run(quick: bool = False, peer_pythons: dict[str, str] | None = None, log=print) -> dict:
-    """Run every comparison and return the results (the JSON that ``--json`` writes)."""
+def run(
+    quick: bool = False,
+    peer_pythons: dict[str, str] | None = None,
+    log=print,
+    effort_scale: float = 1.0,
+) -> dict:
+    """Run every comparison and return the results (the JSON that ``--json`` writes).
+
+    ``effort_scale`` scales the URDF effort limits of the peers' ``limits`` problem.
+    """
     models = wbc.load_models()
     n_states = 40 if quick else 200
     repeats = 7 if quick else 21
@@ -48,7 +56,7 @@ def run(quick: bool = False, peer_pythons: dict[str, str] | None = None, log=pri
     out["sim"] = jump["runs"]
     out["sim_realtime_factor"] = jump["sim_realtime_factor"]
     log("peers ...")
-    out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {})
+    out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
     log("scaling ...")
     out["scaling"] = scaling(10 if quick else 40, 5 if quick else 15)
     log("QP backends ...")

@@ -2,6 +2,10 @@
 
 The peer scripts are ``benchmarks/peers/peer_<name>.py``: they import only numpy and the peer
 (each pins its own Pinocchio), read the states from a JSON file and print their timings as JSON.
+Each peer times two problems on the same states: ``push_off`` (toe contact, COM task, posture
+task; ``step_us``, against ours) and ``limits`` (the same plus a unilateral toe contact with
+friction μ = 0.8 and joint torque bounds, the URDF effort limits times ``effort_scale``;
+``limits_step_us``, the peers alone).
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ PEERS_DIR = Path(__file__).resolve().parent.parent / "peers"
 """Where the peer scripts are (``benchmarks/peers``)."""
 
 PEERS = ("placo", "tsid")
+PROBLEMS = ("push_off", "limits")
+"""The problems each peer script times (its input's ``"problems"``)."""
 PEER_HOWTO = {
     "placo": "python3 -m venv /tmp/venv-placo && /tmp/venv-placo/bin/pip install placo "
     "(PlaCo pins pin==3.8.0, so it cannot share jumper's venv), then "
@@ -65,8 +71,14 @@ def peer_python(name: str, explicit: dict[str, str]) -> str | None:
     return sys.executable
 
 
-def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
-    """Comparison 3: PlaCo and TSID against ours on the same states and tasks."""
+def peers(
+    models, states, repeats: int, explicit: dict[str, str], effort_scale: float = 1.0
+) -> dict:
+    """Comparison 3: PlaCo and TSID against ours on the same states and tasks.
+
+    ``effort_scale`` scales the URDF effort limits that bound the torques of the peers'
+    ``limits`` problem.
+    """
     accs = [(0.0, 0.0, 5.0 * math.sin(7.0 * t)) for _, _, t in states]
     step = _our_peer_problem(models)
     step_python = _our_peer_problem(models, "python")
@@ -80,12 +92,16 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
         "crouch": list(JumpParameters().push_off.crouch),
         "states": [(q.tolist(), v.tolist(), list(a)) for q, v, a in peer_states],
         "repeats": repeats,
+        "problems": list(PROBLEMS),
+        "effort_scale": effort_scale,
     }
     pythons = {name: peer_python(name, explicit) for name in PEERS}
     out: dict[str, dict] = {}
     ours_samples: list[float] = []
     python_samples: list[float] = []
     peer_samples: dict[str, list[float]] = {n: [] for n, py in pythons.items() if py}
+    limits_samples: dict[str, list[float]] = {n: [] for n in peer_samples}
+    limits_answer: dict[str, dict] = {}  # the last run's answer at the first state
     errors: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as tmp:
         spec_path = Path(tmp) / "states.json"
@@ -114,7 +130,11 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
                     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
                     if proc.returncode != 0 or not lines:
                         raise RuntimeError(proc.stderr.strip().splitlines()[-1:] or "no output")
-                    peer_samples[name] += json.loads(lines[-1])["samples_us"]
+                    answer = json.loads(lines[-1])
+                    peer_samples[name] += answer["samples_us"]
+                    if "limits_samples_us" in answer:
+                        limits_samples[name] += answer["limits_samples_us"]
+                        limits_answer[name] = answer
                 except Exception as exc:  # a broken peer install must not stop the benchmark
                     errors[name] = f"{type(exc).__name__}: {exc}"
                     del peer_samples[name]
@@ -135,12 +155,35 @@ def peers(models, states, repeats: int, explicit: dict[str, str]) -> dict:
                 "iqr": st["iqr"],
                 "python": pythons[name],
             }
+            if limits_samples[name]:
+                out[name].update(_limits_entry(limits_samples[name], limits_answer[name]))
+                out[name]["limits_effort_scale"] = effort_scale
         else:
             entry = {"available": False, "how_to_install": PEER_HOWTO[name]}
             if name in errors:
                 entry["error"] = errors[name]
             out[name] = entry
     return out
+
+
+def _limits_entry(samples: list[float], answer: dict) -> dict:
+    """The ``limits`` problem's keys of a peer's entry: timing and its answer at state 0."""
+    st = stats(samples)
+    tau, tau_max = answer["limits_tau0"], answer["limits_tau_max"]
+    force = answer["limits_force0"]
+    return {
+        "limits_step_us": st["median"],
+        "limits_iqr": st["iqr"],
+        "limits_status": answer["limits_status"],
+        "limits_failed": answer["limits_failed"],
+        "limits_tau0": tau,
+        "limits_tau_max": tau_max,
+        "limits_force0": force,
+        # sanity at the first state (empty answers when its solve failed)
+        "limits_tau0_within_bounds": bool(tau)
+        and all(abs(t) <= b * (1 + 1e-9) for t, b in zip(tau, tau_max, strict=True)),
+        "limits_normal_force0_nonnegative": bool(force) and force[2] >= -1e-9,
+    }
 
 
 def parse_peer_pythons(items: list[str]) -> dict[str, str]:

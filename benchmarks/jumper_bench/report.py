@@ -34,7 +34,10 @@ def table(r: dict) -> str:
     lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
     for name, p in r["peers"].items():
         if p.get("available", True):
-            lines.append(f"   {name:14s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours")
+            line = f"   {name:14s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours"
+            if "limits_step_us" in p:
+                line += f"   limits {p['limits_step_us']:8.1f}"
+            lines.append(line)
         else:
             lines.append(f"   {name:14s} not available: {p['how_to_install']}")
     lines.append("")
