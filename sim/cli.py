@@ -83,6 +83,20 @@ def _parser() -> argparse.ArgumentParser:
         "--t-max", type=float, default=None, help="end of the run at the latest [s] [default: 3.0]"
     )
     sim.add_argument(
+        "--limits",
+        action="store_true",
+        help="push-off and landing as the inverse-dynamics QP with the toe's contact force and "
+        "limits: torques within --effort-scale x the URDF efforts, joint ranges, a ground that "
+        "only pushes, and in physical contact friction and no toe torque (needs --solver qp)",
+    )
+    sim.add_argument(
+        "--effort-scale",
+        type=float,
+        default=None,
+        metavar="S",
+        help="with --limits: the factor on every URDF effort limit, in [0.001, 10] [default: 1.0]",
+    )
+    sim.add_argument(
         "--urdf", type=Path, default=None, help="robot URDF [default: urdf/jumper.urdf]"
     )
     sim.add_argument(
@@ -199,17 +213,28 @@ def _simulate(args) -> int:
     from .outputs import prepare_out_dir, write_case
     from .simulate import simulate
 
-    out = prepare_out_dir(args.out)
+    if args.effort_scale is not None and not args.limits:
+        raise _UsageError("--effort-scale scales the limits of --limits: give --limits too")
+    if args.limits and args.solver != "qp":
+        raise _UsageError("--limits are rows of the QP: they need --solver qp")
     overrides = {"dt": args.dt}
-    for name in ("jump_height", "pushoff_duration", "mu", "t_max"):
+    for name in ("jump_height", "pushoff_duration", "mu", "t_max", "effort_scale"):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
+    if args.limits:
+        overrides["limits"] = True
+    from .parameters import JumpParameters
+
+    JumpParameters(**overrides)  # a bad value is an error before the output folder is touched
+    out = prepare_out_dir(args.out)
     result = simulate(
         args.controller,
         args.solver,
         args.contact,
         urdf=args.urdf,
-        enforce_effort_limits=args.jump_height is not None,
+        # with --limits the torques are held within the limits by the QP: a height they cannot
+        # give is jumped lower, not refused
+        enforce_effort_limits=args.jump_height is not None and not args.limits,
         **overrides,
     )
     write_case(result, out, animation=not args.no_animation)

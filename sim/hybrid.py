@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
+from wbc.exceptions import LimitsInfeasible
+
 from .integrator import RK4
 from .schema import Phase, Status
 
@@ -80,6 +82,9 @@ class Controls(NamedTuple):
     """The actual acceleration under ``tau`` (forward dynamics)."""
     grf: np.ndarray | None
     """The ground's force at the contact, world (x, z) [N]; None without contact."""
+    qp: object = None
+    """The controller's QP answer where it has one with limits (a :class:`wbc.ContactQPResult`:
+    active limits, task residuals), for the recorder; None otherwise."""
 
 
 class Transition(NamedTuple):
@@ -174,9 +179,12 @@ class HybridPhase(abc.ABC):
         recorder.begin(self)
         record = recorder.record
         evaluate, check, step, event = self.evaluate, self.check, self.step, self.event
-        controls = evaluate(q, v, t)
+        try:
+            controls = evaluate(q, v, t)
+        except LimitsInfeasible as exc:
+            return _infeasible(t, exc)
         for _ in range(steps):
-            _, _, tau, a, _ = controls
+            tau, a = controls.tau, controls.a
             com, vcom = record(self, t, q, v, controls)
             if not math.isfinite(a.dot(zero_v)):
                 return End(Status.FALLEN, f"non-finite acceleration at t = {t:.4f} s")
@@ -187,8 +195,14 @@ class HybridPhase(abc.ABC):
                 return End(Status.FALLEN, f"not at rest after t_max = {t_max} s")
             q_next, v_next = step(q, v, tau, dt, a)
             t_next = t + dt
-            controls_next = evaluate(q_next, v_next, t_next)
-            outcome = event(q, v, t, tau, q_next, t_next, controls_next)
+            try:
+                controls_next = evaluate(q_next, v_next, t_next)
+            except LimitsInfeasible as exc:
+                return _infeasible(t_next, exc)
+            try:  # an event located by bisection evaluates states inside the step
+                outcome = event(q, v, t, tau, q_next, t_next, controls_next)
+            except LimitsInfeasible as exc:
+                return _infeasible(t_next, exc)
             if outcome is not None:
                 return outcome
             q, v, t, controls = q_next, v_next, t_next, controls_next
@@ -212,3 +226,8 @@ class HybridPhase(abc.ABC):
                 hi = mid
         qe, ve = self.step(q, v, tau, hi * dt)
         return qe, ve, t + hi * dt
+
+
+def _infeasible(t: float, exc: LimitsInfeasible) -> End:
+    """The end of a run whose controller's limits cannot be met (``--limits``)."""
+    return End(Status.FALLEN, f"the limits cannot be met at t = {t:.4f} s ({exc.what})")

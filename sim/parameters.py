@@ -1,7 +1,7 @@
 """The parameters of a jump, grouped by what they set: push-off, flight, landing, integration.
 
 Each group is a frozen dataclass that validates its fields; :class:`JumpParameters` holds the
-four groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
+five groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
 parameter sweeps name every parameter by its *flat* name (``dt``, ``jump_height``,
 ``landing_kp_x``, ...): :data:`FLAT` maps each flat name to its grouped field, the constructor
 and :meth:`JumpParameters.replace` take flat names, :meth:`JumpParameters.flat` gives them back
@@ -161,6 +161,36 @@ class IntegrationParameters:
             )
 
 
+@dataclass(frozen=True)
+class LimitParameters:
+    """The limits of the inverse-dynamics QP (``--limits``): off by default (the paper's runs).
+
+    With ``enabled``, push-off and landing run :class:`wbc.ContactQPController` on the floating
+    model, ``x = (q̈, f)`` with the toe contact: torques within ``effort_scale`` times the URDF
+    effort limits, the joints kept in their URDF ranges and velocity limits (a barrier of rate
+    ``range_rate``), a normal force >= 0 and, in physical contact, Coulomb friction ``mu`` and
+    no toe moment. Flat names: ``limits``, ``effort_scale``, ``limit_range_rate``.
+
+    Attributes:
+        enabled: run the limits controller.
+        effort_scale: factor on every URDF effort limit, > 0 (0.7: 70 %).
+        range_rate: rate of the joint-range barrier [1/s] (:class:`wbc.JointRangeLimit`):
+            a joint may approach its limit at up to ``range_rate`` times its distance from it.
+            The paper's push-off brings the ankle within 0.19 rad of its range at a speed that
+            needs a rate of ~205 1/s (the knee ~87): at 250 no range bound binds in the default
+            runs, and ``rate * dt = 0.25`` keeps the sampled barrier free of overshoot.
+    """
+
+    enabled: bool = False
+    effort_scale: float = 1.0
+    range_rate: float = 250.0
+
+    def __post_init__(self):
+        _require(isinstance(self.enabled, bool), "limits", self.enabled, "True or False")
+        _in_range("effort_scale", self.effort_scale, 1e-3, 10.0, "a scale in [0.001, 10]")
+        _in_range("limit_range_rate", self.range_rate, 1e-3, 1e4, "a rate in (0, 1e4] 1/s")
+
+
 FLAT: dict[str, str] = {
     "crouch": "push_off.crouch",
     "c1": "push_off.c1",
@@ -188,6 +218,9 @@ FLAT: dict[str, str] = {
     "impact_joints": "landing.impact_joints",
     "substeps": "integration.flight_substeps",
     "stance_substeps": "integration.stance_substeps",
+    "limits": "qp_limits.enabled",
+    "effort_scale": "qp_limits.effort_scale",
+    "limit_range_rate": "qp_limits.range_rate",
 }
 """Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
 the order of ``summary.json``'s ``parameters`` before the grouping."""
@@ -195,7 +228,7 @@ the order of ``summary.json``'s ``parameters`` before the grouping."""
 
 @dataclass(frozen=True, init=False)
 class JumpParameters:
-    """One parameter set shared by the three experiments (SI units), in four groups.
+    """One parameter set shared by the three experiments (SI units), in five groups.
 
     ``JumpParameters(dt=5e-4, jump_height=0.3)`` takes flat names (:data:`FLAT`), the groups
     themselves, or both (flat names override the groups' fields); each flat name also reads as
@@ -206,6 +239,7 @@ class JumpParameters:
         flight: :class:`FlightParameters`.
         landing: :class:`LandingParameters`.
         integration: :class:`IntegrationParameters`.
+        qp_limits: :class:`LimitParameters`.
         mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
             dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
         t_max: the run stops there at the latest [s].
@@ -219,6 +253,7 @@ class JumpParameters:
     flight: FlightParameters = field(default_factory=FlightParameters)
     landing: LandingParameters = field(default_factory=LandingParameters)
     integration: IntegrationParameters = field(default_factory=IntegrationParameters)
+    qp_limits: LimitParameters = field(default_factory=LimitParameters)
     mu: float = 0.8
     t_max: float = 3.0
 
@@ -228,6 +263,7 @@ class JumpParameters:
         flight: FlightParameters | None = None,
         landing: LandingParameters | None = None,
         integration: IntegrationParameters | None = None,
+        qp_limits: LimitParameters | None = None,
         mu: float = 0.8,
         t_max: float = 3.0,
         **flat,
@@ -237,6 +273,7 @@ class JumpParameters:
             "flight": flight or FlightParameters(),
             "landing": landing or LandingParameters(),
             "integration": integration or IntegrationParameters(),
+            "qp_limits": qp_limits or LimitParameters(),
         }
         changes: dict[str, dict] = {}
         for name, value in flat.items():

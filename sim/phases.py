@@ -25,6 +25,7 @@ import wbc
 
 from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
 from .hybrid import Context, Controls, End, HybridPhase, Transition
+from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
 from .schema import Phase, Status
 
 FZ_TOLERANCE = 1e-6
@@ -68,6 +69,8 @@ class ToeStance(HybridPhase):
         self.toe_x = models.toe_x
         self.passive_toe = context.physical
         self.mu = context.params.mu
+        # with the friction cone in the QP (--limits) a ratio at mu is the limit held, to rounding
+        self.mu_slip = self.mu * (1.0 + 1e-9 if context.params.qp_limits.enabled else 1.0)
         self.ground_reaction = wbc.GroundReaction(self.model, self.data)
         self.heel = _HeelFrame(self)
         # the joint ranges widened by the margin, as floats bound once
@@ -89,7 +92,7 @@ class ToeStance(HybridPhase):
         else:
             applied, a = tau, qdd
         grf, _ = self.ground_reaction(q, v, a)
-        return Controls(qdd, tau, applied, a, grf)
+        return Controls(qdd, tau, applied, a, grf, getattr(self.controller, "last", None))
 
     def coordinates(self, q, v, a, tau) -> list[float]:
         """The stance state in flight coordinates: the toe at ``(x_F, 0)``, at rest."""
@@ -126,7 +129,7 @@ class ToeStance(HybridPhase):
         for value, lo, hi in zip(joints, self.range_lo, self.range_hi, strict=True):
             if value < lo or value > hi:
                 return self._out_of_range(joints)
-        if self.passive_toe and grf[1] > 0 and abs(grf[0]) > self.mu * grf[1]:
+        if self.passive_toe and grf[1] > 0 and abs(grf[0]) > self.mu_slip * grf[1]:
             ratio = abs(grf[0]) / grf[1]
             return End(
                 Status.SLIPPED, f"friction ratio |grf_x|/grf_z = {ratio:.3f} > mu = {self.mu}"
@@ -177,9 +180,18 @@ class PushOff(ToeStance):
     pushoff = True
 
     def __init__(self, context: Context):
-        controller = PushOffController.from_parameters(
-            context.models, context.controller, context.solver, context.profile, context.params
-        )
+        if context.params.qp_limits.enabled:
+            controller = PushOffLimitsController(
+                context.models,
+                context.controller,
+                context.profile,
+                context.params,
+                context.physical,
+            )
+        else:
+            controller = PushOffController.from_parameters(
+                context.models, context.controller, context.solver, context.profile, context.params
+            )
         super().__init__(context, context.models, controller)
         self.deadline = context.profile.duration + 0.2
 
@@ -203,9 +215,14 @@ class Landing(ToeStance):
     def __init__(
         self, context: Context, models: wbc.JumperModels, com_z_rest: float, touchdown_time: float
     ):
-        controller = LandingController.from_parameters(
-            models, context.solver, context.params, com_z_rest
-        )
+        if context.params.qp_limits.enabled:
+            controller = LandingLimitsController(
+                models, context.params, com_z_rest, context.physical
+            )
+        else:
+            controller = LandingController.from_parameters(
+                models, context.solver, context.params, com_z_rest
+            )
         super().__init__(context, models, controller)
         self.touchdown_time = touchdown_time
 
@@ -240,6 +257,8 @@ class Flight(HybridPhase):
     ):
         p = context.params
         flight = FlightController(context.models, landing_posture, p.flight.kp, p.flight.kd)
+        if p.qp_limits.enabled:
+            flight = SaturatedFlight(flight, context.models, p.qp_limits.effort_scale)
         model = context.models.flight
         super().__init__(context, models, model, flight, p.integration.flight_substeps)
         self.start = start

@@ -49,6 +49,18 @@ class Recorder:
         self.phases: list[tuple[object, int]] = []  # each phase and the index of its first row
         self.takeoff_time = self.takeoff_com_velocity = self.takeoff_com_z = None
         self.touchdown_time = None
+        self.active_limits: dict[str, dict[str, int]] = {}  # phase -> limit -> steps active
+        self.pushoff_task_residual: dict[str, float] = {}
+
+    def _limits(self, phase, qp) -> None:
+        """Count the steps each limit is active, per phase; the push-off's task residuals."""
+        counts = self.active_limits.setdefault(str(phase.name), {})
+        for name, rows in qp.active_limits.items():
+            counts[name] = counts.get(name, 0) + (rows > 0)
+        if phase.pushoff:
+            worst = self.pushoff_task_residual
+            for name, value in qp.residuals.items():
+                worst[name] = max(worst.get(name, 0.0), value)
 
     def begin(self, phase) -> None:
         """``phase`` makes the rows from the next one on."""
@@ -59,7 +71,9 @@ class Recorder:
 
         The COM comes from the phase's own data ([m], [m/s], as lists of x, y, z).
         """
-        _, tau_requested, tau, a, grf = controls
+        tau_requested, tau, a, grf = controls.tau_requested, controls.tau, controls.a, controls.grf
+        if controls.qp is not None:
+            self._limits(phase, controls.qp)
         pin.centerOfMass(phase.model, phase.data, q, v)
         com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
         row = [t, phase.name, *phase.coordinates(q, v, a, tau)]
@@ -115,6 +129,10 @@ class Recorder:
             duration=last[0],
             steps=len(self.rows),
             **stats,
+            limits=p.qp_limits.enabled,
+            effort_scale=p.qp_limits.effort_scale,
+            active_limits={k: dict(v) for k, v in self.active_limits.items()},
+            pushoff_max_task_residual=dict(self.pushoff_task_residual),
         )
 
     def _statistics(self) -> dict:

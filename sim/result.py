@@ -10,6 +10,9 @@ import numpy as np
 
 from .schema import Phase, Status
 
+LIMIT_KEYS = ("limits", "effort_scale", "active_limits", "pushoff_max_task_residual")
+"""The summary keys of a ``--limits`` run (absent from the paper's runs' ``summary.json``)."""
+
 
 @dataclass
 class JumpSummary:
@@ -32,6 +35,12 @@ class JumpSummary:
         min_normal_force: smallest normal ground force in stance [N] (None: no stance row).
         max_friction_ratio: largest |f_x| / f_z in stance.
         duration: time of the last row [s]; steps: number of rows.
+        limits: whether the stance phases ran the limits QP (``--limits``). The three below
+            are in ``summary.json`` only then (:data:`LIMIT_KEYS`):
+        effort_scale: the factor on the URDF effort limits.
+        active_limits: phase -> limit name -> the number of control steps (rows) at which
+            that limit had a row at its bound.
+        pushoff_max_task_residual: task name -> the largest ``||A q̈ - b||`` over the push-off.
     """
 
     controller: str
@@ -59,11 +68,18 @@ class JumpSummary:
     effort_limit: dict[str, float]
     duration: float
     steps: int
+    limits: bool = False
+    effort_scale: float | None = None
+    active_limits: dict[str, dict[str, int]] | None = None
+    pushoff_max_task_residual: dict[str, float] | None = None
 
     def to_dict(self) -> dict:
         """The ``summary.json`` dict (a copy; ``status`` as its plain string)."""
         out = {f.name: copy.deepcopy(getattr(self, f.name)) for f in dataclasses.fields(self)}
         out["status"] = Status(self.status).value
+        if not self.limits:
+            for key in LIMIT_KEYS:
+                del out[key]
         return out
 
 

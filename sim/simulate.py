@@ -85,6 +85,8 @@ class Simulator:
         self.solver = check_choice("solver", solver, SOLVERS)
         self.contact = check_choice("contact", contact, CONTACTS)
         self.params = params or JumpParameters()
+        if self.params.qp_limits.enabled and self.solver != "qp":
+            raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
         self.models = models or wbc.load_models()
         self.q0 = initial_crouch(self.models, self.params.push_off.crouch)
         data = self.models.stance.createData()

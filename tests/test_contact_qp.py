@@ -169,7 +169,7 @@ def check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop):
     if cop is not None:
         cop_x = -f[2] / fz  # CoP offset from the toe
         assert cop[0] - 1e-6 <= cop_x <= cop[1] + 1e-6
-    rate = 40.0
+    rate = wbc.JointRangeLimit().rate
     qj, vj, aj = qf[3:], vf[3:], res.qdd[3:]
     up = np.minimum(rate**2 * (models.upper_limit - qj) - 2 * rate * vj, rate * (25.0 - vj))
     lo = np.maximum(-(rate**2) * (qj - models.lower_limit) - 2 * rate * vj, -rate * (25.0 + vj))

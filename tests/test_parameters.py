@@ -1,4 +1,4 @@
-"""JumpParameters: four validated groups, addressed by group or by the flat names of the CLI."""
+"""JumpParameters: five validated groups, addressed by group or by the flat names of the CLI."""
 
 import dataclasses
 
@@ -11,6 +11,7 @@ from sim.parameters import (
     IntegrationParameters,
     JumpParameters,
     LandingParameters,
+    LimitParameters,
     PushOffParameters,
 )
 
@@ -43,11 +44,14 @@ DEFAULT_FLAT = {
     "substeps": 4,
     "stance_substeps": 1,
 }
+# the limits of the inverse-dynamics QP (off by default), after the parameters of before
+LIMITS_FLAT = {"limits": False, "effort_scale": 1.0, "limit_range_rate": 250.0}
 GROUPS = {
     "push_off": PushOffParameters,
     "flight": FlightParameters,
     "landing": LandingParameters,
     "integration": IntegrationParameters,
+    "qp_limits": LimitParameters,
 }
 
 
@@ -59,24 +63,29 @@ def test_every_flat_name_is_one_grouped_field_and_back():
 
 
 def test_flat_is_the_summary_dict_of_before():
+    """The parameters of before, in their order and values, then the limits' (appended)."""
     flat = JumpParameters().flat()
-    assert list(flat) == list(DEFAULT_FLAT)
-    assert flat == DEFAULT_FLAT
-    assert list(sim.simulate(t_max=0.1).summary["parameters"]) == list(DEFAULT_FLAT)
+    before = dict(list(flat.items())[: len(DEFAULT_FLAT)])
+    assert list(before) == list(DEFAULT_FLAT)
+    assert before == DEFAULT_FLAT
+    assert flat == {**DEFAULT_FLAT, **LIMITS_FLAT}
+    names = list(sim.simulate(t_max=0.1).summary["parameters"])
+    assert names == list(DEFAULT_FLAT) + list(LIMITS_FLAT)
 
 
 @pytest.mark.parametrize("name", list(FLAT))
 def test_flat_keyword_sets_the_grouped_field(name):
-    value = {"crouch": (0.45, -1.9, 1.3), "impact_joints": "free"}.get(name)
+    value = {"crouch": (0.45, -1.9, 1.3), "impact_joints": "free", "limits": True}.get(name)
+    defaults = {**DEFAULT_FLAT, **LIMITS_FLAT}
     if value is None:
-        value = DEFAULT_FLAT[name] + (1 if isinstance(DEFAULT_FLAT[name], int) else 0.01)
+        value = defaults[name] + (1 if isinstance(defaults[name], int) else 0.01)
         if name in ("landing_kl_x", "dt", "landing_posture_weight"):
             value = DEFAULT_FLAT[name] * 0.5
     p = JumpParameters(**{name: value})
     group, _, attribute = FLAT[name].rpartition(".")
     assert getattr(getattr(p, group) if group else p, attribute) == value
     assert getattr(p, name) == value  # the flat name reads too
-    assert p.flat() == {**DEFAULT_FLAT, name: value}
+    assert p.flat() == {**defaults, name: value}
     assert JumpParameters(**p.flat()) == p
     assert JumpParameters().replace(**{name: value}) == p
 

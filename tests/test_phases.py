@@ -8,7 +8,7 @@ import pytest
 from sim.hybrid import End, Transition
 from sim.parameters import JumpParameters
 from sim.phases import Flight, Landing, PushOff
-from sim.result import JumpSummary
+from sim.result import LIMIT_KEYS, JumpSummary
 from sim.schema import Phase, Status
 from sim.simulate import Simulator
 
@@ -57,8 +57,8 @@ def test_contact_sets_tell_stance_from_flight():
 def test_summary_is_typed_and_the_dict_is_as_before(simulator):
     result = simulator.run()
     assert isinstance(result.info, JumpSummary)
-    assert {f.name for f in dataclasses.fields(JumpSummary)} == SUMMARY_KEYS
-    assert set(result.summary) == SUMMARY_KEYS
+    assert {f.name for f in dataclasses.fields(JumpSummary)} == SUMMARY_KEYS | set(LIMIT_KEYS)
+    assert set(result.summary) == SUMMARY_KEYS  # the limits' keys only with --limits
     assert result.info.to_dict() == result.summary
     assert type(result.summary["status"]) is str and result.summary["status"] == "landed"
     assert result.status is Status.LANDED

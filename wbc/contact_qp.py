@@ -296,5 +296,6 @@ class ContactQPController:
 
     def _violated(self, state) -> str:
         """A one-line account of what could not be met (for LimitsInfeasible)."""
-        names = [limit.name for limit in self.limits]
-        return f"limits {names} with the dynamics and contacts {[c.name for c in self.contacts]}"
+        names = ", ".join(limit.name for limit in self.limits)
+        contacts = ", ".join(c.name for c in self.contacts)
+        return f"the limits ({names}) with the dynamics and the contacts ({contacts})"

@@ -113,14 +113,17 @@ class JointRangeLimit(Limit):
             the model.
         velocity: joint name -> velocity limit [rad/s] (> 0); None: the model's
             ``velocityLimit``; ``math.inf`` for none.
-        rate: the barrier's rate [1/s], > 0.
+        rate: the barrier's rate [1/s], > 0. Sampled at a control period ``dt`` the barrier
+            keeps its no-overshoot property while ``rate * dt`` is small (the closed loop's
+            eigenvalues stay real and positive up to ``rate * dt`` ~ 0.5; 0.1 at 1 ms by
+            default).
     """
 
     def __init__(
         self,
         ranges: Mapping[str, tuple[float, float]] | None = None,
         velocity: Mapping[str, float] | None = None,
-        rate: float = 40.0,
+        rate: float = 100.0,
         name: str = "joint_range",
     ):
         self.rate = check_scale("joint range rate", rate)

@@ -1,0 +1,209 @@
+"""The stance controllers of ``--limits``: the inverse-dynamics QP with the toe's contact force.
+
+Push-off and landing run :class:`wbc.ContactQPController` on the floating (flight) model with a
+point contact at the toe, ``x = (q̈, f)``, and the limits of
+:class:`~sim.parameters.LimitParameters`:
+
+- torques within ``effort_scale`` times the URDF effort limits (:class:`wbc.TorqueLimit`);
+- the joints within their URDF ranges and velocity limits (:class:`wbc.JointRangeLimit`);
+- the ground only pushes (:class:`wbc.NormalForceLimit`, normal force >= 0);
+- in physical contact the toe is a point contact (no moment: the passive toe) with Coulomb
+  friction ``mu`` (:class:`wbc.FrictionLimit`); in ideal contact it may also give a moment, the
+  paper's required toe torque.
+
+The controllers are called with stance states (the toe hinge's ``q = (α, β, γ, δ)``): the toe is
+at ``(x_F, 0)`` and at rest, so the floating state is ``(x_F, 0, q)``, ``(0, 0, v)``; they return
+the stance accelerations and torques ``(m_y, τ_ankle, τ_knee, τ_hip)``, the same dynamics (the
+contact moment is the hinge's torque, 0 in physical contact). Balance tasks are hard as the
+push-off controller asks (COM x, ZMP at the toe); the COM height profile is soft (weight 1), so
+that when the limits bind the jump gives up height, not balance. The last solve's result
+(active limits, task residuals) is :attr:`ContactStanceController.last`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+import wbc
+from wbc.robot import JOINT_NAMES, TOE_FRAME, JumperModels
+
+from .profiles import VerticalProfile
+
+COM_Z_WEIGHT = 1.0
+"""Weight of the soft COM height task (the hard balance tasks win over it)."""
+
+
+def toe_limits(params, physical: bool) -> list[wbc.Limit]:
+    """The limits of a run's stance phases (the module docstring)."""
+    limits = params.qp_limits
+    out = [
+        wbc.TorqueLimit(scale=limits.effort_scale),
+        wbc.JointRangeLimit(rate=limits.range_rate),
+        wbc.NormalForceLimit("toe", 0.0),
+    ]
+    if physical:
+        out.append(wbc.FrictionLimit("toe", params.mu))
+    return out
+
+
+class ContactStanceController:
+    """A :class:`wbc.ContactQPController` on the toe, called with stance states.
+
+    Args:
+        models: the jumper's models (the toe at ``models.toe_x``).
+        params: the run's :class:`~sim.parameters.JumpParameters`.
+        physical: physical contact (no toe moment, friction) or ideal (a toe moment).
+        entries, regularization: the task stack (rows over the floating model's q̈).
+    """
+
+    def __init__(self, models: JumperModels, params, physical: bool, entries, regularization):
+        self.models = models
+        contact = wbc.PointContact(TOE_FRAME, "toe", moment=not physical)
+        limits = toe_limits(params, physical)
+        self.qp = wbc.ContactQPController(
+            models.flight, [contact], entries, regularization, limits=limits
+        )
+        # the contact opening: the same stack without the contact's force limits (built at need)
+        self._opening_args = (models.flight, [contact], entries, regularization)
+        opening = (wbc.NormalForceLimit, wbc.FrictionLimit)  # the force limits of a closed toe
+        self._opening_limits = [x for x in limits if not isinstance(x, opening)]
+        self._opening: wbc.ContactQPController | None = None
+        self._qf = np.zeros(6)
+        self._vf = np.zeros(6)
+        self._qf[0] = models.toe_x
+        self.last: wbc.ContactQPResult | None = None
+
+    def floating(self, q, v):
+        """The floating state of the stance state ``(q, v)`` (buffers reused)."""
+        self._qf[2:] = q
+        self._vf[2:] = v
+        return self._qf, self._vf
+
+    def solve(self, q, v) -> wbc.ContactQPResult:
+        """Solve at the stance state; where the toe cannot stay put, the contact opening.
+
+        With the toe held on the ground, a normal force >= 0 and friction, the limits can have
+        no answer: the body's motion lifts the toe or drags it, and even the largest torques
+        allowed cannot hold it. That is the unilateral contact opening (a take-off) or sliding
+        (a slip), not a solver failure: the same stack without the contact's force limits then
+        answers, with the force the held toe would need, and the phase's own events and checks
+        end the stance there (take-off: a normal force below zero; slipped: beyond the friction
+        cone). If that has no answer either (torques, ranges), :class:`wbc.LimitsInfeasible`.
+        """
+        qf, vf = self.floating(q, v)
+        try:
+            return self.qp.solve_state(self.qp.state.update(qf, vf))
+        except wbc.LimitsInfeasible:
+            if self._opening is None:
+                self._opening = wbc.ContactQPController(
+                    *self._opening_args, limits=self._opening_limits
+                )
+            return self._opening.solve(qf, vf)
+
+    def finish(self, res: wbc.ContactQPResult) -> tuple[np.ndarray, np.ndarray]:
+        """The stance ``(q̈, τ)`` of an answer; keeps it as :attr:`last`."""
+        self.last = res
+        tau = np.empty(4)
+        tau[0] = res.toe_torque
+        tau[1:] = res.tau[3:]
+        return res.qdd[2:].copy(), tau
+
+
+class PushOffLimitsController(ContactStanceController):
+    """The paper's push-off stacks under the limits: balance hard, the COM height soft.
+
+    ``com``: COM x hard, Eq. 9 couplings as the regularization; ``zmp``: ZMP at the toe hard,
+    Eq. 9; ``com-zmp``: both hard, Eq. 15. With no limit active the answer is the paper's
+    (the hard rows, the COM height and the coupling are then all met exactly).
+    """
+
+    def __init__(
+        self,
+        models: JumperModels,
+        controller: str,
+        profile: VerticalProfile,
+        params,
+        physical: bool,
+    ):
+        p = params.push_off
+        self.profile = profile
+        self.com_x = wbc.ComTask("x", 0.0, position=models.toe_x, kp=p.kp_x, kd=p.kd_x)
+        self.com_z = wbc.ComTask("z", 0.0)
+        self.zmp = wbc.ZmpTask(point=models.toe_x)
+        balance = {"com": [self.com_x], "zmp": [self.zmp], "com-zmp": [self.com_x, self.zmp]}
+        coupling = wbc.CouplingTask.eq15(p.C1) if controller == "com-zmp" else None
+        coupling = coupling or wbc.CouplingTask.eq9(p.c1, p.c2)
+        entries = [*balance[controller], wbc.TaskEntry(self.com_z, hard=False, weight=COM_Z_WEIGHT)]
+        super().__init__(models, params, physical, entries, [coupling])
+
+    def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the stance ``(q̈, τ)`` at ``(q, v)`` and time t [s]."""
+        self.com_z.set_reference(self.profile.acceleration(t))
+        return self.finish(self.solve(q, v))
+
+
+class LandingLimitsController(ContactStanceController):
+    """The landing stack (:class:`~sim.controllers.LandingController`) under the limits.
+
+    ZMP at the toe and the COM x balance feedback hard, COM height and posture soft.
+    """
+
+    def __init__(self, models: JumperModels, params, com_z_rest: float, physical: bool):
+        p = params.landing
+        self.kp_x, self.kd_x, self.kl_x = p.kp_x, p.kd_x, p.kl_x
+        self.toe_x = models.toe_x
+        self.zmp = wbc.ZmpTask(point=models.toe_x)
+        self.com_x = wbc.ComTask("x", 0.0)
+        self.com_z = wbc.ComTask("z", 0.0, position=com_z_rest, kp=p.kp_z, kd=p.kd_z)
+        rest = dict(zip(JOINT_NAMES, map(float, params.push_off.crouch), strict=True))
+        posture = wbc.PostureTask(rest, kp=p.kp_posture, kd=p.kd_posture)
+        entries = [
+            wbc.TaskEntry(self.zmp),
+            wbc.TaskEntry(self.com_x),
+            wbc.TaskEntry(self.com_z, hard=False, weight=1.0),
+            wbc.TaskEntry(posture, hard=False, weight=p.posture_weight),
+        ]
+        super().__init__(models, params, physical, entries, [])
+        self.mass = self.qp.state.mass
+
+    def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the stance ``(q̈, τ)`` at ``(q, v)``."""
+        state = self.qp.state.update(*self.floating(q, v))  # the COM, before the references
+        com, vcom = state.com, state.com_velocity
+        xdd = (
+            -self.kp_x * (com[0] - self.toe_x)
+            - self.kd_x * vcom[0]
+            + self.kl_x * state.centroidal_momentum[4] / (self.mass * com[2])
+        )
+        self.com_x.set_reference(xdd)
+        return self.finish(self.solve(q, v))
+
+
+class SaturatedFlight:
+    """Flight under the limits: the flight controller's torques clipped to the scaled efforts.
+
+    No contact, so no QP is needed: the joint torques are clipped to ``effort_scale`` times the
+    URDF effort limits, and the accelerations then follow from the dynamics (ABA).
+
+    Args:
+        flight: the :class:`~sim.controllers.FlightController`.
+        models: the jumper's models (the URDF effort limits).
+        effort_scale: the factor on them.
+    """
+
+    def __init__(self, flight, models: JumperModels, effort_scale: float):
+        self.flight = flight
+        self.model = models.flight
+        self.data = self.model.createData()
+        self.bound = effort_scale * models.effort_limit
+
+    def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(q̈, τ)``: the flight controller's, or its clipped torques and their q̈."""
+        qdd, tau = self.flight(q, v, t)
+        joint = tau[3:]
+        if np.all(np.abs(joint) <= self.bound):
+            return qdd, tau
+        tau = tau.copy()
+        tau[3:] = np.clip(joint, -self.bound, self.bound)
+        return pin.aba(self.model, self.data, q, v, tau).copy(), tau
