@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import qpsolvers
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import wbc
@@ -204,9 +204,25 @@ def test_random_states_and_limits_hold_or_are_reported(
     try:
         res = ctrl.solve(qf, vf)
     except wbc.LimitsInfeasible as exc:
+        event("limits infeasible")
         assert "cannot all be met" in str(exc)
+        # and they cannot: another solver finds no point of the limits and physics rows either
+        p = ctrl.relaxed
+        x = qpsolvers.solve_qp(
+            p.H + 1e-9 * np.eye(p.H.shape[0]),
+            p.g,
+            G=np.vstack((p.C, -p.C)),
+            h=np.concatenate((p.u, -p.l)),
+            A=p.A,
+            b=p.b,
+            solver="daqp",
+        )
+        if x is not None:  # daqp's answer must then miss a row
+            miss = max(np.abs(p.A @ x - p.b).max(), (p.C @ x - p.u).max(), (p.l - p.C @ x).max())
+            assert miss > 1e-6
         return
     assert res.status in ("solved", "least_squares")
+    event(str(res.status))
     assert np.all(np.isfinite(res.x))
     assert res.limit_violation <= 1e-6 * max(1.0, 650 * scale, minimum)
     check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop)

@@ -186,11 +186,17 @@ class ContactQPController:
         self._force_diag = (np.arange(nv, n), np.arange(nv, n))
         self.solver = ProxQPSolver(n, self.n_eq, n_in, self.settings, fallback=False)
         # its Hessian carries hard_weight: its dual residual cannot reach the first stage's
-        # absolute tolerance (measured: it stalls at ~1e-10 with hard_weight 1e4)
+        # absolute tolerance (measured: it stalls at ~1e-10 with hard_weight 1e4); and with
+        # ProxSuite's Ruiz equilibration it can stall on a feasible problem (measured: a joint
+        # pressed against its range with the torques limited, primal residual stuck at 0.5
+        # after 6000 iterations, where quadprog and daqp solve it): so no preconditioner and
+        # ProxSuite's own rho, mu (47 iterations there)
         relaxed = dataclasses.replace(
             self.settings, eps_abs=RELAXED_TOLERANCE_FACTOR * self.settings.eps_abs
         )
-        self.relaxed_solver = ProxQPSolver(n, n_phys, n_in, relaxed, fallback=False)
+        self.relaxed_solver = ProxQPSolver(
+            n, n_phys, n_in, relaxed, fallback=False, tuned=False, precondition=False
+        )
         self._assembled = False
 
     def assemble(self, state: ContactState) -> None:

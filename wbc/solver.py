@@ -85,13 +85,18 @@ class SolverSettings:
 
 
 def proxsuite_qp(
-    n: int, n_eq: int, n_in: int = 0, settings: SolverSettings = SolverSettings(), fallback=False
+    n: int,
+    n_eq: int,
+    n_in: int = 0,
+    settings: SolverSettings = SolverSettings(),
+    fallback=False,
+    tuned: bool = True,
 ):
     """A ProxSuite dense QP (``n`` variables, ``n_eq`` equalities, ``n_in`` inequalities).
 
     ``fallback``: ProxSuite's ``primal_infeasibility_solving`` with its default rho and mu_eq
-    (the least-squares answer of an inconsistent hard stack); otherwise the settings' rho and
-    mu_eq.
+    (the least-squares answer of an inconsistent hard stack); otherwise the settings' rho,
+    mu_eq and mu_in, unless ``tuned`` is False (ProxSuite's defaults).
     """
     qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
     qp.settings.eps_abs = settings.eps_abs
@@ -100,7 +105,7 @@ def proxsuite_qp(
     qp.settings.verbose = False
     qp.settings.eps_dual_inf = settings.eps_dual_inf
     qp.settings.primal_infeasibility_solving = fallback
-    if not fallback:
+    if tuned and not fallback:
         qp.settings.default_rho = settings.rho
         qp.settings.default_mu_eq = settings.mu_eq
         qp.settings.default_mu_in = settings.mu_in
@@ -122,6 +127,9 @@ class ProxQPSolver:
         settings: :class:`SolverSettings`.
         fallback: False: no least-squares fallback (a failed main solve is ``INFEASIBLE`` or
             ``NOT_CONVERGED``, for a caller with its own second stage).
+        tuned: False: ProxSuite's default rho, mu_eq, mu_in instead of the settings'.
+        precondition: ProxSuite's Ruiz equilibration, computed at the first solve (False:
+            none).
     """
 
     def __init__(
@@ -131,9 +139,11 @@ class ProxQPSolver:
         n_in: int = 0,
         settings: SolverSettings | None = None,
         fallback: bool = True,
+        tuned: bool = True,
+        precondition: bool = True,
     ):
         self.n, self.n_eq, self.n_in = int(n), int(n_eq), int(n_in)
-        self.fallback = fallback
+        self.fallback, self.tuned, self.precondition = fallback, tuned, precondition
         self.settings = settings or SolverSettings()
         self._qp = None  # built at the first solve
         self._qp_fallback = None
@@ -146,8 +156,9 @@ class ProxQPSolver:
 
     def _first(self, fallback: bool, problem):
         """Build the main or the fallback QP, solve it once, warm-start it from then on."""
-        qp = proxsuite_qp(self.n, self.n_eq, self.n_in, self.settings, fallback)
-        qp.init(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u)
+        qp = proxsuite_qp(self.n, self.n_eq, self.n_in, self.settings, fallback, self.tuned)
+        p = problem
+        qp.init(p.H, p.g, p.A, p.b, p.C, p.l, p.u, compute_preconditioner=self.precondition)
         qp.solve()
         # warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
         qp.settings.initial_guess = _WARM
