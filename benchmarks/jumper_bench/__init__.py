@@ -6,9 +6,12 @@ Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
    controller (the same three tasks hard, the Eq. 15 coupling as regularization), each the whole
    tick of :class:`sim.controllers.PushOffController` (Pinocchio terms, task rows, solve, Eq. 18
    torques), with a breakdown of the QP tick;
-2. a whole jump (push-off, flight, landing) per solver at dt = 1, 0.5 and 0.25 ms;
+2. a whole jump (push-off, flight, landing) per solver at dt = 1, 0.5 and 0.25 ms, and with
+   ``--limits`` at 1 ms (``limits_sim_realtime_factor``);
 3. peers on the same problem (jumper URDF, point contact at the toe, COM task, posture task):
-   PlaCo and TSID, each run in its own interpreter (both pin their own Pinocchio);
+   PlaCo and TSID, each run in its own interpreter (both pin their own Pinocchio); and the
+   same with limits (unilateral toe with friction, torque bounds): ours is the contact QP
+   :class:`wbc.ContactQPController` (``limits_qp_step_us``);
 4. scaling: the same QP (COM task, posture regularization, torques) on example robots;
 5. QP backends on the same QPs: ProxSuite dense (warm-started object) against qpsolvers'
    backends that are installed (daqp, quadprog, osqp), answers checked equal.
@@ -55,8 +58,10 @@ def run(
     jump = whole_jump((1e-3,) if quick else (1e-3, 5e-4, 2.5e-4), 3 if quick else 5)
     out["sim"] = jump["runs"]
     out["sim_realtime_factor"] = jump["sim_realtime_factor"]
+    out["limits_sim_realtime_factor"] = jump["limits_sim_realtime_factor"]
     log("peers ...")
     out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
+    out["limits_qp_step_us"] = out["peers"]["jumper"]["limits_step_us"]
     log("scaling ...")
     out["scaling"] = scaling(10 if quick else 40, 5 if quick else 15)
     log("QP backends ...")

@@ -140,18 +140,19 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
     cases = [(solver, dt) for dt in dts for solver in ("closed-form", "qp")]
     # the same QP jump with the pure-Python backend, where the compiled one is the default
     cases.append(("qp-python", dts[0]))
+    # and the jump with --limits (the contact QP in push-off and landing)
+    cases.append(("qp-limits", dts[0]))
     results: dict[tuple, list[float]] = {c: [] for c in cases}
     simulated: dict[tuple, float] = {}
     status: dict[tuple, str] = {}
     for r in range(repeats):
         for k in range(len(cases)):
             solver, dt = cases[(r + k) % len(cases)]
-            params = JumpParameters(dt=dt)
+            params = JumpParameters(dt=dt, limits=solver == "qp-limits")
             with backend_env("python" if solver == "qp-python" else None):
                 start = time.perf_counter()
-                result = Simulator(
-                    "com-zmp", solver.removesuffix("-python"), "ideal", params, models
-                ).run()
+                kind = solver.removesuffix("-python").removesuffix("-limits")
+                result = Simulator("com-zmp", kind, "ideal", params, models).run()
                 results[(solver, dt)].append(time.perf_counter() - start)
             simulated[(solver, dt)] = float(result.summary["duration"])
             status[(solver, dt)] = result.status
@@ -167,5 +168,9 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
             "steps": int(round(simulated[(solver, dt)] / dt)),
             "status": status[(solver, dt)],
         }
-    qp1 = runs["qp@1ms"]
-    return {"runs": runs, "sim_realtime_factor": qp1["realtime_factor"]}
+    qp1, limits1 = runs["qp@1ms"], runs["qp-limits@1ms"]
+    return {
+        "runs": runs,
+        "sim_realtime_factor": qp1["realtime_factor"],
+        "limits_sim_realtime_factor": limits1["realtime_factor"],
+    }

@@ -21,6 +21,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
+
 import wbc
 from sim.exceptions import InvalidParameter
 from sim.simulate import JumpParameters
@@ -59,6 +61,40 @@ def _our_peer_problem(models, backend: str = "auto"):
     return step
 
 
+def _our_limits_problem(models, effort_scale: float, backend: str = "auto"):
+    """Ours on the peers' ``limits`` problem: the contact QP ``x = (q̈, f)`` on the floating
+    model, the toe a point contact with f_z >= 0 and friction μ = 0.8, torques within the
+    scaled efforts, COM x, z hard, posture soft (weight 1e-2)."""
+    crouch = JumpParameters().push_off.crouch
+    com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
+    posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, crouch, strict=True)), 16.0, 8.0)
+    limits = [
+        wbc.TorqueLimit(scale=effort_scale),
+        wbc.NormalForceLimit("toe", 0.0),
+        wbc.FrictionLimit("toe", 0.8),
+    ]
+    qp = wbc.ContactQPController(
+        models.flight,
+        [wbc.PointContact(wbc.robot.TOE_FRAME, "toe")],
+        [com_x, com_z],
+        [posture],
+        limits=limits,
+        backend=backend,
+    )
+    qf, vf = np.zeros(6), np.zeros(6)
+    qf[0] = models.toe_x
+
+    def step(q, v, acc):
+        com_x.set_reference(acc[0])
+        com_z.set_reference(acc[2])
+        qf[2:] = q
+        vf[2:] = v
+        return qp.solve(qf, vf)
+
+    step.backend = qp.backend
+    return step
+
+
 def peer_python(name: str, explicit: dict[str, str]) -> str | None:
     """The interpreter to run a peer with: --peer-python, JUMPER_<NAME>_PYTHON, or this one."""
     path = explicit.get(name) or os.environ.get(f"JUMPER_{name.upper()}_PYTHON")
@@ -82,10 +118,15 @@ def peers(
     accs = [(0.0, 0.0, 5.0 * math.sin(7.0 * t)) for _, _, t in states]
     step = _our_peer_problem(models)
     step_python = _our_peer_problem(models, "python")
+    limits_step = _our_limits_problem(models, effort_scale)
+    limits_python = _our_limits_problem(models, effort_scale, "python")
     peer_states = [(q, v, a) for (q, v, _), a in zip(states, accs, strict=True)]
+    worst = 0.0
     for s in peer_states:
         step(*s)
         step_python(*s)
+        a, b = limits_step(*s), limits_python(*s)
+        worst = max(worst, float(np.abs(a.x - b.x).max()))
     spec = {
         "urdf": str(models.urdf_path),
         "toe_x": models.toe_x,
@@ -99,6 +140,8 @@ def peers(
     out: dict[str, dict] = {}
     ours_samples: list[float] = []
     python_samples: list[float] = []
+    ours_limits: list[float] = []
+    python_limits: list[float] = []
     peer_samples: dict[str, list[float]] = {n: [] for n, py in pythons.items() if py}
     limits_samples: dict[str, list[float]] = {n: [] for n in peer_samples}
     limits_answer: dict[str, dict] = {}  # the last run's answer at the first state
@@ -118,6 +161,12 @@ def peers(
                 for s in peer_states:
                     step_python(*s)
             python_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
+            for fn, samples in ((limits_step, ours_limits), (limits_python, python_limits)):
+                start = time.perf_counter()
+                for _ in range(repeats):
+                    for s in peer_states:
+                        fn(*s)
+                samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
             for name in list(peer_samples):
                 script = PEERS_DIR / f"peer_{name}.py"
                 try:
@@ -146,6 +195,18 @@ def peers(
         "ratio_to_ours": py["median"] / ours["median"],
         "iqr": py["iqr"],
     }
+    for key, samples, backend in (
+        ("jumper", ours_limits, limits_step.backend),
+        ("jumper-python", python_limits, "python"),
+    ):
+        st = stats(samples)
+        out[key].update(
+            limits_step_us=st["median"],
+            limits_iqr=st["iqr"],
+            limits_backend=backend,
+            limits_effort_scale=effort_scale,
+        )
+    out["jumper"]["limits_max_abs_x_difference_backends"] = worst
     for name in PEERS:
         if name in peer_samples:
             st = stats(peer_samples[name])

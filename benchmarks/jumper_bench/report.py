@@ -30,6 +30,9 @@ def table(r: dict) -> str:
             f"x{run_['realtime_factor']:5.1f} real time  ({run_['status']})"
         )
     lines.append(f"   sim_realtime_factor (qp, 1 ms) = {r['sim_realtime_factor']:.1f}")
+    lines.append(
+        f"   limits_sim_realtime_factor (qp --limits, 1 ms) = {r['limits_sim_realtime_factor']:.1f}"
+    )
     lines.append("")
     lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
     for name, p in r["peers"].items():
@@ -40,6 +43,10 @@ def table(r: dict) -> str:
             lines.append(line)
         else:
             lines.append(f"   {name:14s} not available: {p['how_to_install']}")
+    lines.append(
+        f"   limits_qp_step_us (ours, {r['peers']['jumper']['limits_backend']}) = "
+        f"{r['limits_qp_step_us']:.1f}"
+    )
     lines.append("")
     lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
     for s in r["scaling"]:
