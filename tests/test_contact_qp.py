@@ -117,7 +117,8 @@ def test_with_no_limit_active_the_answer_is_the_equality_only_one(models, name):
 
 def test_dynamics_identity_and_an_independent_solver(models, rng):
     """M q̈ + h = Sᵀτ + J_fᵀ f (RNEA, to 1e-9); the same QP solved by quadprog (to 1e-7)."""
-    for k in range(10):
+    seen = set()
+    for k in range(16):
         q, v = random_stance_state(rng, speed=0.5)
         qf, vf = wbc.stance_to_flight(models, q, v)
         moment = bool(k % 2)
@@ -141,9 +142,9 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
         np.testing.assert_allclose(tau[:3], 0.0, atol=1e-9)  # the base carries no torque
         np.testing.assert_allclose(tau[3:], res.tau[3:], atol=1e-9)
         assert res.dynamics_residual < 1e-9
-        if res.status != "solved":
-            continue
-        p = ctrl.problem
+        # the QP that gave the answer: the first stage, or the second (hard tasks weighted)
+        p = ctrl.problem if res.status == "solved" else ctrl.relaxed
+        seen.add(str(res.status))
         x = qpsolvers.solve_qp(
             p.H,
             p.g,
@@ -155,6 +156,7 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
         )
         assert x is not None
         np.testing.assert_allclose(res.x, x, atol=1e-7 * max(1.0, np.abs(x).max()))
+    assert seen == {"solved", "least_squares"}  # both stages were checked
 
 
 def check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop):
