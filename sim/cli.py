@@ -225,7 +225,12 @@ def _simulate(args) -> int:
         overrides["limits"] = True
     from .parameters import JumpParameters
 
-    JumpParameters(**overrides)  # a bad value is an error before the output folder is touched
+    # a bad value or robot is an error before the output folder is touched
+    JumpParameters(**overrides)
+    if args.urdf is not None:
+        import wbc
+
+        wbc.load_models(args.urdf)  # checked (and cached for the run)
     out = prepare_out_dir(args.out)
     result = simulate(
         args.controller,

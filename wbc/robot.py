@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import os
 import sys
-import xml.etree.ElementTree as ET
+import tempfile
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import InvalidInput, UrdfError
+from .urdf_check import check_urdf
 
 JOINT_NAMES = ("ankle", "knee", "hip")
 LINK_NAMES = ("foot", "shank", "thigh", "trunk")
@@ -62,49 +63,6 @@ def default_urdf_path() -> Path:
         if candidate.is_file():
             return candidate
     raise UrdfError(candidates[0], "file", "not found (set JUMPER_URDF to its path)")
-
-
-def _check_urdf(path: Path) -> None:
-    """Validate the URDF before Pinocchio parses it, naming the file and the element."""
-    if not path.is_file():
-        raise UrdfError(path, "file", "does not exist")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise UrdfError(path, "XML", f"malformed ({exc})") from None
-    if root.tag != "robot":
-        raise UrdfError(path, f"<{root.tag}>", "root element must be <robot>")
-    links = {link.get("name") for link in root.findall("link")}
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    for name in (*LINK_NAMES, HEEL_FRAME):
-        if name not in links:
-            raise UrdfError(path, f"<link name={name!r}>", "missing (required by jumper)")
-    for name in JOINT_NAMES:
-        joint = joints.get(name)
-        if joint is None:
-            raise UrdfError(path, f"<joint name={name!r}>", "missing (required by jumper)")
-        if joint.get("type") != "revolute":
-            raise UrdfError(path, f"<joint name={name!r}>", "must be type='revolute'")
-        axis = joint.find("axis")
-        xyz = axis.get("xyz", "") if axis is not None else ""
-        try:
-            values = [float(v) for v in xyz.split()]
-        except ValueError:
-            values = []
-        if len(values) != 3 or not np.allclose(values, [0.0, 1.0, 0.0]):
-            raise UrdfError(path, f"<joint name={name!r}><axis>", f"xyz={xyz!r}, expected '0 1 0'")
-        if joint.find("limit") is None:
-            raise UrdfError(path, f"<joint name={name!r}><limit>", "missing")
-    for link in root.findall("link"):
-        name = link.get("name")
-        if name in LINK_NAMES:
-            mass = link.find("inertial/mass")
-            try:
-                value = float(mass.get("value")) if mass is not None else float("nan")
-            except (TypeError, ValueError):
-                value = float("nan")
-            if not (value > 0.0):
-                raise UrdfError(path, f"<link name={name!r}><inertial><mass>", "needs a value > 0")
 
 
 @dataclass(frozen=True)
@@ -152,15 +110,42 @@ def _planar_base() -> pin.JointModelComposite:
     return base
 
 
+class _stderr_captured:
+    """File descriptor 2 into a temporary file while Pinocchio parses.
+
+    urdfdom writes its messages there directly (C++): they belong in the error, not on the
+    user's terminal.
+    """
+
+    def __enter__(self):
+        self._file = tempfile.TemporaryFile(mode="w+b")
+        sys.stderr.flush()
+        self._saved = os.dup(2)
+        os.dup2(self._file.fileno(), 2)
+        return self
+
+    def __exit__(self, *exc):
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+        return False
+
+    def text(self) -> str:
+        self._file.seek(0)
+        return self._file.read().decode(errors="replace")
+
+
 @lru_cache(maxsize=32)
 def _load_cached(path: str, toe_x: float) -> JumperModels:
     urdf = Path(path)
-    _check_urdf(urdf)
+    check_urdf(urdf)
     try:
-        stance = pin.buildModelFromUrdf(str(urdf), pin.JointModelRY(), TOE_JOINT)
-        flight = pin.buildModelFromUrdf(str(urdf), _planar_base(), BASE_JOINT)
+        with _stderr_captured() as captured:
+            stance = pin.buildModelFromUrdf(str(urdf), pin.JointModelRY(), TOE_JOINT)
+            flight = pin.buildModelFromUrdf(str(urdf), _planar_base(), BASE_JOINT)
     except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
-        raise UrdfError(urdf, "model", f"Pinocchio could not build it ({exc})") from None
+        said = captured.text().strip().splitlines()
+        detail = f"; urdfdom: {said[0]}" if said else ""
+        raise UrdfError(urdf, "model", f"Pinocchio could not build it ({exc}{detail})") from None
     stance.jointPlacements[1] = pin.SE3(np.eye(3), np.array([toe_x, 0.0, 0.0]))
     for model in (stance, flight):
         model.gravity.linear[:] = (0.0, 0.0, -GRAVITY)
