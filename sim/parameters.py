@@ -12,6 +12,7 @@ Errors name the flat parameter, its value and its range.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,8 +28,13 @@ def _require(ok: bool, name: str, value, expected: str) -> None:
         raise InvalidParameter(name, value, expected)
 
 
+def _finite(value) -> bool:
+    """A real number (not a bool, a string or None) that is finite."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and np.isfinite(value)
+
+
 def _in_range(name: str, value, lo: float, hi: float, expected: str) -> None:
-    _require(bool(np.isfinite(value) and lo <= value <= hi), name, value, expected)
+    _require(_finite(value) and lo <= value <= hi, name, value, expected)
 
 
 @dataclass(frozen=True)
@@ -59,7 +65,9 @@ class PushOffParameters:
     def __post_init__(self):
         crouch = self.crouch
         _require(
-            len(crouch) == 3 and bool(np.all(np.isfinite(crouch))),
+            isinstance(crouch, tuple | list | np.ndarray)
+            and len(crouch) == 3
+            and all(_finite(x) for x in crouch),
             "crouch",
             crouch,
             "three finite joint angles [rad]",
@@ -67,7 +75,7 @@ class PushOffParameters:
         object.__setattr__(self, "crouch", tuple(crouch))
         for name in ("c1", "c2", "C1"):
             value = getattr(self, name)
-            _require(bool(np.isfinite(value)), name, value, "a finite constant")
+            _require(_finite(value), name, value, "a finite constant")
         for name in ("kp_x", "kd_x"):
             _in_range(name, getattr(self, name), 0.0, 1e5, GAIN_RANGE)
         self.profile()  # validates the jump height against stroke and duration
@@ -133,7 +141,7 @@ class LandingParameters:
             "'locked' or 'free'",
         )
         weight = self.posture_weight
-        _require(bool(np.isfinite(weight) and weight > 0), "landing_posture_weight", weight, "> 0")
+        _require(_finite(weight) and weight > 0, "landing_posture_weight", weight, "> 0")
 
 
 @dataclass(frozen=True)
@@ -283,9 +291,7 @@ class JumpParameters:
             changes.setdefault(group, {})[attribute] = value
         for group, fields in changes.items():
             groups[group] = dataclasses.replace(groups[group], **fields)
-        _require(
-            bool(np.isfinite(mu) and 0.0 < mu <= 5.0), "mu", mu, "a friction coefficient in (0, 5]"
-        )
+        _require(_finite(mu) and 0.0 < mu <= 5.0, "mu", mu, "a friction coefficient in (0, 5]")
         _in_range("t_max", t_max, 0.1, 60.0, "a duration in [0.1, 60] s")
         for name, value in (*groups.items(), ("mu", mu), ("t_max", t_max)):
             object.__setattr__(self, name, value)

@@ -84,7 +84,9 @@ class Simulator:
         self.controller = check_choice("controller", controller, CONTROLLERS)
         self.solver = check_choice("solver", solver, SOLVERS)
         self.contact = check_choice("contact", contact, CONTACTS)
-        self.params = params or JumpParameters()
+        if params is not None and not isinstance(params, JumpParameters):
+            raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
+        self.params = JumpParameters() if params is None else params
         if self.params.qp_limits.enabled and self.solver != "qp":
             raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
         self.models = models or wbc.load_models()
@@ -131,6 +133,8 @@ def simulate(
             needs a joint torque above the URDF's effort limit, with the largest jump height
             this controller reaches within the limits (found by bisection).
     """
+    if params is not None and not isinstance(params, JumpParameters):
+        raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
     if overrides:
         params = (params or JumpParameters()).replace(**overrides)
     models = wbc.load_models(urdf) if urdf is not None else None

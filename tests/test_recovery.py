@@ -57,7 +57,9 @@ def test_nan_reaching_the_qp_then_sane_state(backend):
     qp, _, com_z = controller(backend)
     fresh, _, _ = controller(backend)
     expected = fresh.solve(Q, V).qdd
-    com_z.acceleration = math.nan  # an attribute set past the setter: the QP sees a NaN
+    with pytest.raises(wbc.InvalidInput, match="com_z reference acceleration = nan"):
+        com_z.acceleration = math.nan  # the attribute is checked where it is set (issue 16)
+    com_z._acceleration = math.nan  # past every check (the private field): the QP sees a NaN
     with pytest.raises(wbc.QPError):
         qp.solve(Q, V)
     com_z.set_reference(5.0)
@@ -172,11 +174,13 @@ def test_solver_settings_refused_by_name(kwargs, field):
 @pytest.mark.parametrize("value", [None, "1.0", np.zeros(2)])
 def test_a_task_attribute_past_its_setter_is_named_on_the_compiled_backend(value):
     """The C++ side refuses a parameter that is not a number: the error names the task, not a
-    raw TypeError (the Python backend computes with the attribute as numpy does; closing the
-    attributes that bypass the setters is the hardening issue's, item 8)."""
+    raw TypeError. The attribute itself now refuses it where it is set (issue 16, item 8), so
+    only the private field gets it past the checks."""
     task = wbc.ComTask("z", 1.0)
     qp = wbc.QPController(models(), [task], damping=1e-3, backend="compiled")
     qp.solve(Q, V)
-    task.acceleration = value
+    with pytest.raises(wbc.InvalidInput, match="com_z"):
+        task.acceleration = value
+    task._acceleration = value
     with pytest.raises(wbc.InvalidInput, match="com_z"):
         qp.solve(Q, V)

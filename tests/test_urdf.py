@@ -41,7 +41,8 @@ TREE = once(
 PROBES = [
     ("mass-inf", once(TEXT, '<mass value="2.47"/>', '<mass value="inf"/>'), "value='inf'"),
     ("mass-text", once(TEXT, '<mass value="2.47"/>', '<mass value="heavy"/>'), "<mass>"),
-    ("mass-zero-segment", once(TEXT, '<mass value="2.47"/>', '<mass value="0"/>'), "mass > 0"),
+    ("mass-zero-segment", once(TEXT, '<mass value="2.47"/>', '<mass value="0"/>'), "mass >= "),
+    ("mass-tiny", once(TEXT, '<mass value="2.47"/>', '<mass value="1e-139"/>'), "mass >= "),
     ("iyy-nan", once(TEXT, 'iyy="0.020"', 'iyy="nan"'), "iyy='nan'"),
     ("inertia-negative", once(TEXT, 'iyy="0.020"', 'iyy="-0.020"'), "positive definite"),
     (

@@ -185,12 +185,18 @@ def _solve(equation: str, m: list[list[float]], rhs: list[float]) -> tuple[list[
         x = _matvec(inv, rhs)
         mx = _matvec(m, x)
         dx = _matvec(inv, [r - y for r, y in zip(rhs, mx, strict=True)])
-        return [a + b for a, b in zip(x, dx, strict=True)], cond
-    M = np.array(m)
-    cond = float(np.linalg.cond(M))
-    if not np.isfinite(cond) or cond > CONDITION_THRESHOLD:
-        raise SingularTaskMatrix(equation, cond, CONDITION_THRESHOLD)
-    return np.linalg.solve(M, np.array(rhs)).tolist(), cond
+        x = [a + b for a, b in zip(x, dx, strict=True)]
+    else:
+        M = np.array(m)
+        cond = float(np.linalg.cond(M))
+        if not np.isfinite(cond) or cond > CONDITION_THRESHOLD:
+            raise SingularTaskMatrix(equation, cond, CONDITION_THRESHOLD)
+        x = np.linalg.solve(M, np.array(rhs)).tolist()
+    if not all(map(math.isfinite, x)):  # finite references whose answer overflows
+        raise InvalidInput(
+            f"{equation} references", rhs, "references whose accelerations are finite numbers"
+        )
+    return x, cond
 
 
 def com_control(

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import real
 from .exceptions import InvalidInput
 from .limits.base import Limit
 from .state import RobotState
@@ -48,8 +49,11 @@ class TaskEntry:
     def __post_init__(self):
         if not isinstance(self.task, Task):
             raise InvalidInput("task", self.task, "a wbc.tasks.Task")
-        if not np.isfinite(self.weight) or self.weight <= 0.0:
-            raise InvalidInput(f"weight of {self.task.name!r}", self.weight, "a finite weight > 0")
+        label = f"weight of {self.task.name!r}"
+        weight = real(label, self.weight, "a finite weight > 0")
+        if weight <= 0.0:
+            raise InvalidInput(label, weight, "a finite weight > 0")
+        object.__setattr__(self, "weight", weight)
 
 
 @dataclass

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .checks import real
 from .exceptions import InvalidInput, UrdfError
 from .urdf_check import check_urdf
 
@@ -127,11 +128,14 @@ class _stderr_captured:
     def __exit__(self, *exc):
         os.dup2(self._saved, 2)
         os.close(self._saved)
+        self._file.seek(0)
+        self.said = self._file.read().decode(errors="replace")
+        self._file.close()
         return False
 
     def text(self) -> str:
-        self._file.seek(0)
-        return self._file.read().decode(errors="replace")
+        """What was written to fd 2 inside the block (after it)."""
+        return self.said
 
 
 @lru_cache(maxsize=32)
@@ -179,8 +183,7 @@ def load_models(urdf_path: str | os.PathLike | None = None, toe_x: float = 0.0) 
         UrdfError: missing or malformed file, or a required joint, link or frame missing.
         InvalidInput: ``toe_x`` not finite.
     """
-    if not np.isfinite(toe_x):
-        raise InvalidInput("toe_x", toe_x, "a finite position [m]")
+    toe_x = real("toe_x", toe_x, "a finite position [m]")
     path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
     return _load_cached(str(path.resolve()), float(toe_x))
 

@@ -20,6 +20,10 @@ _CONSTANT_SUBSPACE_JOINTS = frozenset(
 made only of these, ``Ȧ_G q̇`` is the rate of centroidal momentum at zero q̈."""
 
 
+_REAL = frozenset("biuf")
+"""numpy dtype kinds of real numbers (bool, int, unsigned, float): not complex, str, object."""
+
+
 class RobotState:
     """Model, own ``data`` and the current ``(q, v)``; every task of one tick reads from it.
 
@@ -89,6 +93,10 @@ class RobotState:
             InvalidInput: wrong shapes, or a NaN or infinite entry.
         """
         model, data = self.model, self.data
+        q, v = np.asarray(q), np.asarray(v)
+        if q.dtype.kind not in _REAL or v.dtype.kind not in _REAL:
+            bad, arr = ("q", q) if q.dtype.kind not in _REAL else ("v", v)
+            raise InvalidInput(bad, f"an array of {arr.dtype}", "an array of real numbers")
         q = np.array(q, dtype=float)
         v = np.array(v, dtype=float)
         if (q.shape, v.shape) != self._shapes:

@@ -11,7 +11,7 @@ expected (:class:`~wbc.exceptions.UrdfError`):
 - the sagittal plane: every joint origin at y = 0 with a rotation about y only (roll = yaw = 0),
   so the chain stays planar;
 - the limits: ``lower <= upper``, ``effort > 0`` and ``velocity > 0``, all finite;
-- the inertias: finite masses (> 0 for the four segments, >= 0 elsewhere) and inertia tensors
+- the inertias: finite masses (>= 1e-6 kg for the four segments, >= 0 elsewhere) and inertia tensors
   that are symmetric positive definite (positive semidefinite for a massless link); every
   origin's ``xyz`` and ``rpy`` three finite numbers.
 """
@@ -28,6 +28,9 @@ from .exceptions import UrdfError
 
 SEGMENTS = ("foot", "shank", "thigh", "trunk")
 CHAIN = (("ankle", "foot", "shank"), ("knee", "shank", "thigh"), ("hip", "thigh", "trunk"))
+MIN_SEGMENT_MASS = 1e-6
+"""A segment's smallest mass [kg]: below, Pinocchio treats a body as massless (its COM is
+lost: measured with 1e-139 kg), so the file would load as another robot."""
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
@@ -67,8 +70,10 @@ def _check_inertial(path: Path, name: str, link) -> None:
     _triple(path, f"{where}<origin>", inertial.find("origin"), "rpy")
     mass_el = inertial.find("mass")
     mass = _number(path, f"{where}<mass>", mass_el, "value")
-    if name in SEGMENTS and not mass > 0.0:
-        raise UrdfError(path, f"{where}<mass>", f"value={mass}, expected a mass > 0")
+    if name in SEGMENTS and not mass >= MIN_SEGMENT_MASS:
+        raise UrdfError(
+            path, f"{where}<mass>", f"value={mass}, expected a mass >= {MIN_SEGMENT_MASS} kg"
+        )
     if mass < 0.0:
         raise UrdfError(path, f"{where}<mass>", f"value={mass}, expected a mass >= 0")
     tensor = inertial.find("inertia")

@@ -2,22 +2,14 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..checks import gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
 
 _AXES = {"x": 0, "y": 1, "z": 2}
-
-
-def _check_gain(name: str, value: float) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0:
-        raise InvalidInput(name, value, "a finite gain >= 0")
-    return value
 
 
 class ComTask(Task):
@@ -52,8 +44,8 @@ class ComTask(Task):
             raise InvalidInput("axis", axis, f"one of {sorted(_AXES)}")
         self._axis = axis
         self._i = _AXES[axis]
-        self.kp = _check_gain("kp", kp)
-        self.kd = _check_gain("kd", kd)
+        self.kp = kp
+        self.kd = kd
         self.set_reference(acceleration, position, velocity)
         self.name = name or f"com_{axis}"
         self.dim = 1
@@ -67,26 +59,68 @@ class ComTask(Task):
         self, acceleration: float, position: float | None = None, velocity: float | None = None
     ) -> None:
         """Set the feed-forward acceleration [m/s^2] and, optionally, position and velocity."""
-        for label, value in (
-            ("acceleration", acceleration),
-            ("position", position),
-            ("velocity", velocity),
-        ):
-            if value is not None and not math.isfinite(value):
-                raise InvalidInput(f"com_{self.axis} reference {label}", value, "a finite number")
-        self.acceleration = float(acceleration)
+        label = f"com_{self._axis} reference"
+        acceleration = real(f"{label} acceleration", acceleration)
         if position is not None:
-            self.position = float(position)
+            self._position = real(f"{label} position", position)
         if velocity is not None:
-            self.velocity = float(velocity)
+            self._velocity = real(f"{label} velocity", velocity)
+        self._acceleration = acceleration
+
+    # the references and gains are validated where they are set, also as attributes (a bad
+    # value never reaches the QP): read-write properties over checked fields
+    @property
+    def acceleration(self) -> float:
+        """Feed-forward COM acceleration [m/s^2]."""
+        return self._acceleration
+
+    @acceleration.setter
+    def acceleration(self, value: float) -> None:
+        self._acceleration = real(f"com_{self._axis} reference acceleration", value)
+
+    @property
+    def position(self) -> float:
+        """COM position reference of the feedback [m]."""
+        return self._position
+
+    @position.setter
+    def position(self, value: float) -> None:
+        self._position = real(f"com_{self._axis} reference position", value)
+
+    @property
+    def velocity(self) -> float:
+        """COM velocity reference of the feedback [m/s]."""
+        return self._velocity
+
+    @velocity.setter
+    def velocity(self, value: float) -> None:
+        self._velocity = real(f"com_{self._axis} reference velocity", value)
+
+    @property
+    def kp(self) -> float:
+        """Position gain [1/s^2], >= 0."""
+        return self._kp
+
+    @kp.setter
+    def kp(self, value: float) -> None:
+        self._kp = gain("kp", value)
+
+    @property
+    def kd(self) -> float:
+        """Velocity gain [1/s], >= 0."""
+        return self._kd
+
+    @kd.setter
+    def kd(self, value: float) -> None:
+        self._kd = gain("kd", value)
 
     def desired_acceleration(self, state: RobotState) -> float:
         """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback)."""
         i = self._i
         return (
-            self.acceleration
-            + self.kp * (self.position - state.com[i])
-            + self.kd * (self.velocity - state.com_velocity[i])
+            self._acceleration
+            + self._kp * (self._position - state.com[i])
+            + self._kd * (self._velocity - state.com_velocity[i])
         )
 
     def rows(self, state: RobotState) -> TaskRows:

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..checks import real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -25,10 +26,7 @@ class CouplingTask(Task):
     def __init__(self, couplings: Sequence[tuple[str, str, float]], name: str = "coupling"):
         if len(couplings) == 0:
             raise InvalidInput("couplings", couplings, "at least one (follower, leader, ratio)")
-        for follower, leader, ratio in couplings:
-            if not np.isfinite(ratio):
-                raise InvalidInput(f"ratio {follower}/{leader}", ratio, "a finite number")
-        self.couplings = [(f, lead, float(r)) for f, lead, r in couplings]
+        self.couplings = [(f, lead, real(f"ratio {f}/{lead}", r)) for f, lead, r in couplings]
         self.name = name
         self.dim = len(self.couplings)
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None

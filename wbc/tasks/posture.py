@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..checks import gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -36,20 +37,35 @@ class PostureTask(Task):
     ):
         if not reference:
             raise InvalidInput("reference", reference, "at least one joint name -> angle")
-        for label, value in (("kp", kp), ("kd", kd)):
-            if not np.isfinite(value) or value < 0.0:
-                raise InvalidInput(label, value, "a finite gain >= 0")
-        for joint, value in reference.items():
-            if not np.isfinite(value):
-                raise InvalidInput(f"reference[{joint!r}]", value, "a finite angle [rad]")
-        self.reference = {k: float(v) for k, v in reference.items()}
+        self.reference = {
+            k: real(f"reference[{k!r}]", v, "a finite angle [rad]") for k, v in reference.items()
+        }
         self.joints = tuple(self.reference)
-        self.kp = float(kp)
-        self.kd = float(kd)
+        self.kp = kp
+        self.kd = kd
         self.name = name
         self.dim = len(self.reference)
         self._cache: tuple | None = None
         self._ref: tuple | None = None  # (reference values, as an array)
+        self._checked: tuple = tuple(self.reference.values())
+
+    @property
+    def kp(self) -> float:
+        """Position gain [1/s^2], >= 0."""
+        return self._kp
+
+    @kp.setter
+    def kp(self, value: float) -> None:
+        self._kp = gain("kp", value)
+
+    @property
+    def kd(self) -> float:
+        """Velocity gain [1/s], >= 0."""
+        return self._kd
+
+    @kd.setter
+    def kd(self, value: float) -> None:
+        self._kd = gain("kd", value)
 
     @property
     def reference_values(self) -> tuple[float, ...]:
@@ -70,6 +86,10 @@ class PostureTask(Task):
                 f"the task's joints {list(self.joints)} (fixed at "
                 "construction: build a new PostureTask for other joints)",
             )
+        if values != self._checked:  # a value assigned into the dict: checked once, here
+            for joint, value in zip(self.joints, values, strict=True):
+                real(f"reference[{joint!r}]", value, "a finite angle [rad]")
+            self._checked = values
         return values
 
     def rows(self, state: RobotState) -> TaskRows:
@@ -87,8 +107,8 @@ class PostureTask(Task):
         values = self.reference_values
         if self._ref is None or self._ref[0] != values:
             self._ref = (values, np.array(values))
-        b = self.kp * (self._ref[1] - state.q[qidx])
-        b -= self.kd * state.v[idx]
+        b = self._kp * (self._ref[1] - state.q[qidx])
+        b -= self._kd * state.v[idx]
         return TaskRows(A, b)
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -47,12 +48,9 @@ class ZmpTask(Task):
     ):
         if axis not in ("x", "y"):
             raise InvalidInput("axis", axis, "'x' or 'y'")
-        for label, value in (("point", point), ("ground_height", ground_height)):
-            if not np.isfinite(value):
-                raise InvalidInput(label, value, "a finite coordinate [m]")
         self._axis = axis
-        self.point = float(point)
-        self.ground_height = float(ground_height)
+        self.point = point
+        self.ground_height = ground_height
         self.name = name or f"zmp_{axis}"
         self.dim = 1
 
@@ -63,19 +61,35 @@ class ZmpTask(Task):
 
     def rows(self, state: RobotState) -> TaskRows:
         """Return the ZMP row ``(N - p D) / (m g) = 0`` as ``A q̈ = b``."""
-        return zmp_rows(state, self.point, self.axis, self.ground_height)
+        return zmp_rows(state, self._point, self._axis, self._ground_height)
 
     def write_rows(self, state: RobotState, A_out: np.ndarray, b_out: np.ndarray) -> None:
         """:meth:`rows` written into the QP's buffers."""
-        w, b = _zmp_weights(state, self.point, self.axis, self.ground_height)
+        w, b = _zmp_weights(state, self._point, self._axis, self._ground_height)
         np.matmul(np.array((w,)), state.centroidal_map, out=A_out)
         b_out[0] = b
 
     def set_point(self, point: float) -> None:
         """Move the desired ZMP to ``point`` [m]."""
-        if not np.isfinite(point):
-            raise InvalidInput("point", point, "a finite coordinate [m]")
-        self.point = float(point)
+        self.point = point
+
+    @property
+    def point(self) -> float:
+        """The desired ZMP coordinate [m] (validated where it is set)."""
+        return self._point
+
+    @point.setter
+    def point(self, value: float) -> None:
+        self._point = real("point", value, "a finite coordinate [m]")
+
+    @property
+    def ground_height(self) -> float:
+        """The ground's height [m]."""
+        return self._ground_height
+
+    @ground_height.setter
+    def ground_height(self, value: float) -> None:
+        self._ground_height = real("ground_height", value, "a finite coordinate [m]")
 
 
 def zmp_rows(state: RobotState, point: float, axis: str = "x", ground_height: float = 0.0):

@@ -1,0 +1,126 @@
+"""Issue 16, item 8: every bad argument is a JumperError naming it, never a raw TypeError."""
+
+import numpy as np
+import pytest
+
+import sim
+import wbc
+
+Q, V = np.array([0.45, 0.5, -2.0, 1.4]), np.zeros(4)
+
+
+def _models():
+    return wbc.load_models()
+
+
+def _state():
+    return wbc.RobotState(_models().stance)
+
+
+def _set(obj, name, value):
+    setattr(obj, name, value)
+
+
+# (id, callable, expected exception, text the message must contain)
+CASES = [
+    (
+        "q-object",
+        lambda: _state().update(np.array(list(Q), dtype=object), V),
+        wbc.InvalidInput,
+        "q",
+    ),
+    (
+        "q-strings",
+        lambda: _state().update(np.array(["0.4", "0.5", "-2", "1.4"]), V),
+        wbc.InvalidInput,
+        "<U",
+    ),
+    ("q-complex", lambda: _state().update(Q + 1j, V), wbc.InvalidInput, "complex"),
+    ("v-strings", lambda: _state().update(Q, ["a", "b", "c", "d"]), wbc.InvalidInput, "v"),
+    ("com-str", lambda: wbc.ComTask("x", "1.0"), wbc.InvalidInput, "com_x reference acceleration"),
+    ("com-none", lambda: wbc.ComTask("x", None), wbc.InvalidInput, "com_x reference"),
+    ("com-kp-str", lambda: wbc.ComTask("x", kp="3"), wbc.InvalidInput, "kp"),
+    ("com-kp-bool", lambda: wbc.ComTask("x", kp=True), wbc.InvalidInput, "kp"),
+    (
+        "com-attr-none",
+        lambda: _set(wbc.ComTask("x"), "acceleration", None),
+        wbc.InvalidInput,
+        "com_x",
+    ),
+    (
+        "com-attr-nan",
+        lambda: _set(wbc.ComTask("z"), "position", float("nan")),
+        wbc.InvalidInput,
+        "position",
+    ),
+    ("com-attr-kd-neg", lambda: _set(wbc.ComTask("z"), "kd", -1.0), wbc.InvalidInput, "kd"),
+    ("zmp-str", lambda: wbc.ZmpTask(point="0.1"), wbc.InvalidInput, "point"),
+    ("zmp-attr-inf", lambda: _set(wbc.ZmpTask(), "point", float("inf")), wbc.InvalidInput, "point"),
+    ("zmp-set-str", lambda: wbc.ZmpTask().set_point("1"), wbc.InvalidInput, "point"),
+    ("posture-str", lambda: wbc.PostureTask({"knee": "1"}), wbc.InvalidInput, "reference['knee']"),
+    (
+        "posture-kp-attr",
+        lambda: _set(wbc.PostureTask({"knee": 1.0}), "kp", "x"),
+        wbc.InvalidInput,
+        "kp",
+    ),
+    (
+        "coupling-str",
+        lambda: wbc.CouplingTask([("knee", "ankle", "1")]),
+        wbc.InvalidInput,
+        "ratio knee/ankle",
+    ),
+    (
+        "weight-str",
+        lambda: wbc.TaskEntry(wbc.ComTask("x"), hard=False, weight="2"),
+        wbc.InvalidInput,
+        "weight of 'com_x'",
+    ),
+    ("toe-x-str", lambda: wbc.load_models(toe_x="1"), wbc.InvalidInput, "toe_x"),
+    (
+        "closed-form-overflow",
+        lambda: wbc.com_control(_state().update(Q, V), -1.2, 1.0, 0.0, 1e308),
+        wbc.InvalidInput,
+        "Eq. 11 references",
+    ),
+    ("simulate-dt-str", lambda: sim.simulate(dt="0.001"), sim.InvalidParameter, "dt = '0.001'"),
+    (
+        "simulate-params-dict",
+        lambda: sim.simulate(params={"dt": 1e-3}),
+        sim.InvalidParameter,
+        "params",
+    ),
+    ("simulate-params-empty", lambda: sim.simulate(params={}), sim.InvalidParameter, "params"),
+    (
+        "crouch-str",
+        lambda: sim.JumpParameters(crouch=("a", "b", "c")),
+        sim.InvalidParameter,
+        "crouch",
+    ),
+    ("mu-str", lambda: sim.JumpParameters(mu="0.8"), sim.InvalidParameter, "mu"),
+    (
+        "effort-scale-str",
+        lambda: sim.JumpParameters(effort_scale="0.7"),
+        sim.InvalidParameter,
+        "effort_scale",
+    ),
+]
+
+
+@pytest.mark.parametrize("case, call, exc, text", CASES, ids=[c[0] for c in CASES])
+def test_bad_arguments_are_named(case, call, exc, text):
+    with pytest.raises(exc) as err:
+        call()
+    assert isinstance(err.value, wbc.JumperError)
+    assert text in str(err.value), str(err.value)
+
+
+def test_a_posture_value_assigned_into_its_dict_is_checked_at_the_solve():
+    task = wbc.PostureTask({"ankle": 0.1, "knee": -1.0, "hip": 0.5}, kp=4.0)
+    qp = wbc.QPController(_models().stance, [task], backend="python")
+    qp.solve(Q, V)
+    task.reference["knee"] = float("nan")
+    with pytest.raises(wbc.InvalidInput, match="reference\\['knee'\\]"):
+        qp.solve(Q, V)
+    task.reference["knee"] = -1.0
+    assert qp.solve(Q, V).status == "solved"

@@ -1,0 +1,31 @@
+"""Argument checks shared by the tasks, the models and the controllers.
+
+Each returns the value as a ``float`` or raises :class:`~wbc.exceptions.InvalidInput` naming
+the argument, its value and what was expected: a string, ``None``, a complex number or a bool
+where a real number belongs is refused here, not left to fail later as a ``TypeError``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from .exceptions import InvalidInput
+
+
+def real(name: str, value, expected: str = "a finite number") -> float:
+    """``value`` as a finite float; a bool, a string, None or a complex number is refused."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidInput(name, value, expected)
+    value = float(value)
+    if not math.isfinite(value):
+        raise InvalidInput(name, value, expected)
+    return value
+
+
+def gain(name: str, value) -> float:
+    """A finite gain >= 0."""
+    value = real(name, value, "a finite gain >= 0")
+    if value < 0.0:
+        raise InvalidInput(name, value, "a finite gain >= 0")
+    return value
