@@ -66,7 +66,12 @@ def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
         hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
-        ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, eps_abs=1e-12)
+        # the Python backend, as the hinge: the formulation, not the backend, is under test
+        # (on one of these seeded states the compiled build's ProxSuite ends the first stage as
+        # "primal infeasible", a verdict decided by rounding there: tests/test_contact_compiled)
+        ctrl = wbc.ContactQPController(
+            models.flight, toe(True), tasks, reg, eps_abs=1e-12, backend="python"
+        )
         res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
         assert res.status == "solved"
         np.testing.assert_allclose(res.qdd[:2], 0.0, atol=1e-12)  # the toe stays put
@@ -89,7 +94,9 @@ def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
         hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
-        ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, eps_abs=1e-12)
+        ctrl = wbc.ContactQPController(  # the Python backend, as above
+            models.flight, toe(False), tasks, reg, eps_abs=1e-12, backend="python"
+        )
         res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
         assert res.status == "solved" and res.toe_torque == 0.0
         np.testing.assert_allclose(

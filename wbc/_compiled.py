@@ -7,7 +7,8 @@ inertias, armature, gravity): Pinocchio is used header-only there, so nothing co
 module to the ``pin`` wheel's binary.
 
 ``JUMPER_BACKEND`` (``auto``, ``python`` or ``compiled``) overrides the default ``auto`` of
-:class:`~wbc.QPController` and selects the simulator's integrator.
+:class:`~wbc.QPController` and :class:`~wbc.ContactQPController` and selects the simulator's
+integrator.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 3
+API_VERSION = 4
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:
@@ -110,6 +111,27 @@ def export_model(model):
         )
     return _core.ModelSpec(
         joints=joints, gravity=model.gravity.linear.copy(), armature=model.armature.copy()
+    )
+
+
+def export_contact(model, contact):
+    """A contact's frame as the C++ side takes it: a ``wbc._core.ContactSpec``.
+
+    The model description has no frames: the frame goes over as its parent joint's id (the
+    same in the rebuilt model, whose joints are the exported ones in order) and its placement
+    in that joint's frame, with the contact's ``moment``.
+
+    Raises:
+        CompiledBackendError: the extension is not built.
+    """
+    if _core is None:
+        raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
+    frame = model.frames[model.getFrameId(contact.frame)]
+    joint = getattr(frame, "parentJoint", None)
+    if joint is None:  # Pinocchio 2's name
+        joint = frame.parent
+    return _core.ContactSpec(
+        joint=int(joint), placement=frame.placement.homogeneous, moment=bool(contact.moment)
     )
 
 

@@ -1,4 +1,5 @@
-// wbc._core: the compiled backend of wbc.QPController and of the simulator's RK4 step.
+// wbc._core: the compiled backend of wbc.QPController, of wbc.ContactQPController and of the
+// simulator's RK4 step.
 //
 // Pinocchio is used header-only (no libpinocchio linked, no explicit template instantiation),
 // ProxSuite is header-only: the module is coupled to the installed `pin` wheel only through
@@ -16,12 +17,21 @@
 // layout of wbc/formulation.py; a solve returns a Solution with a SolveStatus. The per-tick task
 // parameters are read in the order parameter_names(kind) declares, which is where Python reads
 // that order from (wbc/backends/compiled.py).
+//
+// The inverse-dynamics QP x = (q'', f) of wbc.ContactQPController is a ContactStack: the same
+// task rows (TaskBlock, shared with Stack), each contact's world-aligned Jacobian rows, drift
+// and position from computeAllTerms' data (a contact goes over as its frame's parent joint and
+// placement: the model description has no frames), the dynamics' unactuated rows, the contact
+// rows, the limits' rows (torques and joint ranges computed here, constant rows given once),
+// and its two ProxSuite QPs (hard tasks as equalities; then, when that fails, weighted in the
+// objective), mirroring wbc/backends/contact_python.py. Its answer is a ContactSolution.
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/compute-all-terms.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include <proxsuite/proxqp/dense/dense.hpp>
@@ -40,6 +50,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 namespace pinocchio {
@@ -181,6 +193,7 @@ double total_mass(const Model &model) {
 // The model and one data: RobotState.update's quantities.
 struct Core {
   bool drift_from_dag = true;  // before model: build_model sets it (members init in order)
+  bool drift_from_forces = false;  // a model with a bias c_J: the drift from computeAllTerms
   Model model;
   Data data;
   double mass = 0.0, gravity = 0.0, inv_mass = 0.0;
@@ -208,6 +221,21 @@ struct Core {
     data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose();
     if (drift_from_dag) {
       drift.noalias() = data.dAg * v;
+    } else if (drift_from_forces) {
+      // computeAllTerms' forces (Pinocchio's RNEA at zero q'', with gravity) summed at the root
+      // and moved to the world origin: F = h_O' - (m g, c x m g). So, at the COM:
+      // h_G' = (F_lin + m g, F_ang - c x F_lin), the computeCentroidalMomentumTimeVariation
+      // of the other branch without its second pass over the model (the contact stack's use)
+      Eigen::Vector3d f_lin = Eigen::Vector3d::Zero(), f_ang = Eigen::Vector3d::Zero();
+      for (pinocchio::JointIndex i = 1; i < pinocchio::JointIndex(model.njoints); ++i) {
+        if (model.parents[i] != 0) continue;
+        const auto f = data.oMi[i].act(data.f[i]);
+        f_lin += f.linear();
+        f_ang += f.angular();
+      }
+      const Eigen::Vector3d &c = data.com[0];
+      drift.head<3>() = f_lin + mass * model.gravity.linear();
+      drift.tail<3>() = f_ang - c.cross(f_lin);
     } else {
       pinocchio::computeCentroidalMomentumTimeVariation(model, data, q, v, zero_v);
       drift = data.dhg.toVector();
@@ -327,50 +355,50 @@ py::array_t<double> to_array(const Vec &v) {
   return out;
 }
 
-struct Stack {
-  Core core;
-  int nv, n_eq, n_var, n_rows, n_params, n_in;
+// the wbc.solver.SolveStatus members, by name, in SolveStatus's order
+void read_statuses(const py::dict &members, py::object (&out)[4]) {
+  const char *names[4] = {"SOLVED", "LEAST_SQUARES", "NOT_CONVERGED", "INFEASIBLE"};
+  for (int k = 0; k < 4; ++k) {
+    if (!members.contains(names[k]))
+      throw std::invalid_argument(std::string("statuses: no ") + names[k]);
+    out[k] = members[names[k]];
+  }
+}
+
+// wbc.solver.proxsuite_qp: a QP with the settings' rho, mu_eq and mu_in, or the least-squares
+// fallback (primal infeasibility solving) with ProxSuite's defaults
+void configure_qp(pqp::dense::QP<double> &p, const SolverSettings &s, bool fallback) {
+  p.settings.eps_abs = s.eps_abs;
+  p.settings.eps_rel = 0.0;
+  p.settings.max_iter = s.max_iter;
+  p.settings.verbose = false;
+  p.settings.eps_dual_inf = s.eps_dual_inf;
+  p.settings.primal_infeasibility_solving = fallback;
+  if (!fallback) {
+    p.settings.default_rho = s.rho;
+    p.settings.default_mu_eq = s.mu_eq;
+    p.settings.default_mu_in = s.mu_in;
+  }
+}
+
+// The task rows of a stack, in wbc/formulation.py's layout (StackAssembly): the rows and their
+// weights, and the Hessian and gradient they give over q''. Stack and ContactStack share it.
+struct TaskBlock {
+  int nv, n_eq, n_var, n_rows, n_params;
   std::vector<TaskSpec> tasks;
   RowMat rows_A;
   Vec rows_b, weights, neg_weights_soft;
   QPMat H_fixed, H;
   Vec g;
-  QPMat C_in;  // the limits' rows, stacked (constant)
-  Vec l_in, u_in;
-  bool g_varies = false;
-  SolverSettings settings;
-  py::object statuses[4];  // the wbc.solver.SolveStatus members, in SolveStatus's order
-  Vec x, tau, r;           // the last solve's answer
-  pqp::dense::QP<double> qp, qp_ls;
-  bool qp_ready = false, qp_ls_ready = false, assembled_once = false;
+  bool g_varies = false, assembled_once = false;
+  Vec w_var, wb;  // assemble's weights of the varying soft rows and its scratch (sized once)
 
   // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
   // (wbc.formulation.StackLayout)
-  Stack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
-        double damping, const SolverSettings &settings_, const std::vector<LimitSpec> &limits,
-        const py::dict &status_members)
-      : core(model), nv(core.model.nv), n_eq(n_eq_), n_var(n_var_), n_rows(0), n_params(0),
-        n_in(stacked_rows(limits)), tasks(std::move(task_list)), settings(settings_),
-        qp(nv, n_eq_, n_in), qp_ls(nv, n_eq_, n_in) {
-    const char *names[4] = {"SOLVED", "LEAST_SQUARES", "NOT_CONVERGED", "INFEASIBLE"};
-    for (int k = 0; k < 4; ++k) {
-      if (!status_members.contains(names[k]))
-        throw std::invalid_argument(std::string("statuses: no ") + names[k]);
-      statuses[k] = status_members[names[k]];
-    }
-    C_in = QPMat::Zero(n_in, nv);
-    l_in = Vec::Zero(n_in);
-    u_in = Vec::Zero(n_in);
-    int r = 0;
-    for (const auto &lim : limits) {
-      const auto k = lim.C.rows();
-      if (lim.C.cols() != nv || lim.l.size() != k || lim.u.size() != k)
-        throw std::invalid_argument("limit rows: C (k, nv), l and u (k,) expected");
-      C_in.middleRows(r, k) = lim.C;
-      l_in.segment(r, k) = lim.l;
-      u_in.segment(r, k) = lim.u;
-      r += int(k);
-    }
+  TaskBlock(const Model &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
+            double damping)
+      : nv(model.nv), n_eq(n_eq_), n_var(n_var_), n_rows(0), n_params(0),
+        tasks(std::move(task_list)) {
     std::vector<double> w;
     for (auto &s : tasks) {
       s.row = n_rows;
@@ -386,7 +414,7 @@ struct Stack {
           if (int(s.qidx.size()) != s.dim || int(s.vidx.size()) != s.dim)
             throw std::invalid_argument("posture task: one q and v index per row");
           for (int k = 0; k < s.dim; ++k)
-            if (s.qidx[k] < 0 || s.qidx[k] >= core.model.nq || s.vidx[k] < 0 || s.vidx[k] >= nv)
+            if (s.qidx[k] < 0 || s.qidx[k] >= model.nq || s.vidx[k] < 0 || s.vidx[k] >= nv)
               throw std::invalid_argument("posture task: joint index out of range");
           break;
         case TaskKind::CONSTANT:
@@ -415,6 +443,8 @@ struct Stack {
       }
     }
     neg_weights_soft = -weights.tail(n_rows - n_eq);
+    w_var = weights.segment(n_eq, n_var - n_eq);
+    wb = Vec::Zero(n_rows - n_eq);
     for (const auto &s : tasks)
       if (s.row >= n_eq && !s.constant) g_varies = true;
     // H_fixed: damping on the diagonal plus the soft rows whose matrix is constant
@@ -425,43 +455,11 @@ struct Stack {
     H_fixed.noalias() += Af.transpose() * (wf.asDiagonal() * Af);
     H = H_fixed;
     g = Vec::Zero(nv);
-    configure();
   }
 
-  // wbc.solver.proxsuite_qp: the main QP with the settings' rho and mu_eq, the fallback
-  // (primal infeasibility solving) with ProxSuite's defaults
-  void configure() {
-    for (auto *p : {&qp, &qp_ls}) {
-      p->settings.eps_abs = settings.eps_abs;
-      p->settings.eps_rel = 0.0;
-      p->settings.max_iter = settings.max_iter;
-      p->settings.verbose = false;
-      p->settings.eps_dual_inf = settings.eps_dual_inf;
-    }
-    qp.settings.primal_infeasibility_solving = false;
-    qp.settings.default_rho = settings.rho;
-    qp.settings.default_mu_eq = settings.mu_eq;
-    qp.settings.default_mu_in = settings.mu_in;
-    qp_ls.settings.primal_infeasibility_solving = true;
-  }
-
-  // after a failed solve: new ProxSuite objects, built (cold) at the next solve, so that a
-  // failed answer is never the next one's warm start (wbc.solver.ProxQPSolver.reset)
-  void reset() {
-    qp_ls = pqp::dense::QP<double>(nv, n_eq, n_in);
-    qp_ls_ready = false;
-    reset_main();
-  }
-
-  // the main QP alone, when the fallback answered (wbc.solver.ProxQPSolver.solve)
-  void reset_main() {
-    qp = pqp::dense::QP<double>(nv, n_eq, n_in);
-    qp_ready = false;
-    configure();
-  }
-
-  // fill the varying rows from the state and the task parameters; returns (h, g changed)
-  std::pair<bool, bool> assemble(const double *p) {
+  // fill the varying rows from the state (core at q, v) and the task parameters p; returns
+  // (H changed, g changed)
+  std::pair<bool, bool> assemble(const Core &core, const Vec &q, const Vec &v, const double *p) {
     const Data &d = core.data;
     const auto &c = d.com[0];
     const auto &vc = d.vcom[0];
@@ -505,7 +503,6 @@ struct Stack {
         }
         case TaskKind::POSTURE: {
           const double kp = tp[0], kd = tp[1];
-          const Vec &q = q_now, &v = v_now;
           for (int k = 0; k < s.dim; ++k)
             rows_b[s.row + k] = kp * (tp[2 + k] - q[s.qidx[k]]) - kd * v[s.vidx[k]];
           break;
@@ -517,23 +514,86 @@ struct Stack {
     const bool h_changed = n_var > n_eq;
     if (h_changed) {
       const auto S = rows_A.middleRows(n_eq, n_var - n_eq);
-      const Vec wv = weights.segment(n_eq, n_var - n_eq);
       H = H_fixed;
-      H.noalias() += S.transpose() * (wv.asDiagonal() * S);
+      H.noalias() += S.transpose() * (w_var.asDiagonal() * S);
     }
     if (g_varies || !assembled_once) {
-      const Vec wb = neg_weights_soft.cwiseProduct(rows_b.tail(n_rows - n_eq));
+      wb = neg_weights_soft.cwiseProduct(rows_b.tail(n_rows - n_eq));
       g.noalias() = rows_A.bottomRows(n_rows - n_eq).transpose() * wb;
     }
     assembled_once = true;
     return {h_changed, g_varies};
   }
+};
+
+struct Stack {
+  Core core;
+  TaskBlock tb;
+  int nv, n_eq, n_in;
+  QPMat C_in;  // the limits' rows, stacked (constant)
+  Vec l_in, u_in;
+  QPMat A_eq;  // the hard rows, as ProxSuite takes them (column-major)
+  Vec b_eq;
+  SolverSettings settings;
+  py::object statuses[4];  // the wbc.solver.SolveStatus members, in SolveStatus's order
+  Vec x, tau, r;           // the last solve's answer
+  pqp::dense::QP<double> qp, qp_ls;
+  bool qp_ready = false, qp_ls_ready = false;
+
+  Stack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
+        double damping, const SolverSettings &settings_, const std::vector<LimitSpec> &limits,
+        const py::dict &status_members)
+      : core(model), tb(core.model, std::move(task_list), n_eq_, n_var_, damping),
+        nv(core.model.nv), n_eq(n_eq_), n_in(stacked_rows(limits)), settings(settings_),
+        qp(nv, n_eq_, n_in), qp_ls(nv, n_eq_, n_in) {
+    read_statuses(status_members, statuses);
+    C_in = QPMat::Zero(n_in, nv);
+    l_in = Vec::Zero(n_in);
+    u_in = Vec::Zero(n_in);
+    int r = 0;
+    for (const auto &lim : limits) {
+      const auto k = lim.C.rows();
+      if (lim.C.cols() != nv || lim.l.size() != k || lim.u.size() != k)
+        throw std::invalid_argument("limit rows: C (k, nv), l and u (k,) expected");
+      C_in.middleRows(r, k) = lim.C;
+      l_in.segment(r, k) = lim.l;
+      u_in.segment(r, k) = lim.u;
+      r += int(k);
+    }
+    A_eq = QPMat::Zero(n_eq, nv);
+    b_eq = Vec::Zero(n_eq);
+    configure();
+  }
+
+  // wbc.solver.proxsuite_qp: the main QP with the settings' rho and mu_eq, the fallback
+  // (primal infeasibility solving) with ProxSuite's defaults
+  void configure() {
+    configure_qp(qp, settings, false);
+    configure_qp(qp_ls, settings, true);
+  }
+
+  // after a failed solve: new ProxSuite objects, built (cold) at the next solve, so that a
+  // failed answer is never the next one's warm start (wbc.solver.ProxQPSolver.reset)
+  void reset() {
+    qp_ls = pqp::dense::QP<double>(nv, n_eq, n_in);
+    qp_ls_ready = false;
+    reset_main();
+  }
+
+  // the main QP alone, when the fallback answered (wbc.solver.ProxQPSolver.solve)
+  void reset_main() {
+    qp = pqp::dense::QP<double>(nv, n_eq, n_in);
+    qp_ready = false;
+    configure();
+  }
 
   pqp::dense::QP<double> &solve_with(bool ls, bool h_changed, bool g_changed) {
     auto &p = ls ? qp_ls : qp;
     bool &ready = ls ? qp_ls_ready : qp_ready;
-    const QPMat A = rows_A.topRows(n_eq);
-    const Vec b = rows_b.head(n_eq);
+    A_eq = tb.rows_A.topRows(n_eq);
+    b_eq = tb.rows_b.head(n_eq);
+    const QPMat &A = A_eq, &H = tb.H;
+    const Vec &b = b_eq, &g = tb.g;
     if (!ready) {
       if (n_in > 0)
         p.init(H, g, A, b, C_in, l_in, u_in);
@@ -565,7 +625,7 @@ struct Stack {
   // status as wbc.solver: SOLVED, else LEAST_SQUARES (the fallback answered, or the hard rows
   // are not met to the tolerance), NOT_CONVERGED (iteration limit), INFEASIBLE
   py::object solve_current(const double *params) {
-    auto [h_changed, g_changed] = assemble(params);
+    auto [h_changed, g_changed] = tb.assemble(core, q_now, v_now, params);
     const auto start = std::chrono::steady_clock::now();
     auto *p = &solve_with(false, h_changed, g_changed);
     auto raw = p->results.info.status;
@@ -581,8 +641,8 @@ struct Stack {
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
             .count();
     x = p->results.x;
-    r.noalias() = rows_A * x;
-    r -= rows_b;
+    r.noalias() = tb.rows_A * x;
+    r -= tb.rows_b;
     const int iterations = int(p->results.info.iter);
     if ((raw != pqp::QPSolverOutput::PROXQP_SOLVED &&
          raw != pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) ||
@@ -594,7 +654,7 @@ struct Stack {
     } else {
       if (status == SolveStatus::SOLVED && n_eq > 0) {
         const double hard_res = r.head(n_eq).cwiseAbs().maxCoeff();
-        const double b_max = std::max(1.0, rows_b.head(n_eq).cwiseAbs().maxCoeff());
+        const double b_max = std::max(1.0, tb.rows_b.head(n_eq).cwiseAbs().maxCoeff());
         if (hard_res > settings.hard_residual_factor * settings.eps_abs * b_max)
           status = SolveStatus::LEAST_SQUARES;
       }
@@ -656,6 +716,408 @@ py::tuple feedback_tuple(const Core &c) {
                         py::make_tuple(vcom[0], vcom[1], vcom[2]),
                         py::make_tuple(hg[0], hg[1], hg[2], hg[3], hg[4], hg[5]));
 }
+
+// -- the inverse-dynamics QP x = (q'', f) -----------------------------------------------------
+// wbc.ContactQPController on a floating model, one tick per call: the robot terms (Core), each
+// contact's world-aligned Jacobian rows, drift, position and velocity, the task rows
+// (TaskBlock), the dynamics' unactuated rows, the contact rows, the limits' rows, then two
+// ProxSuite QPs built once and warm-started (wbc/backends/contact_python.py, operation for
+// operation): the first with the hard tasks as equalities, the second (when the first fails)
+// with them in the objective, weighted by hard_weight, at the relaxed settings.
+
+// A point contact (wbc.PointContact) at a frame: its parent joint and its placement in that
+// joint's frame (the model description has no frames), and whether it also gives a moment
+// about +y. Its gains and reference are per-tick parameters (contact_parameter_names).
+struct ContactSpec {
+  int joint = 0;
+  Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
+  bool moment = false;
+};
+
+// the per-tick parameters of a contact, in the order the stack reads them (has_reference 0:
+// the reference is where the contact is now, as ContactState sets it at its first update)
+std::vector<std::string> contact_parameter_names() {
+  return {"kp", "kd", "has_reference", "reference_x", "reference_z"};
+}
+constexpr int CONTACT_PARAMS = 5;
+
+// wbc.TorqueLimit: |tau_j| <= bound_j for each actuated row, through the dynamics
+struct TorqueLimitSpec {
+  Vec bound;
+};
+
+// wbc.JointRangeLimit: the tighter of the position and the velocity barrier, per joint
+struct JointRangeLimitSpec {
+  std::vector<int> qidx, vidx;
+  Vec lower, upper, vmax;
+  double rate = 0.0;
+};
+
+// a limit of the contact stack: constant rows (width nv or nv + nf), torques or joint ranges
+using ContactLimitSpec = std::variant<LimitSpec, TorqueLimitSpec, JointRangeLimitSpec>;
+
+int limit_dim(const ContactLimitSpec &spec) {
+  if (const auto *c = std::get_if<LimitSpec>(&spec)) return int(c->C.rows());
+  if (const auto *t = std::get_if<TorqueLimitSpec>(&spec)) return int(t->bound.size());
+  return int(std::get<JointRangeLimitSpec>(spec).qidx.size());
+}
+
+int limit_rows(const std::vector<ContactLimitSpec> &limits) {
+  int n = 0;
+  for (const auto &lim : limits) n += limit_dim(lim);
+  return n;
+}
+
+int force_dim(const std::vector<ContactSpec> &contacts) {
+  int n = 0;
+  for (const auto &c : contacts) n += c.moment ? 3 : 2;
+  return n;
+}
+
+PyStructSequence_Field contact_solution_fields[] = {
+    {"x", "the decision variables (q'', f)"},
+    {"tau", "joint torques S (M q'' + h - J_f^T f) [N m], zeros on the unactuated rows"},
+    {"residual", "the stacked task residual A q'' - b, layout order"},
+    {"status", "a wbc.solver.SolveStatus member"},
+    {"solver_status", "ProxSuite's status name (of the stage that answered)"},
+    {"iterations", "ProxSuite iterations (of the stage that answered)"},
+    {"solve_us", "wall time of both stages' update + solve [us]"},
+    {"active", "per limit, its rows at a bound (a tuple of ints)"},
+    {"limit_violation", "the largest amount a limit row leaves its bounds by"},
+    {"dynamics_residual", "|M q'' + h - S^T tau - J_f^T f|_inf"},
+    {nullptr, nullptr}};
+PyStructSequence_Desc contact_solution_desc = {
+    "wbc._core.ContactSolution", "One solve of a compiled contact stack", contact_solution_fields,
+    10};
+PyTypeObject *contact_solution_type = nullptr;
+
+struct ContactStack {
+  using J6Mat = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+  using QP = pqp::dense::QP<double>;
+  struct TorqueRows {
+    int row;
+    Vec bound;
+  };
+  struct RangeRows {
+    int row;
+    JointRangeLimitSpec spec;
+  };
+
+  Core core;
+  TaskBlock tb;
+  std::vector<ContactSpec> contacts;
+  std::vector<int> unactuated, actuated;
+  // nf force variables, n = nv + nf; equalities: n_task hard task rows, n_u dynamics rows,
+  // n_c contact rows (n_phys = n_u + n_c: the second stage's), n_in limit rows
+  int nv, nf, n, n_task, n_u, n_c, n_phys, n_eqs, n_in, n_params;
+  double force_reg, hard_weight, active_tol;
+  SolverSettings settings, relaxed_settings;
+  QP qp, qp_r;
+  bool qp_ready = false, qp_r_ready = false, assembled_once = false;
+  py::object statuses[4];
+  std::vector<SE3> placements;
+  std::vector<J6Mat> J6;    // each contact's LOCAL_WORLD_ALIGNED Jacobian
+  Mat Jf;                   // (nf, nv) the rows each force acts through
+  Vec c_pos, c_vel, c_acc;  // (2 nc) each contact's (x, z): position, velocity, drift
+  QPMat H, Hr, A, C;        // both stages' matrices (stage 2: Hr, gr, the physics rows of A)
+  Vec g, gr, b, l, u;
+  std::vector<TorqueRows> torque;
+  std::vector<RangeRows> ranges;
+  std::vector<int> limit_start, limit_dim_;
+  Vec q_now, v_now;
+  Vec x, tau, r, eq_res, y, dyn;  // the last solve's answer and scratch
+
+  ContactStack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
+               double damping, std::vector<ContactSpec> contacts_, std::vector<int> unactuated_,
+               double force_regularization, double hard_weight_,
+               const SolverSettings &settings_, const SolverSettings &relaxed_,
+               const std::vector<ContactLimitSpec> &limits, double active_tolerance,
+               const py::dict &status_members)
+      : core(model), tb(core.model, std::move(task_list), n_eq_, n_var_, damping),
+        contacts(std::move(contacts_)), unactuated(std::move(unactuated_)), nv(core.model.nv),
+        nf(force_dim(contacts)), n(nv + nf), n_task(n_eq_), n_u(int(unactuated.size())),
+        n_c(2 * int(contacts.size())), n_phys(n_u + n_c), n_eqs(n_task + n_phys),
+        n_in(limit_rows(limits)), n_params(tb.n_params + CONTACT_PARAMS * int(contacts.size())),
+        force_reg(force_regularization), hard_weight(hard_weight_),
+        active_tol(active_tolerance), settings(settings_), relaxed_settings(relaxed_),
+        qp(n, n_eqs, n_in), qp_r(n, n_phys, n_in) {
+    read_statuses(status_members, statuses);
+    core.drift_from_forces = true;
+    if (contacts.empty()) throw std::invalid_argument("contacts: at least one");
+    if (!(force_reg >= 0.0) || !(hard_weight > 0.0) || !(active_tol >= 0.0))
+      throw std::invalid_argument("force_regularization >= 0, hard_weight > 0, tolerance >= 0");
+    for (const auto &c : contacts) {
+      if (c.joint < 1 || c.joint >= int(core.model.njoints))
+        throw std::invalid_argument("contact: parent joint out of range");
+      placements.push_back(se3_from(c.placement));
+      J6.push_back(J6Mat::Zero(6, nv));
+    }
+    std::vector<bool> is_unactuated(size_t(nv), false);
+    for (int i : unactuated) {
+      if (i < 0 || i >= nv || is_unactuated[size_t(i)])
+        throw std::invalid_argument("unactuated rows: distinct velocity indices");
+      is_unactuated[size_t(i)] = true;
+    }
+    for (int i = 0; i < nv; ++i)
+      if (!is_unactuated[size_t(i)]) actuated.push_back(i);
+    Jf = Mat::Zero(nf, nv);
+    c_pos = c_vel = c_acc = Vec::Zero(n_c);
+    H = Hr = QPMat::Zero(n, n);
+    for (int i = nv; i < n; ++i) H(i, i) = force_reg;
+    g = gr = Vec::Zero(n);
+    A = QPMat::Zero(n_eqs, n);
+    b = Vec::Zero(n_eqs);
+    C = QPMat::Zero(n_in, n);
+    l = u = Vec::Zero(n_in);
+    int row = 0;
+    for (const auto &spec : limits) {
+      const int k = limit_dim(spec);
+      limit_start.push_back(row);
+      limit_dim_.push_back(k);
+      if (const auto *c = std::get_if<LimitSpec>(&spec)) {
+        if ((c->C.cols() != nv && c->C.cols() != n) || c->l.size() != k || c->u.size() != k)
+          throw std::invalid_argument("limit rows: C (k, nv or nv + nf), l and u (k,) expected");
+        C.block(row, 0, k, c->C.cols()) = c->C;
+        l.segment(row, k) = c->l;
+        u.segment(row, k) = c->u;
+      } else if (const auto *t = std::get_if<TorqueLimitSpec>(&spec)) {
+        if (k != int(actuated.size()))
+          throw std::invalid_argument("torque limit: one bound per actuated row expected");
+        torque.push_back({row, t->bound});
+      } else {
+        const auto &jr = std::get<JointRangeLimitSpec>(spec);
+        if (int(jr.vidx.size()) != k || jr.lower.size() != k || jr.upper.size() != k ||
+            jr.vmax.size() != k || !(jr.rate > 0.0))
+          throw std::invalid_argument("joint range limit: one index and bound per row, rate > 0");
+        for (int i = 0; i < k; ++i) {
+          if (jr.qidx[i] < 0 || jr.qidx[i] >= core.model.nq || jr.vidx[i] < 0 || jr.vidx[i] >= nv)
+            throw std::invalid_argument("joint range limit: joint index out of range");
+          C(row + i, jr.vidx[i]) = 1.0;
+        }
+        ranges.push_back({row, jr});
+      }
+      row += k;
+    }
+    x = Vec::Zero(n);
+    tau = Vec::Zero(nv);
+    r = Vec::Zero(tb.n_rows);
+    eq_res = Vec::Zero(n_eqs);
+    y = Vec::Zero(n_in);
+    dyn = Vec::Zero(nv);
+    configure_qp(qp, settings, false);
+    configure_qp(qp_r, relaxed_settings, false);
+  }
+
+  // the robot terms, then each contact's Jacobian rows, drift, position and velocity
+  // (wbc.ContactState.update), all from computeAllTerms' data: its joint Jacobians, placements,
+  // velocities and accelerations at zero q''
+  void update(const CRef &q, const CRef &v) {
+    core.update(q, v);
+    q_now = q;
+    v_now = v;
+    constexpr auto LWA = pinocchio::LOCAL_WORLD_ALIGNED;
+    int fr = 0;
+    for (size_t k = 0; k < contacts.size(); ++k) {
+      const auto joint = pinocchio::JointIndex(contacts[k].joint);
+      const SE3 &placement = placements[k];
+      pinocchio::getFrameJacobian(core.model, core.data, joint, placement, LWA, J6[k]);
+      const auto vel = pinocchio::getFrameVelocity(core.model, core.data, joint, placement, LWA);
+      const auto acc =
+          pinocchio::getFrameClassicalAcceleration(core.model, core.data, joint, placement, LWA);
+      const Eigen::Vector3d pos = core.data.oMi[joint].act(placement.translation());
+      const int i = 2 * int(k);
+      c_pos[i] = pos[0], c_pos[i + 1] = pos[2];
+      c_vel[i] = vel.linear()[0], c_vel[i + 1] = vel.linear()[2];
+      c_acc[i] = acc.linear()[0], c_acc[i + 1] = acc.linear()[2];
+      Jf.row(fr) = J6[k].row(0);
+      Jf.row(fr + 1) = J6[k].row(2);
+      if (contacts[k].moment) Jf.row(fr + 2) = J6[k].row(4);
+      fr += contacts[k].moment ? 3 : 2;
+    }
+  }
+
+  // both stages' rows at the last update, the tasks' and the contacts' parameters p
+  void assemble(const double *p) {
+    const auto [h_changed, g_changed] = tb.assemble(core, q_now, v_now, p);
+    const bool first = !assembled_once;
+    if (h_changed || first) H.topLeftCorner(nv, nv) = tb.H;
+    if (g_changed || first) g.head(nv) = tb.g;
+    A.topLeftCorner(n_task, nv) = tb.rows_A.topRows(n_task);
+    b.head(n_task) = tb.rows_b.head(n_task);
+    const Data &d = core.data;
+    // M_u q'' - J_f,u^T f = -h_u
+    for (int i = 0; i < n_u; ++i) {
+      const int j = unactuated[size_t(i)];
+      A.row(n_task + i).head(nv) = d.M.row(j);
+      A.row(n_task + i).tail(nf) = -Jf.col(j).transpose();
+      b[n_task + i] = -d.nle[j];
+    }
+    // J_c q'' = a_des - J_c' v, a_des = -kp (p - p_ref) - kd p'
+    const int rc = n_task + n_u;
+    const double *cp = p + tb.n_params;
+    for (size_t k = 0; k < contacts.size(); ++k, cp += CONTACT_PARAMS) {
+      const int i = 2 * int(k);
+      A.row(rc + i).head(nv) = J6[k].row(0);
+      A.row(rc + i + 1).head(nv) = J6[k].row(2);
+      double dx = 0.0, dz = 0.0;
+      const double kp = cp[0], kd = cp[1];
+      if (kp != 0.0 || kd != 0.0) {
+        const bool has_ref = cp[2] != 0.0;
+        const double rx = has_ref ? cp[3] : c_pos[i], rz = has_ref ? cp[4] : c_pos[i + 1];
+        dx = -kp * (c_pos[i] - rx) - kd * c_vel[i];
+        dz = -kp * (c_pos[i + 1] - rz) - kd * c_vel[i + 1];
+      }
+      b[rc + i] = dx - c_acc[i];
+      b[rc + i + 1] = dz - c_acc[i + 1];
+    }
+    // torques: -bound - S h <= S [M, -J_f^T] x <= bound - S h
+    for (const auto &t : torque) {
+      for (int i = 0; i < int(actuated.size()); ++i) {
+        const int j = actuated[size_t(i)], row = t.row + i;
+        C.row(row).head(nv) = d.M.row(j);
+        C.row(row).tail(nf) = -Jf.col(j).transpose();
+        l[row] = -t.bound[i] - d.nle[j];
+        u[row] = t.bound[i] - d.nle[j];
+      }
+    }
+    // joint ranges: the tighter of the position barrier and the velocity barrier
+    for (const auto &rg : ranges) {
+      const auto &s = rg.spec;
+      const double k = s.rate;
+      for (int i = 0; i < int(s.qidx.size()); ++i) {
+        const double qi = q_now[s.qidx[size_t(i)]], vi = v_now[s.vidx[size_t(i)]];
+        const double up = std::min(k * k * (s.upper[i] - qi) - 2.0 * k * vi, k * (s.vmax[i] - vi));
+        const double lo =
+            std::max(-k * k * (qi - s.lower[i]) - 2.0 * k * vi, -k * (s.vmax[i] + vi));
+        l[rg.row + i] = lo;
+        u[rg.row + i] = up;
+      }
+    }
+    assembled_once = true;
+  }
+
+  // one stage: build (cold) or update and warm-start, solve; the answer into x. A failed
+  // stage's object is rebuilt cold at its next solve (wbc.solver.ProxQPSolver.reset). Returns
+  // whether it solved (ProxSuite solved, finite answer), with its raw status and iterations.
+  bool run(QP &p, bool &ready, const SolverSettings &s, int n_eq_rows, const QPMat &Hs,
+           const Vec &gs, pqp::QPSolverOutput &raw, int &iterations) {
+    const auto As = A.bottomRows(n_eq_rows);
+    const auto bs = b.tail(n_eq_rows);
+    using OM = proxsuite::optional<Eigen::Ref<const QPMat>>;
+    using OV = proxsuite::optional<Eigen::Ref<const Vec>>;
+    const OM Cs = n_in > 0 ? OM(C) : OM(proxsuite::nullopt);
+    const OV ls = n_in > 0 ? OV(l) : OV(proxsuite::nullopt);
+    const OV us = n_in > 0 ? OV(u) : OV(proxsuite::nullopt);
+    if (!ready) {
+      p.init(Hs, gs, As, bs, Cs, ls, us);
+      p.solve();
+      // warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
+      p.settings.initial_guess = pqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
+      ready = true;
+    } else {
+      p.update(Hs, gs, As, bs, Cs, ls, us);
+      p.solve();
+    }
+    raw = p.results.info.status;
+    iterations = int(p.results.info.iter);
+    x = p.results.x;
+    const bool ok = (raw == pqp::QPSolverOutput::PROXQP_SOLVED ||
+                     raw == pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) &&
+                    std::isfinite(x.dot(x * 0.0));
+    if (!ok) {
+      p = QP(n, n_eq_rows, n_in);
+      ready = false;
+      configure_qp(p, s, false);
+    }
+    return ok;
+  }
+
+  // stage 2's objective: the hard tasks' rows weighted by hard_weight
+  void relax() {
+    const auto At = A.topLeftCorner(n_task, nv);
+    Hr = H;
+    Hr.topLeftCorner(nv, nv).noalias() += hard_weight * (At.transpose() * At);
+    gr = g;
+    gr.head(nv).noalias() -= hard_weight * (At.transpose() * b.head(n_task));
+  }
+
+  py::object solve_current(const double *params) {
+    assemble(params);
+    const auto start = std::chrono::steady_clock::now();
+    pqp::QPSolverOutput raw;
+    int iterations = 0;
+    SolveStatus status = SolveStatus::SOLVED;
+    if (run(qp, qp_ready, settings, n_eqs, H, g, raw, iterations)) {
+      // every equality row met to the tolerance (wbc.solver.ProxQPSolver.hard_rows_met)
+      eq_res.noalias() = A * x;
+      eq_res -= b;
+      const double b_max = std::max(1.0, b.cwiseAbs().maxCoeff());
+      if (eq_res.cwiseAbs().maxCoeff() > settings.hard_residual_factor * settings.eps_abs * b_max)
+        status = SolveStatus::LEAST_SQUARES;
+    } else {
+      status = SolveStatus::LEAST_SQUARES;
+    }
+    if (status != SolveStatus::SOLVED) {
+      relax();
+      if (!run(qp_r, qp_r_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations))
+        status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED
+                                                                     : SolveStatus::INFEASIBLE;
+    }
+    const double solve_us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+            .count();
+    return answer(status, raw, iterations, solve_us);
+  }
+
+  // the result's terms at x: task residual, torques, dynamics residual, limit rows' activity
+  py::object answer(SolveStatus status, pqp::QPSolverOutput raw, int iterations, double us) {
+    const Data &d = core.data;
+    const auto qdd = x.head(nv);
+    const auto f = x.tail(nf);
+    r.noalias() = tb.rows_A * qdd;
+    r -= tb.rows_b;
+    tau.setZero();
+    for (int j : actuated) tau[j] = d.M.row(j).dot(qdd) - Jf.col(j).dot(f) + d.nle[j];
+    dyn.noalias() = d.M * qdd;
+    dyn += d.nle;
+    dyn -= tau;
+    dyn.noalias() -= Jf.transpose() * f;
+    const double dyn_res = nv > 0 ? dyn.cwiseAbs().maxCoeff() : 0.0;
+    double violation = 0.0;
+    PyObject *active = PyTuple_New(Py_ssize_t(limit_start.size()));
+    if (!active) throw py::error_already_set();
+    if (n_in > 0) y.noalias() = C * x;
+    for (size_t k = 0; k < limit_start.size(); ++k) {
+      long count = 0;
+      for (int i = limit_start[k]; i < limit_start[k] + limit_dim_[k]; ++i) {
+        // wbc.contact_qp's _at_bound, on either side
+        const bool at_l = std::isfinite(l[i]) &&
+                          y[i] - l[i] <= active_tol * std::max(1.0, std::abs(l[i]));
+        const bool at_u = std::isfinite(u[i]) &&
+                          u[i] - y[i] <= active_tol * std::max(1.0, std::abs(u[i]));
+        count += (at_l || at_u) ? 1 : 0;
+        violation = std::max(violation, std::max(l[i] - y[i], y[i] - u[i]));
+      }
+      PyTuple_SET_ITEM(active, Py_ssize_t(k), PyLong_FromLong(count));
+    }
+    PyObject *out = PyStructSequence_New(contact_solution_type);
+    if (!out) {
+      Py_DECREF(active);
+      throw py::error_already_set();
+    }
+    PyStructSequence_SetItem(out, 0, to_array(x).release().ptr());
+    PyStructSequence_SetItem(out, 1, to_array(tau).release().ptr());
+    PyStructSequence_SetItem(out, 2, to_array(r).release().ptr());
+    PyStructSequence_SetItem(out, 3, statuses[int(status)].inc_ref().ptr());
+    PyStructSequence_SetItem(out, 4, status_str(int(raw)));
+    PyStructSequence_SetItem(out, 5, PyLong_FromLong(iterations));
+    PyStructSequence_SetItem(out, 6, PyFloat_FromDouble(us));
+    PyStructSequence_SetItem(out, 7, active);
+    PyStructSequence_SetItem(out, 8, PyFloat_FromDouble(violation));
+    PyStructSequence_SetItem(out, 9, PyFloat_FromDouble(dyn_res));
+    return py::reinterpret_steal<py::object>(out);
+  }
+};
 
 // RK4 of xdot = (v, aba(q, v, tau)) on the stacked x = (q, v), torque held (sim/simulate.py)
 struct Integrator {
@@ -744,10 +1206,10 @@ const char *status_name(int s) {
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "Compiled backend of wbc.QPController and of the simulator's RK4 step";
+  m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 3;
+  m.attr("API_VERSION") = 4;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -922,13 +1384,13 @@ PYBIND11_MODULE(_core, m) {
                     const SolverSettings &, const std::vector<LimitSpec> &, const py::dict &>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
            py::arg("damping"), py::arg("settings"), py::arg("limits"), py::arg("statuses"))
-      .def_readonly("n_params", &Stack::n_params)
-      .def_readonly("tasks", &Stack::tasks)
+      .def_property_readonly("n_params", [](const Stack &s) { return s.tb.n_params; })
+      .def_property_readonly("tasks", [](const Stack &s) { return s.tb.tasks; })
       .def(
           "solve",
           [](Stack &s, const InArray &q, const InArray &v, const py::handle &params) {
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.n_params);
+            read_params(params, buf, s.tb.n_params);
             s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
             return s.solve_current(buf.data());
           },
@@ -945,20 +1407,112 @@ PYBIND11_MODULE(_core, m) {
           [](Stack &s, const py::handle &params) {
             if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.n_params);
+            read_params(params, buf, s.tb.n_params);
             return s.solve_current(buf.data());
           },
           py::arg("params"), "solve at the state of the last update")
       .def("problem", [](const Stack &s) {
         py::dict out;  // wbc.formulation.QPProblem's fields
-        out["H"] = Mat(s.H);
-        out["g"] = Vec(s.g);
-        out["A"] = Mat(s.rows_A.topRows(s.n_eq));
-        out["b"] = Vec(s.rows_b.head(s.n_eq));
+        out["H"] = Mat(s.tb.H);
+        out["g"] = Vec(s.tb.g);
+        out["A"] = Mat(s.tb.rows_A.topRows(s.n_eq));
+        out["b"] = Vec(s.tb.rows_b.head(s.n_eq));
         if (s.n_in > 0) {
           out["C"] = Mat(s.C_in);
           out["l"] = Vec(s.l_in);
           out["u"] = Vec(s.u_in);
+        }
+        return out;
+      });
+
+  // the contact stack (wbc.ContactQPController's compiled backend)
+  py::class_<ContactSpec>(m, "ContactSpec",
+                          "A point contact: its frame's parent joint and placement, moment")
+      .def(py::init([](int joint, Eigen::Matrix4d placement, bool moment) {
+             return ContactSpec{joint, placement, moment};
+           }),
+           py::kw_only(), py::arg("joint"), py::arg("placement"), py::arg("moment"))
+      .def_readonly("joint", &ContactSpec::joint)
+      .def_readonly("placement", &ContactSpec::placement)
+      .def_readonly("moment", &ContactSpec::moment);
+  m.def("contact_parameter_names", &contact_parameter_names,
+        "The per-tick parameters of a contact, in the order the contact stack reads them");
+  py::class_<TorqueLimitSpec>(m, "TorqueLimitSpec", "wbc.TorqueLimit: a bound per actuated row")
+      .def(py::init([](Vec bound) { return TorqueLimitSpec{std::move(bound)}; }), py::kw_only(),
+           py::arg("bound"))
+      .def_readonly("bound", &TorqueLimitSpec::bound);
+  py::class_<JointRangeLimitSpec>(m, "JointRangeLimitSpec",
+                                  "wbc.JointRangeLimit: joints, ranges, velocity limits, rate")
+      .def(py::init([](std::vector<int> qidx, std::vector<int> vidx, Vec lower, Vec upper,
+                       Vec vmax, double rate) {
+             return JointRangeLimitSpec{std::move(qidx), std::move(vidx), std::move(lower),
+                                        std::move(upper), std::move(vmax), rate};
+           }),
+           py::kw_only(), py::arg("qidx"), py::arg("vidx"), py::arg("lower"), py::arg("upper"),
+           py::arg("vmax"), py::arg("rate"))
+      .def_readonly("rate", &JointRangeLimitSpec::rate);
+  contact_solution_type = PyStructSequence_NewType(&contact_solution_desc);
+  if (!contact_solution_type) throw py::error_already_set();
+  m.add_object("ContactSolution", py::reinterpret_borrow<py::object>(
+                                      reinterpret_cast<PyObject *>(contact_solution_type)));
+  py::class_<ContactStack>(m, "ContactStack",
+                           "The inverse-dynamics QP x = (q'', f): two ProxSuite dense QPs")
+      .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
+                    std::vector<ContactSpec>, std::vector<int>, double, double,
+                    const SolverSettings &, const SolverSettings &,
+                    const std::vector<ContactLimitSpec> &, double, const py::dict &>(),
+           py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
+           py::arg("damping"), py::arg("contacts"), py::arg("unactuated"),
+           py::arg("force_regularization"), py::arg("hard_weight"), py::arg("settings"),
+           py::arg("relaxed_settings"), py::arg("limits"), py::arg("active_tolerance"),
+           py::arg("statuses"))
+      .def_readonly("n_params", &ContactStack::n_params)
+      .def_readonly("n_x", &ContactStack::n)
+      .def_readonly("n_eq", &ContactStack::n_eqs)
+      .def_readonly("n_in", &ContactStack::n_in)
+      .def(
+          "solve",
+          [](ContactStack &s, const InArray &q, const InArray &v, const py::handle &params) {
+            thread_local std::vector<double> buf;
+            read_params(params, buf, s.n_params);
+            s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
+            return s.solve_current(buf.data());
+          },
+          py::arg("q"), py::arg("v"), py::arg("params"),
+          "update at (q, v), solve: a ContactSolution")
+      .def(
+          "update",
+          [](ContactStack &s, const InArray &q, const InArray &v) {
+            s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
+            return feedback_tuple(s.core);
+          },
+          py::arg("q"), py::arg("v"), "update at (q, v): (com, com velocity, momentum h_G)")
+      .def(
+          "solve_current",
+          [](ContactStack &s, const py::handle &params) {
+            if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
+            thread_local std::vector<double> buf;
+            read_params(params, buf, s.n_params);
+            return s.solve_current(buf.data());
+          },
+          py::arg("params"), "solve at the state of the last update")
+      .def(
+          "contact_position",
+          [](const ContactStack &s, int k) {
+            if (k < 0 || 2 * k >= s.n_c) throw std::invalid_argument("contact index");
+            return py::make_tuple(s.c_pos[2 * k], s.c_pos[2 * k + 1]);
+          },
+          py::arg("k"), "contact k's (x, z) at the last update [m]")
+      .def("problem", [](const ContactStack &s) {
+        py::dict out;  // wbc.formulation.QPProblem's fields, the first stage's
+        out["H"] = Mat(s.H);
+        out["g"] = Vec(s.g);
+        out["A"] = Mat(s.A);
+        out["b"] = Vec(s.b);
+        if (s.n_in > 0) {
+          out["C"] = Mat(s.C);
+          out["l"] = Vec(s.l);
+          out["u"] = Vec(s.u);
         }
         return out;
       });

@@ -20,57 +20,40 @@ result's status is ``least_squares``. When even that has no answer the limits (w
 dynamics and the contacts) cannot be met at this state: :class:`~wbc.LimitsInfeasible`.
 
 Both QPs are ProxSuite dense objects built once and warm-started; each tick assembles the
-matrices in place.
+matrices in place. The controller validates its arguments and delegates each solve to a
+backend (:mod:`wbc.backends`): pure Python (:mod:`wbc.backends.contact_python`) or compiled
+C++ (:mod:`wbc.backends.contact_compiled`), which give the same answers.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 
 import numpy as np
 
-from .backends.base import QPResult
+from . import backends
+from .backends.contact_base import (
+    ACTIVE_TOLERANCE,
+    RELAXED_TOLERANCE_FACTOR,
+    ContactQPResult,
+    ContactStackConfig,
+)
 from .contacts import ContactState, PointContact
-from .exceptions import InvalidInput, LimitsInfeasible
-from .formulation import QPProblem, StackAssembly, StackLayout, TaskEntry, TaskResiduals
+from .exceptions import InvalidInput
+from .formulation import QPProblem, StackLayout, TaskEntry
 from .limits.base import Limit
-from .solver import ProxQPSolver, SolverSettings, SolveStatus
+from .solver import SolverSettings
 from .tasks.base import Task
 
-RELAXED_TOLERANCE_FACTOR = 100.0
-"""The second stage's ``eps_abs`` is the settings' times this (1e-9 by default)."""
+__all__ = [
+    "ACTIVE_TOLERANCE",
+    "RELAXED_TOLERANCE_FACTOR",
+    "ContactQPController",
+    "ContactQPResult",
+]
 
-ACTIVE_TOLERANCE = 1e-6
-"""A limit row is active when ``C x`` is within this (times ``max(1, |bound|)``) of a bound."""
-
-
-def _at_bound(y: np.ndarray, lo: np.ndarray) -> np.ndarray:
-    """Rows with ``y`` within :data:`ACTIVE_TOLERANCE` of a finite lower bound ``lo``."""
-    with np.errstate(invalid="ignore"):  # inf - inf where a side is open
-        return np.isfinite(lo) & (y - lo <= ACTIVE_TOLERANCE * np.maximum(1.0, np.abs(lo)))
-
-
-@dataclass
-class ContactQPResult(QPResult):
-    """One solve of the inverse-dynamics QP (a :class:`~wbc.QPResult` with forces and limits).
-
-    Attributes (besides QPResult's; ``tau`` has zeros on the unactuated rows and
-    ``toe_torque`` is the first moment contact's ``m_y``, 0 without one):
-        x: the whole answer ``(q̈, f)``.
-        forces: contact name -> its force (``f_x, f_z`` [N], and ``m_y`` [N·m]).
-        active_limits: limit name -> number of its rows at a bound (0: inactive).
-        limit_violation: the largest amount a limit row leaves its bounds by (0 within).
-        dynamics_residual: ``|M q̈ + h - Sᵀ τ - J_fᵀ f|_inf`` [N, N·m].
-    """
-
-    x: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    forces: Mapping[str, np.ndarray] = field(default_factory=dict)
-    active_limits: Mapping[str, int] = field(default_factory=dict)
-    limit_violation: float = 0.0
-    dynamics_residual: float = 0.0
+_DELEGATED = ("solve", "solve_state", "prepare", "solve_prepared")
 
 
 class ContactQPController:
@@ -90,12 +73,34 @@ class ContactQPController:
             forces are not fixed by the dynamics, e.g. two contacts).
         hard_weight: > 0, the weight of the hard tasks when the limits do not let them be met.
         eps_abs, max_iter: ProxSuite's settings (defaults: :class:`~wbc.SolverSettings`).
+        backend: "python", "compiled" (``wbc._core``; raises
+            :class:`~wbc.exceptions.CompiledBackendError` if it is not built or a task, limit
+            or joint is unsupported) or "auto" (compiled where it can be, else Python; the
+            environment variable ``JUMPER_BACKEND`` overrides "auto"), as for
+            :class:`~wbc.QPController`. The compiled backend runs the tasks QPController's
+            does (:class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` exactly, and any
+            task with ``constant = True``), :class:`TorqueLimit` and :class:`JointRangeLimit`
+            (those classes exactly) and any limit with ``constant = True`` (the force and CoP
+            limits, :class:`JointAccelerationLimit`); where a task or a limit is what it does
+            not support, "auto" runs the stack in Python with a
+            :class:`~wbc.exceptions.BackendFallbackWarning`. Both give the same answers (to
+            ~1e-12, so a tolerance at the edge of machine precision can end one solve
+            differently). With the compiled one, :meth:`solve` does not update :attr:`state`
+            (the terms are computed in C++; :meth:`solve_state` solves at the state's own
+            ``(q, v)``), the contacts' gains and references are read at each solve, and the
+            model is copied into C++ here: edit the model before building the controller.
+
+    Attributes:
+        backend: "python" or "compiled", the one in use.
+        backend_reason: why "auto" chose Python (None otherwise).
+        state: the controller's :class:`~wbc.contacts.ContactState` (updated by each solve on
+            the Python backend only).
+        layout: the tasks' :class:`~wbc.formulation.StackLayout`.
+        n_x, n_eq, n_in: the QP's variables, equality rows (stage 1) and limit rows.
 
     Raises:
         InvalidInput: a bad argument, named.
     """
-
-    backend = "python"
 
     def __init__(
         self,
@@ -111,6 +116,7 @@ class ContactQPController:
         hard_weight: float = 1e4,
         eps_abs: float | None = None,
         max_iter: int | None = None,
+        backend: str = "auto",
     ):
         self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
         if not self.entries and not regularization:
@@ -142,96 +148,50 @@ class ContactQPController:
                 bind(state)
         self.hard_weight = float(hard_weight)
         self.layout = StackLayout(self.entries, list(regularization), float(regularization_weight))
-        self._tasks = StackAssembly(self.layout, state, float(damping))
-        self._force_reg = float(force_regularization)
-        self._build(state)
-
-    def _build(self, state: ContactState) -> None:
-        """Allocate both QPs' buffers once and the views each tick writes into."""
-        nv, n = self.model.nv, state.n_x
-        layout = self.layout
-        n_task = layout.n_eq
-        n_u = len(state.unactuated_rows)
-        n_c = state.contact_jacobian.shape[0]
-        n_phys = n_u + n_c
-        n_in = sum(limit.dim for limit in self.limits)
-        self.n_x, self.n_eq, self.n_in = n, n_task + n_phys, n_in
-        H = np.zeros((n, n))
-        g = np.zeros(n)
-        A = np.zeros((n_task + n_phys, n))
-        b = np.zeros(n_task + n_phys)
-        C = np.zeros((n_in, n)) if n_in else None
-        lo = np.zeros(n_in) if n_in else None
-        up = np.zeros(n_in) if n_in else None
-        self.problem = QPProblem(H, g, A, b, C, lo, up)
-        # stage 2: the hard tasks in the objective, the physics rows alone as equalities
-        self.relaxed = QPProblem(np.zeros((n, n)), np.zeros(n), A[n_task:], b[n_task:], C, lo, up)
-        self._A_task, self._b_task = A[:n_task, :nv], b[:n_task]
-        self._A_dyn_q = A[n_task : n_task + n_u, :nv]
-        self._A_dyn_f = A[n_task : n_task + n_u, nv:]
-        self._b_dyn = b[n_task : n_task + n_u]
-        self._A_con = A[n_task + n_u :, :nv]
-        self._b_con = b[n_task + n_u :]
-        self._limit_views = []
-        r = 0
-        for limit in self.limits:
-            k = limit.dim
+        nv, n = model.nv, state.n_x
+        for limit in self.limits:  # the rows' width, checked once for both backends
             width = limit.rows(state).C.shape[1]
             if width not in (nv, n):
                 raise InvalidInput(f"limit {limit.name!r} columns", width, f"{nv} or {n}")
-            self._limit_views.append((limit, C[r : r + k, :width], lo[r : r + k], up[r : r + k]))
-            r += k
-        self._limit_names = [limit.name for limit in self.limits]
-        self._limit_starts = np.cumsum([0] + [limit.dim for limit in self.limits])[:-1]
-        self._force_diag = (np.arange(nv, n), np.arange(nv, n))
-        self.solver = ProxQPSolver(n, self.n_eq, n_in, self.settings, fallback=False)
-        # its Hessian carries hard_weight: its dual residual cannot reach the first stage's
-        # absolute tolerance (measured: it stalls at ~1e-10 with hard_weight 1e4)
-        relaxed = dataclasses.replace(
-            self.settings, eps_abs=RELAXED_TOLERANCE_FACTOR * self.settings.eps_abs
+        n_phys = len(state.unactuated_rows) + state.contact_jacobian.shape[0]
+        self.n_x, self.n_eq = n, self.layout.n_eq + n_phys
+        self.n_in = sum(limit.dim for limit in self.limits)
+        config = ContactStackConfig(
+            model,
+            state,
+            self.layout,
+            tuple(self.limits),
+            float(damping),
+            float(force_regularization),
+            self.hard_weight,
+            self.settings,
         )
-        self.relaxed_solver = ProxQPSolver(n, n_phys, n_in, relaxed, fallback=False)
-        self._assembled = False
+        self._backend, self.backend_reason = backends.choose_contact(config, backend)
+        self.backend = self._backend.name
+        # each tick goes straight to the backend's method (one Python call less per solve),
+        # unless a subclass overrides any of them (its override then sees every call)
+        if all(getattr(type(self), k) is getattr(ContactQPController, k) for k in _DELEGATED):
+            for name in _DELEGATED:
+                setattr(self, name, getattr(self._backend, name))
 
-    def assemble(self, state: ContactState) -> None:
-        """Write both QPs at the state (in place)."""
-        asm = self._tasks
-        asm.assemble(state)
-        nv = self.model.nv
-        p = self.problem
-        p.H[:nv, :nv] = asm.problem.H
-        if self._force_reg:
-            p.H[self._force_diag] = self._force_reg
-        p.g[:nv] = asm.problem.g
-        self._A_task[:] = asm.problem.A
-        self._b_task[:] = asm.problem.b
-        u = state.unactuated_rows
-        self._A_dyn_q[:] = state.mass_matrix[u]
-        self._A_dyn_f[:] = state.force_jacobian[:, u].T
-        self._A_dyn_f *= -1.0
-        np.negative(state.bias[u], out=self._b_dyn)
-        self._A_con[:] = state.contact_jacobian
-        self._b_con[:] = state.contact_rhs
-        first = not self._assembled
-        for limit, C, lo, up in self._limit_views:
-            if first or not limit.constant:
-                limit.write_rows(state, C, lo, up)
-        self._assembled = True
+    @property
+    def problem(self) -> QPProblem | None:
+        """The first stage's QP of the last solve.
 
-    def _relax(self) -> None:
-        """Stage 2's objective: the hard tasks' rows weighted by :attr:`hard_weight`."""
-        nv = self.model.nv
-        p, r = self.problem, self.relaxed
-        w = self.hard_weight
-        A, b = self._A_task, self._b_task
-        r.H[:] = p.H
-        r.H[:nv, :nv] += w * (A.T @ A)
-        r.g[:] = p.g
-        r.g[:nv] -= w * (A.T @ b)
+        H, g, A (hard tasks, dynamics, contacts), b, and the limits' C, l, u. On the Python
+        backend the buffers themselves (overwritten by the next solve); on the compiled one a
+        copy, None before the first solve.
+        """
+        return self._backend.problem
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
-        """Update the state at ``(q, v)`` and solve (:meth:`solve_state`)."""
-        return self.solve_state(self.state.update(q, v))
+        """Update the terms at ``(q, v)`` and solve.
+
+        Raises:
+            LimitsInfeasible: the limits, the dynamics and the contacts cannot be met together.
+            InvalidInput: a wrong shape or a non-finite entry in ``q`` or ``v``.
+        """
+        return self._backend.solve(q, v)
 
     def solve_state(self, state: ContactState) -> ContactQPResult:
         """Solve at the controller's own, already updated state.
@@ -240,61 +200,16 @@ class ContactQPController:
             LimitsInfeasible: the limits, the dynamics and the contacts cannot be met together.
             InvalidInput: a state of another model or contact set.
         """
-        if state is not self.state:
-            raise InvalidInput("state", type(state).__name__, "the controller's own state")
-        self.assemble(state)
-        status = self.solver.solve(self.problem)
-        x = self.solver.x
-        solver = self.solver
-        if status is SolveStatus.SOLVED:
-            p = self.problem
-            r = (p.A @ x - p.b).tolist()
-            if not solver.hard_rows_met(r, p.b.tolist()):
-                status = SolveStatus.LEAST_SQUARES
-        if status is not SolveStatus.SOLVED:
-            self._relax()
-            solver = self.relaxed_solver
-            relaxed = solver.solve(self.relaxed)
-            if relaxed is not SolveStatus.SOLVED:
-                raise LimitsInfeasible(self._violated(state), solver.solver_status)
-            x = solver.x
-            status = SolveStatus.LEAST_SQUARES
-        return self._result(state, x, status, solver)
+        return self._backend.solve_state(state)
 
-    def _result(self, state, x, status, solver) -> ContactQPResult:
-        nv = self.model.nv
-        qdd = x[:nv]
-        tau = np.zeros(nv)
-        tau[state.actuated] = state.torque_map @ x + state.torque_offset
-        asm = self._tasks
-        residuals = TaskResiduals(asm.rows_A @ qdd - asm.rows_b, self.layout.ranges)
-        forces = {c.name: x[state.force_slices[c.name]] for c in self.contacts}
-        toe_torque = next((float(forces[c.name][2]) for c in self.contacts if c.moment), 0.0)
-        active, violation = {}, 0.0
-        if self.n_in:
-            p = self.problem
-            y = p.C @ x
-            at = _at_bound(y, p.l) | _at_bound(-y, -p.u)
-            counts = np.add.reduceat(at, self._limit_starts).tolist() if at.size else []
-            active = dict(zip(self._limit_names, counts, strict=True))
-            violation = max(0.0, float(np.max(p.l - y)), float(np.max(y - p.u)))
-        dyn = state.mass_matrix @ qdd + state.bias - tau - state.force_jacobian.T @ x[nv:]
-        return ContactQPResult(
-            qdd,
-            tau,
-            toe_torque,
-            residuals,
-            status,
-            solver.iterations,
-            solver.solve_time_us,
-            x=x,
-            forces=forces,
-            active_limits=active,
-            limit_violation=violation,
-            dynamics_residual=float(np.max(np.abs(dyn))),
-        )
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the terms at ``(q, v)``; return (COM, COM velocity, centroidal momentum).
 
-    def _violated(self, state) -> str:
-        """A one-line account of what could not be met (for LimitsInfeasible)."""
-        names = [limit.name for limit in self.limits]
-        return f"limits {names} with the dynamics and contacts {[c.name for c in self.contacts]}"
+        Then set the task references from them and call :meth:`solve_prepared`. With the
+        compiled backend the three are tuples computed in C++ (no Python state update).
+        """
+        return self._backend.prepare(q, v)
+
+    def solve_prepared(self) -> ContactQPResult:
+        """Solve at the state of the last :meth:`prepare` (the construction's before one)."""
+        return self._backend.solve_prepared()

@@ -92,6 +92,65 @@ def _gather(kind, task):
     return flat
 
 
+def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, list]:
+    """The layout's tasks as ``wbc._core.TaskSpec`` and their per-tick parameter getters.
+
+    Constant rows are read from the state once; the getters are (gather, task) pairs of the
+    tasks with per-tick parameters, in layout order.
+    """
+    specs, getters = [], []
+    for item in layout.items:
+        task = item.task
+        kind = _core.TaskKind.CONSTANT if task.constant else COMPILED_KINDS[type(task)]
+        extra = {}
+        if kind == _core.TaskKind.COM:
+            extra["axis"] = "xyz".index(task.axis)
+        elif kind == _core.TaskKind.ZMP:
+            extra["axis"] = "xy".index(task.axis)
+        elif kind == _core.TaskKind.POSTURE:
+            extra["vidx"] = [state.velocity_index(j) for j in task.joints]
+            extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
+        if task.constant_matrix or task.constant:
+            rows = task.rows(state)
+            extra["A"] = np.asarray(rows.A, dtype=float)
+            if task.constant:
+                extra["b"] = np.asarray(rows.b, dtype=float)
+        specs.append(
+            _core.TaskSpec(
+                kind=kind,
+                dim=task.dim,
+                weight=item.weight,
+                constant_matrix=bool(task.constant_matrix),
+                constant=bool(task.constant),
+                **extra,
+            )
+        )
+        get = _gather(kind, task)
+        if get is not None:
+            getters.append((get, task))
+    return specs, getters
+
+
+def raise_refused(model, q, v, getters) -> None:
+    """The compiled side refused a call: raise the project's error for what it refused.
+
+    Only on that error path: (q, v) as the Python state checks them, then each task's
+    parameters (an attribute set to something other than a finite number).
+
+    Raises:
+        InvalidInput: naming the bad state or task parameter.
+    """
+    check = RobotState(model)
+    try:
+        check.update(q, v)
+    except InvalidInput as exc:
+        raise exc from None
+    for get, task in getters:
+        for value in get(task):
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                raise InvalidInput(f"a parameter of task {task.name!r}", value, "a number")
+
+
 class CompiledBackend(Backend):
     """The stack built once as a ``wbc._core.Stack`` at the first solve, then one call a tick.
 
@@ -112,38 +171,9 @@ class CompiledBackend(Backend):
         self._getters: list = []
 
     def _build(self):
-        state, layout, model = self.state, self.layout, self.model
-        specs = []
-        self._getters = []
-        for item in layout.items:
-            task = item.task
-            kind = _core.TaskKind.CONSTANT if task.constant else COMPILED_KINDS[type(task)]
-            extra = {}
-            if kind == _core.TaskKind.COM:
-                extra["axis"] = "xyz".index(task.axis)
-            elif kind == _core.TaskKind.ZMP:
-                extra["axis"] = "xy".index(task.axis)
-            elif kind == _core.TaskKind.POSTURE:
-                extra["vidx"] = [state.velocity_index(j) for j in task.joints]
-                extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
-            if task.constant_matrix or task.constant:
-                rows = task.rows(state)
-                extra["A"] = np.asarray(rows.A, dtype=float)
-                if task.constant:
-                    extra["b"] = np.asarray(rows.b, dtype=float)
-            specs.append(
-                _core.TaskSpec(
-                    kind=kind,
-                    dim=task.dim,
-                    weight=item.weight,
-                    constant_matrix=bool(task.constant_matrix),
-                    constant=bool(task.constant),
-                    **extra,
-                )
-            )
-            get = _gather(kind, task)
-            if get is not None:
-                self._getters.append((get, task))
+        specs, self._getters = task_specs(self.layout, self.state, self.model)
+        layout = self.layout
+        state = self.state
         limits = []
         for limit in layout.limits:
             C, lo, up = limit.rows(state)
@@ -182,23 +212,8 @@ class CompiledBackend(Backend):
         return QPResult(sol.x, tau, float(tau[0]), residuals, status, sol.iterations, sol.solve_us)
 
     def _refused(self, q, v) -> None:
-        """The compiled side refused a call: raise the project's error for what it refused.
-
-        Only on that error path: (q, v) as the Python state checks them, then each task's
-        parameters (an attribute set to something other than a finite number).
-
-        Raises:
-            InvalidInput: naming the bad state or task parameter.
-        """
-        check = RobotState(self.model)
-        try:
-            check.update(q, v)
-        except InvalidInput as exc:
-            raise exc from None
-        for get, task in self._getters:
-            for value in get(task):
-                if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
-                    raise InvalidInput(f"a parameter of task {task.name!r}", value, "a number")
+        """The compiled side refused a call: raise the project's error (:func:`raise_refused`)."""
+        raise_refused(self.model, q, v, self._getters)
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> QPResult:
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""

@@ -182,6 +182,16 @@ class JointRangeLimit(Limit):
         self._vmax = np.array(vmax)
         self._bound = id(model)
 
+    def barrier_terms(self, state: RobotState) -> tuple[np.ndarray, ...]:
+        """What :meth:`rows` computes the bounds from (the compiled backend takes a copy).
+
+        Per row: the joint's index in q and in v, its lower and upper position and its
+        velocity limit.
+        """
+        if self._bound != id(state.model):
+            self.bind(state)
+        return self._iq, self._iv, self._lo, self._hi, self._vmax
+
     def rows(self, state: RobotState) -> LimitRows:
         """The acceleration bounds at the state (the class docstring)."""
         if self._bound != id(state.model):

@@ -1,0 +1,556 @@
+"""ContactQPController's compiled backend (wbc._core.ContactStack) against the Python one.
+
+Skipped where the extension is not built, except under CI (``CI`` set), where that fails.
+"""
+
+import math
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+import wbc
+from wbc import _compiled
+
+from .conftest import random_stance_state
+from .test_contact_qp import contact_limits, paper_stack, toe
+
+REASON = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
+# skipped without the extension locally; under CI they run, and fail, without it
+pytestmark = pytest.mark.skipif(
+    not wbc.compiled_available() and not os.environ.get("CI"), reason=REASON
+)
+
+NAMES = ["com", "zmp", "com-zmp"]
+STANCE = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
+
+
+@pytest.fixture(autouse=True)
+def no_backend_override(monkeypatch):
+    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
+
+
+def test_contact_stack_is_compiled_by_default(models):
+    assert wbc.compiled_available(), REASON + " (CI is set: the compiled backend is required)"
+    tasks, reg = paper_stack("com-zmp")
+    ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=contact_limits())
+    assert ctrl.backend == "compiled" and ctrl.backend_reason is None
+
+
+def close(a, b, tol):
+    """``|a - b|_inf <= tol max(1, |b|_inf)``."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    scale = max(1.0, float(np.abs(b).max(initial=0.0)))
+    err = float(np.abs(a - b).max(initial=0.0))
+    assert err <= tol * scale, (err, scale)
+
+
+def agree(a, b, tol=1e-9):
+    """Two ContactQPResults: the same answer (to ``tol``), status, activity, derived terms."""
+    assert b.status == a.status
+    close(b.x, a.x, tol)
+    close(b.qdd, a.qdd, tol)
+    close(b.tau, a.tau, tol)
+    assert b.active_limits == a.active_limits
+    assert list(b.forces) == list(a.forces)
+    for name in a.forces:
+        close(b.forces[name], a.forces[name], tol)
+    assert b.toe_torque == pytest.approx(a.toe_torque, abs=tol * max(1.0, abs(a.toe_torque)))
+    assert set(b.residuals) == set(a.residuals)
+    scale = max(1.0, float(np.abs(a.x).max()))
+    for name in a.residuals:
+        assert b.residuals[name] == pytest.approx(a.residuals[name], abs=10 * tol * scale)
+    assert b.limit_violation == pytest.approx(a.limit_violation, abs=1e-9 * scale)
+    assert b.dynamics_residual <= 1e-10 * scale and a.dynamics_residual <= 1e-10 * scale
+
+
+RANK_DEFICIENT_TOL = 1e-6
+"""A physical toe with the ZMP task at F: the ZMP row is a multiple of the base's rotation row
+of the dynamics (rank-deficient equality rows), where ProxSuite's "solved" answers from two
+warm-start histories agree to ~1e-7 (measured 1.7e-7) instead of ~1e-10."""
+
+DIVERGED_TOL = 1e-6
+"""Both first stages solved, but from warm starts that differ (after a tick whose stages
+differed): to ProxSuite's accuracy on these ill-conditioned QPs (measured up to 1e-7)."""
+
+STAGE2_TOL = 1e-7
+"""Where ProxSuite ends a first stage as "primal infeasible" on one backend only (below), both
+answers are the second stage's or one is: they agree to the second stage's accuracy (its
+``eps_abs`` is 100 times the first's, with ``hard_weight`` 1e4 in its Hessian)."""
+
+
+def outcome(call, *args):
+    """The result of ``call(*args)``, or the LimitsInfeasible it raised."""
+    try:
+        return call(*args)
+    except wbc.LimitsInfeasible as exc:
+        return exc
+
+
+class Tally:
+    """Compare both backends tick by tick and count the ticks whose stages differ.
+
+    The first stage of these QPs is ill-posed for ProxSuite's primal-infeasibility test: with a
+    physical toe and the ZMP at F, the ZMP row is a multiple of the base's rotation row of the
+    dynamics (the equality rows are rank-deficient), and ProxSuite then ends some feasible
+    first stages as ``PROXQP_PRIMAL_INFEASIBLE`` (the Python backend on its own: ~1 tick in 4
+    on the zmp stacks with a physical toe, ~1 in 20 with an ideal one). Which ticks is decided
+    by rounding: the matrices are bit-identical on both backends (checked below), the
+    ProxSuite builds are not (the wheel's AVX-512 one, the extension's generic x86-64 one), and
+    after such a tick their warm starts differ. So: the same stage on both -> the same answer
+    to 1e-9 (1e-9 x max(1, |x|_inf)); stages differ -> both valid answers, to ``loose`` of each
+    other (None: a binding limit, where the second stage's penalty answer is another point).
+    """
+
+    def __init__(self, loose=STAGE2_TOL, strict=1e-9):
+        self.loose, self.strict = loose, strict
+        self.ticks = self.same = self.solved_both = 0
+        self.diverged = False  # the warm starts differ from the first tick whose stages differ
+
+    def __call__(self, a, b):
+        self.ticks += 1
+        if a.status == b.status == "solved":
+            self.solved_both += 1
+            self.same += 1
+            agree(a, b, max(self.strict, DIVERGED_TOL) if self.diverged else self.strict)
+            return
+        self.diverged = self.diverged or a.status != b.status
+        for r in (a, b):
+            assert r.status in ("solved", "least_squares")
+            scale = max(1.0, float(np.abs(r.x).max()))
+            assert r.dynamics_residual <= 1e-10 * scale and r.limit_violation <= 1e-6 * scale
+        if a.status == b.status:
+            self.same += 1
+        binding = sum(a.active_limits.values()) + sum(b.active_limits.values())
+        if self.loose is not None and not binding:  # the same point, to stage 2's accuracy
+            close(b.x, a.x, self.loose)
+
+    def solve(self, py, cc, q, v):
+        """Solve on both and compare (:meth:`record`)."""
+        return self.record(*(outcome(ctrl.solve, q, v) for ctrl in (py, cc)))
+
+    def record(self, a, b):
+        """Compare two outcomes; LimitsInfeasible on both: the same error."""
+        if isinstance(a, Exception) and isinstance(b, Exception):
+            assert str(b) == str(a) and type(b) is type(a)
+            self.ticks += 1
+            self.same += 1
+        elif isinstance(a, Exception) or isinstance(b, Exception):  # a second stage's verdict
+            self.ticks += 1
+            self.diverged = True
+        else:
+            self(a, b)
+        return a, b
+
+    def mostly_same(self, fraction=0.7, solved=0.5):
+        assert self.same >= fraction * self.ticks, vars(self)
+        assert self.solved_both >= solved * self.ticks, vars(self)
+
+
+def pair(models, make):
+    """The same controller (``make(backend)``) on both backends, nothing shared."""
+    py, cc = make("python"), make("compiled")
+    assert py.backend == "python" and cc.backend == "compiled"
+    return py, cc
+
+
+def loose_limits():
+    """Every kind of limit, none binding at the random states."""
+    wide = {j: (-10.0, 10.0) for j in wbc.robot.JOINT_NAMES}
+    return [
+        wbc.TorqueLimit(scale=20.0),
+        wbc.NormalForceLimit("toe", 0.0),
+        wbc.FrictionLimit("toe", 20.0),
+        wbc.JointRangeLimit(wide, velocity=dict.fromkeys(wide, 1e3)),
+        wbc.JointAccelerationLimit({"knee": (-1e5, 1e5)}),
+    ]
+
+
+def flight_state(models, rng, speed=1.0):
+    return wbc.stance_to_flight(models, *random_stance_state(rng, speed=speed))
+
+
+@pytest.mark.parametrize("moment", [True, False], ids=["ideal", "physical"])
+@pytest.mark.parametrize("name", NAMES)
+def test_paper_stacks_agree_with_loose_limits(models, rng, name, moment):
+    def make(backend):
+        tasks, reg = paper_stack(name)
+        limits = loose_limits() + ([wbc.CopLimit("toe", -20.0, 20.0)] if moment else [])
+        return wbc.ContactQPController(
+            models.flight, toe(moment), tasks, reg, limits=limits, backend=backend
+        )
+
+    py, cc = pair(models, make)
+    deficient = name != "com" and not moment
+    tally = Tally(strict=RANK_DEFICIENT_TOL if deficient else 1e-9)
+    for _ in range(40):
+        tally.solve(py, cc, *flight_state(models, rng, speed=0.5))
+    # without rank-deficient equality rows nearly every tick is answered by the first stage
+    tally.mostly_same(0.55, 0.4) if deficient else tally.mostly_same(0.9, 0.9)
+    p, c = py.problem, cc.problem
+    for f in ("H", "g", "A", "b", "C", "l", "u"):  # the same QP, open sides included
+        np.testing.assert_allclose(getattr(c, f), getattr(p, f), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("moment", [True, False], ids=["ideal", "physical"])
+@pytest.mark.parametrize("name", NAMES)
+def test_paper_stacks_agree_with_the_urdf_limits(models, rng, name, moment):
+    """The URDF's efforts, ranges and velocities: some rows active, the same ones on both."""
+
+    def make(backend):
+        tasks, reg = paper_stack(name)
+        limits = contact_limits() + ([wbc.CopLimit("toe", -0.2, 0.0)] if moment else [])
+        return wbc.ContactQPController(
+            models.flight, toe(moment), tasks, reg, limits=limits, backend=backend
+        )
+
+    py, cc = pair(models, make)
+    deficient = name != "com" and not moment
+    tally = Tally(loose=None, strict=RANK_DEFICIENT_TOL if deficient else 1e-9)
+    for _ in range(40):
+        tally.solve(py, cc, *flight_state(models, rng, speed=0.5))
+    tally.mostly_same(0.6, 0.3)
+
+
+def test_effort_scale_binding_second_stage(models, rng):
+    """COM z at 8 m/s² with 30 % of the efforts: the second stage on both, torques bounded."""
+
+    def make(backend):
+        tasks, reg = paper_stack("com-zmp", zdd=8.0)
+        limits = contact_limits(0.3)
+        return wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=limits, backend=backend
+        )
+
+    py, cc = pair(models, make)
+    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    a, b = py.solve(qf, vf), cc.solve(qf, vf)
+    assert a.status == b.status == "least_squares"
+    assert b.active_limits["torque"] >= 1
+    assert np.all(np.abs(b.tau[3:]) <= 0.3 * models.effort_limit * (1 + 1e-9))
+    agree(a, b)
+    tally = Tally(loose=None, strict=RANK_DEFICIENT_TOL)
+    for _ in range(20):  # nearby states, some on each stage
+        q, v = STANCE[0] + rng.normal(scale=0.05, size=4), rng.normal(scale=0.2, size=4)
+        tally.solve(py, cc, *wbc.stance_to_flight(models, q, v))
+    tally.mostly_same(0.6, 0.0)
+    for ctrl in (py, cc):  # the conflict gone: solved exactly again
+        ctrl.entries[1].task.set_reference(2.0)
+    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    tally.solve(py, cc, qf, vf)
+    fresh = make("python"), make("compiled")
+    for ctrl in fresh:
+        ctrl.entries[1].task.set_reference(2.0)
+    a, b = (ctrl.solve(qf, vf) for ctrl in fresh)
+    assert a.status == b.status == "solved"
+    agree(a, b)
+
+
+def test_limits_that_cannot_be_met_raise_the_same_error(models):
+    """Five body weights of normal force with 5 % of the efforts: LimitsInfeasible on both."""
+    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    errors = []
+    for backend in ("python", "compiled"):
+        tasks, reg = paper_stack("com-zmp")
+        limits = contact_limits(0.05, minimum=5 * models.mass * 9.81)
+        ctrl = wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=limits, backend=backend
+        )
+        with pytest.raises(wbc.LimitsInfeasible, match="cannot all be met") as info:
+            ctrl.solve(qf, vf)
+        errors.append((type(info.value), str(info.value), info.value.what))
+    assert errors[0] == errors[1]
+
+
+def test_recovery_after_infeasible_equals_a_fresh_controller(models):
+    """After LimitsInfeasible the next feasible solve equals a fresh controller's."""
+
+    def make(backend, scale):
+        tasks, reg = paper_stack("com-zmp")
+        return wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=contact_limits(scale), backend=backend
+        )
+
+    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    for backend in ("python", "compiled"):
+        ctrl = make(backend, 0.05)
+        for cz in (40.0, 2.0):  # 40 m/s² cannot be given with 5 % of the efforts...
+            ctrl.entries[1].task.set_reference(cz)
+            try:
+                ctrl.solve(qf, vf)
+            except wbc.LimitsInfeasible:
+                pass
+        fresh = make(backend, 0.05)
+        fresh.entries[1].task.set_reference(2.0)
+        try:
+            expected = fresh.solve(qf, vf).x
+        except wbc.LimitsInfeasible:
+            continue
+        close(ctrl.solve(qf, vf).x, expected, 1e-9)
+
+
+def test_warm_start_along_a_trajectory(models, rng):
+    """300 ticks along a smooth motion, references changing: equal at every tick."""
+
+    def make(backend):
+        cx = wbc.ComTask("x", 0.0, position=0.0, kp=20.0, kd=5.0)
+        cz = wbc.ComTask("z", 3.0)
+        zmp = wbc.ZmpTask(0.0)
+        posture = wbc.PostureTask({"ankle": 0.2, "knee": -1.0, "hip": 0.7}, 16.0, 8.0)
+        tasks = [cx, wbc.TaskEntry(cz, False, 1.0), wbc.TaskEntry(zmp, False, 10.0)]
+        return wbc.ContactQPController(
+            models.flight,
+            toe(True),
+            tasks,
+            [posture],
+            limits=contact_limits(0.8) + [wbc.CopLimit("toe", -0.2, 0.0)],
+            damping=1e-6,
+            backend=backend,
+        )
+
+    py, cc = pair(models, make)
+    q, v = np.array([0.4, 0.3, -1.2, 0.8]), np.zeros(4)
+    tally = Tally(loose=None)
+    for k in range(300):
+        t = 1e-3 * k
+        v = 0.5 * np.array([np.sin(3 * t), np.cos(5 * t), -np.sin(2 * t), np.cos(t)])
+        q = q + 1e-3 * v
+        for ctrl in (py, cc):
+            ctrl.entries[1].task.set_reference(3.0 + 2.0 * np.sin(7 * t))
+            ctrl.entries[2].task.set_point(0.02 * np.sin(4 * t))
+        qf, vf = wbc.stance_to_flight(models, q, v)
+        tally(py.solve(qf, vf), cc.solve(qf, vf))
+    tally.mostly_same(0.9, 0.9)
+
+
+def test_two_contacts_soft_tasks_and_force_regularization(models, rng):
+    """Toe and heel (five force variables), soft tasks only, JointAccelerationLimit (width nv)."""
+
+    def make(backend):
+        contacts = [
+            wbc.PointContact("foot", "toe", moment=True),
+            wbc.PointContact("heel", kp=100.0, kd=20.0),
+        ]
+        tasks = [
+            wbc.TaskEntry(wbc.ComTask("x", 0.2, kp=10.0), False, 5.0),
+            wbc.TaskEntry(wbc.ComTask("z", 1.0), False, 5.0),
+        ]
+        posture = wbc.PostureTask({"ankle": 0.0, "knee": -0.5, "hip": 0.3}, 9.0, 6.0)
+        limits = [
+            wbc.NormalForceLimit("toe"),
+            wbc.NormalForceLimit("heel"),
+            wbc.FrictionLimit("heel", 0.8),
+            wbc.JointAccelerationLimit({"knee": (-50.0, 50.0), "hip": (-np.inf, 30.0)}),
+        ]
+        return wbc.ContactQPController(
+            models.flight,
+            contacts,
+            tasks,
+            [posture],
+            limits=limits,
+            damping=1e-6,
+            force_regularization=1e-6,
+            backend=backend,
+        )
+
+    py, cc = pair(models, make)
+    assert cc.n_x == 6 + 5
+    for _ in range(30):
+        q, v = random_stance_state(rng, speed=0.3)
+        q[0], v[0] = 0.0, 0.0  # foot flat, at rest: toe and heel on the ground
+        qf, vf = wbc.stance_to_flight(models, q, v)
+        agree(py.solve(qf, vf), cc.solve(qf, vf))
+
+
+def test_contact_gains_and_reference_set_at_the_first_solve(models, rng):
+    """A contact given gains after construction takes its reference where it is, on both."""
+
+    def make(backend):
+        tasks, reg = paper_stack("com-zmp")
+        return wbc.ContactQPController(models.flight, toe(True), tasks, reg, backend=backend)
+
+    py, cc = pair(models, make)
+    for ctrl in (py, cc):
+        contact = ctrl.contacts[0]
+        assert contact.reference is None  # no gains at construction: none taken
+        contact.kp, contact.kd = 400.0, 40.0
+    qf, vf = flight_state(models, rng)
+    agree(py.solve(qf, vf), cc.solve(qf, vf))
+    close(cc.contacts[0].reference, py.contacts[0].reference, 1e-12)
+    close(cc.contacts[0].reference, (qf[0], qf[1]), 1e-12)  # the toe is the base's origin
+    for _ in range(10):  # away from it: the stabilization acts, the same on both
+        qf, vf = flight_state(models, rng)
+        qf[:2] += rng.normal(scale=1e-3, size=2)
+        vf[:2] = rng.normal(scale=1e-2, size=2)
+        agree(py.solve(qf, vf), cc.solve(qf, vf))
+    for ctrl in (py, cc):
+        ctrl.contacts[0].set_reference((0.01, -0.002))
+    agree(py.solve(qf, vf), cc.solve(qf, vf))
+
+
+def test_prepare_then_solve_prepared(models, rng):
+    """The landing controller's tick: COM x reference from the C++ COM and momentum."""
+
+    def make(backend):
+        com_x = wbc.ComTask("x", 0.0)
+        tasks = [
+            wbc.ZmpTask(0.0),
+            com_x,
+            wbc.TaskEntry(wbc.ComTask("z", 0.0, 0.9, 0.0, 50, 14), False),
+            wbc.TaskEntry(
+                wbc.PostureTask({"ankle": 0.3, "knee": -1.0, "hip": 0.8}, 9, 6), False, 0.1
+            ),
+        ]
+        return wbc.ContactQPController(
+            models.flight, toe(True), tasks, limits=loose_limits(), backend=backend
+        )
+
+    py, cc = pair(models, make)
+    # before any prepare: the construction's state, the neutral one (the leg straight, a
+    # singular stack: each backend gives an answer, not necessarily the same one)
+    for res in (ctrl.solve_prepared() for ctrl in (py, cc)):
+        assert np.all(np.isfinite(res.x)) and res.dynamics_residual < 1e-8
+    tally = Tally()
+    for _ in range(30):
+        qf, vf = flight_state(models, rng, speed=0.5)
+        feedback = []
+        for ctrl in (py, cc):
+            com, vcom, h = (np.array(x, dtype=float) for x in ctrl.prepare(qf, vf))
+            feedback.append((com, vcom, h))
+            xdd = -20.0 * (com[0] - qf[0]) - 8.0 * vcom[0] - 0.5 * h[4] / (models.mass * com[2])
+            ctrl.entries[1].task.set_reference(xdd)
+        for x, y in zip(*feedback, strict=True):
+            close(y, x, 1e-12)
+        tally.record(outcome(py.solve_prepared), outcome(cc.solve_prepared))
+    tally.mostly_same(0.9, 0.3)
+    state = cc.state
+    with pytest.raises(wbc.InvalidInput, match="own state"):
+        cc.solve_state(wbc.ContactState(models.flight, toe(False)))
+    state.update(qf, vf)  # the compiled backend solves at the state's own (q, v)
+    agree(py.solve_state(py.state.update(qf, vf)), cc.solve_state(state))
+
+
+def test_problem_is_a_copy_and_none_before_the_first_solve(models, rng):
+    tasks, reg = paper_stack("com-zmp")
+    cc = wbc.ContactQPController(
+        models.flight, toe(False), tasks, reg, limits=contact_limits(), backend="compiled"
+    )
+    assert cc.problem is None
+    cc.solve(*flight_state(models, rng))
+    p = cc.problem
+    assert p.A.shape == (cc.n_eq, cc.n_x) and p.C.shape == (cc.n_in, cc.n_x)
+    p.H[:] = 0.0
+    assert np.abs(cc.problem.H).max() > 0.0
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # inf * 0
+def test_bad_state_is_invalid_input_on_both(models, rng):
+    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    bad_inputs = (
+        (np.array([np.nan, 0, 0.3, 0.2, -0.8, 0.5]), vf),
+        (qf, np.array([0, 0, 0, np.inf, 0, 0])),
+        (qf[:4], vf),
+        (qf, vf[:, None]),
+        (qf[:, None], vf),
+    )
+    ctrls = {}
+    for backend in ("python", "compiled"):
+        tasks, reg = paper_stack("com-zmp")
+        ctrls[backend] = wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=contact_limits(), backend=backend
+        )
+    for q, v in bad_inputs:
+        messages = []
+        for ctrl in ctrls.values():
+            for call in (ctrl.solve, ctrl.prepare):
+                with pytest.raises(wbc.InvalidInput) as info:
+                    call(q, v)
+                messages.append(str(info.value))
+        assert len(set(messages)) == 1, messages
+    agree(*(ctrl.solve(qf, vf) for ctrl in ctrls.values()))  # and on with a good state
+    cc = ctrls["compiled"]
+    cc.contacts[0].kp = "stiff"
+    with pytest.raises(wbc.InvalidInput, match="contact 'toe' kp"):
+        cc.solve(qf, vf)
+    cc.contacts[0].kp = 0.0
+    cc.entries[0].task.kp = None
+    with pytest.raises(wbc.InvalidInput, match="task 'com_x'"):
+        cc.solve(qf, vf)
+
+
+def test_unsupported_limits_fall_back_to_python(models, monkeypatch):
+    class Tighter(wbc.TorqueLimit):
+        pass
+
+    class Varying(wbc.NormalForceLimit):
+        constant = False  # e.g. a minimum that depends on the state
+
+    tasks, reg = paper_stack("com-zmp")
+    for limit, name in ((Tighter(name="tighter"), "tighter"), (Varying("toe"), "normal_toe")):
+        with pytest.warns(wbc.BackendFallbackWarning, match=name):
+            ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=[limit])
+        assert ctrl.backend == "python" and name in ctrl.backend_reason
+        with pytest.raises(wbc.CompiledBackendError, match=name):
+            wbc.ContactQPController(
+                models.flight, toe(False), tasks, reg, limits=[limit], backend="compiled"
+            )
+
+    class Custom(wbc.ComTask):
+        pass
+
+    with pytest.warns(wbc.BackendFallbackWarning, match="custom_z"):
+        ctrl = wbc.ContactQPController(models.flight, toe(False), [Custom("z", name="custom_z")])
+    assert ctrl.backend == "python"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # explicit choices and supported stacks: no warning
+        limits = contact_limits() + [wbc.JointAccelerationLimit({"knee": (-1.0, 1.0)})]
+        ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, limits=limits)
+        assert ctrl.backend == "compiled"
+        ctrl = wbc.ContactQPController(
+            models.flight, toe(False), tasks, reg, limits=[Tighter()], backend="python"
+        )
+        assert ctrl.backend_reason == "backend python requested"
+    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    assert wbc.ContactQPController(models.flight, toe(False), tasks, reg).backend == "python"
+    monkeypatch.setenv("JUMPER_BACKEND", "compiled")
+    assert wbc.ContactQPController(models.flight, toe(False), tasks, reg).backend == "compiled"
+    with pytest.raises(wbc.InvalidInput):
+        wbc.ContactQPController(models.flight, toe(False), tasks, reg, backend="fortran")
+
+
+def test_contact_solution_is_typed_and_frames_exported(models, rng):
+    tasks, reg = paper_stack("com-zmp")
+    cc = wbc.ContactQPController(
+        models.flight, toe(True), tasks, reg, limits=contact_limits(), backend="compiled"
+    )
+    stack = cc._backend._stack
+    sol = stack.solve(*flight_state(models, rng), cc._backend._params())
+    assert isinstance(sol, _compiled._core.ContactSolution)
+    assert sol.status is wbc.SolveStatus.SOLVED and sol.solver_status == "PROXQP_SOLVED"
+    assert len(sol.active) == len(cc.limits) and all(isinstance(k, int) for k in sol.active)
+    spec = _compiled.export_contact(models.flight, cc.contacts[0])
+    frame = models.flight.frames[models.toe_frame_flight]
+    assert spec.joint == frame.parentJoint and spec.moment
+    np.testing.assert_array_equal(spec.placement, frame.placement.homogeneous)
+    names = tuple(_compiled._core.contact_parameter_names())
+    assert names[:2] == ("kp", "kd") and all(hasattr(cc.contacts[0], n) for n in names[:2])
+
+
+def test_heel_frame_placement_is_the_pinocchio_frame(models, rng):
+    """A frame away from its joint (the heel): the C++ point equals Pinocchio's frame."""
+    import pinocchio as pin
+
+    tasks, reg = paper_stack("com-zmp")
+    cc = wbc.ContactQPController(
+        models.flight, [wbc.PointContact("heel")], tasks, reg, backend="compiled"
+    )
+    data = models.flight.createData()
+    for _ in range(5):
+        qf, vf = flight_state(models, rng)
+        cc.prepare(qf, vf)
+        pin.framesForwardKinematics(models.flight, data, qf)
+        p = data.oMf[models.flight.getFrameId("heel")].translation
+        close(cc._backend._stack.contact_position(0), (p[0], p[2]), 1e-12)
+    assert math.isfinite(cc.solve(qf, vf).dynamics_residual)

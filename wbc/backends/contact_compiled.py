@@ -1,0 +1,253 @@
+"""The compiled backend of :class:`~wbc.ContactQPController`: one C++ call per tick.
+
+``wbc._core.ContactStack`` does the whole tick of :mod:`wbc.backends.contact_python`: the robot
+terms, each contact's Jacobian rows and drift, the task rows, the dynamics' and the contacts'
+equality rows, the limits' rows, both ProxSuite stages (built once, warm-started, reset after a
+failure) and the result's terms (torques, task residual, active limit rows, limit violation,
+dynamics residual). The seam is typed as :mod:`wbc.backends.compiled`'s: the model as a
+``ModelSpec``, each task as a ``TaskSpec`` (the same kinds), each contact as a ``ContactSpec``
+(its frame's parent joint and placement, exported by :func:`wbc._compiled.export_contact`),
+each limit as a ``TorqueLimitSpec`` (:class:`~wbc.TorqueLimit`: its bounds), a
+``JointRangeLimitSpec`` (:class:`~wbc.JointRangeLimit`: its joints, ranges, velocity limits and
+rate) or, for any limit with ``constant = True``, its ``LimitSpec`` rows (width ``nv`` or
+``n_x``), both stages' :class:`~wbc.SolverSettings`; the answer is a
+``wbc._core.ContactSolution``.
+
+Per tick the tasks' parameters (as :mod:`wbc.backends.compiled` gathers them) and each contact's
+``kp``, ``kd`` and reference are read, in the order ``wbc._core.contact_parameter_names()``
+declares. Any other limit (a subclass, a user's own whose rows vary) or task cannot run here
+(:func:`unsupported_contact` names it): ``backend="auto"`` then runs the stack in Python.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .. import _compiled
+from ..exceptions import CompiledBackendError, InvalidInput, LimitsInfeasible
+from ..formulation import QPProblem, TaskResiduals
+from ..limits.dynamics import JointRangeLimit, TorqueLimit
+from ..solver import SolveStatus
+from .base import Backend
+from .compiled import raise_refused, task_specs, unsupported
+from .contact_base import (
+    ACTIVE_TOLERANCE,
+    RELAXED_TOLERANCE_FACTOR,
+    ContactQPResult,
+    ContactStackConfig,
+    infeasible_what,
+)
+
+_core = _compiled._core
+
+COMPILED_LIMITS = (TorqueLimit, JointRangeLimit)
+"""The limit classes (exactly) whose varying rows the contact stack computes; any limit with
+``constant = True`` goes over as its rows."""
+
+CONTACT_PARAMETERS = ("kp", "kd", "has_reference", "reference_x", "reference_z")
+"""The per-tick parameters of a contact as :meth:`ContactCompiledBackend._params` gathers them
+(checked against ``wbc._core.contact_parameter_names()`` at build)."""
+
+_SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
+
+
+def unsupported_contact(config: ContactStackConfig) -> str | None:
+    """Why the compiled contact stack cannot run this configuration (a task or a limit)."""
+    reason = unsupported(config.layout)
+    if reason is not None:
+        return reason
+    for limit in config.limits:
+        if type(limit) not in COMPILED_LIMITS and not limit.constant:
+            return f"limit {limit.name!r} is a {type(limit).__name__}, which varies"
+    return None
+
+
+def _settings(settings):
+    # every field of the one Python definition (a field C++ lacks fails here)
+    return _core.SolverSettings(**dataclasses.asdict(settings))
+
+
+class ContactCompiledBackend(Backend):
+    """The contact stack built once as a ``wbc._core.ContactStack``, then one call a tick.
+
+    Built at construction (the Python backend's errors, e.g. an unknown joint or contact, come
+    at the same time). With it, :meth:`solve` does not update the controller's Python state
+    (the terms are computed in C++), and the model is copied into C++ at construction: edit the
+    model before building the controller, not after.
+    """
+
+    name = "compiled"
+
+    def __init__(self, config: ContactStackConfig, model_spec):
+        self.config = config
+        self.model = config.model
+        self.state = state = config.state
+        self.layout = config.layout
+        self.limits = list(config.limits)
+        self._contacts = state.contacts
+        self._nv = self.model.nv
+        self._ranges = self.layout.ranges
+        self._limit_names = [limit.name for limit in self.limits]
+        self._slices = [(c.name, state.force_slices[c.name]) for c in state.contacts]
+        moments = [state.force_slices[c.name].start + 2 for c in state.contacts if c.moment]
+        self._moment = moments[0] if moments else None
+        self._what = infeasible_what(self.limits, self._contacts)
+        self._pending = False  # a contact with gains and no reference yet (set after the call)
+        self._updated = False  # the C++ state was updated once (prepare or solve)
+        self._stack = self._build(model_spec)
+
+    def _build(self, model_spec):
+        state, model, layout = self.state, self.model, self.layout
+        specs, self._getters = task_specs(layout, state, model)
+        declared = tuple(_core.contact_parameter_names())
+        if declared != CONTACT_PARAMETERS:  # a build of another _core.cpp
+            raise CompiledBackendError("build of wbc._core", f"contact {declared}")
+        limits = []
+        for limit in self.limits:
+            if type(limit) is TorqueLimit:
+                limits.append(_core.TorqueLimitSpec(bound=np.asarray(limit.bound, dtype=float)))
+            elif type(limit) is JointRangeLimit:
+                iq, iv, lo, hi, vmax = limit.barrier_terms(state)
+                limits.append(
+                    _core.JointRangeLimitSpec(
+                        qidx=[int(i) for i in iq],
+                        vidx=[int(i) for i in iv],
+                        lower=np.asarray(lo, dtype=float),
+                        upper=np.asarray(hi, dtype=float),
+                        vmax=np.asarray(vmax, dtype=float),
+                        rate=limit.rate,
+                    )
+                )
+            else:  # constant (unsupported_contact let nothing else through)
+                C, lo, up = limit.rows(state)
+                limits.append(
+                    _core.LimitSpec(
+                        C=np.asarray(C, dtype=float),
+                        l=np.asarray(lo, dtype=float),
+                        u=np.asarray(up, dtype=float),
+                    )
+                )
+        settings = self.config.settings
+        relaxed = dataclasses.replace(settings, eps_abs=RELAXED_TOLERANCE_FACTOR * settings.eps_abs)
+        return _core.ContactStack(
+            model=model_spec,
+            tasks=specs,
+            n_eq=layout.n_eq,
+            n_var=layout.n_var,
+            damping=self.config.damping,
+            contacts=[_compiled.export_contact(model, c) for c in self._contacts],
+            unactuated=[int(i) for i in state.unactuated_rows],
+            force_regularization=self.config.force_regularization,
+            hard_weight=self.config.hard_weight,
+            settings=_settings(settings),
+            relaxed_settings=_settings(relaxed),
+            limits=limits,
+            active_tolerance=ACTIVE_TOLERANCE,
+            statuses={member.name: member for member in SolveStatus},
+        )
+
+    @property
+    def problem(self) -> QPProblem | None:
+        """The first stage's QP of the last solve, copied out of C++ (None before the first)."""
+        return None if not self._solved else QPProblem(**self._stack.problem())
+
+    _solved = False
+
+    def _params(self) -> list[float]:
+        """The tasks' and the contacts' parameters, gathered at each solve."""
+        out: list[float] = []
+        for get, task in self._getters:
+            out += get(task)
+        pending = False
+        for c in self._contacts:
+            ref = c.reference
+            if ref is None:  # C++ holds it where it is now; set here after the call
+                out += (c.kp, c.kd, 0.0, 0.0, 0.0)
+                pending = pending or bool(c.kp or c.kd)
+            else:
+                out += (c.kp, c.kd, 1.0, ref[0], ref[1])
+        self._pending = pending
+        return out
+
+    def _take_references(self) -> None:
+        """Contacts with gains and no reference: where they are (ContactState's first update)."""
+        for k, c in enumerate(self._contacts):
+            if c.reference is None and (c.kp or c.kd):
+                c.set_reference(self._stack.contact_position(k))
+        self._pending = False
+
+    def _refused(self, q, v) -> None:
+        """The compiled side refused a call: raise the project's error for what it refused."""
+        raise_refused(self.model, q, v, self._getters)
+        for c in self._contacts:
+            for label in ("kp", "kd"):
+                value = getattr(c, label)
+                if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                    raise InvalidInput(f"contact {c.name!r} {label}", value, "a number")
+
+    def _result(self, sol) -> ContactQPResult:
+        status = sol.status  # a SolveStatus member (the stack was given them by name)
+        if status is not _SOLVED and status is not _LEAST_SQUARES:
+            raise LimitsInfeasible(self._what, sol.solver_status)
+        x = sol.x
+        moment = self._moment
+        return ContactQPResult(
+            x[: self._nv],
+            sol.tau,
+            0.0 if moment is None else float(x[moment]),
+            TaskResiduals(sol.residual, self._ranges),
+            status,
+            sol.iterations,
+            sol.solve_us,
+            x,
+            {name: x[s] for name, s in self._slices},
+            dict(zip(self._limit_names, sol.active, strict=True)),
+            sol.limit_violation,
+            sol.dynamics_residual,
+        )
+
+    def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
+        """Update the C++ terms at ``(q, v)`` and solve, in one call."""
+        try:
+            sol = self._stack.solve(q, v, self._params())
+        except (ValueError, TypeError):
+            self._refused(q, v)
+            raise
+        self._updated = self._solved = True
+        if self._pending:
+            self._take_references()
+        return self._result(sol)
+
+    def solve_state(self, state) -> ContactQPResult:
+        """Solve at the controller's own state's ``(q, v)`` (the terms recomputed in C++)."""
+        if state is not self.state:
+            raise InvalidInput("state", type(state).__name__, "the controller's own state")
+        return self.solve(state.q, state.v)
+
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the C++ terms; return (COM, COM velocity, momentum) as tuples of floats."""
+        try:
+            out = self._stack.update(q, v)
+        except (ValueError, TypeError):
+            self._refused(q, v)
+            raise
+        self._updated = True
+        for c in self._contacts:
+            if c.reference is None and (c.kp or c.kd):
+                self._take_references()
+                break
+        return out
+
+    def solve_prepared(self) -> ContactQPResult:
+        """Solve at the state of the last :meth:`prepare` (the Python state's before one)."""
+        if not self._updated:
+            self.prepare(self.state.q, self.state.v)
+        try:
+            sol = self._stack.solve_current(self._params())
+        except (ValueError, TypeError):
+            self._refused(self.state.q, self.state.v)
+            raise
+        self._solved = True
+        return self._result(sol)

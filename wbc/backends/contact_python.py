@@ -1,0 +1,216 @@
+"""The pure-Python backend of :class:`~wbc.ContactQPController`: numpy and ProxSuite's bindings.
+
+The reference of the compiled one and the extension point (any task, any limit). Both QPs are
+ProxSuite dense objects built once and warm-started; each tick assembles the matrices in place:
+
+- stage 1: the hard tasks, the dynamics' unactuated rows and the contact rows as equalities,
+  the limits as inequalities, the soft tasks and the regularization in the objective;
+- stage 2, when stage 1 has no answer (or its equalities are not met to the tolerance): the
+  hard tasks in the objective with weight ``hard_weight``, at ``eps_abs`` times
+  :data:`~wbc.backends.contact_base.RELAXED_TOLERANCE_FACTOR`; when that fails too,
+  :class:`~wbc.LimitsInfeasible`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..contacts import ContactState
+from ..exceptions import InvalidInput, LimitsInfeasible
+from ..formulation import QPProblem, StackAssembly, TaskResiduals
+from ..solver import ProxQPSolver, SolveStatus
+from .base import Backend
+from .contact_base import (
+    RELAXED_TOLERANCE_FACTOR,
+    ContactQPResult,
+    ContactStackConfig,
+    at_bound,
+    infeasible_what,
+)
+
+
+class ContactPythonBackend(Backend):
+    """The inverse-dynamics QP assembled in numpy, solved by two :class:`ProxQPSolver`."""
+
+    name = "python"
+
+    def __init__(self, config: ContactStackConfig):
+        self.config = config
+        self.model = config.model
+        self.state = state = config.state
+        self.contacts = state.contacts
+        self.limits = list(config.limits)
+        self.layout = config.layout
+        self.settings = config.settings
+        self.hard_weight = config.hard_weight
+        self._tasks = StackAssembly(self.layout, state, config.damping)
+        self._force_reg = config.force_regularization
+        self._build(state)
+
+    def _build(self, state: ContactState) -> None:
+        """Allocate both QPs' buffers once and the views each tick writes into."""
+        nv, n = self.model.nv, state.n_x
+        layout = self.layout
+        n_task = layout.n_eq
+        n_u = len(state.unactuated_rows)
+        n_c = state.contact_jacobian.shape[0]
+        n_phys = n_u + n_c
+        n_in = sum(limit.dim for limit in self.limits)
+        self.n_x, self.n_eq, self.n_in = n, n_task + n_phys, n_in
+        H = np.zeros((n, n))
+        g = np.zeros(n)
+        A = np.zeros((n_task + n_phys, n))
+        b = np.zeros(n_task + n_phys)
+        C = np.zeros((n_in, n)) if n_in else None
+        lo = np.zeros(n_in) if n_in else None
+        up = np.zeros(n_in) if n_in else None
+        self._problem = QPProblem(H, g, A, b, C, lo, up)
+        # stage 2: the hard tasks in the objective, the physics rows alone as equalities
+        self.relaxed = QPProblem(np.zeros((n, n)), np.zeros(n), A[n_task:], b[n_task:], C, lo, up)
+        self._A_task, self._b_task = A[:n_task, :nv], b[:n_task]
+        self._A_dyn_q = A[n_task : n_task + n_u, :nv]
+        self._A_dyn_f = A[n_task : n_task + n_u, nv:]
+        self._b_dyn = b[n_task : n_task + n_u]
+        self._A_con = A[n_task + n_u :, :nv]
+        self._b_con = b[n_task + n_u :]
+        self._limit_views = []
+        r = 0
+        for limit in self.limits:
+            k = limit.dim
+            width = limit.rows(state).C.shape[1]
+            if width not in (nv, n):
+                raise InvalidInput(f"limit {limit.name!r} columns", width, f"{nv} or {n}")
+            self._limit_views.append((limit, C[r : r + k, :width], lo[r : r + k], up[r : r + k]))
+            r += k
+        self._limit_names = [limit.name for limit in self.limits]
+        self._limit_starts = np.cumsum([0] + [limit.dim for limit in self.limits])[:-1]
+        self._force_diag = (np.arange(nv, n), np.arange(nv, n))
+        self.solver = ProxQPSolver(n, self.n_eq, n_in, self.settings, fallback=False)
+        # its Hessian carries hard_weight: its dual residual cannot reach the first stage's
+        # absolute tolerance (measured: it stalls at ~1e-10 with hard_weight 1e4)
+        relaxed = dataclasses.replace(
+            self.settings, eps_abs=RELAXED_TOLERANCE_FACTOR * self.settings.eps_abs
+        )
+        self.relaxed_solver = ProxQPSolver(n, n_phys, n_in, relaxed, fallback=False)
+        self._assembled = False
+
+    @property
+    def problem(self) -> QPProblem:
+        """The first stage's QP: the backend's own buffers, overwritten by the next solve."""
+        return self._problem
+
+    def assemble(self, state: ContactState) -> None:
+        """Write both QPs at the state (in place)."""
+        asm = self._tasks
+        asm.assemble(state)
+        nv = self.model.nv
+        p = self._problem
+        p.H[:nv, :nv] = asm.problem.H
+        if self._force_reg:
+            p.H[self._force_diag] = self._force_reg
+        p.g[:nv] = asm.problem.g
+        self._A_task[:] = asm.problem.A
+        self._b_task[:] = asm.problem.b
+        u = state.unactuated_rows
+        self._A_dyn_q[:] = state.mass_matrix[u]
+        self._A_dyn_f[:] = state.force_jacobian[:, u].T
+        self._A_dyn_f *= -1.0
+        np.negative(state.bias[u], out=self._b_dyn)
+        self._A_con[:] = state.contact_jacobian
+        self._b_con[:] = state.contact_rhs
+        first = not self._assembled
+        for limit, C, lo, up in self._limit_views:
+            if first or not limit.constant:
+                limit.write_rows(state, C, lo, up)
+        self._assembled = True
+
+    def _relax(self) -> None:
+        """Stage 2's objective: the hard tasks' rows weighted by :attr:`hard_weight`."""
+        nv = self.model.nv
+        p, r = self._problem, self.relaxed
+        w = self.hard_weight
+        A, b = self._A_task, self._b_task
+        r.H[:] = p.H
+        r.H[:nv, :nv] += w * (A.T @ A)
+        r.g[:] = p.g
+        r.g[:nv] -= w * (A.T @ b)
+
+    def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
+        """Update the state at ``(q, v)`` and solve (:meth:`solve_state`)."""
+        return self.solve_state(self.state.update(q, v))
+
+    def solve_state(self, state: ContactState) -> ContactQPResult:
+        """Solve at the controller's own, already updated state.
+
+        Raises:
+            LimitsInfeasible: the limits, the dynamics and the contacts cannot be met together.
+            InvalidInput: a state of another model or contact set.
+        """
+        if state is not self.state:
+            raise InvalidInput("state", type(state).__name__, "the controller's own state")
+        self.assemble(state)
+        status = self.solver.solve(self._problem)
+        x = self.solver.x
+        solver = self.solver
+        if status is SolveStatus.SOLVED:
+            p = self._problem
+            r = (p.A @ x - p.b).tolist()
+            if not solver.hard_rows_met(r, p.b.tolist()):
+                status = SolveStatus.LEAST_SQUARES
+        if status is not SolveStatus.SOLVED:
+            self._relax()
+            solver = self.relaxed_solver
+            relaxed = solver.solve(self.relaxed)
+            if relaxed is not SolveStatus.SOLVED:
+                raise LimitsInfeasible(self._violated(state), solver.solver_status)
+            x = solver.x
+            status = SolveStatus.LEAST_SQUARES
+        return self._result(state, x, status, solver)
+
+    def prepare(self, q: np.ndarray, v: np.ndarray):
+        """Update the state; return its (COM, COM velocity, centroidal momentum) views."""
+        state = self.state.update(q, v)
+        return state.com, state.com_velocity, state.centroidal_momentum
+
+    def solve_prepared(self) -> ContactQPResult:
+        """Solve at the state of the last :meth:`prepare` (the construction's before one)."""
+        return self.solve_state(self.state)
+
+    def _result(self, state, x, status, solver) -> ContactQPResult:
+        nv = self.model.nv
+        qdd = x[:nv]
+        tau = np.zeros(nv)
+        tau[state.actuated] = state.torque_map @ x + state.torque_offset
+        asm = self._tasks
+        residuals = TaskResiduals(asm.rows_A @ qdd - asm.rows_b, self.layout.ranges)
+        forces = {c.name: x[state.force_slices[c.name]] for c in self.contacts}
+        toe_torque = next((float(forces[c.name][2]) for c in self.contacts if c.moment), 0.0)
+        active, violation = {}, 0.0
+        if self.n_in:
+            p = self._problem
+            y = p.C @ x
+            at = at_bound(y, p.l) | at_bound(-y, -p.u)
+            counts = np.add.reduceat(at, self._limit_starts).tolist() if at.size else []
+            active = dict(zip(self._limit_names, counts, strict=True))
+            violation = max(0.0, float(np.max(p.l - y)), float(np.max(y - p.u)))
+        dyn = state.mass_matrix @ qdd + state.bias - tau - state.force_jacobian.T @ x[nv:]
+        return ContactQPResult(
+            qdd,
+            tau,
+            toe_torque,
+            residuals,
+            status,
+            solver.iterations,
+            solver.solve_time_us,
+            x=x,
+            forces=forces,
+            active_limits=active,
+            limit_violation=violation,
+            dynamics_residual=float(np.max(np.abs(dyn))),
+        )
+
+    def _violated(self, state) -> str:
+        """A one-line account of what could not be met (for LimitsInfeasible)."""
+        return infeasible_what(self.limits, self.contacts)
