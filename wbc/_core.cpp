@@ -392,6 +392,7 @@ struct TaskBlock {
   Vec g;
   bool g_varies = false, assembled_once = false;
   Vec w_var, wb;  // assemble's weights of the varying soft rows and its scratch (sized once)
+  RowMat WS;      // assemble's scratch: those rows times their weights
 
   // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
   // (wbc.formulation.StackLayout)
@@ -445,6 +446,7 @@ struct TaskBlock {
     neg_weights_soft = -weights.tail(n_rows - n_eq);
     w_var = weights.segment(n_eq, n_var - n_eq);
     wb = Vec::Zero(n_rows - n_eq);
+    WS = RowMat::Zero(n_var - n_eq, nv);
     for (const auto &s : tasks)
       if (s.row >= n_eq && !s.constant) g_varies = true;
     // H_fixed: damping on the diagonal plus the soft rows whose matrix is constant
@@ -514,8 +516,9 @@ struct TaskBlock {
     const bool h_changed = n_var > n_eq;
     if (h_changed) {
       const auto S = rows_A.middleRows(n_eq, n_var - n_eq);
+      WS.noalias() = w_var.asDiagonal() * S;  // (no temporary per tick)
       H = H_fixed;
-      H.noalias() += S.transpose() * (w_var.asDiagonal() * S);
+      H.noalias() += S.transpose() * WS;
     }
     if (g_varies || !assembled_once) {
       wb = neg_weights_soft.cwiseProduct(rows_b.tail(n_rows - n_eq));
@@ -847,7 +850,7 @@ struct ContactStack {
     if (!(force_reg >= 0.0) || !(hard_weight > 0.0) || !(active_tol >= 0.0))
       throw std::invalid_argument("force_regularization >= 0, hard_weight > 0, tolerance >= 0");
     for (const auto &c : contacts) {
-      if (c.joint < 1 || c.joint >= int(core.model.njoints))
+      if (c.joint < 0 || c.joint >= int(core.model.njoints))
         throw std::invalid_argument("contact: parent joint out of range");
       placements.push_back(se3_from(c.placement));
       J6.push_back(J6Mat::Zero(6, nv));

@@ -90,7 +90,8 @@ class ContactCompiledBackend(Backend):
         self._nv = self.model.nv
         self._ranges = self.layout.ranges
         self._limit_names = [limit.name for limit in self.limits]
-        self._slices = [(c.name, state.force_slices[c.name]) for c in state.contacts]
+        self._force_names = [c.name for c in state.contacts]
+        self._force_slices = [state.force_slices[c.name] for c in state.contacts]
         moments = [state.force_slices[c.name].start + 2 for c in state.contacts if c.moment]
         self._moment = moments[0] if moments else None
         self._what = infeasible_what(self.limits, self._contacts)
@@ -188,24 +189,23 @@ class ContactCompiledBackend(Backend):
                     raise InvalidInput(f"contact {c.name!r} {label}", value, "a number")
 
     def _result(self, sol) -> ContactQPResult:
-        status = sol.status  # a SolveStatus member (the stack was given them by name)
-        if status is not _SOLVED and status is not _LEAST_SQUARES:
-            raise LimitsInfeasible(self._what, sol.solver_status)
-        x = sol.x
+        x, tau, residual, status, solver_status, iterations, us, active, violation, dyn = sol
+        if status is not _SOLVED and status is not _LEAST_SQUARES:  # SolveStatus members
+            raise LimitsInfeasible(self._what, solver_status)
         moment = self._moment
         return ContactQPResult(
             x[: self._nv],
-            sol.tau,
+            tau,
             0.0 if moment is None else float(x[moment]),
-            TaskResiduals(sol.residual, self._ranges),
+            TaskResiduals(residual, self._ranges),
             status,
-            sol.iterations,
-            sol.solve_us,
+            iterations,
+            us,
             x,
-            {name: x[s] for name, s in self._slices},
-            dict(zip(self._limit_names, sol.active, strict=True)),
-            sol.limit_violation,
-            sol.dynamics_residual,
+            dict(zip(self._force_names, map(x.__getitem__, self._force_slices), strict=True)),
+            dict(zip(self._limit_names, active, strict=True)),
+            violation,
+            dyn,
         )
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
