@@ -83,9 +83,13 @@ class ContactQPController:
             (those classes exactly) and any limit with ``constant = True`` (the force and CoP
             limits, :class:`JointAccelerationLimit`); where a task or a limit is what it does
             not support, "auto" runs the stack in Python with a
-            :class:`~wbc.exceptions.BackendFallbackWarning`. Both give the same answers (to
-            ~1e-12, so a tolerance at the edge of machine precision can end one solve
-            differently). With the compiled one, :meth:`solve` does not update :attr:`state`
+            :class:`~wbc.exceptions.BackendFallbackWarning`. Both build the same QP (to
+            rounding) and give the same answer (to ~1e-10 relative) wherever ProxSuite ends the
+            first stage the same way on both; its "primal infeasible" verdict on a feasible
+            first stage (frequent when the equality rows are rank-deficient, e.g. a physical
+            toe with the ZMP task at F) is decided by rounding, so such a tick can take the
+            second stage on one backend only (tests/test_contact_compiled.py).
+            With the compiled one, :meth:`solve` does not update :attr:`state`
             (the terms are computed in C++; :meth:`solve_state` solves at the state's own
             ``(q, v)``), the contacts' gains and references are read at each solve, and the
             model is copied into C++ here: edit the model before building the controller.

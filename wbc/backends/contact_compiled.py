@@ -17,6 +17,9 @@ Per tick the tasks' parameters (as :mod:`wbc.backends.compiled` gathers them) an
 ``kp``, ``kd`` and reference are read, in the order ``wbc._core.contact_parameter_names()``
 declares. Any other limit (a subclass, a user's own whose rows vary) or task cannot run here
 (:func:`unsupported_contact` names it): ``backend="auto"`` then runs the stack in Python.
+
+The result's ``solve_time_us`` is both stages' ProxSuite update and solve (the Python backend
+reports the answering stage's); ``iterations`` are the answering stage's on both.
 """
 
 from __future__ import annotations
