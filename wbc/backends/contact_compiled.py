@@ -93,8 +93,7 @@ class ContactCompiledBackend(Backend):
         self._nv = self.model.nv
         self._ranges = self.layout.ranges
         self._limit_names = [limit.name for limit in self.limits]
-        self._force_names = [c.name for c in state.contacts]
-        self._force_slices = [state.force_slices[c.name] for c in state.contacts]
+        self._force_slices = [(c.name, state.force_slices[c.name]) for c in state.contacts]
         moments = [state.force_slices[c.name].start + 2 for c in state.contacts if c.moment]
         self._moment = moments[0] if moments else None
         self._what = infeasible_what(self.limits, self._contacts)
@@ -205,7 +204,7 @@ class ContactCompiledBackend(Backend):
             iterations,
             us,
             x,
-            dict(zip(self._force_names, map(x.__getitem__, self._force_slices), strict=True)),
+            {name: x[s] for name, s in self._force_slices},
             dict(zip(self._limit_names, active, strict=True)),
             violation,
             dyn,
