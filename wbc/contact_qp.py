@@ -92,7 +92,8 @@ class ContactQPController:
             With the compiled one, :meth:`solve` does not update :attr:`state`
             (the terms are computed in C++; :meth:`solve_state` solves at the state's own
             ``(q, v)``), the contacts' gains and references are read at each solve, and the
-            model is copied into C++ here: edit the model before building the controller.
+            model and the limits' bounds are copied into C++ here: edit them before building
+            the controller.
 
     Attributes:
         backend: "python" or "compiled", the one in use.

@@ -77,8 +77,9 @@ class ContactCompiledBackend(Backend):
 
     Built at construction (the Python backend's errors, e.g. an unknown joint or contact, come
     at the same time). With it, :meth:`solve` does not update the controller's Python state
-    (the terms are computed in C++), and the model is copied into C++ at construction: edit the
-    model before building the controller, not after.
+    (the terms are computed in C++), and the model and the limits' bounds are copied into C++
+    at construction: edit them before building the controller, not after (the tasks' and the
+    contacts' parameters are read at every solve).
     """
 
     name = "compiled"
