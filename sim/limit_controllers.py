@@ -15,8 +15,9 @@ The controllers are called with stance states (the toe hinge's ``q = (α, β, γ
 at ``(x_F, 0)`` and at rest, so the floating state is ``(x_F, 0, q)``, ``(0, 0, v)``; they return
 the stance accelerations and torques ``(m_y, τ_ankle, τ_knee, τ_hip)``, the same dynamics (the
 contact moment is the hinge's torque, 0 in physical contact). Balance tasks are hard as the
-push-off controller asks (COM x, ZMP at the toe); the COM height profile is soft (weight 1), so
-that when the limits bind the jump gives up height, not balance. The last solve's result
+push-off controller asks (COM x, ZMP at the toe; in physical contact the ZMP at the toe is the
+foot's row of the dynamics, so the task is left out); the COM height profile is soft (weight
+1), so that when the limits bind the jump gives up height, not balance. The last solve's result
 (active limits, task residuals) is :attr:`ContactStanceController.last`.
 """
 
@@ -131,7 +132,11 @@ class PushOffLimitsController(ContactStanceController):
         self.com_x = wbc.ComTask("x", 0.0, position=models.toe_x, kp=p.kp_x, kd=p.kd_x)
         self.com_z = wbc.ComTask("z", 0.0)
         self.zmp = wbc.ZmpTask(point=models.toe_x)
-        balance = {"com": [self.com_x], "zmp": [self.zmp], "com-zmp": [self.com_x, self.zmp]}
+        # on a passive toe the ZMP at the toe is the foot's row of the dynamics (no toe moment):
+        # the ZMP task would only repeat it, and rank-deficient hard rows make ProxSuite call
+        # some feasible first stages infeasible (measured: 3 of 200 push-off states)
+        zmp = [] if physical else [self.zmp]
+        balance = {"com": [self.com_x], "zmp": zmp, "com-zmp": [self.com_x, *zmp]}
         coupling = wbc.CouplingTask.eq15(p.C1) if controller == "com-zmp" else None
         coupling = coupling or wbc.CouplingTask.eq9(p.c1, p.c2)
         entries = [*balance[controller], wbc.TaskEntry(self.com_z, hard=False, weight=COM_Z_WEIGHT)]
@@ -159,7 +164,7 @@ class LandingLimitsController(ContactStanceController):
         rest = dict(zip(JOINT_NAMES, map(float, params.push_off.crouch), strict=True))
         posture = wbc.PostureTask(rest, kp=p.kp_posture, kd=p.kd_posture)
         entries = [
-            wbc.TaskEntry(self.zmp),
+            *([] if physical else [wbc.TaskEntry(self.zmp)]),  # physical: the dynamics' row
             wbc.TaskEntry(self.com_x),
             wbc.TaskEntry(self.com_z, hard=False, weight=1.0),
             wbc.TaskEntry(posture, hard=False, weight=p.posture_weight),

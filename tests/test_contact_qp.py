@@ -66,6 +66,7 @@ def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
         hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
+        # the Python backend, as the hinge: the formulation, not the backend, is under test
         ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, eps_abs=1e-12)
         res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
         assert res.status == "solved"
@@ -82,13 +83,17 @@ def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
 
 @pytest.mark.parametrize("name", ["zmp", "com-zmp"])
 def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
-    """Physical contact (no moment): a stack with the ZMP at F is the same stack (τ_α = 0)."""
+    """Physical contact (no moment): the passive toe *is* the ZMP task at F. The same stack
+    without its ZMP task gives the toe-hinge QP's accelerations with it (τ_α = 0). (With the
+    task too the hard rows are rank-deficient, the ZMP row a multiple of the foot's dynamics
+    row, where ProxSuite can end a feasible QP as infeasible: the simulator leaves it out.)"""
     for _ in range(5):
         q, v = random_stance_state(rng)
         tasks, reg = paper_stack(name)
         hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
+        tasks = [t for t in tasks if not isinstance(t, wbc.ZmpTask)]
         ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, eps_abs=1e-12)
         res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
         assert res.status == "solved" and res.toe_torque == 0.0
@@ -122,14 +127,16 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
         q, v = random_stance_state(rng, speed=0.5)
         qf, vf = wbc.stance_to_flight(models, q, v)
         moment = bool(k % 2)
-        tasks = [wbc.ComTask("x", 0.0, kp=10.0), wbc.TaskEntry(wbc.ComTask("z", 3.0), False)]
+        hard_z = k % 3 == 0  # a COM height the efforts cannot give: the second stage answers
+        com_z = wbc.ComTask("z", 12.0 if hard_z else 3.0)
+        tasks = [wbc.ComTask("x", 0.0, kp=10.0), wbc.TaskEntry(com_z, hard=hard_z)]
         posture = wbc.PostureTask({"ankle": 0.1, "knee": -1.0, "hip": 0.6}, 16.0, 8.0)
         tasks.append(wbc.TaskEntry(posture, hard=False, weight=1e-2))
         ctrl = wbc.ContactQPController(
             models.flight,
             toe(moment),
             tasks,
-            limits=contact_limits(scale=0.8)
+            limits=contact_limits(scale=0.3 if hard_z else 0.8)
             + ([wbc.CopLimit("toe", -0.05, 0.0)] if moment else []),
             damping=1e-6,
             force_regularization=1e-8,
@@ -155,7 +162,18 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
             solver="quadprog",
         )
         assert x is not None
-        np.testing.assert_allclose(res.x, x, atol=1e-7 * max(1.0, np.abs(x).max()))
+        if res.status == "solved":
+            np.testing.assert_allclose(res.x, x, atol=1e-7 * max(1.0, np.abs(x).max()))
+        else:
+            # the second stage weighs the hard rows 1 and the regularization 1e-2 / 1e4: its
+            # minimizer is ill-conditioned (1e6), so compare what is well defined, the optimum
+            # (ours no worse than quadprog's, and feasible)
+            def objective(z, p=p):
+                return 0.5 * z @ p.H @ z + p.g @ z
+
+            scale = max(1.0, abs(objective(x)))
+            assert objective(res.x) <= objective(x) + 1e-7 * scale
+            assert np.abs(p.A @ res.x - p.b).max() <= 1e-8 * max(1.0, np.abs(p.b).max())
     assert seen == {"solved", "least_squares"}  # both stages were checked
 
 

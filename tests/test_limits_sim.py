@@ -55,7 +55,11 @@ def test_at_seventy_percent_effort_it_jumps_lower_and_lands_balanced(runs, model
     assert np.abs(np.column_stack([paper.column(c) for c in JOINTS])).max() > 0.7 * 650
     # balance was not what gave: the ZMP stayed at the toe, COM x on its reference
     residual = s["pushoff_max_task_residual"]
-    assert residual["zmp_x"] < 1e-9 and residual["com_z"] > 1.0
+    assert residual["com_z"] > 1.0
+    if contact == "ideal":
+        assert residual["zmp_x"] < 1e-9
+    else:  # the passive toe's dynamics row is the ZMP at the toe: no task repeats it
+        assert "zmp_x" not in residual
     assert s["pushoff_max_abs_zmp_offset"] < 1e-6
 
 

@@ -19,12 +19,12 @@ layout ``x = (q̈, f)`` of the inverse-dynamics QP (:class:`wbc.ContactQPControl
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
 
+from .checks import gain
 from .exceptions import InvalidInput
 from .state import RobotState
 
@@ -59,17 +59,32 @@ class PointContact:
     ):
         if not isinstance(frame, str) or not frame:
             raise InvalidInput("frame", frame, "a frame name")
-        for label, value in (("kp", kp), ("kd", kd)):
-            if not isinstance(value, int | float) or not math.isfinite(value) or value < 0.0:
-                raise InvalidInput(f"contact {frame!r} {label}", value, "a finite gain >= 0")
         self.frame = frame
         self.name = name or frame
         self.moment = bool(moment)
-        self.kp, self.kd = float(kp), float(kd)
+        self.kp, self.kd = kp, kd
         self.dim = 3 if self.moment else 2
         self.reference = None
         if reference is not None:
             self.set_reference(reference)
+
+    @property
+    def kp(self) -> float:
+        """Stabilization stiffness [1/s^2], >= 0 (checked where it is set)."""
+        return self._kp
+
+    @kp.setter
+    def kp(self, value: float) -> None:
+        self._kp = gain(f"contact {self.frame!r} kp", value)
+
+    @property
+    def kd(self) -> float:
+        """Stabilization damping [1/s], >= 0."""
+        return self._kd
+
+    @kd.setter
+    def kd(self, value: float) -> None:
+        self._kd = gain(f"contact {self.frame!r} kd", value)
 
     def set_reference(self, reference: Sequence[float]) -> None:
         """Set the point the stabilization holds the contact at ((x, z) [m])."""

@@ -61,6 +61,9 @@ class SolverSettings:
             default, a contact QP whose torque limits are near their bounds can end as "primal
             infeasible" when it is not (measured: an effort scale of 0.6 at a push-off state);
             at 1e-4 it solves in 3 iterations.
+        eps_primal_inf: ProxSuite's primal-infeasibility tolerance (its default, 1e-4). The
+            contact QP uses 1e-8 (:mod:`wbc.backends.contact_base`): at 1e-4 ProxSuite called
+            a feasible, torque- and friction-limited second stage "primal infeasible".
     """
 
     eps_abs: float = 1e-11
@@ -70,9 +73,11 @@ class SolverSettings:
     hard_residual_factor: float = 1e3
     eps_dual_inf: float = 1e-8
     mu_in: float = 1e-4
+    eps_primal_inf: float = 1e-4
 
     def __post_init__(self):
-        for name in ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf", "mu_in"):
+        names = ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf", "mu_in")
+        for name in (*names, "eps_primal_inf"):
             value = getattr(self, name)
             real = isinstance(value, int | float | np.floating | np.integer)
             if isinstance(value, bool) or not (real and math.isfinite(value) and value > 0.0):
@@ -96,7 +101,8 @@ def proxsuite_qp(
 
     ``fallback``: ProxSuite's ``primal_infeasibility_solving`` with its default rho and mu_eq
     (the least-squares answer of an inconsistent hard stack); otherwise the settings' rho,
-    mu_eq and mu_in, unless ``tuned`` is False (ProxSuite's defaults).
+    mu_eq and mu_in, unless ``tuned`` is False (ProxSuite's defaults, whose infeasibility
+    verdicts are the reliable ones: see :mod:`wbc.backends.contact_python`).
     """
     qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
     qp.settings.eps_abs = settings.eps_abs
@@ -104,6 +110,7 @@ def proxsuite_qp(
     qp.settings.max_iter = int(settings.max_iter)
     qp.settings.verbose = False
     qp.settings.eps_dual_inf = settings.eps_dual_inf
+    qp.settings.eps_primal_inf = settings.eps_primal_inf
     qp.settings.primal_infeasibility_solving = fallback
     if tuned and not fallback:
         qp.settings.default_rho = settings.rho
@@ -127,9 +134,9 @@ class ProxQPSolver:
         settings: :class:`SolverSettings`.
         fallback: False: no least-squares fallback (a failed main solve is ``INFEASIBLE`` or
             ``NOT_CONVERGED``, for a caller with its own second stage).
-        tuned: False: ProxSuite's default rho, mu_eq, mu_in instead of the settings'.
         precondition: ProxSuite's Ruiz equilibration, computed at the first solve (False:
             none).
+        tuned: False: ProxSuite's default rho, mu_eq, mu_in instead of the settings'.
     """
 
     def __init__(
