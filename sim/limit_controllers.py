@@ -81,7 +81,7 @@ class ContactStanceController:
         self._vf[2:] = v
         return self._qf, self._vf
 
-    def solve(self, q, v) -> wbc.ContactQPResult:
+    def solve(self, q, v, prepared: bool = False) -> wbc.ContactQPResult:
         """Solve at the stance state; where the toe cannot stay put, the contact opening.
 
         With the toe held on the ground, a normal force >= 0 and friction, the limits can have
@@ -94,7 +94,9 @@ class ContactStanceController:
         """
         qf, vf = self.floating(q, v)
         try:
-            return self.qp.solve_state(self.qp.state.update(qf, vf))
+            if prepared:  # the terms at (q, v) are there already (prepare)
+                return self.qp.solve_prepared()
+            return self.qp.solve(qf, vf)
         except wbc.LimitsInfeasible:
             if self._opening is None:
                 self._opening = wbc.ContactQPController(
@@ -174,15 +176,16 @@ class LandingLimitsController(ContactStanceController):
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the stance ``(q̈, τ)`` at ``(q, v)``."""
-        state = self.qp.state.update(*self.floating(q, v))  # the COM, before the references
-        com, vcom = state.com, state.com_velocity
+        # the COM, its velocity and the momentum first (from C++ on the compiled backend), then
+        # the balance reference from them, then the solve at those terms
+        com, vcom, momentum = self.qp.prepare(*self.floating(q, v))
         xdd = (
             -self.kp_x * (com[0] - self.toe_x)
             - self.kd_x * vcom[0]
-            + self.kl_x * state.centroidal_momentum[4] / (self.mass * com[2])
+            + self.kl_x * momentum[4] / (self.mass * com[2])
         )
         self.com_x.set_reference(xdd)
-        return self.finish(self.solve(q, v))
+        return self.finish(self.solve(q, v, prepared=True))
 
 
 class SaturatedFlight:
