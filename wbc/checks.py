@@ -15,6 +15,8 @@ from .exceptions import InvalidInput
 
 def real(name: str, value, expected: str = "a finite number") -> float:
     """``value`` as a finite float; a bool, a string, None or a complex number is refused."""
+    if isinstance(value, float) and value - value == 0.0:  # per tick: a finite float (or np)
+        return float(value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidInput(name, value, expected)
     value = float(value)
