@@ -20,6 +20,7 @@ _CONSTANT_SUBSPACE_JOINTS = frozenset(
 made only of these, ``Ȧ_G q̇`` is the rate of centroidal momentum at zero q̈."""
 
 
+_F64 = np.dtype(np.float64)
 _REAL = frozenset("biuf")
 """numpy dtype kinds of real numbers (bool, int, unsigned, float): not complex, str, object."""
 
@@ -93,10 +94,15 @@ class RobotState:
             InvalidInput: wrong shapes, or a NaN or infinite entry.
         """
         model, data = self.model, self.data
-        q, v = np.asarray(q), np.asarray(v)
-        if q.dtype.kind not in _REAL or v.dtype.kind not in _REAL:
-            bad, arr = ("q", q) if q.dtype.kind not in _REAL else ("v", v)
-            raise InvalidInput(bad, f"an array of {arr.dtype}", "an array of real numbers")
+        # float64 arrays (every tick of the simulator) need no dtype check: anything else
+        # (lists, str, object, complex arrays) is checked before it is converted
+        if not (
+            type(q) is np.ndarray and q.dtype is _F64 and type(v) is np.ndarray and v.dtype is _F64
+        ):
+            q, v = np.asarray(q), np.asarray(v)
+            if q.dtype.kind not in _REAL or v.dtype.kind not in _REAL:
+                bad, arr = ("q", q) if q.dtype.kind not in _REAL else ("v", v)
+                raise InvalidInput(bad, f"an array of {arr.dtype}", "an array of real numbers")
         q = np.array(q, dtype=float)
         v = np.array(v, dtype=float)
         if (q.shape, v.shape) != self._shapes:
