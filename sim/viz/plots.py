@@ -11,9 +11,14 @@ _LINKS = ("foot", "shank", "thigh", "trunk")
 
 
 def _mpl():
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg")
+    # files only (CLI, tests): the Agg backend; where pyplot is in use already (a notebook's
+    # inline backend) its figures show there
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
