@@ -31,3 +31,23 @@ def gain(name: str, value) -> float:
     if value < 0.0:
         raise InvalidInput(name, value, "a finite gain >= 0")
     return value
+
+
+class Gain:
+    """A gain attribute (>= 0, finite) checked where it is set, stored in ``_<name>``.
+
+    ``kp = Gain("position gain [1/s^2]")`` in a class body: reading gives the float, setting
+    anything else than a finite number >= 0 raises :class:`InvalidInput` naming the attribute.
+    """
+
+    def __init__(self, doc: str = ""):
+        self.__doc__ = doc
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name, self.field = name, "_" + name
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else getattr(obj, self.field)
+
+    def __set__(self, obj, value) -> None:
+        setattr(obj, self.field, gain(self.name, value))

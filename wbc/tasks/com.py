@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import gain, real
+from ..checks import Gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -29,6 +29,9 @@ class ComTask(Task):
         position, velocity: references for the feedback [m], [m/s].
         kp [1/s^2], kd [1/s]: feedback gains, >= 0.
     """
+
+    kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
+    kd = Gain("Velocity gain [1/s], >= 0.")
 
     def __init__(
         self,
@@ -95,24 +98,6 @@ class ComTask(Task):
     @velocity.setter
     def velocity(self, value: float) -> None:
         self._velocity = real(f"com_{self._axis} reference velocity", value)
-
-    @property
-    def kp(self) -> float:
-        """Position gain [1/s^2], >= 0."""
-        return self._kp
-
-    @kp.setter
-    def kp(self, value: float) -> None:
-        self._kp = gain("kp", value)
-
-    @property
-    def kd(self) -> float:
-        """Velocity gain [1/s], >= 0."""
-        return self._kd
-
-    @kd.setter
-    def kd(self, value: float) -> None:
-        self._kd = gain("kd", value)
 
     def desired_acceleration(self, state: RobotState) -> float:
         """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback)."""

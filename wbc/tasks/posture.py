@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..checks import gain, real
+from ..checks import Gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -28,6 +28,9 @@ class PostureTask(Task):
 
     constant_matrix = True
 
+    kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
+    kd = Gain("Velocity gain [1/s], >= 0.")
+
     def __init__(
         self,
         reference: Mapping[str, float],
@@ -48,24 +51,6 @@ class PostureTask(Task):
         self._cache: tuple | None = None
         self._ref: tuple | None = None  # (reference values, as an array)
         self._checked: tuple = tuple(self.reference.values())
-
-    @property
-    def kp(self) -> float:
-        """Position gain [1/s^2], >= 0."""
-        return self._kp
-
-    @kp.setter
-    def kp(self, value: float) -> None:
-        self._kp = gain("kp", value)
-
-    @property
-    def kd(self) -> float:
-        """Velocity gain [1/s], >= 0."""
-        return self._kd
-
-    @kd.setter
-    def kd(self, value: float) -> None:
-        self._kd = gain("kd", value)
 
     @property
     def reference_values(self) -> tuple[float, ...]:
