@@ -715,6 +715,152 @@ void read_params(const py::handle &seq, std::vector<double> &buf, int n) {
   Py_DECREF(fast);
 }
 
+// -- per-tick parameters read where Python holds them -------------------------------------
+// One task's or contact's per-tick parameters, read straight from the object: its float fields
+// (instance attributes, each an exact finite float as the Python setters store them), then a
+// dict's values by key (a posture's reference, by joint name), then a point that is None or a
+// float64 array (a contact's reference: a flag and its coordinates). Where anything is not what
+// that fast path expects (an int in the dict, a key missing, a tuple for the point, a NaN), the
+// source's Python gather is called instead: it validates, converts and raises the project's
+// errors (wbc/backends/compiled.py), so both paths give the same values or the same error.
+struct ParameterSource {
+  py::object obj;
+  std::vector<py::object> fields;  // attribute names (interned strings)
+  py::object mapping;              // attribute name of the dict, or None
+  std::vector<py::object> keys;    // its keys, in order
+  py::object point;                // attribute name of the point, or None
+  int point_dim = 0;
+  py::object gather;  // callable(obj) -> a sequence of `count` numbers: the checked path
+  int count = 0;
+};
+
+struct ParameterReader {
+  std::vector<ParameterSource> sources;
+  int n = 0;
+  long fallbacks = 0;    // reads that took a source's Python gather
+  bool pending = false;  // the last read: a point was None while its source's fields were not 0
+
+  explicit ParameterReader(std::vector<ParameterSource> list) : sources(std::move(list)) {
+    for (auto &s : sources) {
+      const int fast = int(s.fields.size()) + int(s.keys.size()) +
+                       (s.point.is_none() ? 0 : 1 + s.point_dim);
+      if (fast != s.count || s.point_dim < 0)
+        throw std::invalid_argument("parameter source: count != fields + keys + point");
+      for (auto &f : s.fields) f = intern(f);
+      if (!s.mapping.is_none()) s.mapping = intern(s.mapping);
+      if (!s.point.is_none()) s.point = intern(s.point);
+      n += s.count;
+    }
+  }
+
+  static py::object intern(const py::object &name) {
+    if (!PyUnicode_Check(name.ptr())) throw std::invalid_argument("parameter source: names");
+    PyObject *s = name.ptr();
+    Py_INCREF(s);
+    PyUnicode_InternInPlace(&s);
+    return py::reinterpret_steal<py::object>(s);
+  }
+
+  // an exact finite float, or false (a new reference is released here)
+  static bool finite_float(PyObject *value, double &out) {
+    if (!value || !PyFloat_CheckExact(value)) return false;
+    out = PyFloat_AS_DOUBLE(value);
+    return std::isfinite(out);
+  }
+
+  static bool read_fast(const ParameterSource &s, double *out, bool &pending) {
+    PyObject *o = s.obj.ptr();
+    int k = 0;
+    bool any_field = false;
+    for (const auto &name : s.fields) {
+      PyObject *value = PyObject_GetAttr(o, name.ptr());
+      if (!value) {
+        PyErr_Clear();
+        return false;
+      }
+      const bool ok = finite_float(value, out[k]);
+      Py_DECREF(value);
+      if (!ok) return false;
+      any_field = any_field || out[k] != 0.0;
+      ++k;
+    }
+    if (!s.mapping.is_none()) {
+      PyObject *d = PyObject_GetAttr(o, s.mapping.ptr());
+      if (!d) {
+        PyErr_Clear();
+        return false;
+      }
+      bool ok = PyDict_CheckExact(d) && PyDict_GET_SIZE(d) == Py_ssize_t(s.keys.size());
+      for (size_t i = 0; ok && i < s.keys.size(); ++i)
+        ok = finite_float(PyDict_GetItem(d, s.keys[i].ptr()), out[k++]);  // borrowed
+      Py_DECREF(d);
+      if (!ok) return false;
+    }
+    if (!s.point.is_none()) {
+      PyObject *p = PyObject_GetAttr(o, s.point.ptr());
+      if (!p) {
+        PyErr_Clear();
+        return false;
+      }
+      auto point = py::reinterpret_steal<py::object>(p);
+      if (point.is_none()) {
+        out[k++] = 0.0;
+        for (int i = 0; i < s.point_dim; ++i) out[k++] = 0.0;
+        pending = pending || any_field;
+      } else {
+        using Exact = py::array_t<double, py::array::c_style>;
+        if (!Exact::check_(point)) return false;
+        const auto a = py::reinterpret_borrow<Exact>(point);
+        if (a.ndim() != 1 || a.shape(0) != s.point_dim) return false;
+        out[k++] = 1.0;
+        for (int i = 0; i < s.point_dim; ++i)
+          if (!std::isfinite(out[k++] = a.data()[i])) return false;
+      }
+    }
+    return true;
+  }
+
+  void read_slow(const ParameterSource &s, double *out) {
+    ++fallbacks;
+    py::object values = s.gather(s.obj);
+    std::vector<double> buf;
+    read_params(values, buf, s.count);
+    std::copy(buf.begin(), buf.end(), out);
+    if (!s.point.is_none()) {  // the flag follows the fields
+      const int flag = s.count - 1 - s.point_dim;
+      bool any_field = false;
+      for (int i = 0; i < flag; ++i) any_field = any_field || out[i] != 0.0;
+      pending = pending || (out[flag] == 0.0 && any_field);
+    }
+  }
+
+  void read(double *out) {
+    pending = false;
+    for (const auto &s : sources) {
+      bool p = false;
+      if (read_fast(s, out, p))
+        pending = pending || p;
+      else
+        read_slow(s, out);
+      out += s.count;
+    }
+  }
+};
+
+// a stack's parameters: a ParameterReader's, or a sequence of numbers (read_params)
+void read_parameters(const py::handle &params, std::vector<double> &buf, int n) {
+  if (py::isinstance<ParameterReader>(params)) {
+    auto &reader = params.cast<ParameterReader &>();
+    if (reader.n != n)
+      throw std::invalid_argument("parameters: " + std::to_string(n) + " values expected, got " +
+                                  std::to_string(reader.n));
+    buf.resize(size_t(n));
+    reader.read(buf.data());
+  } else {
+    read_params(params, buf, n);
+  }
+}
+
 py::tuple feedback_tuple(const Core &c) {
   const auto &com = c.data.com[0], &vcom = c.data.vcom[0];
   const auto hg = c.data.hg.toVector();
@@ -791,10 +937,14 @@ PyStructSequence_Field contact_solution_fields[] = {
     {"active", "per limit, its rows at a bound (a tuple of ints)"},
     {"limit_violation", "the largest amount a limit row leaves its bounds by"},
     {"dynamics_residual", "|M q'' + h - S^T tau - J_f^T f|_inf"},
+    {"qdd", "q'' (a copy of x's head)"},
+    {"forces", "contact name -> its force (f_x, f_z[, m_y]), copies of x's rows"},
+    {"active_limits", "limit name -> its rows at a bound"},
+    {"toe_torque", "the first moment contact's m_y (0 without one)"},
     {nullptr, nullptr}};
 PyStructSequence_Desc contact_solution_desc = {
     "wbc._core.ContactSolution", "One solve of a compiled contact stack", contact_solution_fields,
-    10};
+    14};
 PyTypeObject *contact_solution_type = nullptr;
 
 struct ContactStack {
@@ -832,6 +982,9 @@ struct ContactStack {
   std::vector<TorqueRows> torque;
   std::vector<RangeRows> ranges;
   std::vector<int> limit_start, limit_dim_;
+  std::vector<py::object> limit_keys, contact_keys;  // the result's dict keys (names)
+  std::vector<int> force_start;                       // each contact's first force row in x
+  int moment_row = -1;                                // x's row of the first moment, or -1
   Vec q_now, v_now;
   Vec x, tau, r, eq_res, y, dyn;  // the last solve's answer and scratch
 
@@ -840,7 +993,8 @@ struct ContactStack {
                double force_regularization, double hard_weight_,
                const SolverSettings &settings_, const SolverSettings &relaxed_,
                const std::vector<ContactLimitSpec> &limits, double active_tolerance,
-               const py::dict &status_members)
+               const py::dict &status_members, const std::vector<std::string> &limit_names,
+               const std::vector<std::string> &contact_names)
       : core(model), tb(core.model, std::move(task_list), n_eq_, n_var_, damping),
         contacts(std::move(contacts_)), unactuated(std::move(unactuated_)), nv(core.model.nv),
         nf(force_dim(contacts)), n(nv + nf), n_task(n_eq_), n_u(int(unactuated.size())),
@@ -853,6 +1007,15 @@ struct ContactStack {
     read_statuses(status_members, statuses);
     core.drift_from_forces = true;
     if (contacts.empty()) throw std::invalid_argument("contacts: at least one");
+    if (limit_names.size() != limits.size() || contact_names.size() != contacts.size())
+      throw std::invalid_argument("limit_names, contact_names: one name per limit, per contact");
+    for (const auto &name : limit_names) limit_keys.push_back(py::str(name));
+    for (const auto &name : contact_names) contact_keys.push_back(py::str(name));
+    for (int k = 0, row = nv; k < int(contacts.size()); ++k) {
+      force_start.push_back(row);
+      if (contacts[size_t(k)].moment && moment_row < 0) moment_row = row + 2;
+      row += contacts[size_t(k)].moment ? 3 : 2;
+    }
     if (!(force_reg >= 0.0) || !(hard_weight > 0.0) || !(active_tol >= 0.0))
       throw std::invalid_argument("force_regularization >= 0, hard_weight > 0, tolerance >= 0");
     for (const auto &c : contacts) {
@@ -1138,6 +1301,15 @@ struct ContactStack {
     PyStructSequence_SetItem(out, 7, active);
     PyStructSequence_SetItem(out, 8, PyFloat_FromDouble(violation));
     PyStructSequence_SetItem(out, 9, PyFloat_FromDouble(dyn_res));
+    PyStructSequence_SetItem(out, 10, to_array(Vec(qdd)).release().ptr());
+    py::dict forces, by_name;
+    for (size_t k = 0; k < contacts.size(); ++k)
+      forces[contact_keys[k]] = to_array(Vec(x.segment(force_start[k], contacts[k].moment ? 3 : 2)));
+    for (size_t k = 0; k < limit_keys.size(); ++k)
+      by_name[limit_keys[k]] = py::reinterpret_borrow<py::object>(PyTuple_GET_ITEM(active, Py_ssize_t(k)));
+    PyStructSequence_SetItem(out, 11, forces.release().ptr());
+    PyStructSequence_SetItem(out, 12, by_name.release().ptr());
+    PyStructSequence_SetItem(out, 13, PyFloat_FromDouble(moment_row < 0 ? 0.0 : x[moment_row]));
     return py::reinterpret_steal<py::object>(out);
   }
 };
@@ -1232,7 +1404,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 5;
+  m.attr("API_VERSION") = 6;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -1404,6 +1576,34 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q"));
 
+  py::class_<ParameterSource>(m, "ParameterSource",
+                              "Where one task's or contact's per-tick parameters are read")
+      .def(py::init([](py::object obj, std::vector<py::object> fields, py::object mapping,
+                       std::vector<py::object> keys, py::object point, int point_dim,
+                       py::object gather, int count) {
+             return ParameterSource{std::move(obj),   std::move(fields), std::move(mapping),
+                                    std::move(keys),  std::move(point),  point_dim,
+                                    std::move(gather), count};
+           }),
+           py::kw_only(), py::arg("obj"), py::arg("fields"), py::arg("mapping") = py::none(),
+           py::arg("keys") = std::vector<py::object>(), py::arg("point") = py::none(),
+           py::arg("point_dim") = 0, py::arg("gather"), py::arg("count"));
+  py::class_<ParameterReader>(m, "ParameterReader",
+                              "A stack's per-tick parameters, read from the objects that hold them")
+      .def(py::init<std::vector<ParameterSource>>(), py::arg("sources"))
+      .def_readonly("n", &ParameterReader::n)
+      .def_readonly("fallbacks", &ParameterReader::fallbacks,
+                    "reads that took a source's Python gather")
+      .def_readonly("pending", &ParameterReader::pending,
+                    "the last read: a point was None while its source's fields were not all 0")
+      .def(
+          "read",
+          [](ParameterReader &r) {
+            std::vector<double> buf(size_t(r.n));
+            r.read(buf.data());
+            return buf;
+          },
+          "the parameters now, as a list (what a stack's solve reads)");
   py::class_<Stack>(m, "Stack", "A task stack solved as one ProxSuite dense QP")
       .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
                     const SolverSettings &, const std::vector<LimitSpec> &, const py::dict &>(),
@@ -1415,7 +1615,7 @@ PYBIND11_MODULE(_core, m) {
           "solve",
           [](Stack &s, const InArray &q, const InArray &v, const py::handle &params) {
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.tb.n_params);
+            read_parameters(params, buf, s.tb.n_params);
             s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
             return s.solve_current(buf.data());
           },
@@ -1432,7 +1632,7 @@ PYBIND11_MODULE(_core, m) {
           [](Stack &s, const py::handle &params) {
             if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.tb.n_params);
+            read_parameters(params, buf, s.tb.n_params);
             return s.solve_current(buf.data());
           },
           py::arg("params"), "solve at the state of the last update")
@@ -1485,12 +1685,13 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
                     std::vector<ContactSpec>, std::vector<int>, double, double,
                     const SolverSettings &, const SolverSettings &,
-                    const std::vector<ContactLimitSpec> &, double, const py::dict &>(),
+                    const std::vector<ContactLimitSpec> &, double, const py::dict &,
+                    const std::vector<std::string> &, const std::vector<std::string> &>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
            py::arg("damping"), py::arg("contacts"), py::arg("unactuated"),
            py::arg("force_regularization"), py::arg("hard_weight"), py::arg("settings"),
            py::arg("relaxed_settings"), py::arg("limits"), py::arg("active_tolerance"),
-           py::arg("statuses"))
+           py::arg("statuses"), py::arg("limit_names"), py::arg("contact_names"))
       .def_readonly("n_params", &ContactStack::n_params)
       .def_readonly("n_x", &ContactStack::n)
       .def_readonly("n_eq", &ContactStack::n_eqs)
@@ -1499,7 +1700,7 @@ PYBIND11_MODULE(_core, m) {
           "solve",
           [](ContactStack &s, const InArray &q, const InArray &v, const py::handle &params) {
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.n_params);
+            read_parameters(params, buf, s.n_params);
             s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
             return s.solve_current(buf.data());
           },
@@ -1517,7 +1718,7 @@ PYBIND11_MODULE(_core, m) {
           [](ContactStack &s, const py::handle &params) {
             if (s.q_now.size() == 0) throw std::invalid_argument("update(q, v) first");
             thread_local std::vector<double> buf;
-            read_params(params, buf, s.n_params);
+            read_parameters(params, buf, s.n_params);
             return s.solve_current(buf.data());
           },
           py::arg("params"), "solve at the state of the last update")

@@ -5,7 +5,9 @@ The seam with the C++ side is typed: the model goes over as a ``ModelSpec``, eac
 computes rows for; any task with ``constant = True`` goes over as its constant rows), the
 solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
 :class:`~wbc.formulation.StackLayout`'s row counts. At each tick the tasks' current parameters
-are gathered by name, in the order ``wbc._core.parameter_names(kind)`` declares them, and the
+are those ``wbc._core.parameter_names(kind)`` declares, in its order: C++ reads them straight
+from the tasks' fields (a ``wbc._core.ParameterReader``, :func:`parameter_reader`), where
+anything unexpected takes the task's Python gather (which checks and names a bad value), and the
 answer comes back as a ``wbc._core.Solution`` whose ``status`` is a
 :class:`~wbc.solver.SolveStatus` member (the stack is given the members by name).
 
@@ -24,7 +26,7 @@ import operator
 import numpy as np
 
 from .. import _compiled
-from ..exceptions import InvalidInput
+from ..exceptions import CompiledBackendError, InvalidInput
 from ..formulation import QPProblem, StackLayout, TaskResiduals
 from ..solver import SolveStatus
 from ..state import RobotState
@@ -90,6 +92,38 @@ def _gather(kind, task):
         return out
 
     return flat
+
+
+FAST_FIELDS = {
+    ComTask: ("_acceleration", "_position", "_velocity", "_kp", "_kd"),
+    ZmpTask: ("_point", "_ground_height"),
+    PostureTask: ("_kp", "_kd"),
+}
+"""Task class -> the instance fields that hold its ``parameter_names`` in order (the floats its
+checked setters store), which the C++ reader takes directly; a posture's reference values follow,
+read from its ``reference`` dict by joint name."""
+
+
+def parameter_source(task, gather):
+    """A ``wbc._core.ParameterSource`` for the task: its :data:`FAST_FIELDS`, else ``gather``."""
+    fields = FAST_FIELDS[type(task)]
+    extra = {}
+    if type(task) is PostureTask:
+        extra = {"mapping": "reference", "keys": list(task.joints)}
+    count = len(fields) + len(extra.get("keys", ()))
+    return _core.ParameterSource(obj=task, fields=list(fields), gather=gather, count=count, **extra)
+
+
+def parameter_reader(sources, expected: list[float]):
+    """A ``wbc._core.ParameterReader`` of the sources, checked once against ``expected``.
+
+    ``expected`` is the Python gather's values now: a field renamed on one side fails here, not
+    in a run.
+    """
+    reader = _core.ParameterReader(sources)
+    if not np.array_equal(reader.read(), np.asarray(expected, dtype=float), equal_nan=True):
+        raise CompiledBackendError("build of wbc._core", "a parameter reader unlike Python's")
+    return reader
 
 
 def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, list]:
@@ -169,9 +203,12 @@ class CompiledBackend(Backend):
         self._model_spec = model_spec
         self._stack = None  # built at the first solve
         self._getters: list = []
+        self._reader = None  # the tasks' parameters, read by C++ (built with the stack)
 
     def _build(self):
         specs, self._getters = task_specs(self.layout, self.state, self.model)
+        sources = [parameter_source(task, get) for get, task in self._getters]
+        self._reader = parameter_reader(sources, self._params())
         layout = self.layout
         state = self.state
         limits = []
@@ -197,7 +234,7 @@ class CompiledBackend(Backend):
         return None if self._stack is None else QPProblem(**self._stack.problem())
 
     def _params(self) -> list[float]:
-        """The varying task parameters, gathered at each solve (set_reference between solves)."""
+        """The varying task parameters as Python gathers them (what the C++ reader reads)."""
         out: list[float] = []
         for get, task in self._getters:
             out += get(task)
@@ -219,7 +256,7 @@ class CompiledBackend(Backend):
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""
         stack = self._stack or self._build()
         try:
-            sol = stack.solve(q, v, self._params())
+            sol = stack.solve(q, v, self._reader)
         except (ValueError, TypeError):
             self._refused(q, v)
             raise
@@ -244,7 +281,7 @@ class CompiledBackend(Backend):
         if self._stack is None:
             self.prepare(self.state.q, self.state.v)
         try:
-            sol = self._stack.solve_current(self._params())
+            sol = self._stack.solve_current(self._reader)
         except (ValueError, TypeError):
             self._refused(self.state.q, self.state.v)
             raise

@@ -34,7 +34,13 @@ from ..formulation import QPProblem, TaskResiduals
 from ..limits.dynamics import JointRangeLimit, TorqueLimit
 from ..solver import SolveStatus
 from .base import Backend
-from .compiled import raise_refused, task_specs, unsupported
+from .compiled import (
+    parameter_reader,
+    parameter_source,
+    raise_refused,
+    task_specs,
+    unsupported,
+)
 from .contact_base import (
     ACTIVE_TOLERANCE,
     ContactQPResult,
@@ -49,8 +55,24 @@ COMPILED_LIMITS = (TorqueLimit, JointRangeLimit)
 ``constant = True`` goes over as its rows."""
 
 CONTACT_PARAMETERS = ("kp", "kd", "has_reference", "reference_x", "reference_z")
-"""The per-tick parameters of a contact as :meth:`ContactCompiledBackend._params` gathers them
-(checked against ``wbc._core.contact_parameter_names()`` at build)."""
+"""The per-tick parameters of a contact as :func:`contact_gather` gathers them (checked against
+``wbc._core.contact_parameter_names()`` at build)."""
+
+
+def contact_gather(c) -> tuple:
+    """A contact's :data:`CONTACT_PARAMETERS` (its reference may be None: where it is now)."""
+    ref = c.reference
+    if ref is None:
+        return (c.kp, c.kd, 0.0, 0.0, 0.0)
+    return (c.kp, c.kd, 1.0, ref[0], ref[1])
+
+
+def contact_source(c):
+    """The C++ reader's source of a contact: its gains' fields, its reference (None or (x, z))."""
+    return _core.ParameterSource(
+        obj=c, fields=["_kp", "_kd"], point="reference", point_dim=2, gather=contact_gather, count=5
+    )
+
 
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
 
@@ -93,13 +115,12 @@ class ContactCompiledBackend(Backend):
         self._nv = self.model.nv
         self._ranges = self.layout.ranges
         self._limit_names = [limit.name for limit in self.limits]
-        self._force_slices = [(c.name, state.force_slices[c.name]) for c in state.contacts]
-        moments = [state.force_slices[c.name].start + 2 for c in state.contacts if c.moment]
-        self._moment = moments[0] if moments else None
         self._what = infeasible_what(self.limits, self._contacts)
-        self._pending = False  # a contact with gains and no reference yet (set after the call)
         self._updated = False  # the C++ state was updated once (prepare or solve)
         self._stack = self._build(model_spec)
+        sources = [parameter_source(task, get) for get, task in self._getters]
+        sources += [contact_source(c) for c in self._contacts]
+        self._reader = parameter_reader(sources, self._params())
 
     def _build(self, model_spec):
         state, model, layout = self.state, self.model, self.layout
@@ -149,6 +170,8 @@ class ContactCompiledBackend(Backend):
             limits=limits,
             active_tolerance=ACTIVE_TOLERANCE,
             statuses={member.name: member for member in SolveStatus},
+            limit_names=self._limit_names,
+            contact_names=[c.name for c in self._contacts],
         )
 
     @property
@@ -159,19 +182,12 @@ class ContactCompiledBackend(Backend):
     _solved = False
 
     def _params(self) -> list[float]:
-        """The tasks' and the contacts' parameters, gathered at each solve."""
+        """The tasks' and the contacts' parameters as Python gathers them (what C++ reads)."""
         out: list[float] = []
         for get, task in self._getters:
             out += get(task)
-        pending = False
         for c in self._contacts:
-            ref = c.reference
-            if ref is None:  # C++ holds it where it is now; set here after the call
-                out += (c.kp, c.kd, 0.0, 0.0, 0.0)
-                pending = pending or bool(c.kp or c.kd)
-            else:
-                out += (c.kp, c.kd, 1.0, ref[0], ref[1])
-        self._pending = pending
+            out += contact_gather(c)
         return out
 
     def _take_references(self) -> None:
@@ -179,7 +195,6 @@ class ContactCompiledBackend(Backend):
         for k, c in enumerate(self._contacts):
             if c.reference is None and (c.kp or c.kd):
                 c.set_reference(self._stack.contact_position(k))
-        self._pending = False
 
     def _refused(self, q, v) -> None:
         """The compiled side refused a call: raise the project's error for what it refused."""
@@ -191,21 +206,22 @@ class ContactCompiledBackend(Backend):
                     raise InvalidInput(f"contact {c.name!r} {label}", value, "a number")
 
     def _result(self, sol) -> ContactQPResult:
-        x, tau, residual, status, solver_status, iterations, us, active, violation, dyn = sol
+        x, tau, residual, status, solver_status, iterations, us, _, violation, dyn, *rest = sol
         if status is not _SOLVED and status is not _LEAST_SQUARES:  # SolveStatus members
             raise LimitsInfeasible(self._what, solver_status)
-        moment = self._moment
+        qdd, forces, active, toe_torque = rest
+        residuals = TaskResiduals(residual, self._ranges)
         return ContactQPResult(
-            x[: self._nv],
+            qdd,
             tau,
-            0.0 if moment is None else float(x[moment]),
-            TaskResiduals(residual, self._ranges),
+            toe_torque,
+            residuals,
             status,
             iterations,
             us,
             x,
-            {name: x[s] for name, s in self._force_slices},
-            dict(zip(self._limit_names, active, strict=True)),
+            forces,
+            active,
             violation,
             dyn,
         )
@@ -213,12 +229,12 @@ class ContactCompiledBackend(Backend):
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""
         try:
-            sol = self._stack.solve(q, v, self._params())
+            sol = self._stack.solve(q, v, self._reader)
         except (ValueError, TypeError):
             self._refused(q, v)
             raise
         self._updated = self._solved = True
-        if self._pending:
+        if self._reader.pending:  # a contact with gains and no reference: where it is now
             self._take_references()
         return self._result(sol)
 
@@ -247,7 +263,7 @@ class ContactCompiledBackend(Backend):
         if not self._updated:
             self.prepare(self.state.q, self.state.v)
         try:
-            sol = self._stack.solve_current(self._params())
+            sol = self._stack.solve_current(self._reader)
         except (ValueError, TypeError):
             self._refused(self.state.q, self.state.v)
             raise
