@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -49,18 +50,37 @@ class Recorder:
         self.phases: list[tuple[object, int]] = []  # each phase and the index of its first row
         self.takeoff_time = self.takeoff_com_velocity = self.takeoff_com_z = None
         self.touchdown_time = None
-        self.active_limits: dict[str, dict[str, int]] = {}  # phase -> limit -> steps active
-        self.pushoff_task_residual: dict[str, float] = {}
+        # per step of a limits QP: (phase, its active rows per limit, its stacked task residual
+        # in push-off, else None); reduced once, at the end (:meth:`_limit_statistics`)
+        self._limit_steps: list[tuple] = []
 
     def _limits(self, phase, qp) -> None:
-        """Count the steps each limit is active, per phase; the push-off's task residuals."""
-        counts = self.active_limits.setdefault(str(phase.name), {})
-        for name, rows in qp.active_limits.items():
-            counts[name] = counts.get(name, 0) + (rows > 0)
-        if phase.pushoff:
-            worst = self.pushoff_task_residual
-            for name, value in qp.residuals.items():
-                worst[name] = max(worst.get(name, 0.0), value)
+        """Keep what the summary counts of a limits QP's answer (reduced at the end)."""
+        residual = qp.residuals if phase.pushoff else None
+        self._limit_steps.append((phase.name, qp.active_limits, residual))
+
+    def _limit_statistics(self) -> tuple[dict[str, dict[str, int]], dict[str, float]]:
+        """Per phase, the steps each limit is active; the push-off's largest task residuals.
+
+        Keys in the order they first appear; a residual is ``sqrt`` of the largest sum of squares
+        (the largest ``||A q̈ - b||``: the square root is monotone).
+        """
+        active: dict[str, dict[str, int]] = {}
+        residual: dict[str, float] = {}
+        steps = self._limit_steps
+        for (phase, names), group in itertools.groupby(steps, key=lambda s: (s[0], tuple(s[1]))):
+            group = list(group)
+            at_bound = np.array([tuple(s[1].values()) for s in group]).reshape(len(group), -1)
+            counts = active.setdefault(str(phase), {})
+            for name, n in zip(names, (at_bound > 0).sum(axis=0).tolist(), strict=True):
+                counts[name] = counts.get(name, 0) + n
+            residuals = [s[2] for s in group if s[2] is not None]
+            if residuals:
+                stacked = np.array([r.stacked for r in residuals])
+                for name, (a, b) in residuals[0].ranges.items():
+                    worst = float(np.square(stacked[:, a:b]).sum(axis=1).max(initial=0.0))
+                    residual[name] = max(residual.get(name, 0.0), math.sqrt(worst))
+        return active, residual
 
     def begin(self, phase) -> None:
         """``phase`` makes the rows from the next one on."""
@@ -98,6 +118,7 @@ class Recorder:
         The last row becomes ``rest`` when landed, ``fallen`` when fallen.
         """
         stats = self._statistics()
+        active_limits, pushoff_residual = self._limit_statistics()
         last = self.rows[-1]
         if end.status == Status.LANDED:
             last[1] = Phase.REST
@@ -131,8 +152,8 @@ class Recorder:
             **stats,
             limits=p.qp_limits.enabled,
             effort_scale=p.qp_limits.effort_scale,
-            active_limits={k: dict(v) for k, v in self.active_limits.items()},
-            pushoff_max_task_residual=dict(self.pushoff_task_residual),
+            active_limits=active_limits,
+            pushoff_max_task_residual=pushoff_residual,
         )
 
     def _statistics(self) -> dict:

@@ -545,7 +545,9 @@ def test_contact_solution_is_typed_and_frames_exported(models, rng):
     stack = cc._backend._stack
     sol = stack.solve(*flight_state(models, rng), cc._backend._params())
     assert isinstance(sol, _compiled._core.ContactSolution)
-    assert sol.status is wbc.SolveStatus.SOLVED and sol.solver_status == "PROXQP_SOLVED"
+    # no limit active at this state: stage 0's KKT solve answers (ProxSuite not run)
+    assert sol.status is wbc.SolveStatus.SOLVED and sol.solver_status == "KKT"
+    assert sol.iterations == 0 and sum(sol.active) == 0
     assert len(sol.active) == len(cc.limits) and all(isinstance(k, int) for k in sol.active)
     spec = _compiled.export_contact(models.flight, cc.contacts[0])
     frame = models.flight.frames[models.toe_frame_flight]

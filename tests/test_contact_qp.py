@@ -320,3 +320,75 @@ def test_bad_contact_setups_are_named(models):
         )
     with pytest.raises(wbc.InvalidInput, match="ContactState"):
         wbc.QPController(models.flight, tasks, reg, limits=[wbc.TorqueLimit()], backend="python")
+
+
+def python_contact_qp(models, name, moment, limits, **kw):
+    tasks, reg = paper_stack(name)
+    return wbc.ContactQPController(
+        models.flight, toe(moment), tasks, reg, limits=limits, backend="python", **kw
+    )
+
+
+@pytest.mark.parametrize("name", ["com", "zmp", "com-zmp"])
+def test_stage_zero_is_proxsuites_answer_where_no_limit_is_active(models, rng, name):
+    """Stage 0 (one KKT solve) answers where no limit is active: the point ProxSuite's first
+    stage converges to on the same QP (1e-9), and quadprog's (1e-7), with the limits held."""
+    answered = 0
+    for k in range(12):
+        qf, vf = wbc.stance_to_flight(models, *random_stance_state(rng, speed=0.5))
+        # (a positive definite H for quadprog; ZMP at a passive toe would repeat a hard row)
+        moment = bool(k % 2) or name != "com"
+        ctrl = python_contact_qp(
+            models, name, moment, contact_limits(), damping=1e-6, force_regularization=1e-8
+        )
+        res = ctrl.solve(qf, vf)
+        backend = ctrl._backend
+        if res.iterations != 0:  # ProxSuite answered: a limit was active
+            continue
+        answered += 1
+        p = backend.problem
+        solver = backend.solvers[0]
+        assert solver.solve(p) is wbc.SolveStatus.SOLVED  # ProxSuite on the same QP
+        scale = max(1.0, float(np.abs(res.x).max()))
+        np.testing.assert_allclose(res.x, solver.x, atol=1e-9 * scale, rtol=0)
+        ref = qpsolvers.solve_qp(
+            p.H,
+            p.g,
+            G=np.vstack((p.C, -p.C)),
+            h=np.concatenate((p.u, -p.l)),
+            A=p.A,
+            b=p.b,
+            solver="quadprog",
+        )
+        np.testing.assert_allclose(res.x, ref, atol=1e-7 * scale, rtol=0)
+        y = p.C @ res.x
+        assert np.all(y >= p.l - 1e-9) and np.all(y <= p.u + 1e-9)
+        assert res.status == "solved" and res.limit_violation <= 1e-9
+    assert answered >= 6  # most random states have no active limit
+
+
+def test_stage_zero_refuses_an_active_limit_and_a_singular_system(models):
+    """A torque bound that binds: stage 0's point violates it, ProxSuite answers on the bound.
+    Hard rows that repeat each other (a singular KKT system): stage 0 refuses, ProxSuite runs."""
+    qf, vf = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
+    loose = python_contact_qp(models, "com-zmp", True, contact_limits(scale=10.0)).solve(qf, vf)
+    assert loose.iterations == 0
+    bound = 0.5 * float(np.abs(loose.tau[3:]).max()) / float(np.abs(models.effort_limit).max())
+    ctrl = python_contact_qp(models, "com-zmp", True, contact_limits(scale=bound))
+    res = ctrl.solve(qf, vf)
+    backend = ctrl._backend
+    p = backend.problem
+    assert backend.direct.solve(p.H, p.g, p.A, p.b, p.C, p.l, p.u) is None
+    assert res.iterations > 0 and res.active_limits["torque"] >= 1
+    assert res.limit_violation <= 1e-6
+    # the COM x task twice, hard: rank-deficient rows, a singular KKT matrix (its pivots)
+    tasks, reg = paper_stack("com-zmp")
+    twice = [*tasks, wbc.ComTask("x", tasks[0].acceleration, name="com_x_again")]
+    ctrl = wbc.ContactQPController(models.flight, toe(True), twice, reg, backend="python")
+    res = ctrl.solve(qf, vf)
+    p = ctrl._backend.problem
+    assert ctrl._backend.direct.solve(p.H, p.g, p.A, p.b, p.C, p.l, p.u) is None
+    assert res.iterations > 0
+    once = python_contact_qp(models, "com-zmp", True, []).solve(qf, vf)
+    assert once.iterations == 0  # regular: stage 0
+    np.testing.assert_allclose(res.qdd, once.qdd, atol=1e-6 * max(1.0, np.abs(once.qdd).max()))

@@ -23,8 +23,9 @@
 // and position from computeAllTerms' data (a contact goes over as its frame's parent joint and
 // placement: the model description has no frames), the dynamics' unactuated rows, the contact
 // rows, the limits' rows (torques and joint ranges computed here, constant rows given once),
-// and its two ProxSuite QPs (hard tasks as equalities; then, when that fails, weighted in the
-// objective), mirroring wbc/backends/contact_python.py. Its answer is a ContactSolution.
+// a KKT solve of the equality rows (the answer where no limit is active), else its two
+// ProxSuite QPs (hard tasks as equalities; then, when that fails, weighted in the objective),
+// mirroring wbc/backends/contact_python.py. Its answer is a ContactSolution.
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
@@ -322,6 +323,13 @@ const char *status_name(int s);
 
 // ProxSuite's status name as a new reference to a Python str (made once per status and kept
 // for the process: no Python object is released after the interpreter's end)
+// the solver status of an answer found by the contact stack's stage 0 (one KKT solve)
+PyObject *kkt_status() {
+  static PyObject *name = PyUnicode_InternFromString("KKT");
+  Py_INCREF(name);
+  return name;
+}
+
 PyObject *status_str(int s) {
   static PyObject *cache[8] = {};
   const int k = (s >= 0 && s < 7) ? s : 7;
@@ -987,6 +995,13 @@ struct ContactStack {
   int moment_row = -1;                                // x's row of the first moment, or -1
   Vec q_now, v_now;
   Vec x, tau, r, eq_res, y, dyn;  // the last solve's answer and scratch
+  // stage 0 (wbc/backends/contact_base.py's EqualityStage): the KKT system of the equality-
+  // constrained QP, its factorization, answer and stationarity residual
+  Mat K;
+  Vec kkt_rhs, kkt_z, kkt_dual;
+  Eigen::PartialPivLU<Mat> kkt_lu;
+  double pivot_ratio_min = 0.0;
+  bool direct_answer = false;  // the last answer is stage 0's
 
   ContactStack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
                double damping, std::vector<ContactSpec> contacts_, std::vector<int> unactuated_,
@@ -994,7 +1009,7 @@ struct ContactStack {
                const SolverSettings &settings_, const SolverSettings &relaxed_,
                const std::vector<ContactLimitSpec> &limits, double active_tolerance,
                const py::dict &status_members, const std::vector<std::string> &limit_names,
-               const std::vector<std::string> &contact_names)
+               const std::vector<std::string> &contact_names, double pivot_ratio_min_)
       : core(model), tb(core.model, std::move(task_list), n_eq_, n_var_, damping),
         contacts(std::move(contacts_)), unactuated(std::move(unactuated_)), nv(core.model.nv),
         nf(force_dim(contacts)), n(nv + nf), n_task(n_eq_), n_u(int(unactuated.size())),
@@ -1071,6 +1086,11 @@ struct ContactStack {
       row += k;
     }
     x = Vec::Zero(n);
+    pivot_ratio_min = pivot_ratio_min_;
+    K = Mat::Zero(n + n_eqs, n + n_eqs);
+    kkt_rhs = kkt_z = Vec::Zero(n + n_eqs);
+    kkt_dual = Vec::Zero(n);
+    kkt_lu = Eigen::PartialPivLU<Mat>(n + n_eqs);
     tau = Vec::Zero(nv);
     r = Vec::Zero(tb.n_rows);
     eq_res = Vec::Zero(n_eqs);
@@ -1219,12 +1239,60 @@ struct ContactStack {
     gr.head(nv).noalias() -= At.transpose() * b.head(n_task);
   }
 
+  // whether every equality row is met to the tolerance (wbc.solver.ProxQPSolver.hard_rows_met)
+  bool hard_rows_met() {
+    if (n_eqs == 0) return true;
+    eq_res.noalias() = A * x;
+    eq_res -= b;
+    const double b_max = std::max(1.0, b.cwiseAbs().maxCoeff());
+    return eq_res.cwiseAbs().maxCoeff() <= settings.hard_residual_factor * settings.eps_abs * b_max;
+  }
+
+  // stage 0: the equality-constrained optimum by one KKT solve; where it meets every limit it
+  // is the QP's answer (wbc/backends/contact_base.py's EqualityStage says why and when)
+  bool direct() {
+    K.topLeftCorner(n, n) = H;
+    K.topRightCorner(n, n_eqs) = A.transpose();
+    K.bottomLeftCorner(n_eqs, n) = A;
+    kkt_rhs.head(n) = -g;
+    kkt_rhs.tail(n_eqs) = b;
+    kkt_lu.compute(K);
+    const auto pivots = kkt_lu.matrixLU().diagonal().cwiseAbs();
+    if (!(pivots.minCoeff() >= pivot_ratio_min * pivots.maxCoeff())) return false;  // singular
+    kkt_z = kkt_lu.solve(kkt_rhs);
+    if (!kkt_z.allFinite()) return false;
+    x = kkt_z.head(n);
+    // certified by its residuals, as ProxSuite's answers are (a singular system fails them)
+    kkt_dual.noalias() = H * x;
+    kkt_dual += g;
+    kkt_dual.noalias() += A.transpose() * kkt_z.tail(n_eqs);
+    const double tol = settings.hard_residual_factor * settings.eps_abs;
+    const double g_max = std::max(1.0, g.cwiseAbs().maxCoeff());
+    if (!(kkt_dual.cwiseAbs().maxCoeff() <= tol * g_max) || !hard_rows_met()) return false;
+    if (n_in == 0) return true;
+    y.noalias() = C * x;
+    const double eps = settings.eps_abs;
+    for (int i = 0; i < n_in; ++i) {
+      if (y[i] < l[i] - eps * std::max(1.0, std::abs(l[i])) ||
+          y[i] > u[i] + eps * std::max(1.0, std::abs(u[i])))
+        return false;
+    }
+    return true;
+  }
+
   py::object solve_current(const double *params) {
     assemble(params);
     const auto start = std::chrono::steady_clock::now();
-    pqp::QPSolverOutput raw;
+    pqp::QPSolverOutput raw = pqp::QPSolverOutput::PROXQP_SOLVED;
     int iterations = 0;
     SolveStatus status = SolveStatus::SOLVED;
+    direct_answer = direct();
+    if (direct_answer) {
+      const double us =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+              .count();
+      return answer(status, raw, iterations, us);
+    }
     // stage 1 with the settings, then with ProxSuite's defaults (wbc/backends/contact_python.py)
     for (int attempt = 0; attempt < 2; ++attempt) {
       const bool tuned = attempt == 0;
@@ -1232,11 +1300,7 @@ struct ContactStack {
       if (!run(tuned ? qp : qp2, tuned ? qp_ready : qp2_ready, settings, n_eqs, H, g, raw,
                iterations, tuned))
         continue;
-      // every equality row met to the tolerance (wbc.solver.ProxQPSolver.hard_rows_met)
-      eq_res.noalias() = A * x;
-      eq_res -= b;
-      const double b_max = std::max(1.0, b.cwiseAbs().maxCoeff());
-      if (eq_res.cwiseAbs().maxCoeff() <= settings.hard_residual_factor * settings.eps_abs * b_max) {
+      if (hard_rows_met()) {
         status = SolveStatus::SOLVED;
         break;
       }
@@ -1295,7 +1359,7 @@ struct ContactStack {
     PyStructSequence_SetItem(out, 1, to_array(tau).release().ptr());
     PyStructSequence_SetItem(out, 2, to_array(r).release().ptr());
     PyStructSequence_SetItem(out, 3, statuses[int(status)].inc_ref().ptr());
-    PyStructSequence_SetItem(out, 4, status_str(int(raw)));
+    PyStructSequence_SetItem(out, 4, direct_answer ? kkt_status() : status_str(int(raw)));
     PyStructSequence_SetItem(out, 5, PyLong_FromLong(iterations));
     PyStructSequence_SetItem(out, 6, PyFloat_FromDouble(us));
     PyStructSequence_SetItem(out, 7, active);
@@ -1686,12 +1750,14 @@ PYBIND11_MODULE(_core, m) {
                     std::vector<ContactSpec>, std::vector<int>, double, double,
                     const SolverSettings &, const SolverSettings &,
                     const std::vector<ContactLimitSpec> &, double, const py::dict &,
-                    const std::vector<std::string> &, const std::vector<std::string> &>(),
+                    const std::vector<std::string> &, const std::vector<std::string> &,
+                    double>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
            py::arg("damping"), py::arg("contacts"), py::arg("unactuated"),
            py::arg("force_regularization"), py::arg("hard_weight"), py::arg("settings"),
            py::arg("relaxed_settings"), py::arg("limits"), py::arg("active_tolerance"),
-           py::arg("statuses"), py::arg("limit_names"), py::arg("contact_names"))
+           py::arg("statuses"), py::arg("limit_names"), py::arg("contact_names"),
+           py::arg("pivot_ratio_min"))
       .def_readonly("n_params", &ContactStack::n_params)
       .def_readonly("n_x", &ContactStack::n)
       .def_readonly("n_eq", &ContactStack::n_eqs)

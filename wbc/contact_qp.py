@@ -83,11 +83,13 @@ class ContactQPController:
             limits, :class:`JointAccelerationLimit`); where a task or a limit is what it does
             not support, "auto" runs the stack in Python with a
             :class:`~wbc.exceptions.BackendFallbackWarning`. Both build the same QP (to
-            rounding) and give the same answer (to ~1e-10 relative) wherever ProxSuite ends the
-            first stage the same way on both; its "primal infeasible" verdict on a feasible
-            first stage (frequent when the equality rows are rank-deficient, e.g. a physical
-            toe with the ZMP task at F) is decided by rounding, so such a tick can take the
-            second stage on one backend only (tests/test_contact_compiled.py).
+            rounding), answer it first by one KKT solve where no limit is active
+            (:class:`~wbc.backends.contact_base.EqualityStage`), and give the same answer (to
+            ~1e-10 relative) wherever that or ProxSuite ends the same way on both; its
+            "primal infeasible" verdict on a feasible first stage (frequent when the equality
+            rows are rank-deficient, e.g. a physical toe with the ZMP task at F) is decided by
+            rounding, so such a tick can take the second stage on one backend only
+            (tests/test_contact_compiled.py).
             With the compiled one, :meth:`solve` does not update :attr:`state`
             (the terms are computed in C++; :meth:`solve_state` solves at the state's own
             ``(q, v)``), the contacts' gains and references are read at each solve, and the

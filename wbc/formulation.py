@@ -182,6 +182,16 @@ class TaskResiduals(Mapping):
             }
         return self._values
 
+    @property
+    def stacked(self) -> np.ndarray:
+        """The stacked residual ``A q̈ - b`` of every task row, in layout order."""
+        return self._residual
+
+    @property
+    def ranges(self) -> dict[str, tuple[int, int]]:
+        """Task name -> its rows ``(start, stop)`` in :attr:`stacked`."""
+        return self._ranges
+
     def __getitem__(self, name: str) -> float:
         return self._dict()[name]
 

@@ -2,24 +2,26 @@
 
 ``wbc._core.ContactStack`` does the whole tick of :mod:`wbc.backends.contact_python`: the robot
 terms, each contact's Jacobian rows and drift, the task rows, the dynamics' and the contacts'
-equality rows, the limits' rows, both ProxSuite stages (built once, warm-started, reset after a
-failure) and the result's terms (torques, task residual, active limit rows, limit violation,
-dynamics residual). The seam is typed as :mod:`wbc.backends.compiled`'s: the model as a
-``ModelSpec``, each task as a ``TaskSpec`` (the same kinds), each contact as a ``ContactSpec``
-(its frame's parent joint and placement, exported by :func:`wbc._compiled.export_contact`),
-each limit as a ``TorqueLimitSpec`` (:class:`~wbc.TorqueLimit`: its bounds), a
-``JointRangeLimitSpec`` (:class:`~wbc.JointRangeLimit`: its joints, ranges, velocity limits and
-rate) or, for any limit with ``constant = True``, its ``LimitSpec`` rows (width ``nv`` or
-``n_x``), both stages' :class:`~wbc.SolverSettings`; the answer is a
-``wbc._core.ContactSolution``.
+equality rows, the limits' rows, stage 0's KKT solve, both ProxSuite stages (built once,
+warm-started, reset after a failure) and the result's terms (torques, task residual, active limit
+rows, limit violation, dynamics residual). The seam is typed as :mod:`wbc.backends.compiled`'s:
+the model as a ``ModelSpec``, each task as a ``TaskSpec`` (the same kinds), each contact as a
+``ContactSpec`` (its frame's parent joint and placement, exported by
+:func:`wbc._compiled.export_contact`), each limit as a ``TorqueLimitSpec``
+(:class:`~wbc.TorqueLimit`: its bounds), a ``JointRangeLimitSpec``
+(:class:`~wbc.JointRangeLimit`: its joints, ranges, velocity limits and rate) or, for any limit
+with ``constant = True``, its ``LimitSpec`` rows (width ``nv`` or ``n_x``), both stages'
+:class:`~wbc.SolverSettings`; the answer is a ``wbc._core.ContactSolution``.
 
-Per tick the tasks' parameters (as :mod:`wbc.backends.compiled` gathers them) and each contact's
-``kp``, ``kd`` and reference are read, in the order ``wbc._core.contact_parameter_names()``
-declares. Any other limit (a subclass, a user's own whose rows vary) or task cannot run here
-(:func:`unsupported_contact` names it): ``backend="auto"`` then runs the stack in Python.
+Per tick the tasks' parameters and each contact's ``kp``, ``kd`` and reference are read by C++
+from the objects (a ``wbc._core.ParameterReader``, as in :mod:`wbc.backends.compiled`), in the
+order ``wbc._core.contact_parameter_names()`` declares. Any other limit (a subclass, a user's
+own whose rows vary) or task cannot run here (:func:`unsupported_contact` names it):
+``backend="auto"`` then runs the stack in Python.
 
-The result's ``solve_time_us`` is both stages' ProxSuite update and solve (the Python backend
-reports the answering stage's); ``iterations`` are the answering stage's on both.
+The result's ``solve_time_us`` is stage 0's KKT solve and the ProxSuite stages' update and solve
+(the Python backend reports the answering stage's); ``iterations`` are the answering stage's on
+both (0: stage 0 answered).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from .compiled import (
 )
 from .contact_base import (
     ACTIVE_TOLERANCE,
+    PIVOT_RATIO_MIN,
     ContactQPResult,
     ContactStackConfig,
     infeasible_what,
@@ -172,6 +175,7 @@ class ContactCompiledBackend(Backend):
             statuses={member.name: member for member in SolveStatus},
             limit_names=self._limit_names,
             contact_names=[c.name for c in self._contacts],
+            pivot_ratio_min=PIVOT_RATIO_MIN,
         )
 
     @property

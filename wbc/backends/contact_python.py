@@ -3,6 +3,8 @@
 The reference of the compiled one and the extension point (any task, any limit). Both QPs are
 ProxSuite dense objects built once and warm-started; each tick assembles the matrices in place:
 
+- stage 0: the equality-constrained optimum by one KKT solve, the answer where it meets every
+  limit (:class:`~wbc.backends.contact_base.EqualityStage`: no limit is active there);
 - stage 1: the hard tasks, the dynamics' unactuated rows and the contact rows as equalities,
   the limits as inequalities, the soft tasks and the regularization in the objective;
 - stage 2, when stage 1 has no answer (or its equalities are not met to the tolerance): the
@@ -17,6 +19,8 @@ ProxSuite dense objects built once and warm-started; each tick assembles the mat
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..contacts import ContactState
@@ -27,6 +31,7 @@ from .base import Backend
 from .contact_base import (
     ContactQPResult,
     ContactStackConfig,
+    EqualityStage,
     at_bound,
     infeasible_what,
 )
@@ -115,6 +120,9 @@ class ContactPythonBackend(Backend):
             ProxQPSolver(n, n_phys, n_in, relaxed, fallback=False, tuned=tuned, precondition=False)
             for tuned in (True, False)
         )
+        # stage 0: where no limit is active, the equality-constrained optimum (one KKT solve)
+        hard = self.settings.hard_residual_factor * self.settings.eps_abs
+        self.direct = EqualityStage(n, self.n_eq, self.settings.eps_abs, hard)
         self._assembled = False
 
     @property
@@ -173,6 +181,11 @@ class ContactPythonBackend(Backend):
             raise InvalidInput("state", type(state).__name__, "the controller's own state")
         self.assemble(state)
         p = self._problem
+        start = time.perf_counter()
+        x = self.direct.solve(p.H, p.g, p.A, p.b, p.C, p.l, p.u)
+        if x is not None:
+            us = (time.perf_counter() - start) * 1e6
+            return self._result(state, x, SolveStatus.SOLVED, 0, us)
         for solver in self.solvers:  # the second only where the first fails
             status = solver.solve(p)
             x = solver.x
@@ -190,7 +203,7 @@ class ContactPythonBackend(Backend):
                 raise LimitsInfeasible(self._violated(state), solver.solver_status)
             x = solver.x
             status = SolveStatus.LEAST_SQUARES
-        return self._result(state, x, status, solver)
+        return self._result(state, x, status, solver.iterations, solver.solve_time_us)
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the state; return its (COM, COM velocity, centroidal momentum) views."""
@@ -201,7 +214,7 @@ class ContactPythonBackend(Backend):
         """Solve at the state of the last :meth:`prepare` (the construction's before one)."""
         return self.solve_state(self.state)
 
-    def _result(self, state, x, status, solver) -> ContactQPResult:
+    def _result(self, state, x, status, iterations: int, us: float) -> ContactQPResult:
         nv = self.model.nv
         qdd = x[:nv]
         tau = np.zeros(nv)
@@ -226,8 +239,8 @@ class ContactPythonBackend(Backend):
             toe_torque,
             residuals,
             status,
-            solver.iterations,
-            solver.solve_time_us,
+            iterations,
+            us,
             x=x,
             forces=forces,
             active_limits=active,
