@@ -92,25 +92,23 @@ class ContactStanceController:
         end the stance there (take-off: a normal force below zero; slipped: beyond the friction
         cone). If that has no answer either (torques, ranges), :class:`wbc.LimitsInfeasible`.
         """
-        qf, vf = self.floating(q, v)
         try:
             if prepared:  # the terms at (q, v) are there already (prepare)
                 return self.qp.solve_prepared()
-            return self.qp.solve(qf, vf)
+            return self.qp.solve(*self.floating(q, v))
         except wbc.LimitsInfeasible:
             if self._opening is None:
                 self._opening = wbc.ContactQPController(
                     *self._opening_args, limits=self._opening_limits
                 )
-            return self._opening.solve(qf, vf)
+            return self._opening.solve(*self.floating(q, v))
 
     def finish(self, res: wbc.ContactQPResult) -> tuple[np.ndarray, np.ndarray]:
         """The stance ``(q̈, τ)`` of an answer; keeps it as :attr:`last`."""
         self.last = res
-        tau = np.empty(4)
+        tau = res.tau[2:].copy()  # (α, β, γ, δ): α's row is unactuated (0), the toe's moment
         tau[0] = res.toe_torque
-        tau[1:] = res.tau[3:]
-        return res.qdd[2:].copy(), tau
+        return res.qdd[2:], tau  # a view of the answer's own q̈ (a new array each solve)
 
 
 class PushOffLimitsController(ContactStanceController):
@@ -205,12 +203,16 @@ class SaturatedFlight:
         self.model = models.flight
         self.data = self.model.createData()
         self.bound = effort_scale * models.effort_limit
+        self._bound = self.bound.tolist()  # floats: the check of a tick, without numpy calls
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)``: the flight controller's, or its clipped torques and their q̈."""
         qdd, tau = self.flight(q, v, t)
         joint = tau[3:]
-        if np.all(np.abs(joint) <= self.bound):
+        for x, b in zip(joint.tolist(), self._bound, strict=True):
+            if not -b <= x <= b:  # (a NaN too)
+                break
+        else:
             return qdd, tau
         tau = tau.copy()
         tau[3:] = np.clip(joint, -self.bound, self.bound)
