@@ -975,7 +975,7 @@ struct ContactStack {
   // n_c contact rows (n_phys = n_u + n_c: the second stage's), n_in limit rows
   int nv, nf, n, n_task, n_u, n_c, n_phys, n_eqs, n_in, n_params;
   double force_reg, hard_weight, active_tol;
-  SolverSettings settings, relaxed_settings;
+  SolverSettings settings, retry_settings, relaxed_settings;
   // each stage with the settings, then (where that fails) with ProxSuite's defaults
   QP qp, qp2, qp_r, qp_r2;
   bool qp_ready = false, qp2_ready = false, qp_r_ready = false, qp_r2_ready = false;
@@ -1006,7 +1006,8 @@ struct ContactStack {
   ContactStack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
                double damping, std::vector<ContactSpec> contacts_, std::vector<int> unactuated_,
                double force_regularization, double hard_weight_,
-               const SolverSettings &settings_, const SolverSettings &relaxed_,
+               const SolverSettings &settings_, const SolverSettings &retry_,
+               const SolverSettings &relaxed_,
                const std::vector<ContactLimitSpec> &limits, double active_tolerance,
                const py::dict &status_members, const std::vector<std::string> &limit_names,
                const std::vector<std::string> &contact_names, double pivot_ratio_min_)
@@ -1016,7 +1017,8 @@ struct ContactStack {
         n_c(2 * int(contacts.size())), n_phys(n_u + n_c), n_eqs(n_task + n_phys),
         n_in(limit_rows(limits)), n_params(tb.n_params + CONTACT_PARAMS * int(contacts.size())),
         force_reg(force_regularization), hard_weight(hard_weight_),
-        active_tol(active_tolerance), settings(settings_), relaxed_settings(relaxed_),
+        active_tol(active_tolerance), settings(settings_), retry_settings(retry_),
+        relaxed_settings(relaxed_),
         qp(n, n_eqs, n_in), qp2(n, n_eqs, n_in), qp_r(n, n_phys, n_in),
         qp_r2(n, n_phys, n_in) {
     read_statuses(status_members, statuses);
@@ -1097,7 +1099,7 @@ struct ContactStack {
     y = Vec::Zero(n_in);
     dyn = Vec::Zero(nv);
     configure_qp(qp, settings, false);
-    configure_qp(qp2, settings, false, /*tuned=*/false);
+    configure_qp(qp2, retry_settings, false, /*tuned=*/false);
     configure_qp(qp_r, relaxed_settings, false);
     configure_qp(qp_r2, relaxed_settings, false, /*tuned=*/false);
   }
@@ -1297,8 +1299,8 @@ struct ContactStack {
     for (int attempt = 0; attempt < 2; ++attempt) {
       const bool tuned = attempt == 0;
       status = SolveStatus::LEAST_SQUARES;
-      if (!run(tuned ? qp : qp2, tuned ? qp_ready : qp2_ready, settings, n_eqs, H, g, raw,
-               iterations, tuned))
+      if (!run(tuned ? qp : qp2, tuned ? qp_ready : qp2_ready, tuned ? settings : retry_settings,
+               n_eqs, H, g, raw, iterations, tuned))
         continue;
       if (hard_rows_met()) {
         status = SolveStatus::SOLVED;
@@ -1748,14 +1750,15 @@ PYBIND11_MODULE(_core, m) {
                            "The inverse-dynamics QP x = (q'', f): two ProxSuite dense QPs")
       .def(py::init<const ModelSpec &, std::vector<TaskSpec>, int, int, double,
                     std::vector<ContactSpec>, std::vector<int>, double, double,
-                    const SolverSettings &, const SolverSettings &,
+                    const SolverSettings &, const SolverSettings &, const SolverSettings &,
                     const std::vector<ContactLimitSpec> &, double, const py::dict &,
                     const std::vector<std::string> &, const std::vector<std::string> &,
                     double>(),
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
            py::arg("damping"), py::arg("contacts"), py::arg("unactuated"),
            py::arg("force_regularization"), py::arg("hard_weight"), py::arg("settings"),
-           py::arg("relaxed_settings"), py::arg("limits"), py::arg("active_tolerance"),
+           py::arg("retry_settings"), py::arg("relaxed_settings"), py::arg("limits"),
+           py::arg("active_tolerance"),
            py::arg("statuses"), py::arg("limit_names"), py::arg("contact_names"),
            py::arg("pivot_ratio_min"))
       .def_readonly("n_params", &ContactStack::n_params)

@@ -29,6 +29,23 @@ def contact_settings(settings: SolverSettings) -> SolverSettings:
     return dataclasses.replace(settings, eps_primal_inf=EPS_PRIMAL_INF)
 
 
+RETRY_EPS_PRIMAL_INF = 1e-6
+"""ProxSuite's primal-infeasibility tolerance of the first stage's retry (ProxSuite's defaults
+after the settings failed). At :data:`EPS_PRIMAL_INF` an infeasible first stage (hard tasks the
+limits cannot give) ran to the iteration limit before a verdict: 18 ms a tick, where the
+settings had said "infeasible" in 2 iterations (the benchmark's problem at half the efforts).
+At 1e-6: 7 iterations. Measured on 602 first stages (the benchmark's 200 states, efforts
+x 0.2-0.8) and checked with daqp: at 1e-6 every verdict right (536 infeasible, 66 solved); at
+1e-8 the same, but 25 of the infeasible ones undecided after 1000 iterations. A wrong verdict
+here would only send the tick to the second stage (least squares); the second stage, which
+decides LimitsInfeasible, keeps 1e-8."""
+
+
+def retry_settings(settings: SolverSettings) -> SolverSettings:
+    """The first stage's retry: the contact QP's settings with :data:`RETRY_EPS_PRIMAL_INF`."""
+    return dataclasses.replace(settings, eps_primal_inf=RETRY_EPS_PRIMAL_INF)
+
+
 PIVOT_RATIO_MIN = 1e-10
 """Stage 0 answers only where its LU's pivots ``|u_ii|`` are all at least this times the largest:
 a unique minimizer. Measured: the jumper's push-off and landing QPs 1e-4; a singular system

@@ -49,6 +49,7 @@ from .contact_base import (
     ContactQPResult,
     ContactStackConfig,
     infeasible_what,
+    retry_settings,
 )
 
 _core = _compiled._core
@@ -169,6 +170,7 @@ class ContactCompiledBackend(Backend):
             force_regularization=self.config.force_regularization,
             hard_weight=self.config.hard_weight,
             settings=_settings(settings),
+            retry_settings=_settings(retry_settings(settings)),
             relaxed_settings=_settings(relaxed),
             limits=limits,
             active_tolerance=ACTIVE_TOLERANCE,

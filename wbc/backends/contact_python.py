@@ -34,6 +34,7 @@ from .contact_base import (
     EqualityStage,
     at_bound,
     infeasible_what,
+    retry_settings,
 )
 
 
@@ -103,10 +104,8 @@ class ContactPythonBackend(Backend):
         # defaults before it is given up (the second stage's answer is another point where
         # soft tasks are present): its verdicts too depend on the settings (below).
         self.solvers = tuple(
-            ProxQPSolver(
-                n, self.n_eq, n_in, self.settings, fallback=False, tuned=t, precondition=False
-            )
-            for t in (True, False)
+            ProxQPSolver(n, self.n_eq, n_in, s, fallback=False, tuned=t, precondition=False)
+            for s, t in ((self.settings, True), (retry_settings(self.settings), False))
         )
         self.solver = self.solvers[0]
         # The second stage decides LimitsInfeasible, so a verdict must not depend on one set
