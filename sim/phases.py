@@ -82,9 +82,17 @@ class ToeStance(HybridPhase):
 
         The actual acceleration is ABA's under the applied torques; when nothing is withheld
         (ideal contact) the applied torques are the controller's Eq. 18 torques ``H q̈ + C + g``
-        of its own q̈, so ABA would return that q̈ (to rounding) and is skipped.
+        of its own q̈, so ABA would return that q̈ (to rounding) and is skipped. With the contact
+        QP (``--limits``) nothing is withheld either (a passive toe has no moment variable) and
+        the QP's q̈ and toe force satisfy the floating dynamics with the applied torques (its
+        ``dynamics_residual``, ~1e-12): they are the acceleration and the ground force, ABA and
+        the RNEA skipped (measured over the four ``--limits`` jumps of both contacts and efforts
+        1 and 0.7: ABA's q̈ within 5e-13 relative, the RNEA's force within 3e-10).
         """
         qdd, tau = self.controller(q, v, t)
+        qp = getattr(self.controller, "last", None)
+        if qp is not None:  # the contact QP's own dynamics (above)
+            return Controls(qdd, tau, tau, qdd, qp.forces["toe"][:2], qp)
         if self.passive_toe:
             applied = tau.copy()
             applied[0] = 0.0
@@ -92,7 +100,7 @@ class ToeStance(HybridPhase):
         else:
             applied, a = tau, qdd
         grf, _ = self.ground_reaction(q, v, a)
-        return Controls(qdd, tau, applied, a, grf, getattr(self.controller, "last", None))
+        return Controls(qdd, tau, applied, a, grf)
 
     def coordinates(self, q, v, a, tau) -> list[float]:
         """The stance state in flight coordinates: the toe at ``(x_F, 0)``, at rest."""

@@ -207,6 +207,7 @@ def peers(
             limits_effort_scale=effort_scale,
         )
     out["jumper"]["limits_max_abs_x_difference_backends"] = worst
+    out["jumper"].update(_stage_zero_and_binding(models, peer_states, repeats, effort_scale))
     for name in PEERS:
         if name in peer_samples:
             st = stats(peer_samples[name])
@@ -225,6 +226,36 @@ def peers(
                 entry["error"] = errors[name]
             out[name] = entry
     return out
+
+
+BINDING_EFFORT_SCALE = 0.3
+"""Ours on the ``limits`` problem with the efforts scaled so that every state binds them."""
+
+
+def _stage_zero_and_binding(models, peer_states, repeats: int, effort_scale: float) -> dict:
+    """How many states the contact QP's stage 0 answered (no limit active: one KKT solve, no
+    ProxSuite), and ours on the same states with efforts x :data:`BINDING_EFFORT_SCALE`
+    (every state binds a torque: ProxSuite's stages run; ours only, the peers' scripts take
+    one scale)."""
+
+    def answered_by_stage_zero(step) -> int:
+        return sum(step(*s).iterations == 0 for s in peer_states)
+
+    binding = _our_limits_problem(models, BINDING_EFFORT_SCALE)
+    samples = []
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            for s in peer_states:
+                binding(*s)
+        samples.append((time.perf_counter() - start) / repeats / len(peer_states) * 1e6)
+    return {
+        "limits_stage0_states": answered_by_stage_zero(_our_limits_problem(models, effort_scale)),
+        "limits_states": len(peer_states),
+        "limits_binding_step_us": stats(samples)["median"],
+        "limits_binding_effort_scale": BINDING_EFFORT_SCALE,
+        "limits_binding_stage0_states": answered_by_stage_zero(binding),
+    }
 
 
 def _limits_entry(samples: list[float], answer: dict) -> dict:

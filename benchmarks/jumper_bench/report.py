@@ -43,9 +43,15 @@ def table(r: dict) -> str:
             lines.append(line)
         else:
             lines.append(f"   {name:14s} not available: {p['how_to_install']}")
+    j = r["peers"]["jumper"]
     lines.append(
-        f"   limits_qp_step_us (ours, {r['peers']['jumper']['limits_backend']}) = "
-        f"{r['limits_qp_step_us']:.1f}"
+        f"   limits_qp_step_us (ours, {j['limits_backend']}) = {r['limits_qp_step_us']:.1f}"
+        f"   ({j['limits_stage0_states']} of {j['limits_states']} states answered by stage 0)"
+    )
+    lines.append(
+        f"   ours, efforts x {j['limits_binding_effort_scale']} (limits binding): "
+        f"{j['limits_binding_step_us']:.1f}   "
+        f"({j['limits_binding_stage0_states']} of {j['limits_states']} by stage 0)"
     )
     lines.append("")
     lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
