@@ -89,13 +89,18 @@ class Recorder:
     def record(self, phase, t: float, q, v, controls) -> tuple[list, list]:
         """Append the row of ``phase`` at ``(q, v, t)``; return the COM position and velocity.
 
-        The COM comes from the phase's own data ([m], [m/s], as lists of x, y, z).
+        The COM comes from the phase's own data ([m], [m/s], as lists of x, y, z), or with a
+        contact QP (``--limits``) from its answer at this state (the floating model's terms: the
+        same point to rounding).
         """
         tau_requested, tau, a, grf = controls.tau_requested, controls.tau, controls.a, controls.grf
-        if controls.qp is not None:
-            self._limits(phase, controls.qp)
-        pin.centerOfMass(phase.model, phase.data, q, v)
-        com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
+        qp = controls.qp
+        if qp is not None:  # the contact QP's answer at this state: its COM too
+            self._limits(phase, qp)
+            com, vcom = list(qp.com), list(qp.com_velocity)
+        else:
+            pin.centerOfMass(phase.model, phase.data, q, v)
+            com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
         row = [t, phase.name, *phase.coordinates(q, v, a, tau)]
         row += (com[0], com[2], vcom[0], vcom[2], *phase.ground(tau, tau_requested, grf))
         self.rows.append(row)

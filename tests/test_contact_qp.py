@@ -1,6 +1,7 @@
 """The inverse-dynamics QP x = (q̈, f): equal to the toe-hinge QP, the dynamics, the limits."""
 
 import math
+import os
 
 import numpy as np
 import pinocchio as pin
@@ -392,3 +393,19 @@ def test_stage_zero_refuses_an_active_limit_and_a_singular_system(models):
     once = python_contact_qp(models, "com-zmp", True, []).solve(qf, vf)
     assert once.iterations == 0  # regular: stage 0
     np.testing.assert_allclose(res.qdd, once.qdd, atol=1e-6 * max(1.0, np.abs(once.qdd).max()))
+
+
+@pytest.mark.parametrize("backend", ["python", "compiled"])
+def test_the_answer_carries_the_com_it_was_solved_at(models, rng, backend):
+    """``com``, ``com_velocity``: Pinocchio's centerOfMass on the floating model at the state."""
+    if backend == "compiled" and not wbc.compiled_available() and not os.environ.get("CI"):
+        pytest.skip(f"compiled backend wbc._core not built: {wbc.compiled_import_error()}")
+    tasks, reg = paper_stack("com-zmp")
+    ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, backend=backend)
+    data = models.flight.createData()
+    for _ in range(4):
+        qf, vf = wbc.stance_to_flight(models, *random_stance_state(rng))
+        res = ctrl.solve(qf, vf)
+        pin.centerOfMass(models.flight, data, qf, vf)
+        np.testing.assert_allclose(res.com, data.com[0], atol=1e-12)
+        np.testing.assert_allclose(res.com_velocity, data.vcom[0], atol=1e-12)

@@ -949,10 +949,12 @@ PyStructSequence_Field contact_solution_fields[] = {
     {"forces", "contact name -> its force (f_x, f_z[, m_y]), copies of x's rows"},
     {"active_limits", "limit name -> its rows at a bound"},
     {"toe_torque", "the first moment contact's m_y (0 without one)"},
+    {"com", "the COM at the state solved at, world (x, y, z) [m]"},
+    {"com_velocity", "its velocity [m/s]"},
     {nullptr, nullptr}};
 PyStructSequence_Desc contact_solution_desc = {
     "wbc._core.ContactSolution", "One solve of a compiled contact stack", contact_solution_fields,
-    14};
+    16};
 PyTypeObject *contact_solution_type = nullptr;
 
 struct ContactStack {
@@ -1376,6 +1378,9 @@ struct ContactStack {
     PyStructSequence_SetItem(out, 11, forces.release().ptr());
     PyStructSequence_SetItem(out, 12, by_name.release().ptr());
     PyStructSequence_SetItem(out, 13, PyFloat_FromDouble(moment_row < 0 ? 0.0 : x[moment_row]));
+    const auto &com = d.com[0], &vcom = d.vcom[0];
+    PyStructSequence_SetItem(out, 14, py::make_tuple(com[0], com[1], com[2]).release().ptr());
+    PyStructSequence_SetItem(out, 15, py::make_tuple(vcom[0], vcom[1], vcom[2]).release().ptr());
     return py::reinterpret_steal<py::object>(out);
   }
 };

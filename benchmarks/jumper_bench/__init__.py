@@ -55,7 +55,7 @@ def run(
     log("control step (push-off, com-zmp) ...")
     out.update(control_step(models, states, repeats))
     log("whole jump ...")
-    jump = whole_jump((1e-3,) if quick else (1e-3, 5e-4, 2.5e-4), 3 if quick else 5)
+    jump = whole_jump((1e-3,) if quick else (1e-3, 5e-4, 2.5e-4), 3 if quick else 9)
     out["sim"] = jump["runs"]
     out["sim_realtime_factor"] = jump["sim_realtime_factor"]
     out["limits_sim_realtime_factor"] = jump["limits_sim_realtime_factor"]

@@ -129,6 +129,8 @@ class ContactQPResult(QPResult):
         active_limits: limit name -> number of its rows at a bound (0: inactive).
         limit_violation: the largest amount a limit row leaves its bounds by (0 within).
         dynamics_residual: ``|M q̈ + h - Sᵀ τ - J_fᵀ f|_inf`` [N, N·m].
+        com, com_velocity: the COM at the state solved at and its velocity, world (x, y, z)
+            [m], [m/s] (tuples of floats, from the same terms).
     """
 
     x: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -136,6 +138,8 @@ class ContactQPResult(QPResult):
     active_limits: Mapping[str, int] = field(default_factory=dict)
     limit_violation: float = 0.0
     dynamics_residual: float = 0.0
+    com: tuple = ()
+    com_velocity: tuple = ()
 
 
 @dataclass(frozen=True)

@@ -215,7 +215,7 @@ class ContactCompiledBackend(Backend):
         x, tau, residual, status, solver_status, iterations, us, _, violation, dyn, *rest = sol
         if status is not _SOLVED and status is not _LEAST_SQUARES:  # SolveStatus members
             raise LimitsInfeasible(self._what, solver_status)
-        qdd, forces, active, toe_torque = rest
+        qdd, forces, active, toe_torque, com, vcom = rest
         residuals = TaskResiduals(residual, self._ranges)
         return ContactQPResult(
             qdd,
@@ -230,6 +230,8 @@ class ContactCompiledBackend(Backend):
             active,
             violation,
             dyn,
+            com,
+            vcom,
         )
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:

@@ -245,6 +245,8 @@ class ContactPythonBackend(Backend):
             active_limits=active,
             limit_violation=violation,
             dynamics_residual=float(np.max(np.abs(dyn))),
+            com=tuple(state.com.tolist()),
+            com_velocity=tuple(state.com_velocity.tolist()),
         )
 
     def _violated(self, state) -> str:
