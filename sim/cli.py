@@ -14,7 +14,9 @@ import argparse
 import importlib
 import json
 import math
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from .controllers import CONTACTS, CONTROLLERS, SOLVERS
@@ -182,8 +184,6 @@ _positive_int = _whole_number("count", 1, math.inf, "1, 2, ...")
 
 
 def _view(args) -> int:
-    import signal
-
     from .simulate import simulate
     from .viz import viewer
 
@@ -197,11 +197,7 @@ def _view(args) -> int:
             args.controller or "com-zmp", args.solver or "qp", args.contact or "ideal"
         )
 
-    def terminate(signum, frame):  # SIGTERM: stop the server as Ctrl-C does
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminate)
-    viewer.serve(source, port=args.port, loops=args.loops)
+    viewer.serve(source, port=args.port, loops=args.loops)  # SIGTERM stops it as Ctrl-C (main)
     return 0
 
 
@@ -314,14 +310,36 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     commands = {"simulate": _simulate, "compare": _compare, "view": _view, "bench": _bench}
+    previous = _terminate_as_interrupt()
     try:
         return commands[args.command](args)
     except (JumperError, _UsageError) as exc:
         sys.stderr.write(f"jumper: error: {exc}\n")
         return 2
+    except _Terminated:
+        sys.stderr.write("jumper: terminated\n")
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         sys.stderr.write("jumper: interrupted\n")
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that it cleans up as for Ctrl-C."""
+
+
+def _terminate_as_interrupt():
+    """SIGTERM raises :class:`_Terminated` (main thread only); returns the previous handler."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def terminate(signum, frame):
+        raise _Terminated
+
+    return signal.signal(signal.SIGTERM, terminate)
 
 
 if __name__ == "__main__":

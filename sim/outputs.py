@@ -2,7 +2,10 @@
 
 Every file is written to a temporary name in the target folder and renamed when complete
 (``os.replace`` is atomic on POSIX): a reader never sees a half-written file, and an
-interrupted run leaves none behind.
+interrupted run leaves none behind. Every temporary name carries the writing process's id
+(``.staging-<pid>-…``, ``.<name>.<pid>-….tmp``, ``.probe-<pid>-…``): what a killed run
+(SIGKILL, a power cut) could not clean up, the next run into the folder removes
+(:func:`remove_debris`), and never what a live concurrent run is still writing.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import io
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -32,6 +36,47 @@ def _current_umask() -> int:
 
 _UMASK = _current_umask()
 
+_DEBRIS = re.compile(r"^\.(?:staging-|probe-|.+\.)(?P<pid>\d+)-[^.]*(?:\.tmp)?$")
+"""A temporary name of this module: its writer's pid (what :func:`remove_debris` checks)."""
+
+
+def _tag() -> str:
+    """The part of a temporary name that says which process wrote it."""
+    return f"{os.getpid()}-"
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs (another user's counts as running)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_debris(out: Path) -> list[Path]:
+    """Remove the temporaries of runs into ``out`` whose process is gone; return them.
+
+    A staging folder or a temporary file whose writer was killed before it could clean up;
+    those of a live process (a concurrent run into the same folder) are left alone.
+    """
+    removed = []
+    for entry in out.iterdir():
+        match = _DEBRIS.match(entry.name)
+        if match is None or _alive(int(match["pid"])):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                entry.unlink()
+        removed.append(entry)
+    return removed
+
 
 def prepare_out_dir(path: str | os.PathLike) -> Path:
     """Create ``path`` if needed and check that it is writable, before any simulation runs.
@@ -44,9 +89,10 @@ def prepare_out_dir(path: str | os.PathLike) -> Path:
         raise OutputError(out, "exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=out)
+        fd, probe = tempfile.mkstemp(prefix=f".probe-{_tag()}", dir=out)
         os.close(fd)
         os.unlink(probe)
+        remove_debris(out)
     except OSError as exc:
         raise OutputError(out, f"not writable ({exc.strerror or exc})") from None
     return out
@@ -56,7 +102,7 @@ def prepare_out_dir(path: str | os.PathLike) -> Path:
 def atomic_open(path: Path, mode: str = "w", **kwargs):
     """Open a temporary file beside ``path``; rename it to ``path`` only on success."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{_tag()}", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         with open(tmp, mode, **kwargs) as handle:
@@ -120,18 +166,25 @@ def write_figure(fig, path: Path) -> Path:
 
 @contextlib.contextmanager
 def _sigint_deferred():
-    """Hold Ctrl-C over a short critical section, then deliver it."""
+    """Hold Ctrl-C and SIGTERM over a short critical section, then deliver the first."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     received = []
-    previous = signal.signal(signal.SIGINT, lambda *_: received.append(True))
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, _: received.append(signum)) for s in held}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if received:
-            raise KeyboardInterrupt
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if received:  # as it would have been delivered: the handler (it raises), or the default
+            signum = received[0]
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)
 
 
 def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Path]:
@@ -143,7 +196,7 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
     from .viz import plots
 
     out = prepare_out_dir(out)
-    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
     try:
         staged = [
             write_csv(result, staging / "trajectory.csv"),

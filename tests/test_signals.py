@@ -1,0 +1,113 @@
+"""SIGTERM and SIGKILL during ``jumper compare``: whole outputs, and no debris after a rerun.
+
+SIGTERM is handled as Ctrl-C (the run cleans up, exits 143 with one line); a SIGKILL cannot be
+handled, so what it leaves (a staging folder) carries the dead process's id and the next run
+into the folder removes it (``sim.outputs.remove_debris``), never a live run's.
+"""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sim import outputs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def start(out: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", "compare", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+
+
+def wait_for_staging(out: Path, proc: subprocess.Popen, timeout: float = 240.0) -> None:
+    """Until a case is being written (its staging folder exists)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if list(out.rglob(".staging-*")):
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"compare ended before writing a case: {proc.stderr.read()}")
+        time.sleep(0.002)
+    proc.kill()
+    pytest.fail("no staging folder appeared")
+
+
+def debris(out: Path) -> list[Path]:
+    return [p for p in out.rglob(".*") if p.name.startswith((".staging-", ".probe-"))] + list(
+        out.rglob("*.tmp")
+    )
+
+
+def assert_cases_whole(out: Path, all_cases: bool) -> None:
+    """Each case folder has all its files or none; each CSV has the summary's rows."""
+    cases = [p for p in out.iterdir() if p.is_dir()]
+    for case in cases:
+        names = {p.name for p in case.iterdir()}
+        if not names:
+            assert not all_cases, case
+            continue
+        assert {"trajectory.csv", "summary.json", "animation.html"} <= names, (case, names)
+        summary = json.loads((case / "summary.json").read_text())
+        with open(case / "trajectory.csv", newline="") as handle:
+            rows = sum(1 for _ in csv.reader(handle)) - 1
+        assert rows == summary["steps"], case
+    if all_cases:
+        assert len(cases) == 6 and (out / "comparison.md").is_file()
+
+
+def test_sigterm_cleans_up_and_says_so(tmp_path):
+    out = tmp_path / "out"
+    proc = start(out)
+    wait_for_staging(out, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert err.strip() == "jumper: terminated"
+    assert debris(out) == []
+    assert_cases_whole(out, all_cases=False)
+
+
+def test_sigkill_debris_is_removed_by_the_rerun(tmp_path):
+    out = tmp_path / "out"
+    proc = start(out)
+    wait_for_staging(out, proc)
+    proc.kill()
+    proc.wait(timeout=60)
+    assert debris(out)  # what a SIGKILL leaves
+    rerun = start(out)
+    _, err = rerun.communicate(timeout=600)
+    assert rerun.returncode == 0, err
+    assert debris(out) == []
+    assert_cases_whole(out, all_cases=True)
+
+
+def test_remove_debris_spares_live_writers_and_other_files(tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    names = {
+        f".staging-{dead.pid}-abc": True,  # removed: its writer is gone
+        f".summary.json.{dead.pid}-x1y2.tmp": True,
+        f".probe-{dead.pid}-zz": True,
+        f".staging-{os.getpid()}-live": False,  # a live writer's (this process)
+        ".staging-old": False,  # not a name of ours
+        "notes.tmp": False,
+        "trajectory.csv": False,
+    }
+    for name in names:
+        path = tmp_path / name
+        path.mkdir() if "staging" in name else path.write_text("x")
+    removed = {p.name for p in outputs.remove_debris(tmp_path)}
+    assert removed == {name for name, gone in names.items() if gone}
+    assert {p.name for p in tmp_path.iterdir()} == {n for n, gone in names.items() if not gone}
