@@ -16,6 +16,7 @@ import json
 import math
 import signal
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -30,6 +31,13 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
         sys.stderr.write(f"jumper: error: {message}\n")
         raise SystemExit(2)
+
+
+def _folder(text: str) -> Path:
+    """An output folder's name: not empty (``--out ''`` would write into the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a folder name, not an empty one")
+    return Path(text)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -102,12 +110,15 @@ def _parser() -> argparse.ArgumentParser:
         "--urdf", type=Path, default=None, help="robot URDF [default: urdf/jumper.urdf]"
     )
     sim.add_argument(
-        "--out", type=Path, default=Path("results/run"), help="output folder [default: results/run]"
+        "--out",
+        type=_folder,
+        default=Path("results/run"),
+        help="output folder [default: results/run]",
     )
     sim.add_argument("--no-animation", action="store_true", help="skip animation.html")
     cmp_ = sub.add_parser("compare", help="run the three controllers in both contact modes")
     cmp_.add_argument(
-        "--out", type=Path, default=Path("results"), help="output folder [default: results]"
+        "--out", type=_folder, default=Path("results"), help="output folder [default: results]"
     )
     cmp_.add_argument("--solver", default="qp", choices=SOLVERS, help="[default: qp]")
     cmp_.add_argument("--no-animation", action="store_true", help="skip animation.html")
@@ -223,6 +234,11 @@ def _simulate(args) -> int:
 
     # a bad value or robot is an error before the output folder is touched
     JumpParameters(**overrides)
+    if args.mu is not None and args.contact != "physical":
+        raise _UsageError(
+            f"--mu is the toe's friction in physical contact; with --contact {args.contact} "
+            "nothing slides (add --contact physical)"
+        )
     if args.urdf is not None:
         import wbc
 
@@ -291,6 +307,8 @@ def _bench(args) -> int:
             raise OutputError(args.json, "is a folder, expected a file name for the JSON")
         try:
             args.json.parent.mkdir(parents=True, exist_ok=True)
+            probe = tempfile.NamedTemporaryFile(dir=args.json.parent, prefix=".probe-")
+            probe.close()  # a file can be made there (deleted on close)
         except OSError as exc:
             raise OutputError(args.json.parent, exc.strerror or str(exc)) from None
     result = bench.run(quick=args.quick, peer_pythons=peers, log=lambda m: print(m, flush=True))

@@ -185,6 +185,7 @@ CLI_CASES = [
     (["simulate", "--dt", "0"], "dt = 0.0"),
     (["simulate", "--dt", "fast"], "fast"),
     (["simulate", "--mu", "-1"], "mu = -1.0"),
+    (["simulate", "--mu", "0.5"], "--mu is the toe's friction in physical contact"),
     (["simulate", "--jump-height", "0.9"], "0.9"),
     (["simulate", "--pushoff-duration", "9"], "9"),
     (["simulate", "--t-max", "nan"], "nan"),
@@ -343,3 +344,36 @@ def test_output_files_get_the_usual_mode(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert (path.stat().st_mode & 0o777) == (0o666 & ~mask)
+
+
+def _one_error_line(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("command", ["simulate", "compare"])
+def test_cli_empty_out_is_refused(command, tmp_path):
+    """``--out ''`` is not the current folder: one line, nothing written there."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", command, "--out", ""],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert "empty" in _one_error_line(proc)
+    assert not any(tmp_path.iterdir())
+
+
+def test_bench_json_where_no_file_can_be_made_fails_before_the_run():
+    """``bench --json /proc/x.json``: refused before the benchmark runs, not after."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", "bench", "--quick", "--json", "/proc/x.json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "/proc" in _one_error_line(proc)
+    assert "control step" not in proc.stdout  # the benchmark's first line: it never started
