@@ -15,6 +15,7 @@ force turns negative there and take-off is found inside the step. Jump height is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,7 +81,9 @@ class VerticalProfile:
             raise InvalidParameter(
                 "jump_height",
                 self.jump_height,
-                f"at most {max_jump_height(T, self.stroke):.3f} m with this stroke "
+                # rounded down: the bound shown is one the height asked for exceeds
+                f"at most {math.floor(max_jump_height(T, self.stroke) * 1e3) / 1e3:.3f} m with "
+                f"this stroke "
                 f"({self.stroke} m) and push-off duration ({T} s), for an upward COM velocity "
                 "throughout (a longer stroke or a shorter push-off reaches higher)",
             )

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -377,3 +378,34 @@ def test_bench_json_where_no_file_can_be_made_fails_before_the_run():
     )
     assert "/proc" in _one_error_line(proc)
     assert "control step" not in proc.stdout  # the benchmark's first line: it never started
+
+
+def test_unreachable_height_message_never_contradicts_itself():
+    """The largest height is shown rounded down: "h: expected at most b" always has h > b."""
+    import re
+
+    from sim.profiles import max_jump_height
+
+    limit = max_jump_height(0.28, 0.38)
+    asked = math.ceil(limit * 1e3) / 1e3  # just above the limit at 3 decimals
+    assert asked > limit
+    with pytest.raises(wbc.InvalidInput) as err:
+        sim.JumpParameters(jump_height=asked, pushoff_duration=0.28)
+    bound = float(re.search(r"at most ([0-9.]+) m", str(err.value)).group(1))
+    assert bound <= limit < asked and bound < asked
+
+
+def test_a_valid_urdf_loads_under_the_c_locale(tmp_path):
+    """``LC_ALL=C`` (ASCII as the preferred encoding) and a URDF with non-ASCII text: it runs."""
+    source = (Path(__file__).resolve().parents[1] / "urdf" / "jumper.urdf").read_text("utf-8")
+    urdf = tmp_path / "jümper.urdf"
+    urdf.write_text(source.replace("<robot ", "<!-- Müller, Dempster -->\n<robot ", 1), "utf-8")
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", "simulate", "--urdf", str(urdf)]
+        + ["--out", str(tmp_path / "out"), "--no-animation"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "LC_ALL": "C", "LANG": "C"},
+    )
+    assert proc.returncode == 0, proc.stderr
