@@ -131,7 +131,7 @@ API_CASES = [
         "jump-height-profile",
         lambda tmp: JumpParameters(jump_height=0.9),
         sim.InvalidParameter,
-        "at most 0.475",
+        "at most 0.474 m",  # the limit 0.47497, shown rounded down
     ),
     ("controller", lambda tmp: sim.simulate("balance"), sim.UnknownChoice, "com-zmp"),
     ("solver", lambda tmp: sim.simulate("com", "lu"), sim.UnknownChoice, "closed-form"),
