@@ -8,8 +8,10 @@ against the schema.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,13 @@ import numpy as np
 from .exceptions import TrajectoryFileError
 from .result import JumpResult
 from .schema import PHASE_NAMES, REQUIRED_COLUMNS, Phase
+
+MAX_TRAJECTORY_BYTES = 256 * 2**20
+"""The largest ``trajectory.csv`` read [bytes]: a 3 s jump at dt = 0.25 ms is ~6 MB."""
+
+MAX_TRAJECTORY_SPAN = 3600.0
+"""The longest time a trajectory may span [s]: a jump lasts seconds; its replay is sampled at
+the viewer's frame rate, so a span of 1e9 s would be 3e10 frames."""
 
 
 def load_trajectory(path: str | os.PathLike) -> JumpResult:
@@ -32,14 +41,24 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
     Raises:
         TrajectoryFileError: the file is missing or unreadable, lacks a required column (``t``,
             ``phase``, ``q_xF ... q_delta``), has a row of the wrong length, a value that is not
-            a number, an unknown phase, no rows, or times that go backwards.
+            a number, an unknown phase, no rows, or times that go backwards; or it is not a
+            regular file (a device, a FIFO: refused before it is opened), is larger than
+            :data:`MAX_TRAJECTORY_BYTES` or spans more than :data:`MAX_TRAJECTORY_SPAN`.
     """
     path = Path(path)
     if path.is_dir():
         path = path / "trajectory.csv"
     try:
+        info = os.stat(path)  # before opening: a FIFO without a writer would block the open
+        if not stat.S_ISREG(info.st_mode):
+            raise TrajectoryFileError(path, "not a regular file (a device, FIFO or socket)")
+        if info.st_size > MAX_TRAJECTORY_BYTES:
+            raise TrajectoryFileError(path, _too_large(info.st_size))
         with open(path, newline="", encoding="utf-8") as handle:
-            table = list(csv.reader(handle))
+            text = handle.read(MAX_TRAJECTORY_BYTES + 1)  # bounded, should the file grow
+        if len(text) > MAX_TRAJECTORY_BYTES:
+            raise TrajectoryFileError(path, _too_large(len(text)))
+        table = list(csv.reader(io.StringIO(text, newline="")))
     except (OSError, UnicodeDecodeError) as exc:
         problem = getattr(exc, "strerror", None) or str(exc)
         raise TrajectoryFileError(path, f"cannot be read ({problem})") from None
@@ -82,7 +101,17 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
     t = result.column("t")
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
         raise TrajectoryFileError(path, "column t must be finite and non-decreasing")
+    if t[-1] - t[0] > MAX_TRAJECTORY_SPAN:
+        raise TrajectoryFileError(
+            path,
+            f"spans {t[-1] - t[0]:.6g} s; a trajectory spans at most {MAX_TRAJECTORY_SPAN:g} s",
+        )
     return result
+
+
+def _too_large(size: int) -> str:
+    limit = MAX_TRAJECTORY_BYTES / 2**20
+    return f"{size / 2**20:.1f} MiB or more; a trajectory.csv is at most {limit:g} MiB"
 
 
 def _sibling_summary(csv_path: Path) -> dict:

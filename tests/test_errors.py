@@ -409,3 +409,45 @@ def test_a_valid_urdf_loads_under_the_c_locale(tmp_path):
         env={**os.environ, "LC_ALL": "C", "LANG": "C"},
     )
     assert proc.returncode == 0, proc.stderr
+
+
+def _view_csv(path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "sim.cli", "view", "--csv", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,  # a FIFO without a writer used to block here forever
+    )
+
+
+def test_view_csv_refuses_devices_fifos_and_huge_spans(tmp_path):
+    """``view --csv``: /dev/zero and a FIFO refused before they are read, a 1e9 s span before the
+    frames are allocated; each one line, exit 2 (issue 16, items 6 and 7)."""
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    assert "not a regular file" in _one_error_line(_view_csv("/dev/zero"))
+    assert "not a regular file" in _one_error_line(_view_csv(fifo))
+    result = sim.simulate("com-zmp", "closed-form", "ideal")
+    good = tmp_path / "run" / "trajectory.csv"
+    good.parent.mkdir()
+    from sim.outputs import write_csv
+
+    write_csv(result, good)
+    lines = good.read_text().splitlines()
+    last = lines[-1].split(",")
+    last[0] = "1e9"
+    (tmp_path / "far.csv").write_text("\n".join([*lines[:-1], ",".join(last)]) + "\n")
+    assert "spans 1e+09 s" in _one_error_line(_view_csv(tmp_path / "far.csv"))
+    assert len(sim.load_trajectory(good).rows) == len(result.rows)  # a real one still loads
+
+
+def test_trajectory_size_bound(tmp_path, monkeypatch):
+    """A file above the size bound is refused with its size, before it is parsed."""
+    from sim import trajectory
+    from sim.exceptions import TrajectoryFileError
+
+    path = tmp_path / "big.csv"
+    path.write_text("t,phase\n" + "0.0,push_off\n" * 1000)
+    monkeypatch.setattr(trajectory, "MAX_TRAJECTORY_BYTES", 1000)
+    with pytest.raises(TrajectoryFileError, match="at most"):
+        trajectory.load_trajectory(path)
