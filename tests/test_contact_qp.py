@@ -48,6 +48,12 @@ def closed_form(state, name, c1=1.2, c2=0.7, C1=1.5, xdd=0.3, zdd=2.0):
     return wbc.com_zmp_control(state, C1, xdd, zdd, 0.0).qdd
 
 
+def quadprog_answer(p):
+    """The same QP (H, g, equalities, l <= C x <= u) solved by quadprog through qpsolvers."""
+    G, h = np.vstack((p.C, -p.C)), np.concatenate((p.u, -p.l))
+    return qpsolvers.solve_qp(p.H, p.g, G=G, h=h, A=p.A, b=p.b, solver="quadprog")
+
+
 def independent_torques(models, qf, vf, qdd, forces):
     """τ from Pinocchio's RNEA on the flight model minus J_fᵀ f, J from computeFrameJacobian."""
     model = models.flight
@@ -153,15 +159,7 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
         # the QP that gave the answer: the first stage, or the second (hard tasks weighted)
         p = ctrl.problem if res.status == "solved" else ctrl.relaxed
         seen.add(str(res.status))
-        x = qpsolvers.solve_qp(
-            p.H,
-            p.g,
-            G=np.vstack((p.C, -p.C)),
-            h=np.concatenate((p.u, -p.l)),
-            A=p.A,
-            b=p.b,
-            solver="quadprog",
-        )
+        x = quadprog_answer(p)
         assert x is not None
         if res.status == "solved":
             np.testing.assert_allclose(res.x, x, atol=1e-7 * max(1.0, np.abs(x).max()))
@@ -352,16 +350,7 @@ def test_stage_zero_is_proxsuites_answer_where_no_limit_is_active(models, rng, n
         assert solver.solve(p) is wbc.SolveStatus.SOLVED  # ProxSuite on the same QP
         scale = max(1.0, float(np.abs(res.x).max()))
         np.testing.assert_allclose(res.x, solver.x, atol=1e-9 * scale, rtol=0)
-        ref = qpsolvers.solve_qp(
-            p.H,
-            p.g,
-            G=np.vstack((p.C, -p.C)),
-            h=np.concatenate((p.u, -p.l)),
-            A=p.A,
-            b=p.b,
-            solver="quadprog",
-        )
-        np.testing.assert_allclose(res.x, ref, atol=1e-7 * scale, rtol=0)
+        np.testing.assert_allclose(res.x, quadprog_answer(p), atol=1e-7 * scale, rtol=0)
         y = p.C @ res.x
         assert np.all(y >= p.l - 1e-9) and np.all(y <= p.u + 1e-9)
         assert res.status == "solved" and res.limit_violation <= 1e-9

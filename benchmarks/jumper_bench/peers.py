@@ -151,22 +151,10 @@ def peers(
         spec_path.write_text(json.dumps(spec))
         # interleave: ours, then each peer's process (which repeats its own loop), three rounds
         for _ in range(3):
-            start = time.perf_counter()
-            for _ in range(repeats):
-                for s in peer_states:
-                    step(*s)
-            ours_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
-            start = time.perf_counter()
-            for _ in range(repeats):
-                for s in peer_states:
-                    step_python(*s)
-            python_samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
-            for fn, samples in ((limits_step, ours_limits), (limits_python, python_limits)):
-                start = time.perf_counter()
-                for _ in range(repeats):
-                    for s in peer_states:
-                        fn(*s)
-                samples.append((time.perf_counter() - start) / repeats / len(states) * 1e6)
+            ours_samples.append(_per_state_us(step, peer_states, repeats))
+            python_samples.append(_per_state_us(step_python, peer_states, repeats))
+            ours_limits.append(_per_state_us(limits_step, peer_states, repeats))
+            python_limits.append(_per_state_us(limits_python, peer_states, repeats))
             for name in list(peer_samples):
                 script = PEERS_DIR / f"peer_{name}.py"
                 try:
@@ -228,6 +216,15 @@ def peers(
     return out
 
 
+def _per_state_us(step, states, repeats: int) -> float:
+    """µs per call of ``step`` over ``repeats`` passes of the states (one timing sample)."""
+    start = time.perf_counter()
+    for _ in range(repeats):
+        for s in states:
+            step(*s)
+    return (time.perf_counter() - start) / repeats / len(states) * 1e6
+
+
 BINDING_EFFORT_SCALE = 0.3
 """Ours on the ``limits`` problem with the efforts scaled so that every state binds them."""
 
@@ -242,13 +239,7 @@ def _stage_zero_and_binding(models, peer_states, repeats: int, effort_scale: flo
         return sum(step(*s).iterations == 0 for s in peer_states)
 
     binding = _our_limits_problem(models, BINDING_EFFORT_SCALE)
-    samples = []
-    for _ in range(3):
-        start = time.perf_counter()
-        for _ in range(repeats):
-            for s in peer_states:
-                binding(*s)
-        samples.append((time.perf_counter() - start) / repeats / len(peer_states) * 1e6)
+    samples = [_per_state_us(binding, peer_states, repeats) for _ in range(3)]
     return {
         "limits_stage0_states": answered_by_stage_zero(_our_limits_problem(models, effort_scale)),
         "limits_states": len(peer_states),
