@@ -58,6 +58,7 @@ class Context:
         physical: contact mode "physical" (passive toe hinge, Coulomb friction μ).
         profile: the push-off's vertical COM profile.
         recorder: the run's rows and summary statistics.
+        priorities: the limits QP's stack, "hard-soft", "strict" or "weighted" (``--limits``).
     """
 
     models: JumperModels
@@ -67,6 +68,7 @@ class Context:
     physical: bool
     profile: VerticalProfile
     recorder: Recorder
+    priorities: str = "hard-soft"
 
 
 class Controls(NamedTuple):

@@ -111,12 +111,54 @@ class ContactStanceController:
         return res.qdd[2:], tau  # a view of the answer's own q̈ (a new array each solve)
 
 
-class PushOffLimitsController(ContactStanceController):
-    """The paper's push-off stacks under the limits: balance hard, the COM height soft.
+PRIORITIES = ("hard-soft", "strict", "weighted")
+"""The stance stacks of ``--priorities`` (:func:`stance_stack`); "hard-soft" is the default."""
 
-    ``com``: COM x hard, Eq. 9 couplings as the regularization; ``zmp``: ZMP at the toe hard,
-    Eq. 9; ``com-zmp``: both hard, Eq. 15. With no limit active the answer is the paper's
-    (the hard rows, the COM height and the coupling are then all met exactly).
+BALANCE, HEIGHT, POSTURE = 1, 2, 3
+"""The strict stack's levels below the limits (0): balance (the ZMP at the toe, COM x), the COM
+height, the posture and the couplings."""
+
+
+def stance_stack(priorities: str, balance, height, posture) -> list[wbc.TaskEntry]:
+    """The entries of one of the stance stacks (:data:`PRIORITIES`).
+
+    ``balance``: tasks; ``height``: the COM height task; ``posture``: (task, weight) pairs.
+
+    - "hard-soft": balance hard, with the limits (priority 0); the height (weight
+      :data:`COM_Z_WEIGHT`) and the posture at one level below (1). When the limits bind, the
+      height and the posture share what is left.
+    - "strict": four levels, the limits (0), balance (:data:`BALANCE`), the height
+      (:data:`HEIGHT`), the posture (:data:`POSTURE`): the height is never traded for the
+      posture.
+    - "weighted": one level, every task weight 1 (the posture tasks their own weights), as a
+      weighted whole-body controller (TSID's soft tasks) does: balance is traded too.
+    """
+    if priorities == "hard-soft":
+        return [
+            *(wbc.TaskEntry(t) for t in balance),
+            wbc.TaskEntry(height, hard=False, weight=COM_Z_WEIGHT),
+            *(wbc.TaskEntry(t, hard=False, weight=w) for t, w in posture),
+        ]
+    if priorities == "strict":
+        return [
+            *(wbc.TaskEntry(t, priority=BALANCE) for t in balance),
+            wbc.TaskEntry(height, priority=HEIGHT),
+            *(wbc.TaskEntry(t, priority=POSTURE, weight=w) for t, w in posture),
+        ]
+    return [
+        *(wbc.TaskEntry(t, priority=1) for t in balance),
+        wbc.TaskEntry(height, priority=1, weight=COM_Z_WEIGHT),
+        *(wbc.TaskEntry(t, priority=1, weight=w) for t, w in posture),
+    ]
+
+
+class PushOffLimitsController(ContactStanceController):
+    """The paper's push-off stacks under the limits (:func:`stance_stack`).
+
+    Balance: ``com`` COM x; ``zmp`` the ZMP at the toe; ``com-zmp`` both. The coupling (Eq. 9;
+    Eq. 15 for ``com-zmp``) is the posture: the regularization (weight 1e-2) of the
+    "hard-soft" and "weighted" stacks, the last level of the "strict" one. With no limit active
+    every stack's answer is the paper's (every task met exactly).
     """
 
     def __init__(
@@ -126,9 +168,11 @@ class PushOffLimitsController(ContactStanceController):
         profile: VerticalProfile,
         params,
         physical: bool,
+        priorities: str = "hard-soft",
     ):
         p = params.push_off
         self.profile = profile
+        self.priorities = priorities
         self.com_x = wbc.ComTask("x", 0.0, position=models.toe_x, kp=p.kp_x, kd=p.kd_x)
         self.com_z = wbc.ComTask("z", 0.0)
         self.zmp = wbc.ZmpTask(point=models.toe_x)
@@ -139,8 +183,13 @@ class PushOffLimitsController(ContactStanceController):
         balance = {"com": [self.com_x], "zmp": zmp, "com-zmp": [self.com_x, *zmp]}
         coupling = wbc.CouplingTask.eq15(p.C1) if controller == "com-zmp" else None
         coupling = coupling or wbc.CouplingTask.eq9(p.c1, p.c2)
-        entries = [*balance[controller], wbc.TaskEntry(self.com_z, hard=False, weight=COM_Z_WEIGHT)]
-        super().__init__(models, params, physical, entries, [coupling])
+        if priorities == "strict":
+            entries = stance_stack(priorities, balance[controller], self.com_z, [(coupling, 1.0)])
+            regularization = []
+        else:
+            entries = stance_stack(priorities, balance[controller], self.com_z, [])
+            regularization = [coupling]
+        super().__init__(models, params, physical, entries, regularization)
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the stance ``(q̈, τ)`` at ``(q, v)`` and time t [s]."""
@@ -151,10 +200,18 @@ class PushOffLimitsController(ContactStanceController):
 class LandingLimitsController(ContactStanceController):
     """The landing stack (:class:`~sim.controllers.LandingController`) under the limits.
 
-    ZMP at the toe and the COM x balance feedback hard, COM height and posture soft.
+    Balance: the ZMP at the toe and the COM x feedback; then the COM height and the posture
+    (:func:`stance_stack`).
     """
 
-    def __init__(self, models: JumperModels, params, com_z_rest: float, physical: bool):
+    def __init__(
+        self,
+        models: JumperModels,
+        params,
+        com_z_rest: float,
+        physical: bool,
+        priorities: str = "hard-soft",
+    ):
         p = params.landing
         self.kp_x, self.kd_x, self.kl_x = p.kp_x, p.kd_x, p.kl_x
         self.toe_x = models.toe_x
@@ -163,12 +220,8 @@ class LandingLimitsController(ContactStanceController):
         self.com_z = wbc.ComTask("z", 0.0, position=com_z_rest, kp=p.kp_z, kd=p.kd_z)
         rest = dict(zip(JOINT_NAMES, map(float, params.push_off.crouch), strict=True))
         posture = wbc.PostureTask(rest, kp=p.kp_posture, kd=p.kd_posture)
-        entries = [
-            *([] if physical else [wbc.TaskEntry(self.zmp)]),  # physical: the dynamics' row
-            wbc.TaskEntry(self.com_x),
-            wbc.TaskEntry(self.com_z, hard=False, weight=1.0),
-            wbc.TaskEntry(posture, hard=False, weight=p.posture_weight),
-        ]
+        balance = [*([] if physical else [self.zmp]), self.com_x]  # physical: the dynamics' row
+        entries = stance_stack(priorities, balance, self.com_z, [(posture, p.posture_weight)])
         super().__init__(models, params, physical, entries, [])
         self.mass = self.qp.state.mass
 

@@ -195,6 +195,7 @@ class PushOff(ToeStance):
                 context.profile,
                 context.params,
                 context.physical,
+                context.priorities,
             )
         else:
             controller = PushOffController.from_parameters(
@@ -225,7 +226,7 @@ class Landing(ToeStance):
     ):
         if context.params.qp_limits.enabled:
             controller = LandingLimitsController(
-                models, context.params, com_z_rest, context.physical
+                models, context.params, com_z_rest, context.physical, context.priorities
             )
         else:
             controller = LandingController.from_parameters(

@@ -42,8 +42,10 @@ class Recorder:
         solver: str,
         contact: str,
         params: JumpParameters,
+        priorities: str = "hard-soft",
     ):
         self.models = models
+        self.priorities = priorities
         self.controller, self.solver, self.contact = controller, solver, contact
         self.params = params
         self.rows: list[list] = []
@@ -157,6 +159,7 @@ class Recorder:
             **stats,
             limits=p.qp_limits.enabled,
             effort_scale=p.qp_limits.effort_scale,
+            priorities=self.priorities,
             active_limits=active_limits,
             pushoff_max_task_residual=pushoff_residual,
         )

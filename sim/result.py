@@ -10,7 +10,13 @@ import numpy as np
 
 from .schema import Phase, Status
 
-LIMIT_KEYS = ("limits", "effort_scale", "active_limits", "pushoff_max_task_residual")
+LIMIT_KEYS = (
+    "limits",
+    "effort_scale",
+    "priorities",
+    "active_limits",
+    "pushoff_max_task_residual",
+)
 """The summary keys of a ``--limits`` run (absent from the paper's runs' ``summary.json``)."""
 
 
@@ -38,6 +44,7 @@ class JumpSummary:
         limits: whether the stance phases ran the limits QP (``--limits``). The three below
             are in ``summary.json`` only then (:data:`LIMIT_KEYS`):
         effort_scale: the factor on the URDF effort limits.
+        priorities: the stance QP's stack: "hard-soft", "strict" or "weighted".
         active_limits: phase -> limit name -> the number of control steps (rows) at which
             that limit had a row at its bound.
         pushoff_max_task_residual: task name -> the largest ``||A q̈ - b||`` over the push-off.
@@ -70,6 +77,7 @@ class JumpSummary:
     steps: int
     limits: bool = False
     effort_scale: float | None = None
+    priorities: str | None = None
     active_limits: dict[str, dict[str, int]] | None = None
     pushoff_max_task_residual: dict[str, float] | None = None
 

@@ -32,6 +32,7 @@ from wbc.robot import JumperModels
 from .controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
 from .exceptions import InvalidParameter, UnreachableJump
 from .hybrid import Context, End, Transition
+from .limit_controllers import PRIORITIES
 from .parameters import JumpParameters
 from .phases import PushOff
 from .profiles import VerticalProfile
@@ -71,6 +72,9 @@ class Simulator:
         contact: "ideal" or "physical".
         params: :class:`JumpParameters`.
         models: the jumper's models (loaded from ``urdf/jumper.urdf`` by default).
+        priorities: with the limits (``params.qp_limits.enabled``), the stance QP's stack:
+            "hard-soft" (the default), "strict" or "weighted"
+            (:func:`~sim.limit_controllers.stance_stack`).
     """
 
     def __init__(
@@ -80,6 +84,7 @@ class Simulator:
         contact: str = "ideal",
         params: JumpParameters | None = None,
         models: JumperModels | None = None,
+        priorities: str = "hard-soft",
     ):
         self.controller = check_choice("controller", controller, CONTROLLERS)
         self.solver = check_choice("solver", solver, SOLVERS)
@@ -89,6 +94,11 @@ class Simulator:
         self.params = JumpParameters() if params is None else params
         if self.params.qp_limits.enabled and self.solver != "qp":
             raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
+        self.priorities = check_choice("priorities", priorities, PRIORITIES)
+        if self.priorities != "hard-soft" and not self.params.qp_limits.enabled:
+            raise InvalidParameter(
+                "priorities", priorities, "limits=True too (the priorities of the limits QP)"
+            )
         self.models = models or wbc.load_models()
         self.q0 = initial_crouch(self.models, self.params.push_off.crouch)
         data = self.models.stance.createData()
@@ -109,10 +119,19 @@ class Simulator:
 
     def _context(self) -> Context:
         """A new run's shared context (a new recorder)."""
-        recorder = Recorder(self.models, self.controller, self.solver, self.contact, self.params)
+        recorder = Recorder(
+            self.models, self.controller, self.solver, self.contact, self.params, self.priorities
+        )
         physical = self.contact == "physical"
         return Context(
-            self.models, self.params, self.controller, self.solver, physical, self.profile, recorder
+            self.models,
+            self.params,
+            self.controller,
+            self.solver,
+            physical,
+            self.profile,
+            recorder,
+            self.priorities,
         )
 
 
@@ -123,6 +142,7 @@ def simulate(
     params: JumpParameters | None = None,
     urdf: str | None = None,
     enforce_effort_limits: bool = False,
+    priorities: str = "hard-soft",
     **overrides,
 ) -> JumpResult:
     """Simulate one jump (see :class:`Simulator`); keyword overrides go to the parameters.
@@ -132,13 +152,14 @@ def simulate(
         enforce_effort_limits: raise :class:`~sim.exceptions.UnreachableJump` when the push-off
             needs a joint torque above the URDF's effort limit, with the largest jump height
             this controller reaches within the limits (found by bisection).
+        priorities: the limits QP's stack (:class:`Simulator`).
     """
     if params is not None and not isinstance(params, JumpParameters):
         raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
     if overrides:
         params = (params or JumpParameters()).replace(**overrides)
     models = wbc.load_models(urdf) if urdf is not None else None
-    result = Simulator(controller, solver, contact, params, models).run()
+    result = Simulator(controller, solver, contact, params, models, priorities).run()
     if enforce_effort_limits:
         over = _over_limit(result)
         if over is not None:

@@ -18,7 +18,7 @@ import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 6
+API_VERSION = 7
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:

@@ -53,6 +53,7 @@
 #include <string>
 #include <utility>
 #include <variant>
+#include <limits>
 #include <vector>
 
 namespace pinocchio {
@@ -1254,6 +1255,8 @@ struct ContactStack {
 
   // stage 0: the equality-constrained optimum by one KKT solve; where it meets every limit it
   // is the QP's answer (wbc/backends/contact_base.py's EqualityStage says why and when)
+  bool direct_only = false;  // stage 0 alone (wbc/backends/contact_strict.py)
+
   bool direct() {
     K.topLeftCorner(n, n) = H;
     K.topRightCorner(n, n_eqs) = A.transpose();
@@ -1296,6 +1299,13 @@ struct ContactStack {
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
               .count();
       return answer(status, raw, iterations, us);
+    }
+    if (direct_only) {  // a strict stack's shortcut: the levels answer the rest (Python)
+      x.setConstant(std::numeric_limits<double>::quiet_NaN());
+      const double us =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+              .count();
+      return answer(SolveStatus::LEAST_SQUARES, raw, iterations, us);
     }
     // stage 1 with the settings, then with ProxSuite's defaults (wbc/backends/contact_python.py)
     for (int attempt = 0; attempt < 2; ++attempt) {
@@ -1475,7 +1485,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 6;
+  m.attr("API_VERSION") = 7;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -1770,6 +1780,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("n_x", &ContactStack::n)
       .def_readonly("n_eq", &ContactStack::n_eqs)
       .def_readonly("n_in", &ContactStack::n_in)
+      .def_readwrite("direct_only", &ContactStack::direct_only,
+                     "stage 0 alone: where it has no answer, status LEAST_SQUARES and x NaN")
       .def(
           "solve",
           [](ContactStack &s, const InArray &q, const InArray &v, const py::handle &params) {

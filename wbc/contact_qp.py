@@ -39,11 +39,12 @@ from .backends.contact_base import (
     ContactStackConfig,
     contact_settings,
 )
+from .backends.contact_strict import StrictStack, shortcut_entries
 from .contacts import ContactState, PointContact
 from .exceptions import InvalidInput
 from .formulation import QPProblem, StackLayout, TaskEntry
 from .limits.base import Limit
-from .solver import SolverSettings
+from .solver import SolverSettings, SolveStatus
 from .tasks.base import Task
 
 __all__ = [
@@ -155,7 +156,12 @@ class ContactQPController:
             if bind is not None:
                 bind(state)
         self.hard_weight = float(hard_weight)
-        self.layout = StackLayout(self.entries, list(regularization), float(regularization_weight))
+        # strict priorities: two or more levels below the hard one (contact_strict); the backend
+        # solves the shortcut's stack (every level above the last hard, the last soft)
+        self.priorities = tuple(sorted({e.priority for e in self.entries}))
+        self.strict = sum(1 for p in self.priorities if p > 0) >= 2
+        stack = shortcut_entries(self.entries) if self.strict else self.entries
+        self.layout = StackLayout(stack, list(regularization), float(regularization_weight))
         nv, n = model.nv, state.n_x
         for limit in self.limits:  # the rows' width, checked once for both backends
             width = limit.rows(state).C.shape[1]
@@ -176,6 +182,18 @@ class ContactQPController:
         )
         self._backend, self.backend_reason = backends.choose_contact(config, backend)
         self.backend = self._backend.name
+        self._strict: StrictStack | None = None
+        if self.strict:
+            self._strict = StrictStack(
+                self._backend,
+                config,
+                self.entries,
+                unactuated,
+                float(damping),
+                float(force_regularization),
+            )
+            self._qv = None  # the last prepare's (q, v) (the levels' state on the compiled one)
+            return
         # each tick goes straight to the backend's method (one Python call less per solve),
         # unless a subclass overrides any of them (its override then sees every call)
         if all(getattr(type(self), k) is getattr(ContactQPController, k) for k in _DELEGATED):
@@ -220,6 +238,8 @@ class ContactQPController:
             LimitsInfeasible: the limits, the dynamics and the contacts cannot be met together.
             InvalidInput: a wrong shape or a non-finite entry in ``q`` or ``v``.
         """
+        if self._strict is not None:
+            return self._strict_answer(self._backend.solve(q, v), q, v)
         return self._backend.solve(q, v)
 
     def solve_state(self, state: ContactState) -> ContactQPResult:
@@ -229,6 +249,8 @@ class ContactQPController:
             LimitsInfeasible: the limits, the dynamics and the contacts cannot be met together.
             InvalidInput: a state of another model or contact set.
         """
+        if self._strict is not None:
+            return self._strict_answer(self._backend.solve_state(state), state.q, state.v)
         return self._backend.solve_state(state)
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
@@ -237,8 +259,22 @@ class ContactQPController:
         Then set the task references from them and call :meth:`solve_prepared`. With the
         compiled backend the three are tuples computed in C++ (no Python state update).
         """
+        if self._strict is not None:
+            self._qv = (np.array(q, dtype=float), np.array(v, dtype=float))
         return self._backend.prepare(q, v)
 
     def solve_prepared(self) -> ContactQPResult:
         """Solve at the state of the last :meth:`prepare` (the construction's before one)."""
+        if self._strict is not None:
+            q, v = self._qv if self._qv is not None else (self.state.q, self.state.v)
+            return self._strict_answer(self._backend.solve_prepared(), q, v)
         return self._backend.solve_prepared()
+
+    def _strict_answer(self, res: ContactQPResult, q, v) -> ContactQPResult:
+        """Strict priorities: the shortcut's answer where it is certified, else the levels."""
+        strict = self._strict
+        if res.status is SolveStatus.SOLVED:
+            return strict.finish_shortcut(res)
+        py = strict.python
+        state = py.state if py is self._backend else py.state.update(q, v)
+        return strict.solve_levels(state)

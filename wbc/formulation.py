@@ -40,20 +40,49 @@ from .tasks.base import Task
 
 @dataclass(frozen=True)
 class TaskEntry:
-    """A task in the stack: hard (equality constraint) or soft with a weight."""
+    """A task in the stack, at a priority level, with a weight within its level.
+
+    ``priority`` 0 is the hard level (equality constraints, beside the limits); 1, 2, … are
+    solved lexicographically by :class:`~wbc.ContactQPController` (no task at a level is traded
+    for one at a lower level); within a level the weights decide. ``hard=True`` is priority 0
+    and ``hard=False`` priority 1 (the soft tasks of a two-level stack); give either, or both
+    when they agree. Both default: hard, priority 0.
+    """
 
     task: Task
-    hard: bool = True
+    hard: bool | None = None
     weight: float = 1.0
+    priority: int | None = None
 
     def __post_init__(self):
         if not isinstance(self.task, Task):
             raise InvalidInput("task", self.task, "a wbc.tasks.Task")
-        label = f"weight of {self.task.name!r}"
+        name = self.task.name
+        label = f"weight of {name!r}"
         weight = real(label, self.weight, "a finite weight > 0")
         if weight <= 0.0:
             raise InvalidInput(label, weight, "a finite weight > 0")
         object.__setattr__(self, "weight", weight)
+        hard, priority = self.hard, self.priority
+        if hard is not None and not isinstance(hard, bool | np.bool_):
+            raise InvalidInput(f"hard of {name!r}", hard, "True or False (or None: from priority)")
+        if priority is not None:
+            integer = isinstance(priority, int | np.integer) and not isinstance(priority, bool)
+            if not integer or priority < 0:
+                raise InvalidInput(f"priority of {name!r}", priority, "an integer >= 0")
+            priority = int(priority)
+            if hard is not None and bool(hard) != (priority == 0):
+                raise InvalidInput(
+                    f"hard of {name!r}",
+                    hard,
+                    f"{priority == 0} at priority {priority} (priority 0 is the hard level)",
+                )
+            hard = priority == 0
+        else:
+            hard = True if hard is None else bool(hard)
+            priority = 0 if hard else 1
+        object.__setattr__(self, "hard", hard)
+        object.__setattr__(self, "priority", priority)
 
 
 @dataclass

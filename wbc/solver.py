@@ -232,6 +232,14 @@ class ProxQPSolver:
         """
         self._qp = self._qp_fallback = None
 
+    def last_duals(self) -> np.ndarray | None:
+        """The inequality multipliers ``z`` of the last solve (None after a failed one).
+
+        ProxSuite's sign: ``z_i > 0`` where row i is at its upper bound, ``< 0`` at its lower.
+        """
+        qp = self._qp if self._qp is not None else self._qp_fallback
+        return None if qp is None or self.n_in == 0 else qp.results.z.copy()
+
     @property
     def solver_status(self) -> str:
         """ProxSuite's own status of the last solve (e.g. ``PROXQP_SOLVED``)."""

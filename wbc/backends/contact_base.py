@@ -131,6 +131,9 @@ class ContactQPResult(QPResult):
         dynamics_residual: ``|M q̈ + h - Sᵀ τ - J_fᵀ f|_inf`` [N, N·m].
         com, com_velocity: the COM at the state solved at and its velocity, world (x, y, z)
             [m], [m/s] (tuples of floats, from the same terms).
+        levels: with strict priorities (two or more levels below the hard one), one
+            :class:`~wbc.hqp.LevelSolution` per priority, in order: its residual, whether it is
+            met, its status; empty otherwise.
     """
 
     x: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -140,6 +143,7 @@ class ContactQPResult(QPResult):
     dynamics_residual: float = 0.0
     com: tuple = ()
     com_velocity: tuple = ()
+    levels: tuple = ()
 
 
 @dataclass(frozen=True)

@@ -54,6 +54,9 @@ class ContactPythonBackend(Backend):
         self.hard_weight = config.hard_weight
         self._tasks = StackAssembly(self.layout, state, config.damping)
         self._force_reg = config.force_regularization
+        # True: stage 0 alone, a tick it cannot answer ends as LEAST_SQUARES with no answer
+        # (x NaN): the shortcut of a strict stack, which then solves the levels (contact_strict)
+        self.direct_only = False
         self._build(state)
 
     def _build(self, state: ContactState) -> None:
@@ -122,6 +125,7 @@ class ContactPythonBackend(Backend):
         # stage 0: where no limit is active, the equality-constrained optimum (one KKT solve)
         hard = self.settings.hard_residual_factor * self.settings.eps_abs
         self.direct = EqualityStage(n, self.n_eq, self.settings.eps_abs, hard)
+        self._nan = np.full(n, np.nan)
         self._assembled = False
 
     @property
@@ -185,6 +189,9 @@ class ContactPythonBackend(Backend):
         if x is not None:
             us = (time.perf_counter() - start) * 1e6
             return self._result(state, x, SolveStatus.SOLVED, 0, us)
+        if self.direct_only:
+            us = (time.perf_counter() - start) * 1e6
+            return self._result(state, self._nan, SolveStatus.LEAST_SQUARES, 0, us)
         for solver in self.solvers:  # the second only where the first fails
             status = solver.solve(p)
             x = solver.x
