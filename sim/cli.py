@@ -107,6 +107,14 @@ def _parser() -> argparse.ArgumentParser:
         help="with --limits: the factor on every URDF effort limit, in [0.001, 10] [default: 1.0]",
     )
     sim.add_argument(
+        "--priorities",
+        choices=("hard-soft", "strict", "weighted"),
+        default=None,
+        help="with --limits: the stance stack. hard-soft: balance hard, the COM height and the "
+        "posture weighted below; strict: four levels (limits, balance, COM height, posture), "
+        "none traded for a lower one; weighted: one level, all weighted [default: hard-soft]",
+    )
+    sim.add_argument(
         "--urdf", type=Path, default=None, help="robot URDF [default: urdf/jumper.urdf]"
     )
     sim.add_argument(
@@ -222,6 +230,8 @@ def _simulate(args) -> int:
 
     if args.effort_scale is not None and not args.limits:
         raise _UsageError("--effort-scale scales the limits of --limits: give --limits too")
+    if args.priorities is not None and not args.limits:
+        raise _UsageError("--priorities orders the tasks of --limits: give --limits too")
     if args.limits and args.solver != "qp":
         raise _UsageError("--limits are rows of the QP: they need --solver qp")
     overrides = {"dt": args.dt}
@@ -252,6 +262,7 @@ def _simulate(args) -> int:
         # with --limits the torques are held within the limits by the QP: a height they cannot
         # give is jumped lower, not refused
         enforce_effort_limits=args.jump_height is not None and not args.limits,
+        priorities=args.priorities or "hard-soft",
         **overrides,
     )
     write_case(result, out, animation=not args.no_animation)

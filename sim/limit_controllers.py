@@ -17,8 +17,10 @@ the stance accelerations and torques ``(m_y, τ_ankle, τ_knee, τ_hip)``, the s
 contact moment is the hinge's torque, 0 in physical contact). Balance tasks are hard as the
 push-off controller asks (COM x, ZMP at the toe; in physical contact the ZMP at the toe is the
 foot's row of the dynamics, so the task is left out); the COM height profile is soft (weight
-1), so that when the limits bind the jump gives up height, not balance. The last solve's result
-(active limits, task residuals) is :attr:`ContactStanceController.last`.
+1), so that when the limits bind the jump gives up height, not balance: the default stack,
+"hard-soft"; ``--priorities`` also offers "strict" levels and one "weighted" level
+(:func:`stance_stack`). The last solve's result (active limits, task residuals) is
+:attr:`ContactStanceController.last`.
 """
 
 from __future__ import annotations

@@ -11,7 +11,9 @@ Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
 3. peers on the same problem (jumper URDF, point contact at the toe, COM task, posture task):
    PlaCo and TSID, each run in its own interpreter (both pin their own Pinocchio); and the
    same with limits (unilateral toe with friction, torque bounds): ours is the contact QP
-   :class:`wbc.ContactQPController` (``limits_qp_step_us``);
+   :class:`wbc.ContactQPController` (``limits_qp_step_us``); and the strict four-level stance
+   stack against the weighted one on the same states (``hqp_step_us``,
+   :mod:`~jumper_bench.priorities`);
 4. scaling: the same QP (COM task, posture regularization, torques) on example robots;
 5. QP backends on the same QPs: ProxSuite dense (warm-started object) against qpsolvers'
    backends that are installed (daqp, quadprog, osqp), answers checked equal.
@@ -30,6 +32,7 @@ import wbc
 
 from .control import control_step, pushoff_states, whole_jump
 from .peers import parse_peer_pythons, peers
+from .priorities import hqp
 from .qp import backends, scaling
 from .report import table
 from .timing import SEED, machine
@@ -62,6 +65,8 @@ def run(
     log("peers ...")
     out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
     out["limits_qp_step_us"] = out["peers"]["jumper"]["limits_step_us"]
+    log("strict priorities ...")
+    out.update(hqp(models, states[: 8 if quick else 40], 1 if quick else 3))
     log("scaling ...")
     out["scaling"] = scaling(10 if quick else 40, 5 if quick else 15)
     log("QP backends ...")

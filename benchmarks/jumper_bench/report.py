@@ -53,6 +53,13 @@ def table(r: dict) -> str:
         f"{j['limits_binding_step_us']:.1f}   "
         f"({j['limits_binding_stage0_states']} of {j['limits_states']} by stage 0)"
     )
+    if "hqp_step_us" in r:
+        lines.append(
+            f"   strict priorities (four levels, {r['hqp_backend']}), efforts x "
+            f"{r['hqp_effort_scale']}: hqp_step_us {r['hqp_step_us']:.1f}, the weighted stack "
+            f"{r['hqp_weighted_step_us']:.1f} (x{r['hqp_ratio']:.2f}; a limit binds at "
+            f"{r['hqp_binding_states']} of {r['hqp_states']} states)"
+        )
     lines.append("")
     lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
     for s in r["scaling"]:
