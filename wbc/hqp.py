@@ -40,6 +40,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.optimize
 
 from .exceptions import InfeasibleQP, InvalidInput
 from .formulation import QPProblem
@@ -297,8 +298,18 @@ class HierarchicalQP:
                 Cm[-p:, d:] = -np.eye(p)
             scale_lo = np.maximum(1.0, np.abs(lo0 + Dx))
             scale_up = np.maximum(1.0, np.abs(up0 + Dx))
+            cws = cw if p else np.zeros(0)
+            w_here = None
+            if self._feasible:  # first, the face of the rows the point is at (often the answer)
+                here = np.zeros(m)
+                if p:  # the least slacks at z = 0
+                    y = Cm[-p:, :d] @ np.zeros(d)
+                    here[d:] = y - np.clip(y, lo0[-p:], up0[-p:])
+                w_here, certified = self._polish(M, r0, cws, Cm, lo0, up0, here, None)
+                if not certified:
+                    w_here = None
             solvers = self._solver_pair((k, d, Cm.shape[0], self._feasible), m, Cm.shape[0])
-            for margin in WIDEN:
+            for margin in WIDEN if w_here is None else ():
                 lo_z, up_z = lo0 - margin * scale_lo, up0 + margin * scale_up
                 if self._feasible:  # (the first point, x_p from the equalities, need not be)
                     with np.errstate(invalid="ignore"):
@@ -313,15 +324,18 @@ class HierarchicalQP:
                 if solved:
                     break
             else:
-                raise InfeasibleQP(
-                    "infeasible",
-                    {},
-                    f"level {k} found no point within the inequality rows ({solver.solver_status})",
-                )
-            iterations = solver.iterations
-            w = self._polish(
-                M, r0, cw if p else np.zeros(0), Cm, lo0, up0, solver.x, solver.last_duals()
-            )
+                if w_here is None:
+                    raise InfeasibleQP(
+                        "infeasible",
+                        {},
+                        f"level {k} found no point within the inequality rows "
+                        f"({solver.solver_status})",
+                    )
+            if w_here is not None:
+                w, iterations = w_here, 0
+            else:
+                iterations = solver.iterations
+                w, _ = self._polish(M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals())
             z, slack = w[:d], w[d:]
             point = x + Z @ z
         self._feasible = self._feasible or bool(rows)
@@ -340,7 +354,7 @@ class HierarchicalQP:
         return point, Z @ Vn, result
 
     def _polish(self, M, r0, cw, Cm, lo, up, w_qp, z_qp):
-        """The QP's answer polished on its active face, certified by the KKT conditions.
+        """The QP's answer polished on its active face, and whether the KKT conditions certify it.
 
         Candidate active sets: the rows ProxSuite's multipliers ``z_qp`` mark (``z > 0``: the
         upper bound, ``z < 0``: the lower), then the rows within :data:`POLISH_ACTIVE` of a
@@ -381,25 +395,24 @@ class HierarchicalQP:
                 ):
                     continue
             grad = F.T @ (F @ w + f)
-            R = np.vstack([Cm[at_lo], Cm[at_up]])
-            if R.shape[0]:
-                mu = np.linalg.lstsq(R.T, -grad, rcond=None)[0]
-                k = int(np.count_nonzero(at_lo))
-                mu_tol = 1e-9 * max(1.0, float(np.abs(mu).max()))
-                signs = np.all(mu[:k] <= mu_tol) and np.all(mu[k:] >= -mu_tol)
-                stationary = grad + R.T @ mu
+            # multipliers of the right signs (>= 0 pushing off each bound), by non-negative least
+            # squares: a degenerate face (more rows than it needs) has many, some of them right
+            push = np.vstack([-Cm[at_lo], Cm[at_up]])
+            if push.shape[0]:
+                nu = scipy.optimize.nnls(push.T, -grad)[0]
+                stationary = grad + push.T @ nu
             else:
-                signs, stationary = True, grad
+                stationary = grad
             scale = max(1.0, float(np.abs(F.T @ f).max(initial=0.0)))
-            if signs and float(np.abs(stationary).max(initial=0.0)) <= 1e-9 * scale:
-                return w  # a KKT point: the level's optimum
+            if float(np.abs(stationary).max(initial=0.0)) <= 1e-9 * scale:
+                return w, True  # a KKT point: the level's optimum
             if fallback is None:
                 fallback = w
         if fallback is not None:
             obj = np.sum((F @ fallback + f) ** 2)
             if obj <= np.sum((F @ w_qp + f) ** 2) + 1e-8 * max(1.0, obj):
-                return fallback
-        return w_qp
+                return fallback, False
+        return w_qp, False
 
     def _face(self, F, f, Cm, lo, up, at_lo, at_up, w_qp):
         """The least-squares point of ``|F w + f|`` with the given rows at their bounds.
