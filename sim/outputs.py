@@ -6,6 +6,14 @@ interrupted run leaves none behind. Every temporary name carries the writing pro
 (``.staging-<pid>-…``, ``.<name>.<pid>-….tmp``, ``.probe-<pid>-…``): what a killed run
 (SIGKILL, a power cut) could not clean up, the next run into the folder removes
 (:func:`remove_debris`), and never what a live concurrent run is still writing.
+
+A case folder's files are moved in as one set (:func:`write_case`): where the folder holds an
+earlier run (its ``trajectory.csv`` or ``summary.json`` reads as jumper's), the files of that
+run the new one does not write (an ``animation.html`` where the rerun has ``--no-animation``)
+are removed with the move, so that a rerun never mixes with an earlier run. A file in the way
+that jumper did not write (the user's own ``trajectory.csv``, a folder named ``summary.json``)
+stops the run before anything is moved: :class:`~sim.exceptions.OutputError`, the folder as it
+was.
 """
 
 from __future__ import annotations
@@ -25,7 +33,17 @@ from pathlib import Path
 
 from .exceptions import OutputError
 from .result import JumpResult
-from .schema import format_value
+from .schema import COLUMNS, format_value
+
+CASE_FILES = (
+    "trajectory.csv",
+    "summary.json",
+    "com.png",
+    "toe_torque.png",
+    "stick.png",
+    "animation.html",
+)
+"""The files of a case folder (an earlier run's, where its CSV or JSON reads as jumper's)."""
 
 
 def _current_umask() -> int:
@@ -187,11 +205,60 @@ def _sigint_deferred():
                 signal.raise_signal(signum)
 
 
+def _previous_files(out: Path) -> set[str]:
+    """The case files of an earlier run in ``out`` (none where its CSV or JSON is not jumper's).
+
+    A ``trajectory.csv`` with the schema's header or a ``summary.json`` with a summary's keys
+    says the folder is an earlier run's; its other case files (figures, animation) go with it.
+    A case file whose own contents are not jumper's is never counted.
+    """
+    csv_ours, json_ours = _is_ours(out / "trajectory.csv"), _is_ours(out / "summary.json")
+    if not (csv_ours or json_ours):
+        return set()
+    names = {n for n in CASE_FILES if (out / n).is_file() and not (out / n).is_symlink()}
+    for name, ours in (("trajectory.csv", csv_ours), ("summary.json", json_ours)):
+        if not ours:
+            names.discard(name)
+    return names
+
+
+def _is_ours(path: Path) -> bool:
+    """Whether a ``trajectory.csv`` or ``summary.json`` reads as one jumper wrote."""
+    try:
+        if path.name == "trajectory.csv":
+            with open(path, encoding="utf-8", errors="replace") as handle:
+                return handle.readline().strip() == ",".join(COLUMNS)
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return isinstance(data, dict) and {"controller", "status", "parameters"} <= set(data)
+    except (OSError, ValueError):
+        return False
+
+
+def _check_in_the_way(out: Path, names, previous: set[str]) -> None:
+    """Raise OutputError where a name to be written is a folder, or a file jumper did not write."""
+    for name in names:
+        target = out / name
+        if target.is_dir() and not target.is_symlink():
+            raise OutputError(
+                target, "is a folder where the run writes a file (move it or choose another --out)"
+            )
+        if (target.exists() or target.is_symlink()) and name not in previous:
+            raise OutputError(
+                target,
+                "was not written by jumper; it is left as it is (move it or choose another --out)",
+            )
+
+
 def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Path]:
     """Write one case's files into ``out``: CSV, JSON, figures and the HTML animation.
 
     The files are made in a hidden staging folder inside ``out`` and moved into place together
-    at the end (Ctrl-C held over the moves): a failing or interrupted run adds no file.
+    at the end (Ctrl-C held over the moves), with the earlier run's files that this run does not
+    write removed: a failing or interrupted run adds no file, and a
+    rerun never mixes with an earlier run (module docstring).
+
+    Raises:
+        OutputError: a file or folder in the way that jumper did not write (nothing is moved).
     """
     from .viz import plots
 
@@ -211,10 +278,16 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
             from .viz.viewer import static_html
 
             staged.append(write_text(static_html(result), staging / "animation.html"))
+        names = [path.name for path in staged]
+        previous = _previous_files(out)
+        _check_in_the_way(out, names, previous)
         with _sigint_deferred():
             for path in staged:
                 os.replace(path, out / path.name)
-        return [out / path.name for path in staged]
+            for name in previous - set(names):  # the earlier run's, not rewritten: not kept
+                with contextlib.suppress(FileNotFoundError):
+                    (out / name).unlink()
+        return [out / name for name in names]
     finally:
         shutil.rmtree(staging, ignore_errors=True)
 

@@ -1,13 +1,9 @@
 """Outputs moved in whole: a rerun never mixes with an earlier run, a user's file is never
 overwritten (issue 16, item 4)."""
 
-import json
-import os
-
 import pytest
 
 from sim.cli import main
-from sim.outputs import MANIFEST
 
 FAST = ["--t-max", "0.3"]
 
@@ -24,13 +20,17 @@ def test_a_rerun_without_the_animation_leaves_no_old_animation(tmp_path):
     out = tmp_path / "run"
     assert run(out) == 0
     assert "animation.html" in listing(out)
-    first = json.loads((out / MANIFEST).read_text())["files"]
-    assert sorted(first) == sorted(n for n in listing(out) if not n.startswith("."))
+    (out / "notes.txt").write_text("mine")  # the user's own file beside them stays
     assert run(out, "--no-animation") == 0
-    assert "animation.html" not in listing(out)
-    assert sorted(json.loads((out / MANIFEST).read_text())["files"]) == sorted(
-        n for n in listing(out) if not n.startswith(".")
-    )
+    assert listing(out) == [
+        "com.png",
+        "notes.txt",
+        "stick.png",
+        "summary.json",
+        "toe_torque.png",
+        "trajectory.csv",
+    ]
+    assert (out / "notes.txt").read_text() == "mine"
 
 
 @pytest.mark.parametrize("kind", ["folder", "users_file"])
@@ -55,14 +55,12 @@ def test_something_in_the_way_stops_the_run_and_nothing_is_moved(tmp_path, capsy
     assert after == before
 
 
-def test_a_folder_written_before_the_manifest_is_rerun_into(tmp_path):
-    """An earlier jumper's folder (no manifest): its files are recognized by their contents and
-    replaced; its animation goes with a --no-animation rerun; a user's file beside them stays."""
+def test_a_case_file_that_is_not_jumpers_is_not_taken_for_an_earlier_run(tmp_path, capsys):
+    """A jumper summary.json beside the user's own trajectory.csv: the CSV is in the way."""
     out = tmp_path / "run"
-    assert run(out) == 0
-    os.unlink(out / MANIFEST)
-    (out / "notes.txt").write_text("mine")
     assert run(out, "--no-animation") == 0
-    names = listing(out)
-    assert "animation.html" not in names and "notes.txt" in names
-    assert (out / "notes.txt").read_text() == "mine"
+    (out / "trajectory.csv").write_text("t,x\n0,1\n")
+    capsys.readouterr()
+    assert run(out, "--no-animation") == 2
+    assert "trajectory.csv: was not written by jumper" in capsys.readouterr().err
+    assert (out / "trajectory.csv").read_text() == "t,x\n0,1\n"
