@@ -309,13 +309,14 @@ def _bench_package():
 
 
 def _bench(args) -> int:
-    from .outputs import write_text
+    from .outputs import check_replaceable, write_text
 
     bench = _bench_package()
     peers = bench.parse_peer_pythons(args.peer_python)
     if args.json is not None:  # fail before the run, not after it
         if args.json.is_dir():
             raise OutputError(args.json, "is a folder, expected a file name for the JSON")
+        check_replaceable(args.json)  # a device or a pipe is never replaced by the results
         try:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             probe = tempfile.NamedTemporaryFile(dir=args.json.parent, prefix=".probe-")
@@ -344,6 +345,11 @@ def main(argv: list[str] | None = None) -> int:
         return commands[args.command](args)
     except (JumperError, _UsageError) as exc:
         sys.stderr.write(f"jumper: error: {exc}\n")
+        return 2
+    except OSError as exc:  # any other I/O failure (a full disk, a name too long): one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        reason = exc.strerror or str(exc)
+        sys.stderr.write(f"jumper: error: {where}{reason}\n".replace("\n", " ").rstrip() + "\n")
         return 2
     except _Terminated:
         sys.stderr.write("jumper: terminated\n")

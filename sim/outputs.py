@@ -27,6 +27,7 @@ import os
 import re
 import shutil
 import signal
+import stat
 import tempfile
 import threading
 from pathlib import Path
@@ -103,9 +104,9 @@ def prepare_out_dir(path: str | os.PathLike) -> Path:
         OutputError: it exists and is not a folder, cannot be created, or is not writable.
     """
     out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise OutputError(out, "exists and is not a folder")
     try:
+        if out.exists() and not out.is_dir():
+            raise OutputError(out, "exists and is not a folder")
         out.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".probe-{_tag()}", dir=out)
         os.close(fd)
@@ -118,8 +119,14 @@ def prepare_out_dir(path: str | os.PathLike) -> Path:
 
 @contextlib.contextmanager
 def atomic_open(path: Path, mode: str = "w", **kwargs):
-    """Open a temporary file beside ``path``; rename it to ``path`` only on success."""
+    """Open a temporary file beside ``path``; rename it to ``path`` only on success.
+
+    Raises:
+        OutputError: ``path`` exists and is not a regular file (a device, a pipe, a folder):
+            renaming onto it would replace it, so it is refused before anything is written.
+    """
     path = Path(path)
+    check_replaceable(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{_tag()}", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
@@ -131,6 +138,19 @@ def atomic_open(path: Path, mode: str = "w", **kwargs):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def check_replaceable(path: Path) -> None:
+    """Raise OutputError if ``path`` exists as anything but a regular file (or a link to one)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(path, exc.strerror or str(exc)) from None
+    if not stat.S_ISREG(mode):
+        kind = "a folder" if stat.S_ISDIR(mode) else "a device, a pipe or a socket"
+        raise OutputError(path, f"is {kind}, not a file that can be replaced")
 
 
 def write_csv(result: JumpResult, path: Path) -> Path:
@@ -223,11 +243,20 @@ def _previous_files(out: Path) -> set[str]:
 
 
 def _is_ours(path: Path) -> bool:
-    """Whether a ``trajectory.csv`` or ``summary.json`` reads as one jumper wrote."""
+    """Whether a ``trajectory.csv`` or ``summary.json`` reads as one jumper wrote.
+
+    Only a regular file is opened (a FIFO would block the run); a large one is not jumper's
+    summary and its CSV header is read alone.
+    """
     try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            return False
         if path.name == "trajectory.csv":
             with open(path, encoding="utf-8", errors="replace") as handle:
                 return handle.readline().strip() == ",".join(COLUMNS)
+        if st.st_size > 1 << 20:  # a summary is a few kB
+            return False
         data = json.loads(path.read_text(encoding="utf-8"))
         return isinstance(data, dict) and {"controller", "status", "parameters"} <= set(data)
     except (OSError, ValueError):

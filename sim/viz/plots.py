@@ -11,8 +11,17 @@ _LINKS = ("foot", "shank", "thigh", "trunk")
 
 
 def _mpl():
+    import os
     import sys
 
+    if "matplotlib" not in sys.modules and "MPLBACKEND" in os.environ:
+        # the figures are files, drawn by Agg whatever MPLBACKEND asks: a value matplotlib
+        # refuses at import (a typo) must not stop a run that only writes PNGs
+        saved = os.environ.pop("MPLBACKEND")
+        try:
+            import matplotlib
+        finally:
+            os.environ["MPLBACKEND"] = saved
     import matplotlib
 
     # files only (CLI, tests): the Agg backend; where pyplot is in use already (a notebook's

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, ViewerError
 from ..result import JumpResult
 from ..schema import Q_COLUMNS, Phase
 from ..trajectory import load_trajectory
@@ -373,7 +373,8 @@ def serve(
         on_ready: called with the page's URL once the scene is drawn (default: print it).
 
     Raises:
-        ViewerError: the server did not start (for instance, the port is in use).
+        ViewerError: the server did not start (for instance, the port is in use), or stopped
+            answering (it died) while the jump was replayed.
         InvalidParameter: ``loops``, ``port`` or ``fps`` out of range.
     """
     import wbc
@@ -387,26 +388,37 @@ def serve(
     result = _as_result(result_or_path)
     models = models or wbc.load_models()
     frames = compute_frames(result, fps, models)
+    import zmq
+
     with MeshcatServer(port=port) as server:
-        vis = server.visualizer()
-        build_scene(vis, models, frames)
-        shown: dict = {}
-        _draw(vis, frames[0], shown)
-        (on_ready or _print_url)(server.web_url)
-        period = 1.0 / fps
-        count = 0
-        while loops is None or count < loops:
-            start = time.monotonic()
-            for i, frame in enumerate(frames):
-                due = start + frame.time - frames[0].time
-                delay = due - time.monotonic()
-                if delay < -period and i < len(frames) - 1:
-                    continue  # late: skip to stay in real time
-                if delay > 0:
-                    time.sleep(delay)
-                _draw(vis, frame, shown)
-            time.sleep(pause)
-            count += 1
+        try:
+            vis = server.visualizer(REPLY_TIMEOUT)
+            build_scene(vis, models, frames)
+            shown: dict = {}
+            _draw(vis, frames[0], shown)
+            (on_ready or _print_url)(server.web_url)
+            period = 1.0 / fps
+            count = 0
+            while loops is None or count < loops:
+                start = time.monotonic()
+                for i, frame in enumerate(frames):
+                    due = start + frame.time - frames[0].time
+                    delay = due - time.monotonic()
+                    if delay < -period and i < len(frames) - 1:
+                        continue  # late: skip to stay in real time
+                    if delay > 0:
+                        time.sleep(delay)
+                    _draw(vis, frame, shown)
+                time.sleep(pause)
+                count += 1
+        except zmq.ZMQError as exc:  # no reply within REPLY_TIMEOUT: the server is gone
+            raise ViewerError(
+                f"the meshcat server (pid {server.pid}) stopped answering: {exc}"
+            ) from None
+
+
+REPLY_TIMEOUT = 30.0
+"""Seconds :func:`serve` waits for the meshcat server's reply to a drawing command."""
 
 
 def _print_url(url: str) -> None:
