@@ -353,6 +353,17 @@ def test_task_entry_priority_and_hard_agree_or_are_refused(models):
             wbc.TaskEntry(com, **kwargs)
 
 
+def test_the_toe_hinge_qp_refuses_strict_levels_rather_than_merging_them(models):
+    """QPController has one soft level: two would be weighted together, so they are refused."""
+    com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
+    with pytest.raises(wbc.InvalidInput, match=r"task priorities = \[1, 2\]"):
+        wbc.QPController(
+            models.stance, [wbc.TaskEntry(com_x, priority=1), wbc.TaskEntry(com_z, priority=2)]
+        )
+    one = wbc.QPController(models.stance, [wbc.TaskEntry(com_x, priority=1), com_z])
+    assert one.solve(np.array([0.0, 0.4, -0.8, 0.5]), np.zeros(4)).status == "solved"
+
+
 def conflicting(models, backend, strict: bool, limits=()):
     """COM z asked +2 and -2 m/s^2, at priorities 1 and 2 (strict) or both at 1 (weights 1)."""
     up, down = wbc.ComTask("z", 2.0), wbc.ComTask("z", -2.0)

@@ -91,6 +91,14 @@ class QPController:
         self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
         if not self.entries and not regularization:
             raise InvalidInput("tasks", tasks, "at least one task")
+        soft_levels = sorted({e.priority for e in self.entries if e.priority > 0})
+        if len(soft_levels) > 1:  # never merged silently into one weighted level
+            raise InvalidInput(
+                "task priorities",
+                soft_levels,
+                "at most one level below the hard one in QPController "
+                "(strict levels: wbc.ContactQPController)",
+            )
         for task in regularization:
             if not isinstance(task, Task):
                 raise InvalidInput("regularization", task, "wbc.tasks.Task objects")
