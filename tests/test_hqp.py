@@ -428,3 +428,57 @@ def test_the_levels_under_a_binding_limit_are_the_quadprog_sequence(models):
     for lv, (r_ref, _) in zip(res.levels, level_values(levels, ref), strict=True):
         assert lv.residual == pytest.approx(r_ref, rel=1e-6, abs=1e-6)  # quadprog's accuracy
     assert res.limit_violation <= 1e-9 and res.dynamics_residual < 1e-9
+
+
+def test_the_compiled_levels_are_the_python_levels(models):
+    """The strict push-off stack at efforts x 0.6 on 30 seeded states near the crouch, on both
+    backends: where a limit binds the levels run in C++ on one and in Python on the other; the
+    same statuses, each level's residual equal to 1e-8 (relative above 1), the same answer."""
+    if not wbc.compiled_available():
+        pytest.skip("compiled backend not built")
+    import sim
+    from sim.limit_controllers import stance_stack, toe_limits
+    from sim.simulate import initial_crouch
+
+    params = sim.JumpParameters(limits=True, effort_scale=0.6)
+    p = params.push_off
+
+    def make(backend):
+        com_x = wbc.ComTask("x", 0.0, position=models.toe_x, kp=p.kp_x, kd=p.kd_x)
+        com_z, zmp = wbc.ComTask("z", 0.0), wbc.ZmpTask(point=models.toe_x)
+        entries = stance_stack("strict", [com_x, zmp], com_z, [(wbc.CouplingTask.eq15(p.C1), 1.0)])
+        ctrl = wbc.ContactQPController(
+            models.flight,
+            [wbc.PointContact(TOE_FRAME, "toe", moment=True)],
+            entries,
+            limits=toe_limits(params, False),
+            backend=backend,
+        )
+        return ctrl, com_z
+
+    (py, z_py), (cc, z_cc) = make("python"), make("compiled")
+    assert cc.backend == "compiled"
+    q0 = initial_crouch(models, p.crouch)
+    rng = np.random.default_rng(3)
+    compared = binding = 0
+    for _ in range(30):
+        q = np.concatenate(([models.toe_x, 0.0], q0 + rng.normal(scale=0.05, size=4)))
+        v = np.concatenate(([0.0, 0.0], rng.normal(scale=0.5, size=4)))
+        acc = float(rng.uniform(5.0, 20.0))
+        z_py.set_reference(acc)
+        z_cc.set_reference(acc)
+        try:
+            a = py.solve(q, v)
+        except wbc.LimitsInfeasible:
+            with pytest.raises(wbc.LimitsInfeasible):
+                cc.solve(q, v)
+            continue
+        b = cc.solve(q, v)
+        compared += 1
+        binding += sum(a.active_limits.values()) > 0
+        assert a.status == b.status
+        for la, lb in zip(a.levels, b.levels, strict=True):
+            assert la.priority == lb.priority and la.status == lb.status
+            assert lb.residual == pytest.approx(la.residual, rel=1e-8, abs=1e-8)
+        np.testing.assert_allclose(b.x, a.x, rtol=1e-6, atol=1e-6)
+    assert compared >= 20 and binding >= 10

@@ -18,7 +18,7 @@ import os
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 7
+API_VERSION = 8
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:

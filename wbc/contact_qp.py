@@ -275,6 +275,8 @@ class ContactQPController:
         strict = self._strict
         if res.status is SolveStatus.SOLVED:
             return strict.finish_shortcut(res)
+        if strict.compiled:
+            return strict.solve_compiled()
         py = strict.python
         state = py.state if py is self._backend else py.state.update(q, v)
         return strict.solve_levels(state)

@@ -3,16 +3,19 @@
 A stack with two or more levels below the hard one (priorities ``0 < p_1 < … < p_K``) is solved
 in two steps:
 
-1. **The shortcut**: the stack's one QP with every level above the last as hard rows and the last
-   level (with the regularization and the damping) as the objective, on the controller's backend
-   (compiled where it can be): the same stages 0 and 1 as a two-level stack. Where that QP has an
-   answer with its hard rows met, every level above the last is met exactly (zero is the least a
-   least-squares level can reach), and the last level is at its minimum over the points that meet
-   them: that is the lexicographic optimum, no level traded. No conflict, no extra cost.
-2. **The levels** (:class:`~wbc.hqp.HierarchicalQP`), where the shortcut has no answer (the levels
-   above the last cannot all be met with the limits): the dynamics' unactuated rows and the
+1. **The shortcut**: stage 0 alone (one KKT solve) of the stack's one QP with every level above
+   the last as hard rows and the last level (with the regularization and the damping) as the
+   objective, on the controller's backend (compiled where it can be). Where it answers, no limit
+   is active and every level above the last is met exactly (zero is the least a least-squares
+   level can reach), and the last level is at its minimum over the points that meet them: the
+   lexicographic optimum, no level traded. No conflict, no extra cost. (Stage 1 is not tried:
+   where the levels above the last cannot all be met, its infeasible first stage ran ProxSuite
+   to the iteration limit, 0.3 s a tick.)
+2. **The levels**, where the shortcut has no answer: the dynamics' unactuated rows and the
    contact rows as the equalities, the limits as the inequalities, then each level in turn at its
-   least-squares optimum, in Python (numpy, ProxSuite).
+   least-squares optimum: :class:`~wbc.hqp.HierarchicalQP` on the Python backend,
+   ``ContactStack::solve_levels`` (the same method, for levels of equality tasks) in C++ on the
+   compiled one.
 
 The result's :attr:`~wbc.ContactQPResult.levels` says how each level ended.
 """
@@ -43,8 +46,8 @@ class StrictStack:
 
     Args:
         backend: the controller's backend, built on the shortcut's stack.
-        config: its config (the cascade builds a Python backend from it where ``backend`` is
-            compiled: its own state, updated only when the levels are solved).
+        config: its config (where ``backend`` is compiled, a Python backend is built from it to
+            lay the levels out; the levels are then solved in C++).
         entries: the user's entries (with their priorities), in the layout's origin order.
         unactuated: the controller's unactuated joints (None: the root joint).
         damping, force_reg: the last level's extra terms (rows ``I`` on q̈ and on f).
@@ -101,6 +104,16 @@ class StrictStack:
         self._ranges = [(p, names_, w) for p, _, w, names_ in self._levels]
         settings = config.settings
         self._tol = settings.hard_residual_factor * settings.eps_abs
+        # compiled: the levels in C++ (ContactStack::solve_levels, the same method), at the
+        # backend's own state; the Python backend above then only lays the levels out
+        self.compiled = py is not backend
+        if self.compiled:
+            backend._stack.set_levels(
+                [rows.tolist() for _, rows, _, _ in self._levels],
+                [w for _, _, w, _ in self._levels],
+                float(damping),
+                float(force_reg),
+            )
 
     def finish_shortcut(self, res: ContactQPResult) -> ContactQPResult:
         """The shortcut's answer (status SOLVED) with its levels' report.
@@ -117,6 +130,23 @@ class StrictStack:
             status = SolveStatus.SOLVED if met else SolveStatus.LEAST_SQUARES
             levels.append(LevelSolution(r, 0.0, met, status, 0, p, names))
         res.levels = tuple(levels)
+        return res
+
+    def solve_compiled(self) -> ContactQPResult:
+        """The levels in C++ at the compiled backend's state (of the shortcut's solve)."""
+        stack = self.backend._stack
+        res = self.backend._result(stack.solve_levels())  # LimitsInfeasible: no point at all
+        reports = []
+        for (p, _, _, names), r, met, it in zip(
+            self._levels,
+            stack.level_residuals,
+            stack.level_met,
+            stack.level_iterations,
+            strict=True,
+        ):
+            status = SolveStatus.SOLVED if met else SolveStatus.LEAST_SQUARES
+            reports.append(LevelSolution(float(r), 0.0, bool(met), status, int(it), p, names))
+        res.levels = tuple(reports)
         return res
 
     def solve_levels(self, state: ContactState) -> ContactQPResult:
