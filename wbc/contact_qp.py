@@ -192,7 +192,6 @@ class ContactQPController:
                 float(damping),
                 float(force_regularization),
             )
-            self._qv = None  # the last prepare's (q, v) (the levels' state on the compiled one)
             return
         # each tick goes straight to the backend's method (one Python call less per solve),
         # unless a subclass overrides any of them (its override then sees every call)
@@ -239,7 +238,7 @@ class ContactQPController:
             InvalidInput: a wrong shape or a non-finite entry in ``q`` or ``v``.
         """
         if self._strict is not None:
-            return self._strict_answer(self._backend.solve(q, v), q, v)
+            return self._strict_answer(self._backend.solve(q, v))
         return self._backend.solve(q, v)
 
     def solve_state(self, state: ContactState) -> ContactQPResult:
@@ -250,7 +249,7 @@ class ContactQPController:
             InvalidInput: a state of another model or contact set.
         """
         if self._strict is not None:
-            return self._strict_answer(self._backend.solve_state(state), state.q, state.v)
+            return self._strict_answer(self._backend.solve_state(state))
         return self._backend.solve_state(state)
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
@@ -259,24 +258,19 @@ class ContactQPController:
         Then set the task references from them and call :meth:`solve_prepared`. With the
         compiled backend the three are tuples computed in C++ (no Python state update).
         """
-        if self._strict is not None:
-            self._qv = (np.array(q, dtype=float), np.array(v, dtype=float))
         return self._backend.prepare(q, v)
 
     def solve_prepared(self) -> ContactQPResult:
         """Solve at the state of the last :meth:`prepare` (the construction's before one)."""
         if self._strict is not None:
-            q, v = self._qv if self._qv is not None else (self.state.q, self.state.v)
-            return self._strict_answer(self._backend.solve_prepared(), q, v)
+            return self._strict_answer(self._backend.solve_prepared())
         return self._backend.solve_prepared()
 
-    def _strict_answer(self, res: ContactQPResult, q, v) -> ContactQPResult:
+    def _strict_answer(self, res: ContactQPResult) -> ContactQPResult:
         """Strict priorities: the shortcut's answer where it is certified, else the levels."""
         strict = self._strict
         if res.status is SolveStatus.SOLVED:
             return strict.finish_shortcut(res)
         if strict.compiled:
             return strict.solve_compiled()
-        py = strict.python
-        state = py.state if py is self._backend else py.state.update(q, v)
-        return strict.solve_levels(state)
+        return strict.solve_levels(strict.python.state)  # the Python backend's, just updated

@@ -40,19 +40,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.optimize
 
 from .exceptions import InfeasibleQP, InvalidInput
 from .formulation import QPProblem
+from .hqp_faces import POLISH_ACTIVE, RANK_TOLERANCE, null_split, polish
 from .solver import ProxQPSolver, SolverSettings, SolveStatus
 
 __all__ = ["RANK_TOLERANCE", "HierarchicalQP", "HierarchyLevel", "HierarchySolution"]
-
-RANK_TOLERANCE = 1e-9
-"""A singular value counts where it is above this times the largest of its matrix: the rank
-decisions of the null spaces. The jumper's task rows are structurally of full rank or exactly
-rank-deficient (singular values 1e-16 relative and below); 1e-9 separates the two with margin
-both ways."""
 
 
 @dataclass
@@ -104,13 +98,6 @@ class HierarchySolution:
     solve_time_us: float = 0.0
 
 
-def _null_split(M: np.ndarray):
-    """SVD of ``M``: (U_r, s_r, V_r, V_null) with the rank from :data:`RANK_TOLERANCE`."""
-    U, s, Vt = np.linalg.svd(M, full_matrices=True)
-    rank = int(np.count_nonzero(s > RANK_TOLERANCE * s[0])) if s.size and s[0] > 0.0 else 0
-    return U[:, :rank], s[:rank], Vt[:rank].T, Vt[rank:].T
-
-
 def _column(name: str, value, m: int) -> np.ndarray:
     if value is None:
         return np.ones(m)
@@ -127,14 +114,6 @@ directions) and its rows are large (torques: bounds of 1e2-1e4). Measured on 30 
 jumper's push-off at 60 % effort, cold-started: at 1e-11 ProxSuite did not converge on 7 (1.5
 million inner iterations, 7 s), at 1e-10 on 2, at 1e-9 all in at most 15 iterations (0.1 ms),
 with the objective values of daqp to 1e-11."""
-
-POLISH_ACTIVE = 1e-7
-"""After a level's QP, the rows within this (times ``max(1, |bound|)``) of a bound are held at
-it and the level's least-squares problem is solved again on that face, exactly (an SVD): the
-answer is taken where it keeps every row and its objective is no worse than the QP's (to 1e-8
-relative). Otherwise the QP's answer stays (to ProxSuite's ``eps_abs``, :data:`LEVEL_EPS_ABS`).
-OSQP polishes its answers the same way."""
-
 
 FEASIBLE_EPS_PRIMAL_INF = 1e-14
 """ProxSuite's ``eps_primal_inf`` in a level's QP known to be feasible (the levels above met
@@ -212,7 +191,7 @@ class HierarchicalQP:
         if E is not None and E.shape[0]:
             E = self._rows("E", E)
             e = np.asarray(e, dtype=float)
-            Ur, sr, Vr, Vn = _null_split(E)
+            Ur, sr, Vr, Vn = null_split(E)
             x = Vr @ ((Ur.T @ e) / sr)
             if not np.abs(E @ x - e).max() <= tol * max(1.0, float(np.abs(e).max())):
                 raise InfeasibleQP("infeasible", {}, "the equality constraints are inconsistent")
@@ -263,7 +242,7 @@ class HierarchicalQP:
             cu = np.asarray(level.u, dtype=float)
             cw = _column(f"level {k} slack weights", level.c, C.shape[0])
         p = C.shape[0] if has_in else 0
-        split = _null_split(M) if M.shape[0] and d else None
+        split = null_split(M) if M.shape[0] and d else None
         if split is not None:
             Ur, sr, Vr, Vn = split
             z = -(Vr @ ((Ur.T @ r0) / sr))  # the least-squares minimizer over the affine set
@@ -299,13 +278,14 @@ class HierarchicalQP:
             scale_lo = np.maximum(1.0, np.abs(lo0 + Dx))
             scale_up = np.maximum(1.0, np.abs(up0 + Dx))
             cws = cw if p else np.zeros(0)
+            eps = self._qp_settings.eps_abs
             w_here = None
             if self._feasible:  # first, the face of the rows the point is at (often the answer)
                 here = np.zeros(m)
                 if p:  # the least slacks at z = 0
                     y = Cm[-p:, :d] @ np.zeros(d)
                     here[d:] = y - np.clip(y, lo0[-p:], up0[-p:])
-                w_here, certified = self._polish(M, r0, cws, Cm, lo0, up0, here, None)
+                w_here, certified = polish(M, r0, cws, Cm, lo0, up0, here, None, eps)
                 if not certified:
                     w_here = None
             solvers = self._solver_pair((k, d, Cm.shape[0], self._feasible), m, Cm.shape[0])
@@ -335,7 +315,7 @@ class HierarchicalQP:
                 w, iterations = w_here, 0
             else:
                 iterations = solver.iterations
-                w, _ = self._polish(M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals())
+                w, _ = polish(M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals(), eps)
             z, slack = w[:d], w[d:]
             point = x + Z @ z
         self._feasible = self._feasible or bool(rows)
@@ -352,92 +332,6 @@ class HierarchicalQP:
         status = SolveStatus.SOLVED if met else SolveStatus.LEAST_SQUARES
         result = LevelSolution(residual, slack_norm, met, status, iterations)
         return point, Z @ Vn, result
-
-    def _polish(self, M, r0, cw, Cm, lo, up, w_qp, z_qp):
-        """The QP's answer polished on its active face, and whether the KKT conditions certify it.
-
-        Candidate active sets: the rows ProxSuite's multipliers ``z_qp`` mark (``z > 0``: the
-        upper bound, ``z < 0``: the lower), then the rows within :data:`POLISH_ACTIVE` of a
-        bound. On a candidate face the level's least-squares problem is solved exactly (an
-        SVD); the point is taken where it keeps every row (to ``eps_abs``) and the face's
-        multipliers have the right signs and make the gradient vanish (to 1e-9): the KKT
-        conditions of the convex level, so it is its optimum. Otherwise ProxSuite's answer,
-        where no candidate does better.
-        """
-        d, p = M.shape[1], cw.size
-        m = d + p
-        F = np.zeros((M.shape[0] + p, m))  # the objective 1/2 |F w + f|^2
-        F[: M.shape[0], :d] = M
-        F[M.shape[0] :, d:] = np.diag(np.sqrt(cw))
-        f = np.concatenate([r0, np.zeros(p)])
-        y = Cm @ w_qp
-        candidates = []
-        if z_qp is not None and z_qp.size:
-            threshold = 1e-9 * max(1.0, float(np.abs(z_qp).max()))
-            candidates.append((z_qp < -threshold, z_qp > threshold))
-        with np.errstate(invalid="ignore"):
-            candidates.append(
-                (
-                    np.isfinite(lo) & (y - lo <= POLISH_ACTIVE * np.maximum(1.0, np.abs(lo))),
-                    np.isfinite(up) & (up - y <= POLISH_ACTIVE * np.maximum(1.0, np.abs(up))),
-                )
-            )
-        eps = self._qp_settings.eps_abs
-        fallback = None
-        for at_lo, at_up in candidates:
-            w = self._face(F, f, Cm, lo, up, at_lo & np.isfinite(lo), at_up & np.isfinite(up), w_qp)
-            if w is None:
-                continue
-            yw = Cm @ w
-            with np.errstate(invalid="ignore"):
-                if np.any(yw < lo - eps * np.maximum(1.0, np.abs(lo))) or np.any(
-                    yw > up + eps * np.maximum(1.0, np.abs(up))
-                ):
-                    continue
-            grad = F.T @ (F @ w + f)
-            # multipliers of the right signs (>= 0 pushing off each bound), by non-negative least
-            # squares: a degenerate face (more rows than it needs) has many, some of them right
-            push = np.vstack([-Cm[at_lo], Cm[at_up]])
-            if push.shape[0]:
-                nu = scipy.optimize.nnls(push.T, -grad)[0]
-                stationary = grad + push.T @ nu
-            else:
-                stationary = grad
-            scale = max(1.0, float(np.abs(F.T @ f).max(initial=0.0)))
-            if float(np.abs(stationary).max(initial=0.0)) <= 1e-9 * scale:
-                return w, True  # a KKT point: the level's optimum
-            if fallback is None:
-                fallback = w
-        if fallback is not None:
-            obj = np.sum((F @ fallback + f) ** 2)
-            if obj <= np.sum((F @ w_qp + f) ** 2) + 1e-8 * max(1.0, obj):
-                return fallback, False
-        return w_qp, False
-
-    def _face(self, F, f, Cm, lo, up, at_lo, at_up, w_qp):
-        """The least-squares point of ``|F w + f|`` with the given rows at their bounds.
-
-        Along what stays free, the point nearest ``w_qp``. None: the face is empty.
-        """
-        m = F.shape[1]
-        R = np.vstack([Cm[at_lo], Cm[at_up]])
-        t = np.concatenate([lo[at_lo], up[at_up]])
-        w0, N = np.zeros(m), np.eye(m)
-        if R.shape[0]:
-            Ur, sr, Vr, N = _null_split(R)
-            if sr.size:
-                w0 = Vr @ ((Ur.T @ t) / sr)
-            if not np.abs(R @ w0 - t).max() <= 1e-9 * max(1.0, float(np.abs(t).max())):
-                return None
-        G = F @ N
-        w = w0
-        K = N
-        if G.shape[0] and G.shape[1]:
-            Ug, sg, Vg, Ng = _null_split(G)
-            if sg.size:
-                w = w0 - N @ (Vg @ ((Ug.T @ (F @ w0 + f)) / sg))
-            K = N @ Ng
-        return w + K @ (K.T @ (w_qp - w))
 
     def _within(self, rows, lo, up, x) -> bool:
         eps = self._qp_settings.eps_abs

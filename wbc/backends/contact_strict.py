@@ -150,10 +150,8 @@ class StrictStack:
         return res
 
     def solve_levels(self, state: ContactState) -> ContactQPResult:
-        """The levels one after another at the Python backend's state (already updated)."""
+        """The levels one after another at the Python backend's state (as the shortcut left it)."""
         py = self.python
-        if py is not self.backend:
-            py.assemble(state)
         asm = py._tasks
         A = self._A
         A[:, : self.nv] = asm.rows_A
