@@ -1,11 +1,19 @@
 """sim: hybrid simulation of the whole jump, its outputs and the CLI; ``sim.viz`` draws it."""
 
 from . import outputs
-from .exceptions import InvalidParameter, OutputError, SimError, UnknownChoice, UnreachableJump
+from .exceptions import (
+    InvalidParameter,
+    OutputError,
+    SimError,
+    SweepError,
+    UnknownChoice,
+    UnreachableJump,
+)
 from .profiles import VerticalProfile
 from .result import JumpResult
 from .schema import COLUMNS, Phase, Status
 from .simulate import JumpParameters, Simulator, largest_reachable_jump, simulate
+from .sweeps import sweep
 from .trajectory import load_trajectory
 
 __version__ = "0.1.0"
@@ -20,6 +28,7 @@ __all__ = [
     "SimError",
     "Simulator",
     "Status",
+    "SweepError",
     "UnknownChoice",
     "UnreachableJump",
     "VerticalProfile",
@@ -28,4 +37,5 @@ __all__ = [
     "load_trajectory",
     "outputs",
     "simulate",
+    "sweep",
 ]

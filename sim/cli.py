@@ -1,6 +1,7 @@
-"""The ``jumper`` command line: ``simulate``, ``compare``, ``view`` and ``bench``.
+"""The ``jumper`` command line: ``simulate``, ``compare``, ``sweep``, ``view`` and ``bench``.
 
 ``simulate`` runs one jump, ``compare`` the paper's three controllers in both contact modes,
+``sweep`` many jumps over grids or random samples of their parameters (:mod:`sim.sweeps`),
 ``view`` replays a jump in a meshcat viewer on 127.0.0.1, ``bench`` prints the timings of
 ``docs/performance.md`` and writes them as JSON (from a source checkout: the benchmark is
 ``benchmarks/jumper_bench``, beside the package, not installed with it).
@@ -130,6 +131,65 @@ def _parser() -> argparse.ArgumentParser:
     )
     cmp_.add_argument("--solver", default="qp", choices=SOLVERS, help="[default: qp]")
     cmp_.add_argument("--no-animation", action="store_true", help="skip animation.html")
+    swp = sub.add_parser(
+        "sweep",
+        help="many jumps over grids or seeded random samples of any simulate parameter, on "
+        "local processes or a Dask cluster",
+        description="Simulate every case of the product of the grids (and of the seeded random "
+        "samples) and write DIR/sweep.csv (a row per case, written as it finishes), "
+        "DIR/sweep.json and the maps DIR/sweep_*.png. Parameters: controller, solver, contact, "
+        "priorities and every flat parameter (jump_height, mu, kp_x, limits, effort_scale, ...; "
+        "model error: plant_mass_<segment>, plant_length_<segment>, plant_inertia_<segment> "
+        "for foot, shank, thigh, trunk, and noise_q, noise_v, noise_seed).",
+    )
+    swp.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="a parameter and its values; several grids make their product",
+    )
+    swp.add_argument(
+        "--random",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help="a real parameter drawn uniformly in [LO, HI] for each of --samples samples",
+    )
+    swp.add_argument(
+        "--samples", type=_positive_int, default=None, metavar="N", help="random samples"
+    )
+    swp.add_argument(
+        "--seed",
+        type=_whole_number("seed", 0, 2**63 - 1, "an integer >= 0"),
+        default=0,
+        help="seed of the random samples [default: 0]",
+    )
+    swp.add_argument(
+        "--out", type=_folder, default=Path("results/sweep"), help="[default: results/sweep]"
+    )
+    swp.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="local worker processes [default: every core]",
+    )
+    swp.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the cases on this Dask distributed scheduler (tcp://host:8786) instead",
+    )
+    swp.add_argument(
+        "--resume", action="store_true", help="run only the cases not yet in DIR/sweep.csv"
+    )
+    swp.add_argument(
+        "--keep-runs",
+        action="store_true",
+        help="also write each case's files (CSV, JSON, figures) into DIR/runs/case-NNNNN/",
+    )
+    swp.add_argument("--quiet", action="store_true", help="no progress bar")
     view = sub.add_parser(
         "view",
         help="replay a jump live in the browser (meshcat, on 127.0.0.1 only)",
@@ -296,6 +356,65 @@ def _compare(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from .sweeps import parse_grid, parse_random, sweep
+
+    if args.samples is not None and not args.random:
+        raise _UsageError("--samples counts the samples of --random: give --random too")
+    if args.random and args.samples is None:
+        raise _UsageError("--random needs --samples N (how many samples to draw)")
+    if args.workers is not None and args.scheduler is not None:
+        raise _UsageError("--workers are local processes; with --scheduler the cluster's run")
+    grids = dict()
+    randoms = dict()
+    for text in args.grid:
+        name, values = parse_grid(text)
+        if name in grids:
+            raise _UsageError(f"--grid {name} is given twice")
+        grids[name] = values
+    for text in args.random:
+        name, lo, hi = parse_random(text)
+        if name in randoms or name in grids:
+            raise _UsageError(f"{name} is swept twice")
+        randoms[name] = (lo, hi)
+    try:
+        frame = sweep(
+            grids,
+            randoms,
+            samples=args.samples or 0,
+            seed=args.seed,
+            out=args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            keep_runs=args.keep_runs,
+            progress=not args.quiet,
+            command=["jumper", *sys.argv[1:]] if sys.argv else None,
+        )
+    except KeyboardInterrupt:
+        done = _rows_in(args.out / "sweep.csv")
+        if done is not None:
+            sys.stderr.write(
+                f"jumper: {done} finished cases are in {args.out / 'sweep.csv'}; "
+                "the same command with --resume completes the sweep\n"
+            )
+        raise
+    counts = frame["status"].value_counts()
+    told = ", ".join(f"{counts.get(s, 0)} {s}" for s in ("landed", "fallen", "slipped", "error"))
+    print(f"{len(frame)} cases: {told}")
+    print(f"files in {args.out.resolve()}")
+    return 0
+
+
+def _rows_in(path: Path) -> int | None:
+    """The whole rows of a ``sweep.csv`` (None where there is none)."""
+    try:
+        text = path.read_text()
+    except OSError:
+        return None
+    return max(text.count("\n") - 1, 0)
+
+
 def _bench_package():
     """Import ``benchmarks/jumper_bench`` from the source tree beside the package."""
     if not (BENCHMARKS_DIR / "jumper_bench" / "__init__.py").is_file():
@@ -339,7 +458,13 @@ def main(argv: list[str] | None = None) -> int:
     from wbc.exceptions import JumperError
 
     args = _parser().parse_args(argv)
-    commands = {"simulate": _simulate, "compare": _compare, "view": _view, "bench": _bench}
+    commands = {
+        "simulate": _simulate,
+        "compare": _compare,
+        "sweep": _sweep,
+        "view": _view,
+        "bench": _bench,
+    }
     previous = _terminate_as_interrupt()
     try:
         return commands[args.command](args)

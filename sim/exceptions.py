@@ -68,6 +68,14 @@ class UnreachableJump(SimError, ValueError):
         )
 
 
+class SweepError(SimError, ValueError):
+    """A sweep that cannot run as asked.
+
+    An unknown parameter, an empty or unparsable grid, no samples, an unreachable scheduler, a
+    folder that holds another sweep.
+    """
+
+
 class TrajectoryFileError(SimError):
     """A ``trajectory.csv`` that cannot be read back (missing, wrong columns, bad value)."""
 

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
     from wbc.robot import JumperModels
 
+    from .model_error import SensorNoise
     from .parameters import JumpParameters
     from .profiles import VerticalProfile
     from .recorder import Recorder
@@ -59,6 +60,8 @@ class Context:
         profile: the push-off's vertical COM profile.
         recorder: the run's rows and summary statistics.
         priorities: the limits QP's stack, "hard-soft", "strict" or "weighted" (``--limits``).
+        plant: the simulated body's models (:mod:`sim.model_error`); None: ``models`` itself.
+        noise: the joint sensors' noise the controllers read through; None: exact sensors.
     """
 
     models: JumperModels
@@ -69,6 +72,18 @@ class Context:
     profile: VerticalProfile
     recorder: Recorder
     priorities: str = "hard-soft"
+    plant: JumperModels | None = None
+    noise: SensorNoise | None = None
+
+    @property
+    def exact(self) -> bool:
+        """The controllers' model is the plant and they read the state as it is."""
+        return self.plant is None and self.noise is None
+
+    @property
+    def body(self) -> JumperModels:
+        """The models the simulator integrates: the plant's (the controllers' when exact)."""
+        return self.models if self.plant is None else self.plant
 
 
 class Controls(NamedTuple):
@@ -110,10 +125,16 @@ class HybridPhase(abc.ABC):
 
     Args:
         context: the run's shared :class:`Context`.
-        models: the jumper's models in this phase (in stance, the toe at its contact point).
-        model: the Pinocchio model this phase integrates (stance or flight).
-        controller: called as ``controller(q, v, t) -> (q̈, τ)``.
+        models: the jumper's models in this phase (in stance, the toe at its contact point):
+            the plant's (:attr:`Context.body`).
+        model: the Pinocchio model this phase integrates (stance or flight), the plant's.
+        controller: called as ``controller(q, v, t) -> (q̈, τ)``; with sensor noise it reads
+            the state through :class:`~sim.model_error.Measured`.
         substeps: RK4 steps per control step.
+
+    Attributes:
+        exact: the controller's model is the plant and it reads the exact state
+            (:attr:`Context.exact`): its own q̈ and ground force may stand for the plant's.
     """
 
     name: ClassVar[Phase]
@@ -135,6 +156,11 @@ class HybridPhase(abc.ABC):
         self.models = models
         self.model = model
         self.data = model.createData()
+        self.exact = context.exact
+        if context.noise is not None:
+            from .model_error import Measured
+
+            controller = Measured(controller, context.noise)
         self.controller = controller
         self.integrator = RK4(model, substeps, self.data)
         self.step = self.integrator.step

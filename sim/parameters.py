@@ -199,6 +199,77 @@ class LimitParameters:
         _in_range("limit_range_rate", self.range_rate, 1e-3, 1e4, "a rate in (0, 1e4] 1/s")
 
 
+SEGMENTS = ("foot", "shank", "thigh", "trunk")
+
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """The simulated body where it differs from the controller's model (model error).
+
+    Each factor scales one segment of the *plant* (the body the simulator integrates, its
+    impacts and its ground forces); the controllers keep the URDF's nominal model. All 1 (the
+    default): the plant is the model. Flat names ``plant_mass_<segment>``,
+    ``plant_length_<segment>``, ``plant_inertia_<segment>`` for the segments foot, shank,
+    thigh, trunk; what each factor does is :class:`wbc.robot.BodyScales`.
+    """
+
+    mass: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    length: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    inertia: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        for kind in ("mass", "length", "inertia"):
+            factors = tuple(getattr(self, kind))
+            _require(len(factors) == len(SEGMENTS), f"plant_{kind}", factors, "four factors")
+            for segment, value in zip(SEGMENTS, factors, strict=True):
+                _in_range(f"plant_{kind}_{segment}", value, 0.1, 10.0, "a factor in [0.1, 10]")
+            object.__setattr__(self, kind, tuple(float(x) for x in factors))
+
+    @property
+    def nominal(self) -> bool:
+        """Every factor 1: the plant is the controller's model."""
+        return all(x == 1.0 for x in (*self.mass, *self.length, *self.inertia))
+
+    def scales(self):
+        """The factors as :class:`wbc.robot.BodyScales` (None when nominal)."""
+        from wbc.robot import BodyScales
+
+        return None if self.nominal else BodyScales(self.mass, self.length, self.inertia)
+
+
+@dataclass(frozen=True)
+class SensorParameters:
+    """Joint-sensor noise: what the controllers read is the state plus seeded Gaussian noise.
+
+    At each control step the four angles (α, β, γ, δ) and their rates the controller reads
+    carry independent zero-mean Gaussian errors of standard deviation ``noise_q`` [rad] and
+    ``noise_v`` [rad/s], drawn from ``noise_seed`` and the step's index (the same noise for
+    every evaluation inside one step, and for the same seed in every process). 0 (the
+    default): exact sensors.
+    """
+
+    noise_q: float = 0.0
+    noise_v: float = 0.0
+    noise_seed: int = 0
+
+    def __post_init__(self):
+        _in_range("noise_q", self.noise_q, 0.0, 0.5, "a standard deviation in [0, 0.5] rad")
+        _in_range("noise_v", self.noise_v, 0.0, 50.0, "a standard deviation in [0, 50] rad/s")
+        seed = self.noise_seed
+        _require(
+            isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and 0 <= seed < 2**63,
+            "noise_seed",
+            seed,
+            "an integer >= 0",
+        )
+        object.__setattr__(self, "noise_seed", int(seed))
+
+    @property
+    def exact(self) -> bool:
+        """No noise."""
+        return self.noise_q == 0.0 and self.noise_v == 0.0
+
+
 FLAT: dict[str, str] = {
     "crouch": "push_off.crouch",
     "c1": "push_off.c1",
@@ -229,14 +300,28 @@ FLAT: dict[str, str] = {
     "limits": "qp_limits.enabled",
     "effort_scale": "qp_limits.effort_scale",
     "limit_range_rate": "qp_limits.range_rate",
+    **{
+        f"plant_{kind}_{segment}": f"plant.{kind}[{i}]"
+        for kind in ("mass", "length", "inertia")
+        for i, segment in enumerate(SEGMENTS)
+    },
+    "noise_q": "sensors.noise_q",
+    "noise_v": "sensors.noise_v",
+    "noise_seed": "sensors.noise_seed",
 }
 """Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
-the order of ``summary.json``'s ``parameters`` before the grouping."""
+the order of ``summary.json``'s ``parameters`` before the grouping. A plant factor's field is
+one element of a tuple (``plant.mass[3]``: the trunk's mass factor)."""
+
+MODEL_ERROR_KEYS = tuple(name for name in FLAT if name.startswith(("plant_", "noise_")))
+"""The flat names of the plant's factors and the sensor noise: in ``summary.json``'s
+``parameters`` only when the run has a model error (:attr:`JumpParameters.model_error`), so
+that the paper's runs' summaries stay as they were."""
 
 
 @dataclass(frozen=True, init=False)
 class JumpParameters:
-    """One parameter set shared by the three experiments (SI units), in five groups.
+    """One parameter set shared by the three experiments (SI units), in seven groups.
 
     ``JumpParameters(dt=5e-4, jump_height=0.3)`` takes flat names (:data:`FLAT`), the groups
     themselves, or both (flat names override the groups' fields); each flat name also reads as
@@ -248,6 +333,8 @@ class JumpParameters:
         landing: :class:`LandingParameters`.
         integration: :class:`IntegrationParameters`.
         qp_limits: :class:`LimitParameters`.
+        plant: :class:`PlantParameters` (the simulated body's error from the model).
+        sensors: :class:`SensorParameters` (joint-sensor noise).
         mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
             dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
         t_max: the run stops there at the latest [s].
@@ -262,6 +349,8 @@ class JumpParameters:
     landing: LandingParameters = field(default_factory=LandingParameters)
     integration: IntegrationParameters = field(default_factory=IntegrationParameters)
     qp_limits: LimitParameters = field(default_factory=LimitParameters)
+    plant: PlantParameters = field(default_factory=PlantParameters)
+    sensors: SensorParameters = field(default_factory=SensorParameters)
     mu: float = 0.8
     t_max: float = 3.0
 
@@ -272,6 +361,8 @@ class JumpParameters:
         landing: LandingParameters | None = None,
         integration: IntegrationParameters | None = None,
         qp_limits: LimitParameters | None = None,
+        plant: PlantParameters | None = None,
+        sensors: SensorParameters | None = None,
         mu: float = 0.8,
         t_max: float = 3.0,
         **flat,
@@ -282,13 +373,22 @@ class JumpParameters:
             "landing": landing or LandingParameters(),
             "integration": integration or IntegrationParameters(),
             "qp_limits": qp_limits or LimitParameters(),
+            "plant": plant or PlantParameters(),
+            "sensors": sensors or SensorParameters(),
         }
         changes: dict[str, dict] = {}
         for name, value in flat.items():
             if name not in FLAT:
                 raise InvalidParameter(name, value, f"one of {', '.join(FLAT)}")
             group, _, attribute = FLAT[name].partition(".")
-            changes.setdefault(group, {})[attribute] = value
+            attribute, index = _element(attribute)
+            fields = changes.setdefault(group, {})
+            if index is None:
+                fields[attribute] = value
+            else:  # one factor of a tuple (a plant segment's)
+                factors = list(fields.get(attribute, getattr(groups[group], attribute)))
+                factors[index] = value
+                fields[attribute] = tuple(factors)
         for group, fields in changes.items():
             groups[group] = dataclasses.replace(groups[group], **fields)
         _require(_finite(mu) and 0.0 < mu <= 5.0, "mu", mu, "a friction coefficient in (0, 5]")
@@ -300,6 +400,11 @@ class JumpParameters:
         """A copy with some parameters changed, by flat or group name (validated)."""
         return dataclasses.replace(self, **changes)
 
+    @property
+    def model_error(self) -> bool:
+        """The plant differs from the controller's model, or the sensors are noisy."""
+        return not (self.plant.nominal and self.sensors.exact)
+
     def flat(self) -> dict:
         """Every parameter by its flat name (:data:`FLAT` order): ``summary.json``'s dict."""
         return {name: self._get(path) for name, path in FLAT.items()}
@@ -310,7 +415,15 @@ class JumpParameters:
 
     def _get(self, path: str):
         group, _, attribute = path.rpartition(".")
-        return getattr(getattr(self, group) if group else self, attribute)
+        attribute, index = _element(attribute)
+        value = getattr(getattr(self, group) if group else self, attribute)
+        return value if index is None else value[index]
+
+
+def _element(attribute: str) -> tuple[str, int | None]:
+    """``"mass[3]"`` -> ``("mass", 3)``; ``"kp"`` -> ``("kp", None)``."""
+    name, bracket, rest = attribute.partition("[")
+    return (name, int(rest[:-1])) if bracket else (name, None)
 
 
 def _flat_property(name: str, path: str) -> property:

@@ -87,10 +87,19 @@ class ToeStance(HybridPhase):
         the QP's q̈ and toe force satisfy the floating dynamics with the applied torques (its
         ``dynamics_residual``, ~1e-12): they are the acceleration and the ground force, ABA and
         the RNEA skipped (measured over the four ``--limits`` jumps of both contacts and efforts
-        1 and 0.7: ABA's q̈ within 5e-13 relative, the RNEA's force within 3e-10).
+        1 and 0.7: ABA's q̈ within 5e-13 relative, the RNEA's force within 3e-10). With a model
+        error (a plant unlike the model, noisy sensors) neither stands: the plant's ABA and
+        ground force always run.
         """
         qdd, tau = self.controller(q, v, t)
         qp = getattr(self.controller, "last", None)
+        if not self.exact:  # model error: the plant's own response to the torques applied
+            applied = tau.copy()
+            if self.passive_toe:
+                applied[0] = 0.0
+            a = pin.aba(self.model, self.data, q, v, applied)
+            grf, _ = self.ground_reaction(q, v, a)
+            return Controls(qdd, tau, applied, a, grf, qp)
         if qp is not None:  # the contact QP's own dynamics (above)
             return Controls(qdd, tau, tau, qdd, qp.forces["toe"][:2], qp)
         if self.passive_toe:
@@ -169,7 +178,7 @@ class ToeStance(HybridPhase):
     def take_off(self, q, v, t: float) -> Transition:
         """The map to flight: the floating state, the take-off COM recorded, joints to rest."""
         context = self.context
-        flight_model = context.models.flight
+        flight_model = context.body.flight
         q_flight, v_flight = wbc.stance_to_flight(self.models, q, v)
         data = flight_model.createData()
         pin.centerOfMass(flight_model, data, q_flight, v_flight)
@@ -201,7 +210,7 @@ class PushOff(ToeStance):
             controller = PushOffController.from_parameters(
                 context.models, context.controller, context.solver, context.profile, context.params
             )
-        super().__init__(context, context.models, controller)
+        super().__init__(context, context.body, controller)
         self.deadline = context.profile.duration + 0.2
 
     def settled(self, t: float, v, vcom: list) -> End | None:
@@ -224,13 +233,15 @@ class Landing(ToeStance):
     def __init__(
         self, context: Context, models: wbc.JumperModels, com_z_rest: float, touchdown_time: float
     ):
+        # the controller's model of the stance where the plant touched down
+        nominal = models if context.plant is None else context.models.with_toe_at(models.toe_x)
         if context.params.qp_limits.enabled:
             controller = LandingLimitsController(
-                models, context.params, com_z_rest, context.physical, context.priorities
+                nominal, context.params, com_z_rest, context.physical, context.priorities
             )
         else:
             controller = LandingController.from_parameters(
-                models, context.solver, context.params, com_z_rest
+                nominal, context.solver, context.params, com_z_rest
             )
         super().__init__(context, models, controller)
         self.touchdown_time = touchdown_time
@@ -268,15 +279,21 @@ class Flight(HybridPhase):
         flight = FlightController(context.models, landing_posture, p.flight.kp, p.flight.kd)
         if p.qp_limits.enabled:
             flight = SaturatedFlight(flight, context.models, p.qp_limits.effort_scale)
-        model = context.models.flight
+        model = context.body.flight
         super().__init__(context, models, model, flight, p.integration.flight_substeps)
         self.start = start
         self.armed = False
         self.heel = _HeelFrame(self)
 
     def evaluate(self, q, v, t: float) -> Controls:
-        """The flight controls: nothing withheld, no ground force."""
+        """The flight controls: nothing withheld, no ground force.
+
+        The controller's q̈ is the forward dynamics of its torques on its model: the plant's
+        ABA runs only when the plant differs from that model, or the controller read noise.
+        """
         qdd, tau = self.controller(q, v, t)
+        if not self.exact:
+            return Controls(qdd, tau, tau, pin.aba(self.model, self.data, q, v, tau), None)
         return Controls(qdd, tau, tau, qdd, None)
 
     def coordinates(self, q, v, a, tau) -> list[float]:
@@ -306,7 +323,7 @@ class Flight(HybridPhase):
         context.recorder.touch_down(t)
         if failure is not None:
             return failure
-        flight_model = context.models.flight
+        flight_model = context.models.flight  # the controller's estimate of its COM height
         z_touch = pin.centerOfMass(flight_model, flight_model.createData(), q)[2]
         depth = context.params.landing.depth
         landing = Landing(context, stance_models, z_touch - depth, t)
@@ -315,7 +332,7 @@ class Flight(HybridPhase):
     def impact(self, q, v):
         """Inelastic impact at the toe; returns (failure or None, stance models, q, v)."""
         context = self.context
-        models, data = context.models, self.data
+        models, data = context.body, self.data
         J = toe_jacobian_xz(models, data, q)
         if context.params.landing.impact_joints == "locked":
             # the joint servos are stiff over the impact's few milliseconds: impulsive joint

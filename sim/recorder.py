@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from wbc.robot import JOINT_NAMES, JumperModels
 
-from .parameters import JumpParameters
+from .parameters import MODEL_ERROR_KEYS, JumpParameters
 from .result import JumpSummary
 from .schema import COLUMNS, Phase, Status
 
@@ -97,8 +97,9 @@ class Recorder:
         """
         tau_requested, tau, a, grf = controls.tau_requested, controls.tau, controls.a, controls.grf
         qp = controls.qp
-        if qp is not None:  # the contact QP's answer at this state: its COM too
+        if qp is not None:
             self._limits(phase, qp)
+        if qp is not None and phase.exact:  # the contact QP's answer at this state: its COM too
             com, vcom = list(qp.com), list(qp.com_velocity)
         else:
             pin.centerOfMass(phase.model, phase.data, q, v)
@@ -144,7 +145,7 @@ class Recorder:
             contact=self.contact,
             dt=p.integration.dt,
             mu=p.mu,
-            parameters=p.flat(),
+            parameters=_parameters(p),
             status=end.status,
             reason=end.reason,
             takeoff_time=self.takeoff_time,
@@ -208,6 +209,15 @@ class Recorder:
             max_friction_ratio=_largest(np.abs(fx[pulling]) / fz[pulling]),
             apex_com_z=_largest(column("com_z", ~contact), -math.inf),
         )
+
+
+def _parameters(p: JumpParameters) -> dict:
+    """``summary.json``'s parameters: the model error's only in a run that has one."""
+    flat = p.flat()
+    if not p.model_error:
+        for name in MODEL_ERROR_KEYS:
+            del flat[name]
+    return flat
 
 
 def _largest(values: np.ndarray, initial: float = 0.0) -> float:

@@ -33,6 +33,7 @@ from .controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
 from .exceptions import InvalidParameter, UnreachableJump
 from .hybrid import Context, End, Transition
 from .limit_controllers import PRIORITIES
+from .model_error import SensorNoise
 from .parameters import JumpParameters
 from .phases import PushOff
 from .profiles import VerticalProfile
@@ -100,6 +101,18 @@ class Simulator:
                 "priorities", priorities, "limits=True too (the priorities of the limits QP)"
             )
         self.models = models or wbc.load_models()
+        scales = self.params.plant.scales()
+        # the plant: the simulated body, where it differs from the controllers' model
+        self.plant = (
+            None
+            if scales is None
+            else wbc.load_models(self.models.urdf_path, self.models.toe_x, scales)
+        )
+        p = self.params
+        self.noise = None
+        if not p.sensors.exact:
+            s = p.sensors
+            self.noise = SensorNoise(s.noise_q, s.noise_v, s.noise_seed, p.integration.dt)
         self.q0 = initial_crouch(self.models, self.params.push_off.crouch)
         data = self.models.stance.createData()
         z0 = pin.centerOfMass(self.models.stance, data, self.q0)[2]
@@ -132,6 +145,8 @@ class Simulator:
             self.profile,
             recorder,
             self.priorities,
+            self.plant,
+            self.noise,
         )
 
 

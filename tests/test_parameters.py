@@ -12,7 +12,9 @@ from sim.parameters import (
     JumpParameters,
     LandingParameters,
     LimitParameters,
+    PlantParameters,
     PushOffParameters,
+    SensorParameters,
 )
 
 # summary.json's "parameters" of the default jump before the grouping: names, order and values
@@ -46,17 +48,42 @@ DEFAULT_FLAT = {
 }
 # the limits of the inverse-dynamics QP (off by default), after the parameters of before
 LIMITS_FLAT = {"limits": False, "effort_scale": 1.0, "limit_range_rate": 250.0}
+# the model error (a plant unlike the model, sensor noise; none by default), after the limits':
+# in summary.json only in a run that has one
+MODEL_ERROR_FLAT = {
+    **{
+        f"plant_{kind}_{segment}": 1.0
+        for kind in ("mass", "length", "inertia")
+        for segment in ("foot", "shank", "thigh", "trunk")
+    },
+    "noise_q": 0.0,
+    "noise_v": 0.0,
+    "noise_seed": 0,
+}
+ALL_FLAT = {**DEFAULT_FLAT, **LIMITS_FLAT, **MODEL_ERROR_FLAT}
 GROUPS = {
     "push_off": PushOffParameters,
     "flight": FlightParameters,
     "landing": LandingParameters,
     "integration": IntegrationParameters,
     "qp_limits": LimitParameters,
+    "plant": PlantParameters,
+    "sensors": SensorParameters,
 }
 
 
+def _fields(group, cls):
+    """``group.field``, or ``group.field[i]`` for each element of a tuple of factors."""
+    for f in dataclasses.fields(cls):
+        default = f.default_factory() if callable(f.default_factory) else f.default
+        if group == "plant":
+            yield from (f"{group}.{f.name}[{i}]" for i in range(len(default)))
+        else:
+            yield f"{group}.{f.name}"
+
+
 def test_every_flat_name_is_one_grouped_field_and_back():
-    grouped = [f"{g}.{f.name}" for g, cls in GROUPS.items() for f in dataclasses.fields(cls)]
+    grouped = [path for g, cls in GROUPS.items() for path in _fields(g, cls)]
     top = [f.name for f in dataclasses.fields(JumpParameters) if f.name not in GROUPS]
     assert sorted(FLAT.values()) == sorted(grouped + top)  # onto, and one flat name each
     assert len(set(FLAT.values())) == len(FLAT)
@@ -68,7 +95,7 @@ def test_flat_is_the_summary_dict_of_before():
     before = dict(list(flat.items())[: len(DEFAULT_FLAT)])
     assert list(before) == list(DEFAULT_FLAT)
     assert before == DEFAULT_FLAT
-    assert flat == {**DEFAULT_FLAT, **LIMITS_FLAT}
+    assert flat == ALL_FLAT
     names = list(sim.simulate(t_max=0.1).summary["parameters"])
     assert names == list(DEFAULT_FLAT) + list(LIMITS_FLAT)
 
@@ -76,14 +103,16 @@ def test_flat_is_the_summary_dict_of_before():
 @pytest.mark.parametrize("name", list(FLAT))
 def test_flat_keyword_sets_the_grouped_field(name):
     value = {"crouch": (0.45, -1.9, 1.3), "impact_joints": "free", "limits": True}.get(name)
-    defaults = {**DEFAULT_FLAT, **LIMITS_FLAT}
+    defaults = ALL_FLAT
     if value is None:
         value = defaults[name] + (1 if isinstance(defaults[name], int) else 0.01)
         if name in ("landing_kl_x", "dt", "landing_posture_weight"):
             value = DEFAULT_FLAT[name] * 0.5
     p = JumpParameters(**{name: value})
     group, _, attribute = FLAT[name].rpartition(".")
-    assert getattr(getattr(p, group) if group else p, attribute) == value
+    attribute, _, index = attribute.rstrip("]").partition("[")
+    field = getattr(getattr(p, group) if group else p, attribute)
+    assert (field[int(index)] if index else field) == value
     assert getattr(p, name) == value  # the flat name reads too
     assert p.flat() == {**defaults, name: value}
     assert JumpParameters(**p.flat()) == p

@@ -47,6 +47,7 @@ from .limits import (
 )
 from .qp import QPController, QPResult
 from .robot import (
+    BodyScales,
     JumperModels,
     default_urdf_path,
     flight_to_stance,
@@ -60,6 +61,7 @@ from .tasks import ComTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
 __version__ = "0.1.0"
 
 __all__ = [
+    "BodyScales",
     "TorqueLimit",
     "NormalForceLimit",
     "JointRangeLimit",

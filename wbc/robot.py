@@ -88,10 +88,11 @@ class JumperModels:
     effort_limit: np.ndarray = field(repr=False)
     lower_limit: np.ndarray = field(repr=False)
     upper_limit: np.ndarray = field(repr=False)
+    scales: BodyScales | None = None
 
     def with_toe_at(self, toe_x: float) -> JumperModels:
-        """Return models whose stance toe hinge is at x = ``toe_x`` [m] (flight is shared)."""
-        return load_models(self.urdf_path, toe_x=toe_x)
+        """Return models whose stance toe hinge is at x = ``toe_x`` [m] (same URDF and scales)."""
+        return load_models(self.urdf_path, toe_x=toe_x, scales=self.scales)
 
     @property
     def toe_frame_stance(self) -> int:
@@ -102,6 +103,65 @@ class JumperModels:
     def toe_frame_flight(self) -> int:
         """Frame id of the toe point F (origin of ``foot``) in the flight model."""
         return self.flight.getFrameId(TOE_FRAME)
+
+
+@dataclass(frozen=True)
+class BodyScales:
+    """Factors on each segment's mass, length and inertia: a body that differs from its URDF.
+
+    One factor per segment of :data:`LINK_NAMES` (foot, shank, thigh, trunk), 1 for the URDF's
+    own value. A segment scaled by mass ``m``, length ``l`` and inertia ``i`` has the mass
+    ``m M``, its COM at ``l c`` from its proximal joint (the foot's from the toe), its rotational
+    inertia about the COM ``m l^2 i I`` (the same shape, ``m`` times denser and ``l`` times
+    longer, times ``i``), and its distal joint and frames at ``l`` times their offsets (the
+    ankle and the heel on the foot, the knee on the shank, the hip on the thigh; the trunk has
+    none). The sweeps' plant-model error (``plant_*`` parameters) is this.
+
+    Raises:
+        InvalidInput: a factor that is not a finite number in [0.1, 10], or not four of them.
+    """
+
+    mass: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    length: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    inertia: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        for kind in ("mass", "length", "inertia"):
+            value = getattr(self, kind)
+            expected = f"four factors in [0.1, 10] ({', '.join(LINK_NAMES)})"
+            try:
+                factors = tuple(float(real(f"{kind} scale", x, expected)) for x in value)
+            except TypeError:
+                raise InvalidInput(f"{kind} scales", value, expected) from None
+            if len(factors) != len(LINK_NAMES) or not all(0.1 <= x <= 10.0 for x in factors):
+                raise InvalidInput(f"{kind} scales", value, expected)
+            object.__setattr__(self, kind, factors)
+
+    @property
+    def nominal(self) -> bool:
+        """Every factor 1: the URDF's own body."""
+        return all(x == 1.0 for x in (*self.mass, *self.length, *self.inertia))
+
+    def apply(self, model: pin.Model) -> None:
+        """Scale the segments of a jumper model in place (joint i + 1 moves segment i)."""
+        for segment in range(len(LINK_NAMES)):
+            joint = segment + 1
+            m, length, i = self.mass[segment], self.length[segment], self.inertia[segment]
+            body = model.inertias[joint]
+            model.inertias[joint] = pin.Inertia(
+                m * body.mass, length * body.lever, (m * length**2 * i) * body.inertia
+            )
+            if joint + 1 < model.njoints:
+                placement = model.jointPlacements[joint + 1]
+                model.jointPlacements[joint + 1] = pin.SE3(
+                    placement.rotation, length * placement.translation
+                )
+            for k, frame in enumerate(model.frames):
+                if frame.parentJoint == joint and frame.type != pin.FrameType.JOINT:
+                    frame.placement = pin.SE3(
+                        frame.placement.rotation, length * frame.placement.translation
+                    )
+                    model.frames[k] = frame
 
 
 def _planar_base() -> pin.JointModelComposite:
@@ -139,7 +199,7 @@ class _stderr_captured:
 
 
 @lru_cache(maxsize=32)
-def _load_cached(path: str, toe_x: float) -> JumperModels:
+def _load_cached(path: str, toe_x: float, scales: BodyScales | None) -> JumperModels:
     urdf = Path(path)
     check_urdf(urdf)
     try:
@@ -151,6 +211,9 @@ def _load_cached(path: str, toe_x: float) -> JumperModels:
         detail = f"; urdfdom: {said[0]}" if said else ""
         raise UrdfError(urdf, "model", f"Pinocchio could not build it ({exc}{detail})") from None
     stance.jointPlacements[1] = pin.SE3(np.eye(3), np.array([toe_x, 0.0, 0.0]))
+    if scales is not None:
+        for model in (stance, flight):
+            scales.apply(model)
     for model in (stance, flight):
         model.gravity.linear[:] = (0.0, 0.0, -GRAVITY)
         if not model.existFrame(HEEL_FRAME):
@@ -169,23 +232,34 @@ def _load_cached(path: str, toe_x: float) -> JumperModels:
         effort_limit=np.array(stance.effortLimit)[vidx].copy(),
         lower_limit=np.array(stance.lowerPositionLimit)[vidx].copy(),
         upper_limit=np.array(stance.upperPositionLimit)[vidx].copy(),
+        scales=scales,
     )
 
 
-def load_models(urdf_path: str | os.PathLike | None = None, toe_x: float = 0.0) -> JumperModels:
+def load_models(
+    urdf_path: str | os.PathLike | None = None,
+    toe_x: float = 0.0,
+    scales: BodyScales | None = None,
+) -> JumperModels:
     """Load the stance and flight models from one URDF (``urdf/jumper.urdf`` by default).
 
     Args:
         urdf_path: path of the URDF; None for the project's ``urdf/jumper.urdf``.
         toe_x: x of the toe contact point F in the stance model [m].
+        scales: the segments scaled (:class:`BodyScales`); None, or all factors 1, for the
+            URDF's own body.
 
     Raises:
         UrdfError: missing or malformed file, or a required joint, link or frame missing.
-        InvalidInput: ``toe_x`` not finite.
+        InvalidInput: ``toe_x`` not finite, or ``scales`` not a :class:`BodyScales`.
     """
     toe_x = real("toe_x", toe_x, "a finite position [m]")
+    if scales is not None and not isinstance(scales, BodyScales):
+        raise InvalidInput("scales", scales, "a wbc.robot.BodyScales (or None)")
+    if scales is not None and scales.nominal:
+        scales = None
     path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
-    return _load_cached(str(path.resolve()), float(toe_x))
+    return _load_cached(str(path.resolve()), float(toe_x), scales)
 
 
 def check_vector(name: str, value: object, size: int) -> np.ndarray:

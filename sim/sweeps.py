@@ -1,0 +1,711 @@
+"""Parameter sweeps: many jumps over a grid or seeded random samples, on local processes or Dask.
+
+A sweep is the product of its grids (each a parameter and its values, the first grid outermost)
+with its seeded random samples (each sample a value of every ``random`` parameter, drawn
+uniformly in its range; the same samples at every grid point). Any parameter of ``jumper
+simulate`` is a sweep parameter (:data:`PARAMETERS`): the choices (controller, solver,
+contact, priorities), every flat parameter of :class:`~sim.parameters.JumpParameters`, and
+with them the model error, the plant's segment factors ``plant_<mass|length|inertia>_<segment>``
+and the sensor noise ``noise_q``, ``noise_v``, ``noise_seed`` (:mod:`sim.model_error`).
+
+Each case is one simulation (:func:`run_case`, the whole jump); a case that fails or raises is
+a row with status ``error`` and the exception in ``reason``, and the sweep goes on. The cases
+run in local worker processes (all cores by default) or, with ``scheduler``, on a Dask
+distributed cluster; each case is deterministic (its noise seeded), so both give the same rows
+bit for bit.
+
+Outputs (``out``): ``sweep.csv`` (a row per case: ``case``, the swept parameters, ``status``,
+``reason``, the summary's numbers of :data:`SUMMARY_COLUMNS`), appended a whole row at a time
+as each case finishes and rewritten in case order at the end; ``sweep.json`` (the command,
+versions, the sweep's definition and its counts); the maps ``sweep_status.png`` and
+``sweep_jump_height.png``; with ``keep_runs`` each case's own files in ``runs/case-NNNNN/``.
+``resume`` runs only the cases not yet in ``sweep.csv`` and ends with the file an uninterrupted
+sweep writes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import platform
+import signal
+import sys
+import threading
+import time
+import uuid
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed as futures_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from wbc.robot import JOINT_NAMES
+
+from .controllers import CONTACTS, CONTROLLERS, SOLVERS
+from .exceptions import InvalidParameter, OutputError, SweepError
+from .limit_controllers import PRIORITIES
+from .parameters import FLAT, JumpParameters
+
+CHOICES: dict[str, tuple[str, ...]] = {
+    "controller": CONTROLLERS,
+    "solver": SOLVERS,
+    "contact": CONTACTS,
+    "priorities": PRIORITIES,
+    "impact_joints": ("locked", "free"),
+}
+"""The sweep parameters whose values are names."""
+
+INTEGERS = ("substeps", "stance_substeps", "noise_seed")
+BOOLEANS = ("limits",)
+PROFILE = ("jump_height", "pushoff_duration", "stroke")
+"""The profile's parameters: a value is checked with the others of its case (a height the
+stroke and duration cannot give is that case's error, not the sweep's)."""
+
+PARAMETERS: tuple[str, ...] = (
+    "controller",
+    "solver",
+    "contact",
+    "priorities",
+    *(name for name in FLAT if name != "crouch"),
+)
+"""Every sweep parameter (the crouch, three angles, is not one)."""
+
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    "takeoff_time",
+    "takeoff_com_vx",
+    "takeoff_com_vz",
+    "apex_com_z",
+    "measured_jump_height",
+    "touchdown_time",
+    "pushoff_max_abs_com_x",
+    "pushoff_max_abs_tau_alpha",
+    "pushoff_max_abs_tau_alpha_required",
+    "pushoff_max_abs_zmp_offset",
+    "min_normal_force",
+    "max_friction_ratio",
+    *(f"pushoff_peak_tau_{joint}" for joint in JOINT_NAMES),
+    *(f"peak_tau_{joint}" for joint in JOINT_NAMES),
+    "within_effort_limits",
+    "duration",
+    "steps",
+)
+"""The summary's numbers in each row of ``sweep.csv`` (empty where the run has none: no
+take-off, no stance row). ``measured_jump_height`` is the summary's ``jump_height`` (apex COM
+minus take-off COM), apart from the parameter of that name. ``within_effort_limits``: every
+push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
+
+STATUSES = ("landed", "fallen", "slipped", "error")
+FILES = ("sweep.csv", "sweep.json", "sweep_status.png", "sweep_jump_height.png")
+
+
+# -- the sweep's definition ------------------------------------------------------------------
+def format_cell(value) -> str:
+    """A ``sweep.csv`` cell: floats at full precision (repr), bools true/false, None empty."""
+    if value is None:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, float | np.floating):
+        return repr(float(value))
+    return str(value)
+
+
+def parse_value(name: str, text) -> object:
+    """A sweep parameter's value from its text (or a Python value), checked on its own.
+
+    Raises:
+        SweepError: an unknown parameter, or a value that does not parse as the parameter's
+            kind.
+        InvalidParameter: a value out of the parameter's range.
+    """
+    if name not in PARAMETERS:
+        raise SweepError(f"unknown parameter {name!r}; sweep parameters: {', '.join(PARAMETERS)}")
+    raw = text.strip() if isinstance(text, str) else text
+    if name in CHOICES:
+        if raw not in CHOICES[name]:
+            raise SweepError(f"{name}={raw!r}: expected one of {', '.join(CHOICES[name])}")
+        return raw
+    if name in BOOLEANS:
+        if isinstance(raw, bool):
+            return raw
+        if isinstance(raw, str) and raw.lower() in ("true", "false"):
+            return raw.lower() == "true"
+        raise SweepError(f"{name}={raw!r}: expected true or false")
+    try:
+        if name in INTEGERS:
+            if isinstance(raw, float) or isinstance(raw, bool):
+                raise ValueError
+            value = int(raw)
+        else:
+            if isinstance(raw, bool):
+                raise ValueError
+            value = float(raw)
+    except (TypeError, ValueError):
+        kind = "an integer" if name in INTEGERS else "a number"
+        raise SweepError(f"{name}={raw!r}: expected {kind}") from None
+    if name in PROFILE:
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidParameter(name, value, "a finite value > 0")
+    else:
+        JumpParameters(**{name: value})  # the parameter's own range
+    return value
+
+
+def parse_grid(text: str) -> tuple[str, tuple]:
+    """``"NAME=V1,V2,..."`` -> ``(NAME, (V1, V2, ...))``, each value parsed and checked."""
+    name, equals, values = text.partition("=")
+    name = name.strip()
+    if not equals or not name:
+        raise SweepError(f"--grid {text!r}: expected NAME=V1,V2,...")
+    items = [v for v in values.split(",")]
+    if not values.strip() or any(not v.strip() for v in items):
+        raise SweepError(f"--grid {text!r}: expected NAME=V1,V2,... (an empty value)")
+    return name, tuple(parse_value(name, v) for v in items)
+
+
+def parse_random(text: str) -> tuple[str, float, float]:
+    """``"NAME=LO:HI"`` -> ``(NAME, LO, HI)`` for a real-valued parameter, LO < HI."""
+    name, equals, bounds = text.partition("=")
+    name = name.strip()
+    lo_text, colon, hi_text = bounds.partition(":")
+    if not equals or not colon or not name:
+        raise SweepError(f"--random {text!r}: expected NAME=LO:HI")
+    return (name, *_random_range(name, lo_text, hi_text))
+
+
+def _random_range(name: str, lo, hi) -> tuple[float, float]:
+    if name in CHOICES or name in BOOLEANS or name in INTEGERS:
+        raise SweepError(f"random {name}: not a real-valued parameter (sweep it with a grid)")
+    lo, hi = parse_value(name, lo), parse_value(name, hi)
+    if not lo < hi:
+        raise SweepError(f"random {name}={lo}:{hi}: expected LO < HI")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs: its grids, its random parameters, the samples and their seed.
+
+    Build it with :meth:`build`, which checks every parameter and value.
+    """
+
+    grids: tuple[tuple[str, tuple], ...] = ()
+    randoms: tuple[tuple[str, float, float], ...] = ()
+    samples: int = 0
+    seed: int = 0
+
+    @classmethod
+    def build(cls, grid=None, random=None, samples: int = 0, seed: int = 0) -> SweepSpec:
+        """Check and build a sweep.
+
+        Args:
+            grid: parameter -> values (a dict, or pairs); the first is the outermost loop.
+            random: parameter -> ``(lo, hi)``, sampled uniformly ``samples`` times.
+            samples: the number of random samples (needs ``random``; > 0 with it).
+            seed: the random samples' seed (an integer >= 0).
+
+        Raises:
+            SweepError: nothing to sweep, a parameter twice, an empty grid, samples without
+                random parameters (or none with them), a bad seed.
+            InvalidParameter: a value out of its parameter's range.
+        """
+        grids = []
+        for name, values in dict(grid or {}).items():
+            values = (values,) if isinstance(values, str) else tuple(values)
+            if not values:
+                raise SweepError(f"grid {name}: no values")
+            grids.append((name, tuple(parse_value(name, v) for v in values)))
+        randoms = [
+            (name, *_random_range(name, *bounds)) for name, bounds in dict(random or {}).items()
+        ]
+        names = [g[0] for g in grids] + [r[0] for r in randoms]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise SweepError(f"parameter {twice[0]!r} is swept twice")
+        if not names:
+            raise SweepError("nothing to sweep: give a grid or random parameters")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+            raise SweepError(f"samples {samples!r}: expected an integer >= 1")
+        if randoms and samples < 1:
+            raise SweepError(f"samples {samples}: expected an integer >= 1 with random parameters")
+        if samples and not randoms:
+            raise SweepError(f"samples {samples}: no random parameter to sample (give random)")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise SweepError(f"seed {seed!r}: expected an integer >= 0")
+        return cls(tuple(grids), tuple(randoms), samples, seed)
+
+    @property
+    def names(self) -> list[str]:
+        """The swept parameters, grids first: the columns after ``case``."""
+        return [g[0] for g in self.grids] + [r[0] for r in self.randoms]
+
+    @property
+    def columns(self) -> list[str]:
+        """The columns of ``sweep.csv``."""
+        return ["case", *self.names, "status", "reason", *SUMMARY_COLUMNS]
+
+    def cases(self) -> list[dict]:
+        """Every case's parameters, in case order."""
+        rng = np.random.default_rng(self.seed)
+        samples = [
+            {name: float(rng.uniform(lo, hi)) for name, lo, hi in self.randoms}
+            for _ in range(self.samples)
+        ] or [{}]
+        points = itertools.product(*(values for _, values in self.grids))
+        grid_names = [g[0] for g in self.grids]
+        return [
+            {**dict(zip(grid_names, point, strict=True)), **sample}
+            for point in points
+            for sample in samples
+        ]
+
+    def to_json(self) -> dict:
+        """The definition as ``sweep.json`` holds it (and ``--resume`` checks)."""
+        return {
+            "grids": {name: [format_cell(v) for v in values] for name, values in self.grids},
+            "random": {name: [lo, hi] for name, lo, hi in self.randoms},
+            "samples": self.samples,
+            "seed": self.seed,
+        }
+
+
+# -- one case --------------------------------------------------------------------------------
+_RUN_LOCK = threading.Lock()  # a Dask worker with several threads runs one case at a time
+
+
+def run_case(index: int, values: dict, names: list[str], keep: str | None = None) -> list[str]:
+    """Simulate one case; its ``sweep.csv`` row (cells as text).
+
+    A case that raises (a parameter combination out of range, a singular closed form, any
+    exception) is a row with status ``error`` and ``Type: message`` as reason.
+    """
+    from .simulate import simulate
+
+    choices = {k: v for k, v in values.items() if k in ("controller", "solver", "contact")}
+    priorities = values.get("priorities", "hard-soft")
+    overrides = {k: v for k, v in values.items() if k in FLAT}
+    cells = [str(index), *(format_cell(values[name]) for name in names)]
+    try:
+        with _RUN_LOCK:
+            result = simulate(**choices, priorities=priorities, **overrides)
+            if keep is not None:
+                from .outputs import write_case
+
+                write_case(result, Path(keep) / f"case-{index:05d}", animation=False)
+    except Exception as exc:  # the case's failure is its row; the sweep goes on
+        reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+        return [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
+    s = result.summary
+    return [*cells, s["status"], s["reason"], *(format_cell(v) for v in summary_numbers(s))]
+
+
+def summary_numbers(s: dict) -> list:
+    """The values of :data:`SUMMARY_COLUMNS` from a ``summary.json`` dict."""
+    velocity = s["takeoff_com_velocity"] or [None, None]
+    pushoff, peak, limit = s["pushoff_peak_joint_torque"], s["peak_joint_torque"], s["effort_limit"]
+    return [
+        s["takeoff_time"],
+        velocity[0],
+        velocity[1],
+        s["apex_com_z"],
+        s["jump_height"],
+        s["touchdown_time"],
+        s["pushoff_max_abs_com_x"],
+        s["pushoff_max_abs_tau_alpha"],
+        s["pushoff_max_abs_tau_alpha_required"],
+        s["pushoff_max_abs_zmp_offset"],
+        s["min_normal_force"],
+        s["max_friction_ratio"],
+        *(pushoff[j] for j in JOINT_NAMES),
+        *(peak[j] for j in JOINT_NAMES),
+        all(pushoff[j] <= limit[j] for j in JOINT_NAMES),
+        s["duration"],
+        s["steps"],
+    ]
+
+
+def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+# -- executors -------------------------------------------------------------------------------
+class LocalExecutor:
+    """Local worker processes, forked from this one.
+
+    They start with :mod:`sim` imported, and a script needs no ``if __name__ == "__main__"``
+    guard; they are forked before the progress bar's thread starts (:meth:`start`).
+    """
+
+    def __init__(self, workers: int | None = None):
+        if workers is not None and (
+            isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+        ):
+            raise SweepError(f"workers {workers!r}: expected an integer >= 1")
+        self.workers = workers or os.cpu_count() or 1
+        self.name = "local"
+        self._pool = None
+        self._futures = []
+
+    def start(self) -> None:
+        """Fork the workers now (a no-op submitted to each), before any other thread runs."""
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        self._pool = ProcessPoolExecutor(
+            self.workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint
+        )
+        self._pool.submit(int).result()
+
+    def run(self, jobs):
+        """Yield each job's row as it finishes; ``jobs``: ``(index, values, names, keep)``."""
+        if self._pool is None:
+            self.start()
+        self._futures = [self._pool.submit(run_case, *job) for job in jobs]
+        for future in futures_completed(self._futures):
+            yield future.result()
+
+    def close(self) -> None:
+        """Cancel what has not started; the running cases finish in the background."""
+        if self._pool is not None:
+            for future in self._futures:
+                future.cancel()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor:
+    """The cases on a running Dask distributed cluster (its scheduler's address).
+
+    Raises:
+        SweepError: the scheduler cannot be reached within ``timeout`` seconds.
+    """
+
+    def __init__(self, address: str, timeout: float = 10.0):
+        try:
+            from distributed import Client
+            from distributed.comm.addressing import parse_address, parse_host_port
+        except ImportError as exc:  # pragma: no cover - a dependency of the package
+            raise SweepError(f"--scheduler needs dask distributed ({exc})") from None
+        if not isinstance(address, str) or not address.strip():
+            raise SweepError(f"scheduler {address!r}: expected an address (tcp://host:8786)")
+        try:
+            scheme, location = parse_address(address)
+            if scheme not in ("tcp", "tls", "ws", "wss"):
+                raise ValueError(f"scheme {scheme!r}")
+            host, port = parse_host_port(location)
+            if not host or port is None or not 0 < int(port) < 65536:
+                raise ValueError("no host and port")
+        except (ValueError, TypeError) as exc:
+            raise SweepError(
+                f"scheduler {address!r}: not an address ({exc}; expected tcp://host:8786)"
+            ) from None
+        self.address = address
+        self.name = f"dask {address}"
+        try:
+            with _quiet_dask():
+                self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
+        except Exception as exc:  # OSError, TimeoutError, ValueError on a malformed address
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
+        self.workers = len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
+        self._futures = []
+
+    def run(self, jobs):
+        """Yield each job's row as it finishes (a lost worker's case is an error row)."""
+        from distributed import as_completed
+
+        token = uuid.uuid4().hex[:12]  # keys unique to this sweep on a shared scheduler
+        self._futures = [
+            self.client.submit(run_case, *job, key=f"jumper-case-{job[0]}-{token}") for job in jobs
+        ]
+        index = {f.key: job for f, job in zip(self._futures, jobs, strict=True)}
+        for future in as_completed(self._futures, loop=self.client.loop):
+            try:
+                yield future.result()
+            except Exception as exc:  # the worker died under the case (KilledWorker)
+                i, values, names, _ = index[future.key]
+                cells = [str(i), *(format_cell(values[n]) for n in names)]
+                reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+                yield [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
+
+    def start(self) -> None:
+        """Nothing to start: the cluster runs already."""
+
+    def close(self) -> None:
+        """Cancel the cases still queued and disconnect (the cluster keeps running)."""
+        with contextlib.suppress(Exception), _quiet_dask():
+            self.client.cancel(self._futures)
+            self.client.close()
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Dask's own log lines (connection retries) are not the sweep's output."""
+    import logging
+
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+# -- the files -------------------------------------------------------------------------------
+def _read_rows(path: Path, columns: list[str]) -> list[list[str]]:
+    """The whole rows of an existing ``sweep.csv`` (a torn last line is dropped).
+
+    Raises:
+        SweepError: its header is not this sweep's.
+    """
+    text = path.read_text()
+    if text and not text.endswith("\n"):  # the last row was being written: not whole
+        text = text[: text.rfind("\n") + 1]
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows or rows[0] != columns:
+        found = ",".join(rows[0]) if rows else "nothing"
+        raise SweepError(
+            f"{path}: its columns ({found}) are not this sweep's ({','.join(columns)}): "
+            "another sweep's file (a new --out, or the same command to --resume)"
+        )
+    return [row for row in rows[1:] if len(row) == len(columns)]
+
+
+def _csv_line(row: list[str]) -> str:
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerow(row)
+    return buffer.getvalue()
+
+
+def _versions() -> dict:
+    import importlib.metadata as metadata
+
+    versions = {"python": platform.python_version()}
+    for package in ("jumper", "pin", "proxsuite", "numpy", "dask", "distributed"):
+        with contextlib.suppress(metadata.PackageNotFoundError):
+            versions[package] = metadata.version(package)
+    return versions
+
+
+class _Files:
+    """``sweep.csv`` appended row by row, ``sweep.json`` rewritten whole, in one folder."""
+
+    def __init__(self, out: Path, spec: SweepSpec, resume: bool, command):
+        from .outputs import check_replaceable
+
+        self.out, self.spec, self.command = out, spec, command
+        self.csv = out / "sweep.csv"
+        self.json = out / "sweep.json"
+        for path in (self.csv, self.json):
+            check_replaceable(path)
+        self.done: list[list[str]] = []
+        if self.csv.exists() and not resume:
+            raise SweepError(
+                f"{self.csv} exists: --resume completes that sweep, or give another --out"
+            )
+        if resume and self.csv.exists():
+            self._check_json()
+            self.done = _read_rows(self.csv, spec.columns)
+            cases = spec.cases()
+            for row in self.done:
+                self._check_row(row, cases)
+
+    def _check_json(self) -> None:
+        try:
+            recorded = json.loads(self.json.read_text())["sweep"]
+        except (OSError, ValueError, KeyError, TypeError):
+            raise SweepError(f"{self.json}: missing or unreadable; cannot --resume") from None
+        if recorded != json.loads(json.dumps(self.spec.to_json())):
+            raise SweepError(
+                f"{self.json}: another sweep ({json.dumps(recorded)}); --resume needs the same "
+                "grids, random parameters, samples and seed"
+            )
+
+    def _check_row(self, row: list[str], cases: list[dict]) -> None:
+        names = self.spec.names
+        try:
+            values = cases[int(row[0])]
+        except (ValueError, IndexError):
+            raise SweepError(f"{self.csv}: a row with case {row[0]!r}, not this sweep's") from None
+        if row[1 : 1 + len(names)] != [format_cell(values[n]) for n in names]:
+            raise SweepError(f"{self.csv}: case {row[0]} has other parameters than this sweep's")
+
+    def start(self, total: int, executor) -> None:
+        """Write ``sweep.json`` (incomplete) and the CSV's header (where it is new)."""
+        from .outputs import prepare_out_dir
+
+        prepare_out_dir(self.out)
+        self.total, self.executor = total, executor
+        self.started = time.time()
+        self.write_json(complete=False)
+        # the kept rows, the torn line dropped; then appended to, a whole line per write
+        text = "".join(_csv_line(r) for r in [self.spec.columns, *self.done])
+        from .outputs import write_text
+
+        write_text(text, self.csv)
+        self.handle = open(self.csv, "a", newline="")
+
+    def append(self, row: list[str]) -> None:
+        """One finished case, on disk before the next (one write of a whole line)."""
+        self.handle.write(_csv_line(row))
+        self.handle.flush()
+        self.done.append(row)
+
+    def finish(self, complete: bool) -> None:
+        """Close the CSV; when complete, rewrite it in case order; ``sweep.json`` either way."""
+        self.handle.close()
+        if complete:
+            from .outputs import write_text
+
+            rows = sorted(self.done, key=lambda r: int(r[0]))
+            write_text("".join(_csv_line(r) for r in [self.spec.columns, *rows]), self.csv)
+        self.write_json(complete)
+
+    def write_json(self, complete: bool) -> None:
+        """``sweep.json``: the command, versions, the sweep, where it ran, its counts."""
+        from .outputs import write_text
+
+        counts = {status: 0 for status in STATUSES}
+        for row in self.done:
+            counts[row[len(self.spec.names) + 1]] += 1
+        info = {
+            "command": self.command,
+            "versions": _versions(),
+            "sweep": self.spec.to_json(),
+            "parameters": self.spec.names,
+            "cases": self.total,
+            "done": len(self.done),
+            "complete": complete,
+            "counts": counts,
+            "executor": self.executor.name,
+            "workers": self.executor.workers,
+            "wall_time": round(time.time() - self.started, 3),
+        }
+        write_text(json.dumps(info, indent=2) + "\n", self.json)
+
+
+# -- the sweep -------------------------------------------------------------------------------
+def sweep(
+    grid=None,
+    random=None,
+    samples: int = 0,
+    seed: int = 0,
+    out: str | os.PathLike | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    keep_runs: bool = False,
+    progress: bool = False,
+    command: list[str] | None = None,
+):
+    """Run a sweep (module docstring); returns its rows as a pandas DataFrame, in case order.
+
+    Args:
+        grid: parameter -> values; random: parameter -> ``(lo, hi)``; samples, seed: the
+            random samples (:meth:`SweepSpec.build`).
+        out: the folder of ``sweep.csv``, ``sweep.json`` and the maps; None writes nothing.
+        workers: local worker processes (default: every core); ignored with ``scheduler``.
+        scheduler: a Dask distributed scheduler's address (``tcp://host:8786``).
+        resume: run only the cases not yet in ``out/sweep.csv`` (needs ``out``).
+        keep_runs: also write each case's own files into ``out/runs/case-NNNNN/``.
+        progress: a progress bar on stderr (cases done, failures, rate, time left).
+        command: the command line recorded in ``sweep.json``.
+
+    Raises:
+        SweepError, InvalidParameter: a bad sweep (nothing is written); the scheduler cannot be
+            reached; ``out`` holds another sweep.
+        KeyboardInterrupt: the finished cases are in ``sweep.csv`` and ``sweep.json`` says how
+            many (``--resume`` completes it).
+    """
+    spec = SweepSpec.build(grid, random, samples, seed)
+    if (resume or keep_runs) and out is None:
+        raise SweepError("resume and keep_runs need an output folder (out)")
+    cases = spec.cases()
+    files = None
+    if out is not None:
+        out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise OutputError(out, "exists and is not a folder")
+        files = _Files(out, spec, resume, command)
+    executor = DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+    rows = list(files.done) if files else []
+    finished = {int(r[0]) for r in rows}
+    keep = str(out / "runs") if keep_runs else None
+    jobs = [(i, values, spec.names, keep) for i, values in enumerate(cases) if i not in finished]
+    complete = False
+    if jobs:
+        executor.start()  # local workers forked before the progress bar's thread
+    bar = _progress(len(cases), len(rows), progress, spec)
+    try:
+        if files:
+            files.start(len(cases), executor)
+        for row in executor.run(jobs) if jobs else ():
+            if files:
+                files.append(row)
+            else:
+                rows.append(row)
+            bar.update(row)
+        complete = True
+    finally:
+        bar.close()
+        executor.close()
+        if files and hasattr(files, "handle"):
+            files.finish(complete)
+    if files:
+        rows = files.done
+        _figures(out, spec, frame := _frame(spec, rows))
+        return frame
+    return _frame(spec, rows)
+
+
+def _frame(spec: SweepSpec, rows: list[list[str]]):
+    """The rows as ``sweep.csv`` reads back in pandas (case order)."""
+    import pandas as pd
+
+    rows = sorted(rows, key=lambda r: int(r[0]))
+    text = "".join(_csv_line(r) for r in [spec.columns, *rows])
+    frame = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=[""])
+    return frame
+
+
+def _figures(out: Path, spec: SweepSpec, frame) -> None:
+    from .outputs import write_figure
+    from .viz import plots, sweep_plots
+
+    for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
+        try:
+            write_figure(fig, out / name)
+        finally:
+            plots.close(fig)
+
+
+class _progress:
+    """tqdm on stderr: cases done, failures (not landed), rate and time left; or nothing."""
+
+    def __init__(self, total: int, done: int, show: bool, spec: SweepSpec):
+        self.status_at = len(spec.names) + 1
+        self.failed = 0
+        self.bar = None
+        if show:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, initial=done, unit="case", file=sys.stderr, dynamic_ncols=True
+            )
+
+    def update(self, row: list[str]) -> None:
+        if row[self.status_at] != "landed":
+            self.failed += 1
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"not landed {self.failed}", refresh=False)
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
