@@ -7,14 +7,20 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test venv lint clean
 
 $(STAMP): pyproject.toml setup.py wbc/_core.cpp
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	@echo "jumper: setting up $(VENV) from pyproject.toml (the first time takes 3-5 minutes)"
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@echo "jumper: [1/2] upgrading pip"
+	@$(BIN)/python -m pip install --quiet --upgrade pip
+	@echo "jumper: [2/2] installing jumper and its dependencies (Pinocchio, ProxSuite, meshcat, ...)"
+	@echo "jumper:       and compiling its optional C++ backend wbc/_core.cpp: ~3 minutes, quiet"
+	@$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+	@echo "jumper: $(VENV) is ready"
 
 venv: $(STAMP)
 
 demo: $(STAMP)
+	@echo "jumper: the paper's three experiments in both contact modes (about a minute)"
 	$(BIN)/jumper compare --out results/
 	@echo "results written to $(CURDIR)/results/ (comparison.md, figures, one folder per case with animation.html)"
 

@@ -1,6 +1,7 @@
 """sim: hybrid simulation of the whole jump, its outputs and the CLI; ``sim.viz`` draws it."""
 
 from . import outputs
+from .custom import TaskStack
 from .exceptions import (
     InvalidParameter,
     OutputError,
@@ -29,6 +30,7 @@ __all__ = [
     "Simulator",
     "Status",
     "SweepError",
+    "TaskStack",
     "UnknownChoice",
     "UnreachableJump",
     "VerticalProfile",

@@ -51,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="simulate one jump and write its files")
     sim.add_argument(
         "--controller",
-        default="com-zmp",
+        default=None,
         choices=CONTROLLERS,
         help="push-off controller: com (Eq. 11, COM only), zmp (Eq. 14, ZMP only), "
         "com-zmp (Eq. 17, both) [default: com-zmp]",
@@ -70,6 +70,30 @@ def _parser() -> argparse.ArgumentParser:
         help="ideal: the ground supplies the toe torque asked for; physical: passive toe "
         "hinge, unilateral contact with Coulomb friction [default: ideal]",
     )
+    sim.add_argument(
+        "--controller-from",
+        metavar="MODULE:FACTORY",
+        default=None,
+        help="your own push-off controller instead of --controller: FACTORY(models, profile, "
+        "params) in an importable MODULE returns control(q, v, t) -> (qdd, tau) "
+        "(sim/custom.py; sim.TaskStack builds one from tasks)",
+    )
+    sim.add_argument(
+        "--crouch",
+        type=_angles,
+        default=None,
+        metavar="BETA,GAMMA,DELTA",
+        help="initial ankle, knee, hip angles [rad]; the toe angle is solved to put the COM "
+        "above the toe [default: 0.5,-2.0,1.4]",
+    )
+    for name, default, meaning in (
+        ("c1", -1.2, "Eq. 9: knee acceleration = c1 x ankle's (com, zmp controllers)"),
+        ("c2", 1.0, "Eq. 9: hip acceleration = c2 x ankle's (com, zmp controllers)"),
+        ("C1", -1.2, "Eq. 15: knee acceleration = C1 x ankle's (com-zmp controller)"),
+    ):
+        sim.add_argument(
+            f"--{name}", type=float, default=None, help=f"{meaning} [default: {default}]"
+        )
     sim.add_argument("--dt", type=float, default=1e-3, help="time step [s] [default: 0.001]")
     sim.add_argument(
         "--jump-height",
@@ -243,6 +267,19 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _angles(text: str) -> tuple[float, float, float]:
+    """``"0.5,-2.0,1.4"`` -> three angles [rad]."""
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(
+            f"invalid crouch {text!r}: expected three angles BETA,GAMMA,DELTA [rad]"
+        )
+    return values
+
+
 def _whole_number(kind: str, lo: int, hi: float, expected: str):
     """An argparse type: a whole number in [lo, hi], else "invalid <kind> ...: expected ..."."""
 
@@ -295,7 +332,8 @@ def _simulate(args) -> int:
     if args.limits and args.solver != "qp":
         raise _UsageError("--limits are rows of the QP: they need --solver qp")
     overrides = {"dt": args.dt}
-    for name in ("jump_height", "pushoff_duration", "mu", "t_max", "effort_scale"):
+    names = ("jump_height", "pushoff_duration", "mu", "t_max", "effort_scale", "crouch")
+    for name in (*names, "c1", "c2", "C1"):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.limits:
@@ -303,19 +341,30 @@ def _simulate(args) -> int:
     from .parameters import JumpParameters
 
     # a bad value or robot is an error before the output folder is touched
-    JumpParameters(**overrides)
+    params = JumpParameters(**overrides)
     if args.mu is not None and args.contact != "physical":
         raise _UsageError(
             f"--mu is the toe's friction in physical contact; with --contact {args.contact} "
             "nothing slides (add --contact physical)"
         )
-    if args.urdf is not None:
-        import wbc
+    import wbc
 
-        wbc.load_models(args.urdf)  # checked (and cached for the run)
+    from .simulate import initial_crouch
+
+    # the URDF checked (and cached for the run), the crouch in its joint ranges
+    initial_crouch(wbc.load_models(args.urdf), params.crouch)
+    controller = args.controller or "com-zmp"
+    if args.controller_from is not None:
+        from .custom import load_factory
+
+        if args.controller is not None:
+            raise _UsageError("--controller-from replaces --controller: give one of them")
+        if args.limits:
+            raise _UsageError("--controller-from runs without --limits (the paper's controllers)")
+        controller = load_factory(args.controller_from)
     out = prepare_out_dir(args.out)
     result = simulate(
-        args.controller,
+        controller,
         args.solver,
         args.contact,
         urdf=args.urdf,
@@ -357,7 +406,7 @@ def _compare(args) -> int:
 
 
 def _sweep(args) -> int:
-    from .sweeps import parse_grid, parse_random, sweep
+    from .sweeps import STATUSES, parse_grid, parse_random, sweep
 
     if args.samples is not None and not args.random:
         raise _UsageError("--samples counts the samples of --random: give --random too")
@@ -389,7 +438,7 @@ def _sweep(args) -> int:
             resume=args.resume,
             keep_runs=args.keep_runs,
             progress=not args.quiet,
-            command=["jumper", *sys.argv[1:]] if sys.argv else None,
+            command=["jumper", *args.argv],
         )
     except KeyboardInterrupt:
         done = _rows_in(args.out / "sweep.csv")
@@ -400,7 +449,7 @@ def _sweep(args) -> int:
             )
         raise
     counts = frame["status"].value_counts()
-    told = ", ".join(f"{counts.get(s, 0)} {s}" for s in ("landed", "fallen", "slipped", "error"))
+    told = ", ".join(f"{counts.get(s, 0)} {s}" for s in STATUSES if counts.get(s, 0))
     print(f"{len(frame)} cases: {told}")
     print(f"files in {args.out.resolve()}")
     return 0
@@ -458,6 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     from wbc.exceptions import JumperError
 
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # as given, for sweep.json
     commands = {
         "simulate": _simulate,
         "compare": _compare,

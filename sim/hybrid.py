@@ -62,6 +62,8 @@ class Context:
         priorities: the limits QP's stack, "hard-soft", "strict" or "weighted" (``--limits``).
         plant: the simulated body's models (:mod:`sim.model_error`); None: ``models`` itself.
         noise: the joint sensors' noise the controllers read through; None: exact sensors.
+        factory: your own push-off controller's factory (:mod:`sim.custom`); None: the paper's
+            ``controller``.
     """
 
     models: JumperModels
@@ -74,6 +76,7 @@ class Context:
     priorities: str = "hard-soft"
     plant: JumperModels | None = None
     noise: SensorNoise | None = None
+    factory: object = None
 
     @property
     def exact(self) -> bool:
@@ -220,7 +223,7 @@ class HybridPhase(abc.ABC):
             if end is not None:
                 return end
             if t >= t_max:
-                return End(Status.FALLEN, f"not at rest after t_max = {t_max} s")
+                return End(Status.TIMED_OUT, f"not at rest after t_max = {t_max} s")
             q_next, v_next = step(q, v, tau, dt, a)
             t_next = t + dt
             try:
@@ -234,7 +237,7 @@ class HybridPhase(abc.ABC):
             if outcome is not None:
                 return outcome
             q, v, t, controls = q_next, v_next, t_next, controls_next
-        return End(Status.FALLEN, "step limit reached")
+        return End(Status.TIMED_OUT, "step limit reached")
 
     def locate(self, q, v, tau, t: float, crossing) -> tuple[np.ndarray, np.ndarray, float]:
         """The state where ``crossing(q, v, t)`` reaches zero inside the step, by bisection.

@@ -321,21 +321,49 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
         shutil.rmtree(staging, ignore_errors=True)
 
 
+def _cell(text: str) -> str:
+    """A Markdown table cell: a ``|`` in the text escaped, so that it does not split the cell."""
+    return str(text).replace("|", "\\|")
+
+
+def over_limits(summary: dict) -> list[tuple[str, float, float]]:
+    """The joints whose push-off peak torque is above its URDF effort limit.
+
+    Returns ``(joint, push-off peak torque, effort limit)`` for each [N m].
+    """
+    limit = summary["effort_limit"]
+    return [
+        (joint, torque, limit[joint])
+        for joint, torque in summary["pushoff_peak_joint_torque"].items()
+        if torque > limit[joint]
+    ]
+
+
 def comparison_table(results: dict[tuple[str, str], JumpResult]) -> str:
-    """Markdown table of the controllers in both contact modes."""
+    """Markdown table of the controllers in both contact modes.
+
+    Every push-off torque above its joint's effort limit is flagged in its own column.
+    """
     lines = [
         "| controller | contact | status | max abs(x_com - x_F) push-off [mm] | "
         "max abs(tau_alpha) required / applied [N m] | take-off vx [m/s] | "
-        "jump height [m] | reason |",
-        "|---|---|---|---|---|---|---|---|",
+        "jump height [m] | push-off torque above the effort limit [N m] | reason |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for (controller, contact), result in results.items():
         s = result.summary
         vx = s["takeoff_com_velocity"][0] if s["takeoff_com_velocity"] else float("nan")
         height = s["jump_height"] if s["jump_height"] is not None else float("nan")
+        over = over_limits(s)
+        flags = (
+            ", ".join(f"**{joint} {torque:.0f} > {limit:.0f}**" for joint, torque, limit in over)
+            if over
+            else "none"
+        )
         lines.append(
             f"| {controller} | {contact} | {s['status']} | {1e3 * s['pushoff_max_abs_com_x']:.3f} "
             f"| {s['pushoff_max_abs_tau_alpha_required']:.3g} / "
-            f"{s['pushoff_max_abs_tau_alpha']:.3g} | {vx:.4f} | {height:.3f} | {s['reason']} |"
+            f"{s['pushoff_max_abs_tau_alpha']:.3g} | {vx:.4f} | {height:.3f} | {flags} "
+            f"| {_cell(s['reason'])} |"
         )
     return "\n".join(lines) + "\n"

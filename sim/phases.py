@@ -24,6 +24,7 @@ import pinocchio as pin
 import wbc
 
 from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
+from .custom import Checked
 from .hybrid import Context, Controls, End, HybridPhase, Transition
 from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
 from .schema import Phase, Status
@@ -197,7 +198,10 @@ class PushOff(ToeStance):
     pushoff = True
 
     def __init__(self, context: Context):
-        if context.params.qp_limits.enabled:
+        if context.factory is not None:  # your own (sim.custom)
+            control = context.factory(context.models, context.profile, context.params)
+            controller = Checked(control, context.controller)
+        elif context.params.qp_limits.enabled:
             controller = PushOffLimitsController(
                 context.models,
                 context.controller,

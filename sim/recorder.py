@@ -123,7 +123,8 @@ class Recorder:
     def finish(self, end) -> JumpSummary:
         """The summary of the run that ended with ``end``; marks the last row.
 
-        The last row becomes ``rest`` when landed, ``fallen`` when fallen.
+        The last row becomes ``rest`` when landed, ``fallen`` when fallen; a run cut at
+        ``t_max`` (timed out) or that slipped keeps its phase.
         """
         stats = self._statistics()
         active_limits, pushoff_residual = self._limit_statistics()

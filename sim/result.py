@@ -109,7 +109,7 @@ class JumpResult:
 
     @property
     def status(self) -> Status:
-        """``landed``, ``fallen`` or ``slipped``."""
+        """``landed``, ``fallen``, ``slipped`` or ``timed_out`` (not at rest by ``t_max``)."""
         return Status(self.summary["status"])
 
     def column(self, name: str) -> np.ndarray:
@@ -117,6 +117,18 @@ class JumpResult:
         i = self.columns.index(name)
         values = [row[i] for row in self.rows]
         return np.array(values, dtype=object if name == "phase" else float)
+
+    def to_dataframe(self):
+        """The trajectory as a pandas DataFrame: a column per :attr:`columns`, a row per step.
+
+        ``phase`` holds the phases' plain names (``push_off``, ..., as in ``trajectory.csv``);
+        every other column is float64, as the CSV reads back.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(
+            {name: self.column(name) for name in self.columns}, columns=list(self.columns)
+        ).astype({"phase": str})
 
     def phase_mask(self, *phases: Phase | str) -> np.ndarray:
         """Boolean mask of the rows in the given phases."""

@@ -37,6 +37,8 @@ class Status(enum.StrEnum):
     LANDED = "landed"
     FALLEN = "fallen"
     SLIPPED = "slipped"
+    TIMED_OUT = "timed_out"
+    """Not at rest by ``t_max`` (and not fallen or slipped): the run was cut, not failed."""
 
 
 class Column(NamedTuple):

@@ -30,6 +30,7 @@ import wbc
 from wbc.robot import JumperModels
 
 from .controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
+from .custom import factory_name
 from .exceptions import InvalidParameter, UnreachableJump
 from .hybrid import Context, End, Transition
 from .limit_controllers import PRIORITIES
@@ -47,6 +48,14 @@ def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
     model = models.stance
     data = model.createData()
     joints = np.asarray(crouch, dtype=float)
+    lo, hi = models.lower_limit, models.upper_limit
+    if np.any(joints < lo) or np.any(joints > hi):
+        ranges = ", ".join(
+            f"{name} [{a}, {b}]" for name, a, b in zip(wbc.robot.JOINT_NAMES, lo, hi, strict=True)
+        )
+        raise InvalidParameter(
+            "crouch", tuple(joints.tolist()), f"angles in the joint ranges {ranges}"
+        )
 
     def offset(alpha):
         pin.centerOfMass(model, data, np.concatenate(([alpha], joints)))
@@ -68,7 +77,9 @@ class Simulator:
     """Simulate one jump; see the module docstring. Build once, :meth:`run` returns the result.
 
     Args:
-        controller: "com" (Eq. 11), "zmp" (Eq. 14) or "com-zmp" (Eq. 17).
+        controller: "com" (Eq. 11), "zmp" (Eq. 14) or "com-zmp" (Eq. 17); or your own push-off
+            controller, a factory ``factory(models, profile, params) -> control(q, v, t)``
+            (:mod:`sim.custom`, :class:`sim.TaskStack`), without the limits QP.
         solver: "closed-form" or "qp".
         contact: "ideal" or "physical".
         params: :class:`JumpParameters`.
@@ -87,7 +98,12 @@ class Simulator:
         models: JumperModels | None = None,
         priorities: str = "hard-soft",
     ):
-        self.controller = check_choice("controller", controller, CONTROLLERS)
+        self.factory = None
+        if callable(controller):  # your own push-off controller (sim.custom)
+            self.factory, controller = controller, factory_name(controller)
+        else:
+            check_choice("controller", controller, CONTROLLERS)
+        self.controller = controller
         self.solver = check_choice("solver", solver, SOLVERS)
         self.contact = check_choice("contact", contact, CONTACTS)
         if params is not None and not isinstance(params, JumpParameters):
@@ -95,6 +111,10 @@ class Simulator:
         self.params = JumpParameters() if params is None else params
         if self.params.qp_limits.enabled and self.solver != "qp":
             raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
+        if self.params.qp_limits.enabled and self.factory is not None:
+            raise InvalidParameter(
+                "limits", True, "one of the paper's controllers (a custom one runs without limits)"
+            )
         self.priorities = check_choice("priorities", priorities, PRIORITIES)
         if self.priorities != "hard-soft" and not self.params.qp_limits.enabled:
             raise InvalidParameter(
@@ -147,6 +167,7 @@ class Simulator:
             self.priorities,
             self.plant,
             self.noise,
+            self.factory,
         )
 
 
@@ -163,6 +184,7 @@ def simulate(
     """Simulate one jump (see :class:`Simulator`); keyword overrides go to the parameters.
 
     Args:
+        controller: one of the paper's three, or your own factory (:class:`Simulator`).
         urdf: the robot's URDF (default ``urdf/jumper.urdf``).
         enforce_effort_limits: raise :class:`~sim.exceptions.UnreachableJump` when the push-off
             needs a joint torque above the URDF's effort limit, with the largest jump height

@@ -101,7 +101,7 @@ take-off, no stance row). ``measured_jump_height`` is the summary's ``jump_heigh
 minus take-off COM), apart from the parameter of that name. ``within_effort_limits``: every
 push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
 
-STATUSES = ("landed", "fallen", "slipped", "error")
+STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
 FILES = ("sweep.csv", "sweep.json", "sweep_status.png", "sweep_jump_height.png")
 
 

@@ -1,4 +1,4 @@
-"""The notebooks run, top to bottom, in a fresh kernel (never left broken)."""
+"""The notebooks run, top to bottom, in a fresh kernel (never left broken), and show figures."""
 
 from pathlib import Path
 
@@ -16,3 +16,11 @@ def test_notebook_runs(path):
         nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
     )
     client.execute()
+    images = [
+        output
+        for cell in nb.cells
+        if cell.cell_type == "code"
+        for output in cell.get("outputs", [])
+        if "image/png" in output.get("data", {})
+    ]
+    assert images, f"{path.name} shows no figure"  # inline figures, not files nor Agg

@@ -82,8 +82,9 @@ def test_statistics_are_the_rows_reduced(simulator):
 
 def test_a_run_cut_before_take_off(models):
     r = Simulator("com-zmp", "qp", "ideal", JumpParameters(t_max=0.2), models).run()
-    assert r.status == "fallen" and r.summary["reason"] == "not at rest after t_max = 0.2 s"
-    assert r.rows[-1][1] == "fallen" and r.summary["takeoff_time"] is None
+    # cut, not failed: its own status (issue 15), the last row still the push-off's
+    assert r.status == "timed_out" and r.summary["reason"] == "not at rest after t_max = 0.2 s"
+    assert r.rows[-1][1] == "push_off" and r.summary["takeoff_time"] is None
     assert r.summary["apex_com_z"] is None and r.summary["jump_height"] is None
     assert r.summary["min_normal_force"] == r.column("grf_z").min()
 

@@ -59,8 +59,9 @@ class RobotState:
         self.mass = float(pin.computeTotalMass(model))
         self.gravity = float(np.linalg.norm(model.gravity.linear))
         self._shapes = ((model.nq,), (model.nv,))
-        self._zero_q = np.zeros(model.nq)
         self._zero_v = np.zeros(model.nv)
+        self._probe_q = np.full(model.nq, 1e-300)
+        self._probe_v = np.full(model.nv, 1e-300)
         # composite (e.g. the planar flight base) and other joints with a bias c_J: Ȧ_G q̇
         # misses it, so take the drift from the centroidal dynamics at zero q̈ instead
         self._drift_from_dag = all(
@@ -109,8 +110,11 @@ class RobotState:
             raise InvalidInput(
                 "state", f"q{q.shape}, v{v.shape}", f"q ({model.nq},) and v ({model.nv},)"
             )
-        # x * 0 is 0 for every finite x and NaN for NaN and ±inf: one dot product per vector
-        if not (math.isfinite(q.dot(self._zero_q)) and math.isfinite(v.dot(self._zero_v))):
+        # x . (1e-300, ...) is finite for every finite x (no overflow: |x| <= 1.8e308) and inf
+        # or NaN for ±inf and NaN: one dot product per vector, and no floating-point warning
+        # (x * 0 raised "invalid value" for an infinity; only a vector holding both +inf and
+        # -inf still does)
+        if not (math.isfinite(q.dot(self._probe_q)) and math.isfinite(v.dot(self._probe_v))):
             bad = "q" if not np.all(np.isfinite(q)) else "v"
             raise InvalidInput(bad, (q if bad == "q" else v).tolist(), "finite values")
         self.q = q

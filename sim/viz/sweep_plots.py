@@ -10,6 +10,7 @@ STATUS_STYLE = {
     "landed": ("tab:green", "o"),
     "fallen": ("tab:red", "v"),
     "slipped": ("tab:orange", "s"),
+    "timed_out": ("tab:purple", "D"),
     "error": ("black", "x"),
 }
 

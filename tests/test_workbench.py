@@ -1,0 +1,84 @@
+"""What a researcher reads: comparison.md as a Markdown table, the trajectory as a DataFrame,
+no stray warnings."""
+
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+from markdown_it import MarkdownIt
+
+import sim
+import wbc
+from sim.controllers import CONTROLLERS
+from sim.outputs import comparison_table, over_limits, write_csv
+
+
+@pytest.fixture(scope="module")
+def six():
+    return {
+        (controller, contact): sim.simulate(controller, "qp", contact)
+        for controller in CONTROLLERS
+        for contact in ("ideal", "physical")
+    }
+
+
+def cells(tokens):
+    """Per table row: its number of cells, as the Markdown renderer sees them."""
+    counts, current = [], None
+    for token in tokens:
+        if token.type == "tr_open":
+            current = 0
+        elif token.type in ("th_open", "td_open"):
+            current += 1
+        elif token.type == "tr_close":
+            counts.append(current)
+    return counts
+
+
+def test_comparison_md_renders_as_one_table_and_flags_the_limits(six):
+    text = comparison_table(six)
+    tokens = MarkdownIt("commonmark").enable("table").parse(text)
+    assert [t.type for t in tokens].count("table_open") == 1
+    counts = cells(tokens)
+    assert len(counts) == 1 + len(six)  # the header and a row per case
+    assert set(counts) == {counts[0]}, counts  # every row has the header's cell count
+    html = MarkdownIt("commonmark").enable("table").render(text)
+    assert "|grf_x|" in html  # the physical zmp run's reason, escaped, whole in its cell
+    for (controller, contact), result in six.items():
+        over = over_limits(result.summary)
+        line = next(r for r in text.splitlines() if r.startswith(f"| {controller} | {contact} |"))
+        for joint, torque, limit in over:
+            assert f"{joint} {torque:.0f} > {limit:.0f}" in line
+            assert torque > limit == result.summary["effort_limit"][joint]
+        if not over:
+            assert "| none |" in line
+    # the issue's cases: com-ideal's ankle and zmp-ideal's hip are above their limits
+    assert [j for j, *_ in over_limits(six[("com", "ideal")].summary)][:1] == ["ankle"]
+    assert "hip" in [j for j, *_ in over_limits(six[("zmp", "ideal")].summary)]
+    assert over_limits(six[("com-zmp", "ideal")].summary) == []
+
+
+def test_to_dataframe_is_the_csv_read_back(tmp_path):
+    result = sim.simulate(t_max=0.8)
+    frame = result.to_dataframe()
+    assert list(frame.columns) == result.columns and len(frame) == len(result.rows)
+    assert pd.api.types.is_string_dtype(frame["phase"])
+    path = write_csv(result, tmp_path / "trajectory.csv")
+    back = pd.read_csv(path)
+    assert (back["phase"] == frame["phase"]).all()
+    numbers = [c for c in result.columns if c != "phase"]
+    assert np.array_equal(
+        back[numbers].to_numpy(), frame[numbers].to_numpy(), equal_nan=True
+    )  # bit for bit: full precision in the CSV
+    assert frame["phase"].iloc[0] == "push_off"
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
+def test_a_non_finite_state_is_an_error_and_no_warning(bad):
+    state = wbc.RobotState(wbc.load_models().stance)
+    for q, v in ((np.array([bad, 0, 0, 0]), np.zeros(4)), (np.zeros(4), np.array([0, bad, 0, 0]))):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(wbc.InvalidInput, match="finite values"):
+                state.update(q, v)
