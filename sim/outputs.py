@@ -41,6 +41,8 @@ CASE_FILES = (
     "summary.json",
     "com.png",
     "toe_torque.png",
+    "joints.png",
+    "ground.png",
     "stick.png",
     "animation.html",
 )

@@ -22,6 +22,8 @@ def test_simulate_writes_files(tmp_path):
         "summary.json",
         "com.png",
         "toe_torque.png",
+        "joints.png",
+        "ground.png",
         "stick.png",
         "animation.html",
     ):

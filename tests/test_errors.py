@@ -240,6 +240,8 @@ def test_failing_write_leaves_no_files(tmp_path, monkeypatch):
     write_case(result, out, animation=False)  # and a healthy run writes every file
     assert sorted(p.name for p in out.iterdir()) == [
         "com.png",
+        "ground.png",
+        "joints.png",
         "stick.png",
         "summary.json",
         "toe_torque.png",
@@ -280,7 +282,8 @@ def test_interrupted_compare_leaves_only_whole_files(tmp_path):
         names = {p.name for p in d.iterdir()}
         assert names in (
             set(),
-            {"trajectory.csv", "summary.json", "com.png", "toe_torque.png", "stick.png"},
+            {"trajectory.csv", "summary.json", "com.png", "toe_torque.png", "stick.png"}
+            | {"joints.png", "ground.png"},
         ), names
 
 

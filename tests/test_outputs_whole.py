@@ -24,6 +24,8 @@ def test_a_rerun_without_the_animation_leaves_no_old_animation(tmp_path):
     assert run(out, "--no-animation") == 0
     assert listing(out) == [
         "com.png",
+        "ground.png",
+        "joints.png",
         "notes.txt",
         "stick.png",
         "summary.json",

@@ -82,3 +82,52 @@ def test_a_non_finite_state_is_an_error_and_no_warning(bad):
             warnings.simplefilter("error")
             with pytest.raises(wbc.InvalidInput, match="finite values"):
                 state.update(q, v)
+
+
+def line(fig, label):
+    return next(li for ax in fig.axes for li in ax.get_lines() if li.get_label() == label)
+
+
+def test_the_com_figure_shows_the_world_com_and_the_toe_offset_in_stance_only(six):
+    from sim.viz import plots
+
+    result = six[("zmp", "ideal")]
+    fig = plots.com_figure(result)
+    t = result.column("t")
+    offset = line(fig, "x_com - x_toe (stance only)").get_ydata()
+    stance = result.phase_mask("push_off", "landing", "rest")
+    assert np.all(np.isnan(offset[~stance]))  # no toe offset in flight, where it is meaningless
+    expected = 1e3 * (result.column("com_x") - result.column("q_xF"))
+    np.testing.assert_allclose(offset[stance], expected[stance])
+    world = line(fig, "x_com (world)").get_ydata()
+    np.testing.assert_allclose(world, 1e3 * result.column("com_x"))
+    # the ZMP-only drift (the paper's Fig. 3: ~13 mm at take-off) fills the axis in mm
+    low, high = fig.axes[0].get_ylim()
+    assert high - low < 200 and np.nanmax(offset[result.phase_mask("push_off")]) > 10
+    takeoff = line(fig, "take-off").get_xdata()
+    assert takeoff[0] == result.summary["takeoff_time"]
+    assert line(fig, "fallen").get_xdata()[0] == t[-1]  # where the run ended, and how
+    assert "zmp, ideal contact" in fig.axes[0].get_title()
+    plots.close(fig)
+
+
+def test_a_zero_toe_torque_reads_as_zero_and_limits_are_drawn(six):
+    from sim.viz import plots
+
+    fig = plots.torque_figure(six[("com-zmp", "physical")])
+    low, high = fig.axes[0].get_ylim()
+    assert low <= -1.0 and high >= 1.0  # not auto-scaled to 1e-11 of rounding
+    plots.close(fig)
+    result = six[("com", "ideal")]
+    fig = plots.joints_figure(result)
+    over = line(fig, "above the limit")  # the ankle's 511 N m of 400 is marked
+    assert len(over.get_xdata()) > 0 and np.all(np.abs(over.get_ydata()) > 400)
+    limits = [li.get_ydata()[0] for li in fig.axes[0].get_lines() if li.get_linestyle() == "--"]
+    assert sorted(limits) == [-400.0, 400.0]
+    plots.close(fig)
+    fig = plots.ground_figure(six[("com-zmp", "physical")])
+    fz = line(fig, "normal force f_z").get_ydata()
+    flight = six[("com-zmp", "physical")].phase_mask("flight")
+    assert np.all(np.isnan(fz[flight])) and np.nanmin(fz) > 0
+    assert line(fig, "mu f_z (mu = 0.8)") is not None
+    plots.close(fig)

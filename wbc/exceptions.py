@@ -116,6 +116,15 @@ class UnsupportedJoint(CompiledBackendError):
         self.kind = kind
 
 
+class OverdeterminedStack(UserWarning):
+    """The hard tasks have more rows than the model has accelerations.
+
+    They can then be met together only where their rows are consistent; in general the QP
+    returns their least-squares answer (``status == "least_squares"``) with the residuals. The
+    controller says so once, when it is built (``QPController.overdetermined``).
+    """
+
+
 class BackendFallbackWarning(UserWarning):
     """``backend="auto"`` runs a stack on the Python backend because of a task or a limit.
 

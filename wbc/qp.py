@@ -15,13 +15,14 @@ closed form is singular) it returns a least-squares answer and says so
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
 from . import backends
 from .backends.base import QPResult, StackConfig
-from .exceptions import InvalidInput
+from .exceptions import InvalidInput, OverdeterminedStack
 from .formulation import QPProblem, StackLayout, TaskEntry, TaskResiduals, build_qp
 from .limits.base import Limit
 from .solver import SolverSettings, proxsuite_qp
@@ -72,6 +73,10 @@ class QPController:
     Attributes:
         backend: "python" or "compiled", the one in use.
         backend_reason: why "auto" chose Python (None otherwise).
+        n_eq: the hard tasks' rows.
+        overdetermined: more hard rows than accelerations (``n_eq > model.nv``): the hard tasks
+            can only be met where they agree (:class:`~wbc.exceptions.OverdeterminedStack`,
+            warned once at construction).
         layout: the :class:`~wbc.formulation.StackLayout` (the order of the stacked rows).
         settings: the :class:`~wbc.solver.SolverSettings` of both backends.
     """
@@ -127,6 +132,18 @@ class QPController:
             self.entries, self.regularization, self._regularization_weight, self.limits
         )
         self.n_eq = self.layout.n_eq
+        self.overdetermined = self.n_eq > model.nv
+        if self.overdetermined:
+            hard = ", ".join(f"{e.task.name} ({e.task.dim})" for e in self.entries if e.hard)
+            warnings.warn(
+                OverdeterminedStack(
+                    f"QPController: the hard tasks give {self.n_eq} rows for {model.nv} "
+                    f"accelerations ({hard}): they can be met together only where they agree, "
+                    "else the answer is their least-squares one (status least_squares, see the "
+                    "residuals); make some of them soft (TaskEntry(task, hard=False))"
+                ),
+                stacklevel=2,
+            )
         config = StackConfig(model, self.state, self.layout, self._damping, self.settings)
         self._backend, self.backend_reason = backends.choose(config, backend)
         self.backend = self._backend.name

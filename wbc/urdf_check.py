@@ -85,11 +85,8 @@ def _check_inertial(path: Path, name: str, link) -> None:
     positive = eigenvalues.min() > 0.0 if mass > 0.0 else eigenvalues.min() >= 0.0
     if not positive:
         expected = "positive definite" if mass > 0.0 else "positive semidefinite"
-        raise UrdfError(
-            path,
-            f"{where}<inertia>",
-            f"eigenvalues {eigenvalues.round(6).tolist()}, expected {expected}",
-        )
+        shown = ", ".join(f"{x:.6g}" for x in eigenvalues.tolist())  # round(6) overflows at 1e303
+        raise UrdfError(path, f"{where}<inertia>", f"eigenvalues [{shown}], expected {expected}")
 
 
 def _check_joint(path: Path, name: str, joint, moving: bool) -> None:

@@ -38,45 +38,163 @@ def close(fig) -> None:
     _mpl().close(fig)
 
 
-def _takeoff(ax, result: JumpResult) -> None:
-    t0 = result.summary.get("takeoff_time")
-    if t0 is not None:
-        ax.axvline(t0, color="k", linestyle=":", label="take-off")
+_PHASE_SHADE = {"push_off": "tab:blue", "flight": "tab:orange", "landing": "tab:green"}
+_STANCE = ("push_off", "landing", "rest")
+
+
+def _title(result: JumpResult, what: str) -> str:
+    s = result.summary
+    return f"{what}: {s['controller']}, {s['contact']} contact, {s['solver']}: {s['status']}"
+
+
+def _events(ax, result: JumpResult) -> None:
+    """Phases shaded (push-off, flight, landing) and the events marked.
+
+    Take-off, touchdown, and the end of a run that failed (fallen, slipped) or was cut (timed
+    out).
+    """
+    t = result.column("t")
+    phase = result.column("phase")
+    start = 0
+    shaded = set()
+    for k in range(1, len(t) + 1):
+        if k == len(t) or phase[k] != phase[start]:
+            name = str(phase[start])
+            colour = _PHASE_SHADE.get(name)
+            if colour is not None:
+                end = t[k] if k < len(t) else t[-1]
+                label = None if name in shaded else name.replace("_", "-")
+                ax.axvspan(t[start], end, color=colour, alpha=0.08, lw=0, label=label)
+                shaded.add(name)
+            start = k
+    s = result.summary
+    if s.get("takeoff_time") is not None:
+        ax.axvline(s["takeoff_time"], color="k", ls=":", lw=1, label="take-off")
+    if s.get("touchdown_time") is not None:
+        ax.axvline(s["touchdown_time"], color="k", ls="-.", lw=1, label="touchdown")
+    if s["status"] != "landed":
+        ax.axvline(t[-1], color="tab:red", lw=1.5, label=f"{s['status']}")
 
 
 def com_figure(result: JumpResult):
-    """COM position against time, take-off marked (the paper's Figs. 1, 3, 5)."""
+    """The COM against time: horizontal [mm] (world, and from the toe in stance), vertical [m]."""
     plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
     t = result.column("t")
-    x_f = result.column("q_xF")
-    ax.plot(t, result.column("com_x") - x_f, "-", label="x_com - x_toe (horizontal)")
-    ax.plot(t, result.column("com_z"), "--", label="z_com (vertical)")
-    _takeoff(ax, result)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("COM position [m]")
-    s = result.summary
-    ax.set_title(f"COM, controller {s['controller']} ({s['contact']}): {s['status']}")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    stance = result.phase_mask(*_STANCE)
+    offset = np.where(stance, result.column("com_x") - result.column("q_xF"), np.nan)
+    top.plot(t, 1e3 * result.column("com_x"), "-", color="C0", label="x_com (world)")
+    top.plot(t, 1e3 * offset, "--", color="C3", label="x_com - x_toe (stance only)")
+    top.set_ylabel("COM x [mm]")
+    bottom.plot(t, result.column("com_z"), "-", color="C2", label="z_com")
+    bottom.set_ylabel("COM z [m]")
+    bottom.set_xlabel("t [s]")
+    for ax in (top, bottom):
+        _events(ax, result)
+        ax.grid(alpha=0.3)
+    top.legend(fontsize=7, ncol=2, loc="best")
+    bottom.legend(fontsize=7, ncol=3, loc="best")
+    top.set_title(_title(result, "COM"), fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def torque_figure(result: JumpResult):
-    """Virtual toe torque against time (the paper's Figs. 2, 4, 6)."""
+    """The virtual toe torque in push-off (the paper's Figs. 2, 4, 6).
+
+    On a scale of at least ±1 N m: a torque of zero to rounding reads as zero, not as noise.
+    """
     plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
     t = result.column("t")
-    stance = result.phase_mask("push_off")
-    ax.plot(t[stance], result.column("tau_alpha_required")[stance], label="required tau_alpha")
-    ax.plot(t[stance], result.column("tau_alpha")[stance], "--", label="applied tau_alpha")
-    _takeoff(ax, result)
+    push = result.phase_mask("push_off")
+    required, applied = result.column("tau_alpha_required"), result.column("tau_alpha")
+    ax.plot(t[push], required[push], label="required tau_alpha")
+    ax.plot(t[push], applied[push], "--", label="applied tau_alpha")
+    _events(ax, result)
+    peak = float(np.nanmax(np.abs(np.r_[required[push], applied[push], 0.0])))
+    span = max(1.0, 1.1 * peak)
+    ax.set_ylim(-span, span)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("toe torque [N m]")
-    ax.set_title(f"Virtual toe torque in push-off, controller {result.summary['controller']}")
-    ax.legend(fontsize=8)
+    ax.set_title(_title(result, "Toe torque"), fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def joints_figure(result: JumpResult):
+    """Joint torques against their effort limits, and joint angles against their ranges."""
+    import wbc
+
+    plt = _mpl()
+    models = wbc.load_models()
+    fig, axes = plt.subplots(3, 2, figsize=(9, 6.4), sharex=True)
+    t = result.column("t")
+    for i, (name, coord) in enumerate(
+        zip(wbc.robot.JOINT_NAMES, ("beta", "gamma", "delta"), strict=True)
+    ):
+        tau_ax, q_ax = axes[i]
+        limit = models.effort_limit[i]
+        tau = result.column(f"tau_{coord}")
+        over = np.abs(tau) > limit
+        tau_ax.plot(t, tau, color="C0", label=f"{name} torque")
+        if over.any():
+            tau_ax.plot(t[over], tau[over], ".", color="tab:red", ms=3, label="above the limit")
+        for sign in (1, -1):
+            tau_ax.axhline(sign * limit, color="k", ls="--", lw=0.8)
+        span = max(1.2 * limit, min(3 * limit, float(np.nanmax(np.abs(tau))) * 1.05))
+        tau_ax.set_ylim(-span, span)
+        tau_ax.set_ylabel(f"{name} [N m]")
+        q = result.column(f"q_{coord}")
+        q_ax.plot(t, q, color="C1", label=f"{name} angle")
+        for bound in (models.lower_limit[i], models.upper_limit[i]):
+            q_ax.axhline(bound, color="k", ls="--", lw=0.8)
+        q_ax.set_ylabel(f"{name} [rad]")
+        for ax in (tau_ax, q_ax):
+            _events(ax, result)
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7, loc="best")
+    axes[0][1].legend(fontsize=7, loc="best")
+    axes[-1][0].set_xlabel("t [s]")
+    axes[-1][1].set_xlabel("t [s]")
+    axes[0][0].set_title("torques (dashed: effort limits)", fontsize=9)
+    axes[0][1].set_title("angles (dashed: joint ranges)", fontsize=9)
+    fig.suptitle(_title(result, "Joints"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def ground_figure(result: JumpResult):
+    """The ground's force (stance only) and the ZMP's distance from the toe [mm]."""
+    plt = _mpl()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    t = result.column("t")
+    stance = result.phase_mask(*_STANCE)
+    fx = np.where(stance, result.column("grf_x"), np.nan)
+    fz = np.where(stance, result.column("grf_z"), np.nan)
+    top.plot(t, fz, color="C2", label="normal force f_z")
+    top.plot(t, fx, color="C1", label="tangential force f_x")
+    mu = result.summary["mu"]
+    if result.summary["contact"] == "physical":
+        top.plot(t, mu * fz, "k:", lw=0.8, label=f"mu f_z (mu = {mu})")
+        top.plot(t, -mu * fz, "k:", lw=0.8)
+    top.axhline(0.0, color="k", lw=0.6)
+    top.set_ylabel("ground force [N]")
+    zmp = np.where(stance, result.column("zmp_x") - result.column("q_xF"), np.nan)
+    bottom.plot(t, 1e3 * zmp, color="C3", label="x_zmp - x_toe")
+    peak = float(np.nanmax(np.abs(np.r_[zmp[np.isfinite(zmp)], 0.0]))) * 1e3
+    span = max(1.0, 1.1 * peak)
+    bottom.set_ylim(-span, span)
+    bottom.set_ylabel("ZMP from the toe [mm]")
+    bottom.set_xlabel("t [s]")
+    for ax in (top, bottom):
+        _events(ax, result)
+        ax.grid(alpha=0.3)
+    top.legend(fontsize=7, ncol=2)
+    bottom.legend(fontsize=7, ncol=2)
+    top.set_title(_title(result, "Ground force and ZMP"), fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -124,7 +242,21 @@ def stick_figure(result: JumpResult, frames: int = 12):
     ax.axhline(0.0, color="k", linewidth=0.8)
     ax.set_aspect("equal")
     ax.set_axis_off()
-    ax.set_title(f"Motion, controller {result.summary['controller']} ({result.summary['contact']})")
+    from matplotlib.lines import Line2D
+
+    seen = {str(result.rows[k][1]) for k in rows}
+    legend = [
+        Line2D([], [], color=colour, lw=2, label=label)
+        for label, colour, phases in (
+            ("push-off", "C0", {"push_off"}),
+            ("flight", "C1", {"flight"}),
+            ("landing, rest", "C2", {"landing", "rest"}),
+            ("fallen", "C3", {"fallen"}),
+        )
+        if phases & seen
+    ]
+    ax.legend(handles=legend, fontsize=7, loc="upper right", ncol=len(legend))
+    ax.set_title(_title(result, "Motion"), fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -134,6 +266,8 @@ def case_figures(result: JumpResult) -> dict:
     return {
         "com.png": com_figure(result),
         "toe_torque.png": torque_figure(result),
+        "joints.png": joints_figure(result),
+        "ground.png": ground_figure(result),
         "stick.png": stick_figure(result),
     }
 
@@ -145,21 +279,20 @@ def side_by_side(results: dict) -> object:
     for (controller, contact), result in results.items():
         t = result.column("t")
         mask = result.phase_mask("push_off", "flight")
-        label = f"{controller} ({contact})"
+        label = f"{controller} ({contact}): {result.summary['status']}"
         style = "-" if contact == "ideal" else ":"
-        axes[0].plot(
-            t[mask], (result.column("com_x") - result.column("q_xF"))[mask], style, label=label
-        )
-        axes[1].plot(t[mask], result.column("com_z")[mask], style, label=label)
         push = result.phase_mask("push_off")
+        offset = 1e3 * (result.column("com_x") - result.column("q_xF"))
+        axes[0].plot(t[push], offset[push], style, label=label)  # stance only: the toe is F
+        axes[1].plot(t[mask], result.column("com_z")[mask], style, label=label)
         axes[2].plot(t[push], result.column("tau_alpha_required")[push], style, label=label)
-    axes[0].set_ylabel("x_com - x_toe [m]")
+    axes[0].set_ylabel("x_com - x_toe, push-off [mm]")
     axes[1].set_ylabel("z_com [m]")
     axes[2].set_ylabel("required toe torque [N m]")
     axes[2].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=2)
-    axes[0].set_title("The paper's three controllers (push-off and flight)")
+    axes[0].set_title("The paper's three controllers (push-off; COM height also in flight)")
     fig.tight_layout()
     return fig
