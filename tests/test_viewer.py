@@ -524,3 +524,66 @@ def test_show_displays_in_chromium(browser, short_result, tmp_path):
         assert not js_errors(browser), js_errors(browser)
     finally:
         browser.switch_to.default_content()
+
+
+CLOCK = re.compile(r"t = (\d+\.\d{3}) s · (push-off|flight|landing|at rest|fallen)")
+
+
+def swatches(png: bytes) -> dict:
+    """Pixels of the legend's COM (black), ZMP (red) and ground-force (green) swatches."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    found = {}
+    for name, colour in (
+        ("com", viewer.COM_COLOR),
+        ("zmp", viewer.ZMP_COLOR),
+        ("grf", viewer.GRF_COLOR),
+    ):
+        target = np.array([colour >> 16, (colour >> 8) & 255, colour & 255])
+        found[name] = int((np.abs(rgb - target).max(axis=2) < 40).sum())
+    return found
+
+
+def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
+    """Screenshots: the legend's marks and the clock (time and phase of the frame shown)
+    follow the animation; a run that fell says so on its last frame."""
+    result = simulate("com", "qp", "ideal")  # falls after its landing
+    page = tmp_path / "fallen.html"
+    page.write_text(viewer.static_html(result))
+    browser.get(page.as_uri())
+    wait_for_links(browser)
+    legend = browser.find_element("id", "jumper-legend")
+    assert "com · ideal contact · qp" in legend.text
+    for word in ("COM", "ZMP", "ground force"):
+        assert word in legend.text
+    shot = swatches(legend.screenshot_as_png)
+    assert min(shot.values()) > 10, shot  # each mark drawn in its scene colour
+    clock = browser.find_element("id", "jumper-clock")
+    seen = []
+    deadline = time.monotonic() + 5.0
+    while len({s[0] for s in seen}) < 3 and time.monotonic() < deadline:
+        match = CLOCK.fullmatch(clock.text)
+        assert match, clock.text
+        seen.append((float(match[1]), match[2]))
+        time.sleep(0.15)
+    assert len({s[0] for s in seen}) >= 3, seen  # it runs with the animation
+    assert all(0.0 <= t <= result.rows[-1][0] + 1e-9 for t, _ in seen)
+    assert clock.screenshot_as_png  # on screen
+    times = result.column("t")
+    phases = result.column("phase")
+    frames = viewer.compute_frames(result)
+    for i in (3, next(i for i, f in enumerate(frames) if f.zmp is None)):  # push-off, flight
+        browser.execute_script(SEEK, i)
+        time.sleep(0.2)
+        match = CLOCK.fullmatch(clock.text)
+        row = np.searchsorted(times, frames[i].time)
+        assert abs(float(match[1]) - frames[i].time) < 1e-3, (clock.text, frames[i].time)
+        assert match[2] == viewer.PHASE_LABEL[str(phases[row])]
+    end = browser.find_element("id", "jumper-end")
+    assert not end.is_displayed()
+    browser.execute_script(SEEK, len(frames) - 1)
+    time.sleep(0.2)
+    assert end.is_displayed() and end.text == f"fallen: {result.summary['reason']}"
+    assert CLOCK.fullmatch(clock.text)[2] == "fallen"
+    assert not js_errors(browser), js_errors(browser)

@@ -232,9 +232,25 @@ def build_scene(vis, models, frames: list[Frame] | None = None):
     import meshcat.geometry as g
 
     geom = _geometry(models)
+    skin = None
     for obj in geom.geometryObjects:
         shape, material, _ = _meshcat_object(obj)
         vis[f"{ROBOT_PREFIX}/{_link_name(obj)}"].set_object(shape, material)
+        if _link_name(obj) == "shank":
+            skin = material
+    # a head on the trunk, and the joints closed by spheres, as children of the links' visuals
+    # (their local frames: a cylinder's axis is its y, the trunk box's its z; each visual is
+    # centred on its segment): they move with the links, no frame of their own
+    half = {_link_name(o): _half_extents(o) for o in geom.geometryObjects}
+    for link, name, radius, offset in (
+        ("shank", "ankle", 0.052, (0.0, -half["shank"][2], 0.0)),
+        ("thigh", "knee", 0.08, (0.0, -half["thigh"][2], 0.0)),
+        ("trunk", "hip", 0.09, (0.0, 0.0, -half["trunk"][2])),
+        ("trunk", "head", 0.11, (0.0, 0.0, half["trunk"][2] + 0.12)),
+    ):
+        node = vis[f"{ROBOT_PREFIX}/{link}/{name}"]
+        node.set_object(g.Sphere(radius), skin)
+        node.set_transform(_translation(*offset))
     vis["ground"].set_object(g.Box([6.0, 1.2, 0.04]), g.MeshLambertMaterial(color=GROUND_COLOR))
     vis["ground"].set_transform(_translation(0.0, 0.0, -0.02))
     overlays = vis[OVERLAY_PREFIX]
@@ -266,8 +282,96 @@ def build_scene(vis, models, frames: list[Frame] | None = None):
     return geom
 
 
+PHASE_LABEL = {
+    "push_off": "push-off",
+    "flight": "flight",
+    "landing": "landing",
+    "rest": "at rest",
+    "fallen": "fallen",
+}
+
+
+def _hex(color: int) -> str:
+    return f"#{color:06x}"
+
+
+def overlay_html(result, frames, fps: float) -> str:
+    """The page's legend, its clock (time and phase) and the end of a failed run, in HTML.
+
+    A script reads the animation's time (its actions' time, frames at ``fps``) and shows
+    the trajectory time and phase of the frame on screen; on the last frame of a run that did
+    not land, a banner says how it ended and why.
+    """
+    import html
+    import json
+
+    times = result.column("t")
+    phases = result.column("phase")
+    index = np.searchsorted(times, [f.time for f in frames]).clip(0, len(times) - 1)
+    index[-1] = len(times) - 1  # the last frame stands for the run's end (its last row)
+    frame_phases = [PHASE_LABEL.get(str(phases[i]), str(phases[i])) for i in index]
+    s = result.summary
+    status = str(s["status"])
+    data = {
+        "fps": fps,
+        "times": [round(float(f.time), 4) for f in frames[:-1]] + [round(float(times[-1]), 4)],
+        "phases": frame_phases,
+        "status": status,
+        "end": "" if status == "landed" else f"{status.replace('_', ' ')}: {s['reason']}",
+    }
+    title = html.escape(f"{s['controller']} · {s['contact']} contact · {s['solver']}")
+    swatch = "display:inline-block;width:12px;height:12px;margin-right:6px;vertical-align:middle"
+    legend = (
+        f'<div id="jumper-legend" style="{BOX};left:12px">'
+        f"<b>{title}</b><br>"
+        f'<span style="{swatch};border-radius:6px;background:{_hex(COM_COLOR)}"></span>COM<br>'
+        f'<span style="{swatch};border-radius:6px;background:{_hex(ZMP_COLOR)};height:5px"></span>'
+        "ZMP (in stance)<br>"
+        f'<span style="{swatch};background:{_hex(GRF_COLOR)};width:4px;height:14px"></span>'
+        f"ground force (arrow: {GRF_ARROW_PER_WEIGHT} m per body weight)</div>"
+    )
+    # below meshcat's "Open Controls" bar (top right)
+    clock = (
+        f'<div id="jumper-clock" style="{BOX};right:12px;top:30px;font-size:16px">t = 0.000 s</div>'
+    )
+    end = (
+        f'<div id="jumper-end" style="{BOX};left:50%;transform:translateX(-50%);top:auto;'
+        'bottom:16px;display:none;color:#fff;background:rgba(200,20,20,0.85);font-size:16px">'
+        "</div>"
+    )
+    script = (
+        "<script>(function () {"
+        f"const J = {json.dumps(data)};"
+        "const clock = document.getElementById('jumper-clock');"
+        "const end = document.getElementById('jumper-end');"
+        "end.textContent = J.end;"
+        "function show() {"
+        "  const a = (typeof viewer !== 'undefined') ? viewer.animator : null;"
+        # the actions' own time: also right after a seek while paused (a.time is the display's)
+        "  const time = a ? a.actions.reduce((m, x) => Math.max(m, x.time), 0) : 0;"
+        "  const k = Math.max(0, Math.min(J.times.length - 1, Math.round(time * J.fps)));"
+        "  clock.textContent = 't = ' + J.times[k].toFixed(3) + ' s · ' + J.phases[k];"
+        "  end.style.display = (J.end && k === J.times.length - 1) ? 'block' : 'none';"
+        "}"
+        "setInterval(show, 50); show();"
+        "})();</script>"
+    )
+    return legend + clock + end + script
+
+
+BOX = (
+    "position:fixed;top:12px;padding:8px 10px;background:rgba(255,255,255,0.88);"
+    "border:1px solid #999;border-radius:4px;font:13px/1.5 sans-serif;color:#111;z-index:10"
+)
+
+
 def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     """Return a self-contained page (no URL fetched) with the jump as a looping animation.
+
+    Over the 3-D view: a legend (the run, the COM, ZMP and ground-force marks), the clock (the
+    trajectory's time and phase of the frame shown) and, on the last frame of a run that did not
+    land, how and why it ended (:func:`overlay_html`). meshcat's "Open Controls" panel pauses,
+    plays and scrubs the animation (Animations, default: play, pause, time).
 
     Args:
         result: a :class:`~sim.simulate.JumpResult`, or the path of a ``trajectory.csv``.
@@ -302,7 +406,10 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
                     grf.set_transform(frame.grf)
                     grf.set_property("scale", "vector3", [1.0, 1.0, frame.grf_length])
         vis.set_animation(anim, play=True, repetitions=1000)
-        return vis.static_html()
+        page = vis.static_html()
+    # the legend, the clock (time, phase) and a failed run's end, over the 3-D pane
+    head, body, tail = page.rpartition("</body>")
+    return head + overlay_html(result, frames, fps) + body + tail
 
 
 def show(result_or_path, height: int = 480, fps: float = DEFAULT_FPS, models=None):
