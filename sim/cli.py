@@ -12,6 +12,7 @@ User errors print one line on stderr and exit with code 2 (no traceback).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
 import math
@@ -362,8 +363,25 @@ def _simulate(args) -> int:
         if args.limits:
             raise _UsageError("--controller-from runs without --limits (the paper's controllers)")
         controller = load_factory(args.controller_from)
+    existed = args.out.exists()
     out = prepare_out_dir(args.out)
-    result = simulate(
+    try:
+        result = _run(simulate, controller, args, overrides)
+    except BaseException:
+        if not existed:  # a run that failed leaves no folder it made (empty: rmdir only)
+            with contextlib.suppress(OSError):
+                out.rmdir()
+        raise
+    write_case(result, out, animation=not args.no_animation)
+    s = result.summary
+    print(f"{s['controller']} / {s['contact']} / {s['solver']}: {s['status']} ({s['reason']})")
+    print(f"files in {out.resolve()}")
+    return 0
+
+
+def _run(simulate, controller, args, overrides):
+    """``jumper simulate``'s run, with the options parsed."""
+    return simulate(
         controller,
         args.solver,
         args.contact,
@@ -374,11 +392,6 @@ def _simulate(args) -> int:
         priorities=args.priorities or "hard-soft",
         **overrides,
     )
-    write_case(result, out, animation=not args.no_animation)
-    s = result.summary
-    print(f"{s['controller']} / {s['contact']} / {s['solver']}: {s['status']} ({s['reason']})")
-    print(f"files in {out.resolve()}")
-    return 0
 
 
 def _compare(args) -> int:

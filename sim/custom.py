@@ -26,10 +26,30 @@ import sys
 import numpy as np
 
 import wbc
+from wbc.exceptions import JumperError
 
 from .exceptions import InvalidParameter
 
 ANGLES = 4
+
+
+def build(factory, name: str, models, profile, params) -> Checked:
+    """Call a factory for one run; its control, checked (:class:`Checked`).
+
+    Raises:
+        InvalidParameter: the factory raised, or returned something that is not callable.
+    """
+    try:
+        control = factory(models, profile, params)
+    except JumperError:
+        raise
+    except Exception as exc:
+        raise InvalidParameter(
+            f"controller {name}",
+            f"{type(exc).__name__}: {exc}",
+            "a factory(models, profile, params) that returns control(q, v, t)",
+        ) from exc
+    return Checked(control, name)
 
 
 def factory_name(factory) -> str:
@@ -51,7 +71,16 @@ class Checked:
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The user's ``(q̈, τ)``, as float arrays of four, or an error naming what came back."""
-        answer = self.control(q, v, t)
+        try:
+            answer = self.control(q, v, t)
+        except JumperError:
+            raise
+        except Exception as exc:  # the user's code failed: say whose and where, no traceback
+            raise InvalidParameter(
+                f"controller {self.name} at t = {t:.4f} s",
+                f"{type(exc).__name__}: {exc}",
+                "a control(q, v, t) that returns (q̈, τ)",
+            ) from exc
         try:
             qdd, tau = answer
             qdd = np.asarray(qdd, dtype=float).reshape(ANGLES)

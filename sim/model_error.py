@@ -75,3 +75,19 @@ class Measured:
         q_read[-ANGLES:] += dq
         v_read[-ANGLES:] += dv
         return self.controller(q_read, v_read, t)
+
+
+def body_of(summary: dict):
+    """The models of the body a run simulated, for its pictures (stick figure, animation).
+
+    The plant's (its segments scaled) where the summary's parameters say it was, else the
+    URDF's own.
+    """
+    import wbc
+
+    from .parameters import JumpParameters
+
+    parameters = (summary or {}).get("parameters") or {}
+    factors = {k: v for k, v in parameters.items() if k.startswith("plant_")}
+    scales = JumpParameters(**factors).plant.scales() if factors else None
+    return wbc.load_models(scales=scales)

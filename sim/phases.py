@@ -24,7 +24,7 @@ import pinocchio as pin
 import wbc
 
 from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
-from .custom import Checked
+from .custom import build as build_custom
 from .hybrid import Context, Controls, End, HybridPhase, Transition
 from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
 from .schema import Phase, Status
@@ -199,8 +199,9 @@ class PushOff(ToeStance):
 
     def __init__(self, context: Context):
         if context.factory is not None:  # your own (sim.custom)
-            control = context.factory(context.models, context.profile, context.params)
-            controller = Checked(control, context.controller)
+            controller = build_custom(
+                context.factory, context.controller, context.models, context.profile, context.params
+            )
         elif context.params.qp_limits.enabled:
             controller = PushOffLimitsController(
                 context.models,

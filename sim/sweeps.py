@@ -39,8 +39,10 @@ import sys
 import threading
 import time
 import uuid
+from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as futures_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -218,7 +220,9 @@ class SweepSpec:
         """
         grids = []
         for name, values in dict(grid or {}).items():
-            values = (values,) if isinstance(values, str) else tuple(values)
+            if isinstance(values, str) or not isinstance(values, Iterable):
+                values = (values,)  # one value: a fixed parameter
+            values = tuple(values)
             if not values:
                 raise SweepError(f"grid {name}: no values")
             grids.append((name, tuple(parse_value(name, v) for v in values)))
@@ -331,6 +335,18 @@ def summary_numbers(s: dict) -> list:
     ]
 
 
+def backend_in_use() -> str:
+    """The backend this process's simulations run on: "compiled" or "python".
+
+    The two agree to ~1e-12, not bit for bit: a sweep's rows are the same on every executor
+    only where every case runs on the same one (``sweep.json`` records it).
+    """
+    import wbc
+
+    choice = os.environ.get("JUMPER_BACKEND", "auto")
+    return "compiled" if wbc.compiled_available() and choice != "python" else "python"
+
+
 def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -350,6 +366,7 @@ class LocalExecutor:
             raise SweepError(f"workers {workers!r}: expected an integer >= 1")
         self.workers = workers or os.cpu_count() or 1
         self.name = "local"
+        self.backend = backend_in_use()
         self._pool = None
         self._futures = []
 
@@ -367,7 +384,14 @@ class LocalExecutor:
             self.start()
         self._futures = [self._pool.submit(run_case, *job) for job in jobs]
         for future in futures_completed(self._futures):
-            yield future.result()
+            try:
+                row = future.result()
+            except BrokenProcessPool:  # a worker was killed (out of memory, a signal)
+                raise SweepError(
+                    "a local worker process died (killed, out of memory?); the finished cases "
+                    "are kept: the same command with --resume runs the others"
+                ) from None
+            yield row
 
     def close(self) -> None:
         """Cancel what has not started; the running cases finish in the background."""
@@ -412,7 +436,24 @@ class DaskExecutor:
         except Exception as exc:  # OSError, TimeoutError, ValueError on a malformed address
             detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
+        self._futures = []
+        try:
+            self.client.wait_for_workers(1, timeout=timeout)
+        except Exception:  # TimeoutError: a scheduler without workers would wait forever
+            self.close()
+            raise SweepError(
+                f"scheduler {address}: no worker joined within {timeout:g} s "
+                "(start some: dask worker ADDRESS --nthreads 1)"
+            ) from None
         self.workers = len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
+        backends = set(self.client.run(backend_in_use).values())
+        if len(backends) != 1:
+            self.close()
+            raise SweepError(
+                f"scheduler {address}: its workers run different backends ({sorted(backends)}): "
+                "their rows would differ (install jumper alike on every worker)"
+            )
+        self.backend = backends.pop()
         self._futures = []
 
     def run(self, jobs):
@@ -430,7 +471,8 @@ class DaskExecutor:
             except Exception as exc:  # the worker died under the case (KilledWorker)
                 i, values, names, _ = index[future.key]
                 cells = [str(i), *(format_cell(values[n]) for n in names)]
-                reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+                # the type only: the message holds the sweep's own task key
+                reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
                 yield [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
 
     def start(self) -> None:
@@ -438,9 +480,11 @@ class DaskExecutor:
 
     def close(self) -> None:
         """Cancel the cases still queued and disconnect (the cluster keeps running)."""
-        with contextlib.suppress(Exception), _quiet_dask():
-            self.client.cancel(self._futures)
-            self.client.close()
+        with _quiet_dask():
+            with contextlib.suppress(Exception):
+                self.client.cancel(self._futures)
+            with contextlib.suppress(Exception):
+                self.client.close()
 
 
 @contextlib.contextmanager
@@ -464,7 +508,10 @@ def _read_rows(path: Path, columns: list[str]) -> list[list[str]]:
     Raises:
         SweepError: its header is not this sweep's.
     """
-    text = path.read_text()
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise SweepError(f"{path}: not a sweep.csv (not UTF-8 text); cannot --resume") from None
     if text and not text.endswith("\n"):  # the last row was being written: not whole
         text = text[: text.rfind("\n") + 1]
     rows = list(csv.reader(io.StringIO(text)))
@@ -505,6 +552,7 @@ class _Files:
         for path in (self.csv, self.json):
             check_replaceable(path)
         self.done: list[list[str]] = []
+        self.recorded_backend = None
         if self.csv.exists() and not resume:
             raise SweepError(
                 f"{self.csv} exists: --resume completes that sweep, or give another --out"
@@ -518,7 +566,9 @@ class _Files:
 
     def _check_json(self) -> None:
         try:
-            recorded = json.loads(self.json.read_text())["sweep"]
+            info = json.loads(self.json.read_text())
+            recorded = info["sweep"]
+            self.recorded_backend = info.get("backend")
         except (OSError, ValueError, KeyError, TypeError):
             raise SweepError(f"{self.json}: missing or unreadable; cannot --resume") from None
         if recorded != json.loads(json.dumps(self.spec.to_json())):
@@ -535,6 +585,11 @@ class _Files:
             raise SweepError(f"{self.csv}: a row with case {row[0]!r}, not this sweep's") from None
         if row[1 : 1 + len(names)] != [format_cell(values[n]) for n in names]:
             raise SweepError(f"{self.csv}: case {row[0]} has other parameters than this sweep's")
+        if row[1 + len(names)] not in STATUSES:
+            raise SweepError(
+                f"{self.csv}: case {row[0]} has status {row[1 + len(names)]!r}, "
+                f"expected one of {', '.join(STATUSES)}"
+            )
 
     def start(self, total: int, executor) -> None:
         """Write ``sweep.json`` (incomplete) and the CSV's header (where it is new)."""
@@ -585,6 +640,7 @@ class _Files:
             "counts": counts,
             "executor": self.executor.name,
             "workers": self.executor.workers,
+            "backend": self.executor.backend,
             "wall_time": round(time.time() - self.started, 3),
         }
         write_text(json.dumps(info, indent=2) + "\n", self.json)
@@ -634,9 +690,16 @@ def sweep(
             raise OutputError(out, "exists and is not a folder")
         files = _Files(out, spec, resume, command)
     executor = DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+    if files and files.recorded_backend not in (None, executor.backend):
+        executor.close()
+        raise SweepError(
+            f"{files.csv}: its rows ran on the {files.recorded_backend} backend, these would run "
+            f"on the {executor.backend} one (they differ to ~1e-12): resume it where it ran"
+        )
     rows = list(files.done) if files else []
     finished = {int(r[0]) for r in rows}
-    keep = str(out / "runs") if keep_runs else None
+    # absolute: a Dask worker writes it from its own folder (a filesystem the workers share)
+    keep = str(out.resolve() / "runs") if keep_runs else None
     jobs = [(i, values, spec.names, keep) for i, values in enumerate(cases) if i not in finished]
     complete = False
     if jobs:

@@ -137,6 +137,23 @@ def test_bad_controllers_are_named():
     with pytest.raises(sim.InvalidParameter, match="custom one runs without limits"):
         sim.simulate(not_finite, limits=True)
 
+    def raises(models, profile, params):
+        def control(q, v, t):
+            if t > 0.01:
+                raise RuntimeError("boom")
+            return np.zeros(4), np.zeros(4)
+
+        return control
+
+    def factory_raises(models, profile, params):
+        raise KeyError("gains")
+
+    at_t = r"controller raises at t = 0\.01\d\d s = .RuntimeError: boom"
+    with pytest.raises(sim.InvalidParameter, match=at_t):
+        sim.simulate(raises)
+    with pytest.raises(sim.InvalidParameter, match="controller factory_raises.*KeyError"):
+        sim.simulate(factory_raises)
+
 
 @pytest.mark.parametrize(
     "args, needle",
@@ -144,6 +161,7 @@ def test_bad_controllers_are_named():
         (["--controller-from", "no_such_module:f"], "No module named 'no_such_module'"),
         (["--controller-from", "json"], "MODULE:FACTORY"),
         (["--controller-from", "json:nothing"], "no callable 'nothing'"),
+        (["--controller-from", "math:sqrt"], "TypeError"),  # not a factory: it raises
         (["--controller-from", "json:loads", "--controller", "com"], "replaces --controller"),
         (["--crouch", "1,2"], "three angles"),
         (["--crouch", "0.5,-2.0,9"], "joint ranges"),

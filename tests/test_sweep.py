@@ -3,6 +3,7 @@ bad input as one line and exit 2 with nothing written, the DataFrame API."""
 
 import csv
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -149,17 +150,23 @@ EIGHT = [
 ]
 
 
+def started(out, lines):
+    """The EIGHT sweep started into ``out``, once its sweep.csv holds ``lines`` lines."""
+    cmd = [sys.executable, "-m", "sim.cli", "sweep", *EIGHT, "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        if (out / "sweep.csv").exists() and (out / "sweep.csv").read_text().count("\n") >= lines:
+            break
+        time.sleep(0.02)
+    return proc
+
+
 def test_sigint_leaves_the_finished_cases_and_resume_completes_them(tmp_path):
     whole = tmp_path / "whole"
     assert jumper(*EIGHT, "--out", str(whole), "--quiet").returncode == 0
     cut = tmp_path / "cut"
-    cmd = [sys.executable, "-m", "sim.cli", "sweep", *EIGHT, "--out", str(cut), "--quiet"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline:
-        if (cut / "sweep.csv").exists() and (cut / "sweep.csv").read_text().count("\n") >= 3:
-            break
-        time.sleep(0.02)
+    proc = started(cut, 3)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
@@ -297,3 +304,102 @@ def test_sweep_help_names_the_model_error(capsys):
     text = capsys.readouterr().out
     for needle in ("--scheduler", "--resume", "plant_mass_", "noise_q", "--keep-runs", "--quiet"):
         assert needle in text
+
+
+def test_keep_runs_on_dask_lands_in_the_out_folder(dask_cluster, tmp_path):
+    """--keep-runs with a relative --out: the workers (another folder) write where it says."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", "sweep", "--grid", "jump_height=0.3,0.35"]
+        + ["--out", "rel", "--keep-runs", "--scheduler", dask_cluster, "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    kept = sorted(p.name for p in (tmp_path / "rel" / "runs").iterdir())
+    assert kept == ["case-00000", "case-00001"]
+    assert json.loads((tmp_path / "rel" / "sweep.json").read_text())["backend"] in (
+        "compiled",
+        "python",
+    )
+
+
+def test_a_scheduler_without_workers_is_an_error_not_a_hang(tmp_path, capsys):
+    dask = str(Path(sys.executable).parent / "dask")
+    file = tmp_path / "scheduler.json"
+    log = open(tmp_path / "scheduler.log", "w")
+    proc = subprocess.Popen(
+        [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", "--no-dashboard"],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(file.read_text())["address"]
+        out = tmp_path / "never"
+        start = time.monotonic()
+        code, err = cli(["--grid", "mu=0.8", "--scheduler", address, "--out", str(out)], capsys)
+        assert code == 2 and "no worker joined" in err and len(err.strip().splitlines()) == 1
+        assert time.monotonic() - start < 60 and not out.exists()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+        log.close()
+
+
+def test_a_killed_local_worker_is_one_line_and_the_rows_are_kept(tmp_path):
+    import psutil
+
+    out = tmp_path / "s"
+    proc = started(out, 2)
+    workers = psutil.Process(proc.pid).children()
+    assert workers, "no worker process"
+    workers[0].kill()  # as the out-of-memory killer would
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 2 and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1 and "worker process died" in err
+    table = rows(out / "sweep.csv")
+    assert len(table) >= 2 and all(len(r) == len(table[0]) for r in table)
+    assert not json.loads((out / "sweep.json").read_text())["complete"]
+    resumed = jumper(*EIGHT, "--out", str(out), "--quiet", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert len(rows(out / "sweep.csv")) == 9
+
+
+def test_resume_refuses_a_damaged_file_or_another_backend(tmp_path, local_twelve):
+    import wbc
+
+    out = tmp_path / "s"
+    out.mkdir()
+    good = (local_twelve / "sweep.csv").read_text()
+    (out / "sweep.json").write_text((local_twelve / "sweep.json").read_text())
+    (out / "sweep.csv").write_bytes(b"\xff\xfe not text")
+    proc = jumper(*TWELVE, "--out", str(out), "--resume", "--quiet")
+    assert proc.returncode == 2 and "not UTF-8" in proc.stderr
+    lines = good.splitlines(keepends=True)
+    (out / "sweep.csv").write_text(lines[0] + lines[1].replace(",fallen,", ",FALLEN,"))
+    proc = jumper(*TWELVE, "--out", str(out), "--resume", "--quiet")
+    assert proc.returncode == 2 and "status 'FALLEN'" in proc.stderr, proc.stderr
+    if not wbc.compiled_available():
+        return
+    (out / "sweep.csv").write_text("".join(lines[:3]))
+    recorded = json.loads((out / "sweep.json").read_text())["backend"]
+    other = "python" if recorded == "compiled" else "compiled"
+    env = {**os.environ, "JUMPER_BACKEND": other}
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", "sweep", *TWELVE, "--out", str(out), "--resume"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert proc.returncode == 2 and f"ran on the {recorded} backend" in proc.stderr, proc.stderr
+    assert (out / "sweep.csv").read_text() == "".join(lines[:3])  # untouched
+
+
+def test_a_single_value_is_a_fixed_parameter():
+    frame = sim.sweep(grid={"jump_height": 0.3, "contact": "physical"}, workers=1)
+    assert list(frame["jump_height"]) == [0.3] and list(frame["contact"]) == ["physical"]

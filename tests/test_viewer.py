@@ -24,7 +24,7 @@ import psutil
 import pytest
 
 from sim.exceptions import InvalidParameter, TrajectoryFileError, ViewerError
-from sim.outputs import write_case
+from sim.outputs import write_case, write_csv
 from sim.simulate import simulate
 from sim.viz import viewer
 from sim.viz.meshcat_server import LOOPBACK, MeshcatServer
@@ -587,3 +587,10 @@ def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
     assert end.is_displayed() and end.text == f"fallen: {result.summary['reason']}"
     assert CLOCK.fullmatch(clock.text)[2] == "fallen"
     assert not js_errors(browser), js_errors(browser)
+
+
+def test_a_trajectory_without_its_summary_still_animates(short_result, tmp_path):
+    """A trajectory.csv alone (no summary.json beside it): the page, with a neutral title."""
+    write_csv(short_result, tmp_path / "trajectory.csv")
+    page = viewer.static_html(tmp_path / "trajectory.csv")
+    assert "a jump read back from its trajectory.csv" in page and "MeshCat.Viewer" in page

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model_error import body_of
 from ..result import JumpResult
 from ..schema import Q_COLUMNS
 
@@ -203,9 +204,7 @@ def stick_points(result: JumpResult, rows=None):
     """World (x, z) of toe, ankle, knee, hip and head for each row (stick figure)."""
     import pinocchio as pin
 
-    import wbc
-
-    models = wbc.load_models()
+    models = body_of(result.summary)  # the plant's, where the run scaled it
     model = models.flight
     data = model.createData()
     names = ["foot", "ankle", "knee", "hip"]

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidParameter, ViewerError
+from ..model_error import body_of
 from ..result import JumpResult
 from ..schema import Q_COLUMNS, Phase
 from ..trajectory import load_trajectory
@@ -151,11 +152,9 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
     """
     import pinocchio as pin
 
-    import wbc
-
     if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
         raise InvalidParameter("fps", fps, "a positive number of frames per second")
-    models = models or wbc.load_models()
+    models = models or body_of(result.summary)
     geom = _geometry(models)
     model = models.flight
     data = model.createData()
@@ -310,16 +309,21 @@ def overlay_html(result, frames, fps: float) -> str:
     index = np.searchsorted(times, [f.time for f in frames]).clip(0, len(times) - 1)
     index[-1] = len(times) - 1  # the last frame stands for the run's end (its last row)
     frame_phases = [PHASE_LABEL.get(str(phases[i]), str(phases[i])) for i in index]
-    s = result.summary
-    status = str(s["status"])
+    s = result.summary  # empty for a trajectory.csv read back without its summary.json
+    status = str(s.get("status", ""))
     data = {
         "fps": fps,
         "times": [round(float(f.time), 4) for f in frames[:-1]] + [round(float(times[-1]), 4)],
         "phases": frame_phases,
         "status": status,
-        "end": "" if status == "landed" else f"{status.replace('_', ' ')}: {s['reason']}",
+        "end": ""
+        if status in ("", "landed")
+        else f"{status.replace('_', ' ')}: {s.get('reason', '')}",
     }
-    title = html.escape(f"{s['controller']} · {s['contact']} contact · {s['solver']}")
+    title = "a jump read back from its trajectory.csv"
+    if "controller" in s:
+        title = f"{s['controller']} · {s.get('contact', '?')} contact · {s.get('solver', '?')}"
+    title = html.escape(title)
     swatch = "display:inline-block;width:12px;height:12px;margin-right:6px;vertical-align:middle"
     legend = (
         f'<div id="jumper-legend" style="{BOX};left:12px">'
@@ -339,9 +343,10 @@ def overlay_html(result, frames, fps: float) -> str:
         'bottom:16px;display:none;color:#fff;background:rgba(200,20,20,0.85);font-size:16px">'
         "</div>"
     )
+    payload = json.dumps(data).replace("</", "<\\/")  # "</" never ends the script early
     script = (
         "<script>(function () {"
-        f"const J = {json.dumps(data)};"
+        f"const J = {payload};"
         "const clock = document.getElementById('jumper-clock');"
         "const end = document.getElementById('jumper-end');"
         "end.textContent = J.end;"
@@ -380,12 +385,10 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     """
     import meshcat.animation as ma
 
-    import wbc
-
     from .meshcat_server import MeshcatServer
 
     result = _as_result(result)
-    models = models or wbc.load_models()
+    models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
     with MeshcatServer(port=0) as server:
         vis = server.visualizer()
@@ -484,8 +487,6 @@ def serve(
             answering (it died) while the jump was replayed.
         InvalidParameter: ``loops``, ``port`` or ``fps`` out of range.
     """
-    import wbc
-
     from .meshcat_server import MeshcatServer
 
     if loops is not None and not (isinstance(loops, int) and loops >= 1):
@@ -493,7 +494,7 @@ def serve(
     if port is not None and not (isinstance(port, int) and 0 <= port <= 65535):
         raise InvalidParameter("port", port, "a TCP port number in 0..65535")
     result = _as_result(result_or_path)
-    models = models or wbc.load_models()
+    models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
     import zmq
 
