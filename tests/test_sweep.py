@@ -262,15 +262,14 @@ def test_spec_cases_product_and_seeded_samples():
 
 
 def test_api_returns_the_rows_as_a_dataframe(tmp_path):
-    frame = sim.sweep(
+    spec = dict(
         grid={"jump_height": [0.3, 0.35]},
         random={"plant_mass_trunk": (0.98, 1.02)},
         samples=2,
         seed=3,
         workers=1,
-        out=tmp_path / "api",
-        keep_runs=True,
     )
+    frame = sim.sweep(**spec, out=tmp_path / "api", keep_runs=True)
     assert list(frame["case"]) == [0, 1, 2, 3]
     assert list(frame["jump_height"]) == [0.3, 0.3, 0.35, 0.35]
     assert frame["measured_jump_height"].dtype == float
@@ -283,14 +282,7 @@ def test_api_returns_the_rows_as_a_dataframe(tmp_path):
     assert kept["jump_height"] == alone["jump_height"]
     assert kept["parameters"]["plant_mass_trunk"] == first["plant_mass_trunk"]
     # without a folder nothing is written, the same rows come back
-    again = sim.sweep(
-        grid={"jump_height": [0.3, 0.35]},
-        random={"plant_mass_trunk": (0.98, 1.02)},
-        samples=2,
-        seed=3,
-        workers=1,
-    )
-    assert again.equals(frame)
+    assert sim.sweep(**spec).equals(frame)
     with pytest.raises(sim.SweepError, match="unknown parameter"):
         sim.sweep(grid={"crouch": [(0.5, -2.0, 1.4)]})
     with pytest.raises(sim.SweepError, match="workers"):
