@@ -405,8 +405,11 @@ def _compare(args) -> int:
         for contact in CONTACTS:
             case = out / f"{controller}-{contact}"
             prepare_out_dir(case)
+            _check_signals()
             result = simulate(controller, args.solver, contact)
+            _check_signals()
             write_case(result, case, animation=not args.no_animation)
+            _check_signals()
             results[(controller, contact)] = result
             s = result.summary
             print(f"{controller:8s} {contact:9s} {s['status']:8s} {s['reason']}")
@@ -529,8 +532,12 @@ def main(argv: list[str] | None = None) -> int:
         "bench": _bench,
     }
     previous = _terminate_as_interrupt()
+    hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_interrupts(hook)
     try:
-        return commands[args.command](args)
+        code = commands[args.command](args)
+        _check_signals()  # one that a callback swallowed (below) still ends the run as asked
+        return code
     except (JumperError, _UsageError) as exc:
         sys.stderr.write(f"jumper: error: {exc}\n")
         return 2
@@ -546,23 +553,59 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write("jumper: interrupted\n")
         return 130
     finally:
+        sys.unraisablehook = hook
         if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+        _RECEIVED.clear()
 
 
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the program is, so that it cleans up as for Ctrl-C."""
 
 
+_RECEIVED: list[int] = []
+"""The signals received while a command runs. Python ignores an exception raised inside a
+weakref callback or a ``__del__`` ("Exception ignored in ...": matplotlib's figures have such
+callbacks), so a Ctrl-C that lands there would be lost; the commands check this list at their
+safe points (:func:`_check_signals`) and end as interrupted."""
+
+
+def _quiet_interrupts(hook):
+    """An unraisable hook that keeps quiet about a swallowed interrupt.
+
+    The interrupt is acted on at the next safe point (:func:`_check_signals`); anything else
+    goes to ``hook``.
+    """
+
+    def quiet(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _RECEIVED:
+            return
+        hook(unraisable)
+
+    return quiet
+
+
+def _check_signals() -> None:
+    """Raise the interrupt of a signal received and not yet acted on (swallowed)."""
+    if _RECEIVED:
+        signum = _RECEIVED[0]
+        raise _Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+
+
 def _terminate_as_interrupt():
-    """SIGTERM raises :class:`_Terminated` (main thread only); returns the previous handler."""
+    """SIGINT raises KeyboardInterrupt and SIGTERM :class:`_Terminated` (main thread only).
+
+    Both are recorded in :data:`_RECEIVED`. Returns the previous handlers.
+    """
     if threading.current_thread() is not threading.main_thread():
         return None
 
-    def terminate(signum, frame):
-        raise _Terminated
+    def interrupt(signum, frame):
+        _RECEIVED.append(signum)
+        raise _Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
-    return signal.signal(signal.SIGTERM, terminate)
+    return {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
 
 
 if __name__ == "__main__":

@@ -111,3 +111,41 @@ def test_remove_debris_spares_live_writers_and_other_files(tmp_path):
     removed = {p.name for p in outputs.remove_debris(tmp_path)}
     assert removed == {name for name, gone in names.items() if gone}
     assert {p.name for p in tmp_path.iterdir()} == {n for n, gone in names.items() if not gone}
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_swallowed_by_a_callback_still_interrupts(
+    tmp_path, monkeypatch, capsys, signum, code
+):
+    """Python ignores an exception raised in a weakref callback ("Exception ignored in ...";
+    matplotlib's figures have such callbacks): a Ctrl-C landing there must still end the run,
+    at its next safe point, with only whole case folders."""
+    import weakref
+
+    from sim.cli import main
+
+    written = []
+    real = outputs.write_case
+
+    def write_case_with_a_swallowed_signal(result, case, animation=True):
+        class Figure:
+            pass
+
+        figure = Figure()
+        alive = weakref.ref(figure, lambda _: os.kill(os.getpid(), signum))
+        del figure  # the callback runs here: the handler's interrupt is raised in it, and ignored
+        assert alive() is None
+        written.append(case.name)
+        return real(result, case, animation=animation)
+
+    monkeypatch.setattr(outputs, "write_case", write_case_with_a_swallowed_signal)
+    out = tmp_path / "results"
+    assert main(["compare", "--out", str(out), "--no-animation"]) == code
+    assert written == ["com-ideal"]  # it stopped after the case it was in, not at the end
+    err = capsys.readouterr().err
+    assert ("interrupted" if code == 130 else "terminated") in err
+    assert "Traceback" not in err and "Exception ignored" not in err  # one line, said once
+    cases = [d for d in out.iterdir() if d.is_dir()]
+    assert [d.name for d in cases] == ["com-ideal"]
+    assert {p.name for p in cases[0].iterdir()} == set(outputs.CASE_FILES) - {"animation.html"}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
