@@ -124,9 +124,13 @@ class Recorder:
         """The summary of the run that ended with ``end``; marks the last row.
 
         The last row becomes ``rest`` when landed, ``fallen`` when fallen; a run cut at
-        ``t_max`` (timed out) or that slipped keeps its phase.
+        ``t_max`` (timed out) or that slipped keeps its phase. A run that failed (fell or
+        slipped) ended at its last row, the state past the event: the statistics are of the
+        rows before it (the physical part of the run), and that row is the summary's
+        ``failing_row``, column by column, as it is in the CSV.
         """
-        stats = self._statistics()
+        failed = end.status in (Status.FALLEN, Status.SLIPPED)
+        stats = self._statistics(failed)
         active_limits, pushoff_residual = self._limit_statistics()
         last = self.rows[-1]
         if end.status == Status.LANDED:
@@ -164,17 +168,19 @@ class Recorder:
             priorities=self.priorities,
             active_limits=active_limits,
             pushoff_max_task_residual=pushoff_residual,
+            failing_row=dict(zip(COLUMNS, last, strict=True)) if failed else None,
         )
 
-    def _statistics(self) -> dict:
-        """Peaks and extremes over the rows whose acceleration is finite.
+    def _statistics(self, failed: bool) -> dict:
+        """Peaks and extremes over the rows before a failure, and whose acceleration is finite.
 
-        That is every row but the last of a run that ended on a non-finite acceleration. Torque
-        peaks propagate NaN (as ``np.maximum``); the other extremes pass over NaN (as ``max``).
+        That is every row but the last of a run that ``failed`` or ended on a non-finite
+        acceleration. Torque peaks propagate NaN (as ``np.maximum``); the other extremes pass
+        over NaN (as ``max``).
         """
         rows = self.rows
         counted = len(rows)
-        if not all(map(math.isfinite, rows[-1][_ACCELERATIONS])):
+        if failed or not all(map(math.isfinite, rows[-1][_ACCELERATIONS])):
             counted -= 1
         tail = np.array([row[_TAIL:] for row in rows[:counted]], dtype=float)
         tail = tail.reshape(counted, len(COLUMNS) - _TAIL)

@@ -48,6 +48,9 @@ class JumpSummary:
         active_limits: phase -> limit name -> the number of control steps (rows) at which
             that limit had a row at its bound.
         pushoff_max_task_residual: task name -> the largest ``||A q̈ - b||`` over the push-off.
+        failing_row: a run that fell or slipped: its last row (the state past the event that
+            ended it), column name -> value, as in the CSV; the statistics above are of the
+            rows before it. In ``summary.json`` only for such a run.
     """
 
     controller: str
@@ -80,6 +83,7 @@ class JumpSummary:
     priorities: str | None = None
     active_limits: dict[str, dict[str, int]] | None = None
     pushoff_max_task_residual: dict[str, float] | None = None
+    failing_row: dict[str, float | str] | None = None
 
     def to_dict(self) -> dict:
         """The ``summary.json`` dict (a copy; ``status`` as its plain string)."""
@@ -88,6 +92,8 @@ class JumpSummary:
         if not self.limits:
             for key in LIMIT_KEYS:
                 del out[key]
+        if self.failing_row is None:
+            del out["failing_row"]
         return out
 
 

@@ -57,7 +57,8 @@ def test_contact_sets_tell_stance_from_flight():
 def test_summary_is_typed_and_the_dict_is_as_before(simulator):
     result = simulator.run()
     assert isinstance(result.info, JumpSummary)
-    assert {f.name for f in dataclasses.fields(JumpSummary)} == SUMMARY_KEYS | set(LIMIT_KEYS)
+    optional = {*LIMIT_KEYS, "failing_row"}  # failing_row: a run that fell or slipped
+    assert {f.name for f in dataclasses.fields(JumpSummary)} == SUMMARY_KEYS | optional
     assert set(result.summary) == SUMMARY_KEYS  # the limits' keys only with --limits
     assert result.info.to_dict() == result.summary
     assert type(result.summary["status"]) is str and result.summary["status"] == "landed"

@@ -131,3 +131,37 @@ def test_a_zero_toe_torque_reads_as_zero_and_limits_are_drawn(six):
     assert np.all(np.isnan(fz[flight])) and np.nanmin(fz) > 0
     assert line(fig, "mu f_z (mu = 0.8)") is not None
     plots.close(fig)
+
+
+def test_a_failed_runs_numbers_are_of_the_rows_before_its_failing_row(six):
+    """The statistics stop at the event that ended the run; the row past it is reported whole."""
+    failed = {k: r for k, r in six.items() if r.status in ("fallen", "slipped")}
+    assert set(failed) == {
+        ("com", "ideal"),
+        ("com", "physical"),
+        ("zmp", "ideal"),
+        ("zmp", "physical"),
+    }
+    for (controller, contact), r in failed.items():
+        s = r.summary
+        assert s["failing_row"] == dict(zip(r.columns, r.rows[-1], strict=True))
+        before = slice(0, len(r.rows) - 1)
+        stance = ~r.phase_mask("flight")[before]
+        grf_z = r.column("grf_z")[before][stance]
+        assert s["min_normal_force"] == grf_z.min()
+        for joint, column in (("ankle", "tau_beta"), ("knee", "tau_gamma"), ("hip", "tau_delta")):
+            assert s["peak_joint_torque"][joint] == np.abs(r.column(column)[before]).max()
+    # the issue's numbers: the ideal COM-only run's touchdown row needs the ground to pull
+    # 4742 N and 4379 N m at the knee; they are its failing row's, not its statistics
+    com_ideal = six[("com", "ideal")].summary
+    assert com_ideal["failing_row"]["grf_z"] < -4000 and com_ideal["min_normal_force"] > 0
+    assert (
+        abs(com_ideal["failing_row"]["tau_gamma"]) > 4000 > com_ideal["peak_joint_torque"]["knee"]
+    )
+    # a slip's failing row is the one outside the cone; the rows before it are inside
+    slipped = six[("zmp", "physical")].summary
+    row = slipped["failing_row"]
+    assert abs(row["grf_x"]) / row["grf_z"] > 0.8 >= slipped["max_friction_ratio"]
+    for result in six.values():
+        if result.status == "landed":
+            assert "failing_row" not in result.summary
