@@ -218,9 +218,10 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser(
         "view",
         help="replay a jump live in the browser (meshcat, on 127.0.0.1 only)",
-        description="Simulate one jump (or read a trajectory.csv) and replay it in real time, "
-        "looping, in a meshcat viewer served on 127.0.0.1 only; prints the page's URL. Ctrl-C "
-        "stops it and its server.",
+        description="Simulate one jump (or read a trajectory.csv) and play it in real time, "
+        "looping, in a meshcat viewer served on 127.0.0.1 only; prints the page's URL. The "
+        "page's Open Controls (Animations) pause, play and scrub it. Ctrl-C stops it and its "
+        "server.",
     )
     view.add_argument(
         "--controller", choices=CONTROLLERS, help="push-off controller [default: com-zmp]"
@@ -246,7 +247,7 @@ def _parser() -> argparse.ArgumentParser:
         type=_positive_int,
         metavar="N",
         default=None,
-        help="replay this many times, then stop [default: until Ctrl-C]",
+        help="stay up for this many plays of the jump, then stop [default: until Ctrl-C]",
     )
     bench = sub.add_parser(
         "bench",

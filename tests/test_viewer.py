@@ -507,10 +507,38 @@ def test_static_page_in_chromium(browser, case_dir, frames):
     check_keyframes(browser, frames)
 
 
-def test_live_page_in_chromium(browser, live, frames):
+PLAY = "viewer.animator.play();"
+
+
+def test_live_page_in_chromium(browser, live, frames, short_result):
+    """``jumper view``: the jump plays, pauses and scrubs (meshcat's Animations) under the
+    static page's legend and clock."""
     proc, url = live
-    check_page(browser, frames, url, ignore=("/favicon.ico",))
-    assert proc.poll() is None  # still replaying
+    check_page(browser, frames, url, ignore=("/favicon.ico",), keyframes=False)
+    check_keyframes(browser, frames)  # scrubbed to a frame and paused: exactly that frame
+    paused = browser.execute_script(LINK_MATRICES)
+    time.sleep(0.5)
+    assert browser.execute_script(LINK_MATRICES) == paused  # paused, it stays
+    legend = browser.find_element("id", "jumper-legend")
+    s = short_result.summary
+    assert f"{s['controller']} · {s['contact']} contact · {s['solver']}" in legend.text
+    shot = swatches(legend.screenshot_as_png)
+    assert min(shot.values()) > 10, shot  # on screen, each mark in its scene colour
+    clock = browser.find_element("id", "jumper-clock")
+    for i in (2, len(frames) // 2):
+        browser.execute_script(SEEK, i)
+        time.sleep(0.2)
+        match = CLOCK.fullmatch(clock.text)
+        assert match and abs(float(match[1]) - frames[i].time) < 1e-3, (clock.text, i)
+    assert clock.screenshot_as_png
+    browser.execute_script(PLAY)  # and it plays on from there
+    deadline, moved = time.monotonic() + 5.0, False
+    while not moved and time.monotonic() < deadline:
+        time.sleep(0.2)
+        moved = browser.execute_script(LINK_MATRICES) != paused
+    assert moved, "play does not resume the animation"
+    assert not js_errors(browser, ("/favicon.ico",)), js_errors(browser, ("/favicon.ico",))
+    assert proc.poll() is None  # still serving
 
 
 def test_show_displays_in_chromium(browser, short_result, tmp_path):

@@ -142,7 +142,7 @@ def test_a_failed_runs_numbers_are_of_the_rows_before_its_failing_row(six):
         ("zmp", "ideal"),
         ("zmp", "physical"),
     }
-    for (controller, contact), r in failed.items():
+    for r in failed.values():
         s = r.summary
         assert s["failing_row"] == dict(zip(r.columns, r.rows[-1], strict=True))
         before = slice(0, len(r.rows) - 1)

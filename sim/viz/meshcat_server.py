@@ -18,6 +18,7 @@ import io
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -44,12 +45,37 @@ def _bind(port: int | None) -> list:
     raise OSError(f"no free port in {DEFAULT_PORT}..{DEFAULT_PORT + MAX_PORT_ATTEMPTS - 1}")
 
 
-def _bridge(sockets: list):
-    """Build meshcat's own bridge serving the given (loopback) sockets, ZMQ on any free port."""
+def page_with(overlay: str) -> str:
+    """The page of meshcat's viewer (its ``index.html``) with ``overlay`` (HTML) ending its body."""
+    from meshcat.servers import zmqserver
+
+    page = (Path(zmqserver.VIEWER_ROOT) / zmqserver.VIEWER_HTML).read_text(encoding="utf-8")
+    head, body, tail = page.rpartition("</body>")
+    return head + overlay + body + tail
+
+
+def _bridge(sockets: list, overlay: str | None = None):
+    """Build meshcat's own bridge serving the given (loopback) sockets, ZMQ on any free port.
+
+    With ``overlay``, the page (``/static/``) is meshcat's own with that HTML added
+    (:func:`page_with`); its scripts and the WebSocket are meshcat's.
+    """
     import tornado.httpserver
     import tornado.web
     import zmq
     from meshcat.servers import zmqserver
+
+    routes = []
+    if overlay is not None:
+        page = page_with(overlay)
+
+        class _Page(tornado.web.RequestHandler):
+            def get(self):
+                self.set_header("Content-Type", "text/html; charset=utf-8")
+                self.set_header("Cache-Control", "no-store")
+                self.write(page)
+
+        routes.append((r"/static/(?:index\.html)?", _Page))
 
     class _LoopbackApplication(tornado.web.Application):
         """A tornado application whose ``listen`` serves the sockets bound on 127.0.0.1."""
@@ -63,6 +89,7 @@ def _bridge(sockets: list):
         def make_app(self):
             return _LoopbackApplication(
                 [
+                    *routes,
                     (
                         r"/static/(.*)",
                         zmqserver.StaticFileHandlerNoCache,
@@ -80,12 +107,15 @@ def _bridge(sockets: list):
     return LoopbackBridge(zmq_url=f"tcp://{LOOPBACK}:*", host=LOOPBACK, port=port)
 
 
-def _serve(port: int | None) -> int:
+def _serve(port: int | None, overlay_file: str | None = None) -> int:
     """Run the server (in the subprocess): print the two URL lines, serve until stdin closes."""
     import tornado.ioloop
 
     try:
-        bridge = _bridge(_bind(port))
+        overlay = None
+        if overlay_file is not None:
+            overlay = Path(overlay_file).read_text(encoding="utf-8")
+        bridge = _bridge(_bind(port), overlay)
     except OSError as exc:
         print(f"error={exc.strerror or exc}", flush=True)
         return 1
@@ -117,6 +147,7 @@ class MeshcatServer:
         port: HTTP/WebSocket port; ``None`` tries 7000, 7001, ... (meshcat's default); ``0``
             takes any free port. ZMQ always takes a free port on 127.0.0.1.
         timeout: seconds to wait for the server to start [s].
+        overlay: HTML added to the end of the page's body (``None``: meshcat's page as it is).
 
     Attributes:
         web_url: the page, ``http://127.0.0.1:<port>/static/``.
@@ -128,9 +159,10 @@ class MeshcatServer:
         ViewerError: the server did not start (port in use, meshcat missing, timeout).
     """
 
-    def __init__(self, port: int | None = None, timeout: float = 30.0):
+    def __init__(self, port: int | None = None, timeout: float = 30.0, overlay: str | None = None):
         self.requested_port = port
         self.timeout = timeout
+        self.overlay = overlay
         self.process: subprocess.Popen | None = None
         self.web_url = self.zmq_url = None
         self.port = None
@@ -152,6 +184,15 @@ class MeshcatServer:
         args = [sys.executable, "-u", "-m", "sim.viz.meshcat_server"]
         if self.requested_port is not None:
             args += ["--port", str(self.requested_port)]
+        with contextlib.ExitStack() as stack:
+            if self.overlay is not None:  # read by the server at start-up, removed after
+                folder = stack.enter_context(tempfile.TemporaryDirectory(prefix="jumper-view-"))
+                overlay = Path(folder) / "overlay.html"
+                overlay.write_text(self.overlay, encoding="utf-8")
+                args += ["--overlay", str(overlay)]
+            return self._launch(args)
+
+    def _launch(self, args: list[str]) -> MeshcatServer:
         env = dict(os.environ)
         package_root = str(Path(__file__).resolve().parents[2])  # the folder holding sim/
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [package_root, env.get("PYTHONPATH")]))
@@ -240,8 +281,9 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(description="meshcat server on 127.0.0.1 only")
     parser.add_argument("--port", type=int, default=None, help="HTTP port (0: any free port)")
+    parser.add_argument("--overlay", default=None, help="a file of HTML added to the page")
     args = parser.parse_args(argv)
-    return _serve(args.port)
+    return _serve(args.port, args.overlay)
 
 
 if __name__ == "__main__":

@@ -87,10 +87,6 @@ class Frame:
     grf: np.ndarray | None
     grf_length: float = 0.0
 
-    def grf_scaled(self) -> np.ndarray:
-        """The arrow's transform with its length as a scale along its z axis."""
-        return self.grf @ np.diag([1.0, 1.0, self.grf_length, 1.0])
-
 
 def _geometry(models):
     import pinocchio as pin
@@ -370,6 +366,32 @@ BOX = (
 )
 
 
+def animation(vis, frames: list[Frame], fps: float):
+    """The frames as one ``meshcat.animation.Animation`` (frame ``i`` at ``i / fps`` s).
+
+    Sent with ``vis.set_animation``, it plays in the browser, and meshcat's "Open Controls"
+    panel (Animations) plays, pauses and scrubs it: in the static page and in the live viewer.
+    """
+    import meshcat.animation as ma
+
+    anim = ma.Animation(default_framerate=fps)
+    for i, frame in enumerate(frames):
+        with anim.at_frame(vis, i) as f:
+            for link, T in frame.links.items():
+                f[f"{ROBOT_PREFIX}/{link}"].set_transform(T)
+            f[f"{OVERLAY_PREFIX}/com"].set_transform(frame.com)
+            zmp = f[f"{OVERLAY_PREFIX}/zmp"]
+            zmp.set_property("visible", "boolean", frame.zmp is not None)
+            if frame.zmp is not None:
+                zmp.set_transform(frame.zmp)
+            grf = f[f"{OVERLAY_PREFIX}/grf"]
+            grf.set_property("visible", "boolean", frame.grf is not None)
+            if frame.grf is not None:
+                grf.set_transform(frame.grf)
+                grf.set_property("scale", "vector3", [1.0, 1.0, frame.grf_length])
+    return anim
+
+
 def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     """Return a self-contained page (no URL fetched) with the jump as a looping animation.
 
@@ -383,8 +405,6 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
         fps: animation frames per second [1/s]; the animation plays in real time.
         models: :func:`wbc.load_models` of the robot (loaded when ``None``).
     """
-    import meshcat.animation as ma
-
     from .meshcat_server import MeshcatServer
 
     result = _as_result(result)
@@ -393,22 +413,7 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     with MeshcatServer(port=0) as server:
         vis = server.visualizer()
         build_scene(vis, models, frames)
-        anim = ma.Animation(default_framerate=fps)
-        for i, frame in enumerate(frames):
-            with anim.at_frame(vis, i) as f:
-                for link, T in frame.links.items():
-                    f[f"{ROBOT_PREFIX}/{link}"].set_transform(T)
-                f[f"{OVERLAY_PREFIX}/com"].set_transform(frame.com)
-                zmp = f[f"{OVERLAY_PREFIX}/zmp"]
-                zmp.set_property("visible", "boolean", frame.zmp is not None)
-                if frame.zmp is not None:
-                    zmp.set_transform(frame.zmp)
-                grf = f[f"{OVERLAY_PREFIX}/grf"]
-                grf.set_property("visible", "boolean", frame.grf is not None)
-                if frame.grf is not None:
-                    grf.set_transform(frame.grf)
-                    grf.set_property("scale", "vector3", [1.0, 1.0, frame.grf_length])
-        vis.set_animation(anim, play=True, repetitions=1000)
+        vis.set_animation(animation(vis, frames, fps), play=True, repetitions=1000)
         page = vis.static_html()
     # the legend, the clock (time, phase) and a failed run's end, over the 3-D pane
     head, body, tail = page.rpartition("</body>")
@@ -445,21 +450,6 @@ def show(result_or_path, height: int = 480, fps: float = DEFAULT_FPS, models=Non
 # live
 
 
-def _draw(vis, frame: Frame, shown: dict) -> None:
-    """Send one frame to a live viewer (visibility only when it changes)."""
-    for link, T in frame.links.items():
-        vis[f"{ROBOT_PREFIX}/{link}"].set_transform(T)
-    vis[f"{OVERLAY_PREFIX}/com"].set_transform(frame.com)
-    for name, T in (("zmp", frame.zmp), ("grf", frame.grf)):
-        node = vis[f"{OVERLAY_PREFIX}/{name}"]
-        visible = T is not None
-        if shown.get(name) != visible:
-            node.set_property("visible", visible)
-            shown[name] = visible
-        if visible:
-            node.set_transform(frame.grf_scaled() if name == "grf" else T)
-
-
 def serve(
     result_or_path,
     port: int | None = None,
@@ -467,24 +457,26 @@ def serve(
     fps: float = DEFAULT_FPS,
     models=None,
     on_ready=None,
-    pause: float = 0.5,
 ) -> None:
-    """Replay the jump in real time in a live meshcat viewer on 127.0.0.1, looping.
+    """Play the jump in a live meshcat viewer on 127.0.0.1, with pause and scrub.
 
-    Starts a loopback-only meshcat server, draws the scene, then replays the frames at their
-    trajectory times, ``loops`` times (``None``: until interrupted), with ``pause`` seconds on
-    the last frame between loops. The server is always stopped on return, on Ctrl-C
+    Starts a loopback-only meshcat server whose page carries the static page's legend, clock
+    (time and phase) and end banner (:func:`overlay_html`), draws the scene and sends the jump
+    as one animation (:func:`animation`): the browser plays it in real time, and meshcat's
+    "Open Controls" panel (Animations) pauses, plays and scrubs it. The server stays up for
+    ``loops`` plays of the jump (``None``: until interrupted), answering a heartbeat every
+    :data:`HEARTBEAT` seconds, and is always stopped on return, on Ctrl-C
     (``KeyboardInterrupt`` is re-raised) and on error.
 
     Args:
         result_or_path: a :class:`~sim.simulate.JumpResult` or the path of a trajectory.csv.
         port: HTTP port of the page (``None``: the first free one from 7000; ``0``: any).
-        loops: number of replays, at least 1; ``None`` loops until interrupted.
+        loops: plays of the jump, at least 1; ``None`` loops until interrupted.
         on_ready: called with the page's URL once the scene is drawn (default: print it).
 
     Raises:
         ViewerError: the server did not start (for instance, the port is in use), or stopped
-            answering (it died) while the jump was replayed.
+            answering (it died) while the page was up.
         InvalidParameter: ``loops``, ``port`` or ``fps`` out of range.
     """
     from .meshcat_server import MeshcatServer
@@ -498,32 +490,39 @@ def serve(
     frames = compute_frames(result, fps, models)
     import zmq
 
-    with MeshcatServer(port=port) as server:
+    overlay = overlay_html(result, frames, fps)
+    with MeshcatServer(port=port, overlay=overlay) as server:
         try:
             vis = server.visualizer(REPLY_TIMEOUT)
             build_scene(vis, models, frames)
-            shown: dict = {}
-            _draw(vis, frames[0], shown)
+            plays = LIVE_REPETITIONS if loops is None else loops
+            vis.set_animation(animation(vis, frames, fps), play=True, repetitions=plays)
             (on_ready or _print_url)(server.web_url)
-            period = 1.0 / fps
-            count = 0
-            while loops is None or count < loops:
-                start = time.monotonic()
-                for i, frame in enumerate(frames):
-                    due = start + frame.time - frames[0].time
-                    delay = due - time.monotonic()
-                    if delay < -period and i < len(frames) - 1:
-                        continue  # late: skip to stay in real time
-                    if delay > 0:
-                        time.sleep(delay)
-                    _draw(vis, frame, shown)
-                time.sleep(pause)
-                count += 1
+            # the page plays on its own: stay up for the plays asked for, checking the server
+            length = len(frames) / fps
+            until = None if loops is None else time.monotonic() + loops * length
+            while until is None or time.monotonic() < until:
+                wait = HEARTBEAT if until is None else min(HEARTBEAT, until - time.monotonic())
+                time.sleep(max(wait, 0.0))
+                _heartbeat(vis)
         except zmq.ZMQError as exc:  # no reply within REPLY_TIMEOUT: the server is gone
             raise ViewerError(
                 f"the meshcat server (pid {server.pid}) stopped answering: {exc}"
             ) from None
 
+
+def _heartbeat(vis) -> None:
+    """Ask the server for its URL and wait for the answer (raises zmq.ZMQError on timeout)."""
+    socket = vis.window.zmq_socket
+    socket.send(b"url")
+    socket.recv()
+
+
+HEARTBEAT = 1.0
+"""Seconds between two checks that the live viewer's server still answers."""
+
+LIVE_REPETITIONS = 1_000_000
+"""Plays of the jump in a live viewer asked to loop until interrupted."""
 
 REPLY_TIMEOUT = 30.0
 """Seconds :func:`serve` waits for the meshcat server's reply to a drawing command."""
