@@ -58,17 +58,35 @@ class ContactStanceController:
         params: the run's :class:`~sim.parameters.JumpParameters`.
         physical: physical contact (no toe moment, friction) or ideal (a toe moment).
         entries, regularization: the task stack (rows over the floating model's q̈).
+        backend: the QP's backend (:class:`wbc.ContactQPController`).
+        extra_limits: limits added to the toe's (:func:`toe_limits`), kept when the contact
+            opens.
+        limits: the limits instead of :func:`toe_limits` (None: those).
+        eps_abs: ProxSuite's absolute tolerance (None: :class:`wbc.SolverSettings`'s).
     """
 
-    def __init__(self, models: JumperModels, params, physical: bool, entries, regularization):
+    def __init__(
+        self,
+        models: JumperModels,
+        params,
+        physical: bool,
+        entries,
+        regularization,
+        backend: str = "auto",
+        extra_limits=(),
+        limits=None,
+        eps_abs: float | None = None,
+    ):
         self.models = models
         contact = wbc.PointContact(TOE_FRAME, "toe", moment=not physical)
-        limits = toe_limits(params, physical)
+        limits = [*(toe_limits(params, physical) if limits is None else limits), *extra_limits]
+        options = dict(backend=backend, eps_abs=eps_abs)
         self.qp = wbc.ContactQPController(
-            models.flight, [contact], entries, regularization, limits=limits
+            models.flight, [contact], entries, regularization, limits=limits, **options
         )
         # the contact opening: the same stack without the contact's force limits (built at need)
         self._opening_args = (models.flight, [contact], entries, regularization)
+        self._options = options
         opening = (wbc.NormalForceLimit, wbc.FrictionLimit)  # the force limits of a closed toe
         self._opening_limits = [x for x in limits if not isinstance(x, opening)]
         self._opening: wbc.ContactQPController | None = None
@@ -101,7 +119,7 @@ class ContactStanceController:
         except wbc.LimitsInfeasible:
             if self._opening is None:
                 self._opening = wbc.ContactQPController(
-                    *self._opening_args, limits=self._opening_limits
+                    *self._opening_args, limits=self._opening_limits, **self._options
                 )
             return self._opening.solve(*self.floating(q, v))
 
@@ -171,7 +189,9 @@ class PushOffLimitsController(ContactStanceController):
         params,
         physical: bool,
         priorities: str = "hard-soft",
+        **options,
     ):
+        """``options``: ``backend``, ``extra_limits`` (:class:`ContactStanceController`)."""
         p = params.push_off
         self.profile = profile
         self.priorities = priorities
@@ -191,7 +211,7 @@ class PushOffLimitsController(ContactStanceController):
         else:
             entries = stance_stack(priorities, balance[controller], self.com_z, [])
             regularization = [coupling]
-        super().__init__(models, params, physical, entries, regularization)
+        super().__init__(models, params, physical, entries, regularization, **options)
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the stance ``(q̈, τ)`` at ``(q, v)`` and time t [s]."""

@@ -270,6 +270,40 @@ class SensorParameters:
         return self.noise_q == 0.0 and self.noise_v == 0.0
 
 
+@dataclass(frozen=True)
+class HumanFootParameters:
+    """The human foot (``--foot human``, :mod:`sim.human`): the flat start and the landing.
+
+    Flat names ``human_<field>``; in ``summary.json``'s ``parameters`` only for a human-foot run.
+
+    Attributes:
+        knee, hip: the flat crouch's knee and hip [rad]; the ankle is solved so that the COM is
+            above the middle of the foot, at rest (the foot flat). Also the landing's posture.
+        shift: the longest the weight shift onto the forefoot may take before heel-off [s].
+        touchdown_pitch: the foot's pitch the flight turns the ankle for, so that the forefoot
+            touches down first [rad] (the take-off pitch, set in the ankle: the body's own
+            orientation is nearly kept in flight).
+    """
+
+    knee: float = -1.3
+    hip: float = 1.7
+    shift: float = 1.5
+    touchdown_pitch: float = 0.4
+    kp_x: float = 0.0
+    kd_x: float = 0.0
+    landing_knee: float = -0.6
+    landing_hip: float = 0.8
+
+    def __post_init__(self):
+        for name in ("knee", "hip", "landing_knee", "landing_hip"):
+            value = getattr(self, name)
+            _require(_finite(value), f"human_{name}", value, "a finite angle [rad]")
+        _in_range("human_shift", self.shift, 0.05, 2.0, "a duration in [0.05, 2] s")
+        _in_range("human_touchdown_pitch", self.touchdown_pitch, 0.0, 1.0, "a pitch in [0, 1] rad")
+        for name in ("kp_x", "kd_x"):
+            _in_range(f"human_{name}", getattr(self, name), 0.0, 1e5, GAIN_RANGE)
+
+
 FLAT: dict[str, str] = {
     "crouch": "push_off.crouch",
     "c1": "push_off.c1",
@@ -308,6 +342,14 @@ FLAT: dict[str, str] = {
     "noise_q": "sensors.noise_q",
     "noise_v": "sensors.noise_v",
     "noise_seed": "sensors.noise_seed",
+    "human_knee": "human.knee",
+    "human_hip": "human.hip",
+    "human_shift": "human.shift",
+    "human_touchdown_pitch": "human.touchdown_pitch",
+    "human_kp_x": "human.kp_x",
+    "human_kd_x": "human.kd_x",
+    "human_landing_knee": "human.landing_knee",
+    "human_landing_hip": "human.landing_hip",
 }
 """Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
 the order of ``summary.json``'s ``parameters`` before the grouping. A plant factor's field is
@@ -318,10 +360,14 @@ MODEL_ERROR_KEYS = tuple(name for name in FLAT if name.startswith(("plant_", "no
 ``parameters`` only when the run has a model error (:attr:`JumpParameters.model_error`), so
 that the paper's runs' summaries stay as they were."""
 
+HUMAN_KEYS = tuple(name for name in FLAT if name.startswith("human_"))
+"""The flat names of :class:`HumanFootParameters`: in ``summary.json``'s ``parameters`` only for
+a human-foot run."""
+
 
 @dataclass(frozen=True, init=False)
 class JumpParameters:
-    """One parameter set shared by the three experiments (SI units), in seven groups.
+    """One parameter set shared by the three experiments (SI units), in eight groups.
 
     ``JumpParameters(dt=5e-4, jump_height=0.3)`` takes flat names (:data:`FLAT`), the groups
     themselves, or both (flat names override the groups' fields); each flat name also reads as
@@ -335,6 +381,7 @@ class JumpParameters:
         qp_limits: :class:`LimitParameters`.
         plant: :class:`PlantParameters` (the simulated body's error from the model).
         sensors: :class:`SensorParameters` (joint-sensor noise).
+        human: :class:`HumanFootParameters` (``--foot human``).
         mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
             dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
         t_max: the run stops there at the latest [s].
@@ -351,6 +398,7 @@ class JumpParameters:
     qp_limits: LimitParameters = field(default_factory=LimitParameters)
     plant: PlantParameters = field(default_factory=PlantParameters)
     sensors: SensorParameters = field(default_factory=SensorParameters)
+    human: HumanFootParameters = field(default_factory=HumanFootParameters)
     mu: float = 0.8
     t_max: float = 3.0
 
@@ -363,6 +411,7 @@ class JumpParameters:
         qp_limits: LimitParameters | None = None,
         plant: PlantParameters | None = None,
         sensors: SensorParameters | None = None,
+        human: HumanFootParameters | None = None,
         mu: float = 0.8,
         t_max: float = 3.0,
         **flat,
@@ -375,6 +424,7 @@ class JumpParameters:
             "qp_limits": qp_limits or LimitParameters(),
             "plant": plant or PlantParameters(),
             "sensors": sensors or SensorParameters(),
+            "human": human or HumanFootParameters(),
         }
         changes: dict[str, dict] = {}
         for name, value in flat.items():

@@ -63,6 +63,8 @@ class ToeStance(HybridPhase):
     """
 
     contacts = ("toe",)
+    heel_tolerance: float = 0.0
+    """How far below the ground the heel may be before it has hit it [m] (0: not at all)."""
 
     def __init__(self, context: Context, models: wbc.JumperModels, controller):
         stance_substeps = context.params.integration.stance_substeps
@@ -134,7 +136,7 @@ class ToeStance(HybridPhase):
     def failure(self, q, com, grf) -> End | None:
         """Why the stance cannot go on at ``q`` (COM ``com`` [m], ground force ``grf`` [N])."""
         joints = q.tolist()[1:]
-        if self.heel.height(q) < 0.0:
+        if self.heel.height(q) < -self.heel_tolerance:
             return End(
                 Status.FALLEN, f"heel hit the ground (foot rotated flat, alpha = {q[0]:.3f} rad)"
             )

@@ -8,14 +8,16 @@ import math
 import numpy as np
 import pinocchio as pin
 
+import wbc.robot as wbc_frames
 from wbc.robot import JOINT_NAMES, JumperModels
 
-from .parameters import MODEL_ERROR_KEYS, JumpParameters
+from .parameters import HUMAN_KEYS, MODEL_ERROR_KEYS, JumpParameters
 from .result import JumpSummary
 from .schema import COLUMNS, Phase, Status
 
 _ACCELERATIONS = slice(COLUMNS.index("a_xF"), COLUMNS.index("a_delta") + 1)
 _TAIL = COLUMNS.index("tau_alpha")  # tau_alpha ... tau_alpha_required: what the statistics read
+_END = len(COLUMNS)  # a human-foot run's own columns come after
 _AT = {name: i - _TAIL for i, name in enumerate(COLUMNS) if i >= _TAIL}
 _JOINT_TORQUES = slice(_AT["tau_beta"], _AT["tau_delta"] + 1)
 
@@ -43,9 +45,19 @@ class Recorder:
         contact: str,
         params: JumpParameters,
         priorities: str = "hard-soft",
+        foot: str = "toe",
     ):
         self.models = models
         self.priorities = priorities
+        self.foot = foot
+        self.human = foot == "human"
+        self.columns = list(COLUMNS)
+        if self.human:
+            from .human import HUMAN_COLUMNS
+
+            self.columns += HUMAN_COLUMNS
+        self.heel_off_time = self.heel_strike_time = None
+        self.impacts: list[dict] = []  # a human-foot run's: what each impact did
         self.controller, self.solver, self.contact = controller, solver, contact
         self.params = params
         self.rows: list[list] = []
@@ -106,6 +118,8 @@ class Recorder:
             com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
         row = [t, phase.name, *phase.coordinates(q, v, a, tau)]
         row += (com[0], com[2], vcom[0], vcom[2], *phase.ground(tau, tau_requested, grf))
+        if self.human:
+            row += phase.contact_columns(q, controls)
         self.rows.append(row)
         return com, vcom
 
@@ -119,6 +133,42 @@ class Recorder:
     def touch_down(self, t: float) -> None:
         """A touchdown at ``t`` [s] (the summary keeps the last)."""
         self.touchdown_time = t
+
+    def heel_off(self, t: float) -> None:
+        """A human-foot run's heel-off at ``t`` [s] (the first)."""
+        if self.heel_off_time is None:
+            self.heel_off_time = t
+
+    def heel_strike(self, t: float) -> None:
+        """A human-foot run's heel strike at ``t`` [s] (the last)."""
+        self.heel_strike_time = t
+
+    def impact(self, closing: str, q, v_before, v_after, impulses: dict, models) -> None:
+        """What an impact did (kept for tests and the API: :attr:`impacts`).
+
+        ``closing``: the contact that closes; ``impulses``: contact -> its impulse ``(x, z)``
+        [N s]; the kinetic energies before and after [J] and the closing contacts' velocities
+        after [m/s] are computed here, on the floating model.
+        """
+        model = models.flight
+        data = model.createData()
+        energy = [float(pin.computeKineticEnergy(model, data, q, w)) for w in (v_before, v_after)]
+        pin.forwardKinematics(model, data, q, v_after)
+        pin.updateFramePlacements(model, data)
+        velocity = {}
+        for name, frame in (("toe", wbc_frames.TOE_FRAME), ("heel", wbc_frames.HEEL_FRAME)):
+            if name in impulses:
+                fid = model.getFrameId(frame)
+                lin = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+                velocity[name] = [float(lin[0]), float(lin[2])]
+        self.impacts.append(
+            dict(
+                closing=closing,
+                impulse={k: [float(x) for x in val] for k, val in impulses.items()},
+                kinetic_energy=energy,
+                velocity_after=velocity,
+            )
+        )
 
     def finish(self, end) -> JumpSummary:
         """The summary of the run that ended with ``end``; marks the last row.
@@ -150,7 +200,7 @@ class Recorder:
             contact=self.contact,
             dt=p.integration.dt,
             mu=p.mu,
-            parameters=_parameters(p),
+            parameters=_parameters(p, self.human),
             status=end.status,
             reason=end.reason,
             takeoff_time=self.takeoff_time,
@@ -168,7 +218,27 @@ class Recorder:
             priorities=self.priorities,
             active_limits=active_limits,
             pushoff_max_task_residual=pushoff_residual,
-            failing_row=dict(zip(COLUMNS, last, strict=True)) if failed else None,
+            failing_row=dict(zip(self.columns, last, strict=True)) if failed else None,
+            **self._human(),
+        )
+
+    def _human(self) -> dict:
+        """A human-foot run's summary keys (none for the paper's toe)."""
+        if not self.human:
+            return {}
+        supports = [row[_END] for row in self.rows]
+        sequence = [s for i, s in enumerate(supports) if i == 0 or s != supports[i - 1]]
+        landing = [
+            row[_AT["grf_z"] + _TAIL] for row in self.rows if row[1] in (Phase.LANDING, Phase.REST)
+        ]
+        weight = self.models.mass * wbc_frames.GRAVITY
+        peak = max(landing) / weight if landing else None
+        return dict(
+            foot=self.foot,
+            support_sequence=sequence,
+            heel_off_time=self.heel_off_time,
+            heel_strike_time=self.heel_strike_time,
+            landing_peak_grf_z=peak,
         )
 
     def _statistics(self, failed: bool) -> dict:
@@ -182,7 +252,7 @@ class Recorder:
         counted = len(rows)
         if failed or not all(map(math.isfinite, rows[-1][_ACCELERATIONS])):
             counted -= 1
-        tail = np.array([row[_TAIL:] for row in rows[:counted]], dtype=float)
+        tail = np.array([row[_TAIL:_END] for row in rows[:counted]], dtype=float)
         tail = tail.reshape(counted, len(COLUMNS) - _TAIL)
         contact = np.zeros(counted, dtype=bool)
         pushoff = np.zeros(counted, dtype=bool)
@@ -218,11 +288,17 @@ class Recorder:
         )
 
 
-def _parameters(p: JumpParameters) -> dict:
-    """``summary.json``'s parameters: the model error's only in a run that has one."""
+def _parameters(p: JumpParameters, human: bool = False) -> dict:
+    """``summary.json``'s parameters.
+
+    The model error's only in a run that has one, the human foot's only in a human-foot run.
+    """
     flat = p.flat()
     if not p.model_error:
         for name in MODEL_ERROR_KEYS:
+            del flat[name]
+    if not human:
+        for name in HUMAN_KEYS:
             del flat[name]
     return flat
 

@@ -19,6 +19,15 @@ LIMIT_KEYS = (
 )
 """The summary keys of a ``--limits`` run (absent from the paper's runs' ``summary.json``)."""
 
+HUMAN_SUMMARY_KEYS = (
+    "foot",
+    "support_sequence",
+    "heel_off_time",
+    "heel_strike_time",
+    "landing_peak_grf_z",
+)
+"""The summary keys of a ``--foot human`` run (absent from the toe-only runs' ``summary.json``)."""
+
 
 @dataclass
 class JumpSummary:
@@ -51,6 +60,11 @@ class JumpSummary:
         failing_row: a run that fell or slipped: its last row (the state past the event that
             ended it), column name -> value, as in the CSV; the statistics above are of the
             rows before it. In ``summary.json`` only for such a run.
+        foot: "human" for a ``--foot human`` run; None (absent from ``summary.json``, as the
+            four below, :data:`HUMAN_SUMMARY_KEYS`) for the paper's toe.
+        support_sequence: the supports in order ("flat", "toe", "none").
+        heel_off_time, heel_strike_time: the first heel-off, the last heel strike [s].
+        landing_peak_grf_z: the largest normal ground force after touchdown, in body weights.
     """
 
     controller: str
@@ -84,6 +98,11 @@ class JumpSummary:
     active_limits: dict[str, dict[str, int]] | None = None
     pushoff_max_task_residual: dict[str, float] | None = None
     failing_row: dict[str, float | str] | None = None
+    foot: str | None = None
+    support_sequence: list[str] | None = None
+    heel_off_time: float | None = None
+    heel_strike_time: float | None = None
+    landing_peak_grf_z: float | None = None
 
     def to_dict(self) -> dict:
         """The ``summary.json`` dict (a copy; ``status`` as its plain string)."""
@@ -94,6 +113,9 @@ class JumpSummary:
                 del out[key]
         if self.failing_row is None:
             del out["failing_row"]
+        if self.foot is None:
+            for key in HUMAN_SUMMARY_KEYS:
+                del out[key]
         return out
 
 
@@ -106,12 +128,16 @@ class JumpResult:
         rows: one list per control step.
         summary: the ``summary.json`` dict (for a trajectory read back, the file beside it).
         info: the same summary typed (:class:`JumpSummary`); None for a trajectory read back.
+        impacts: a human-foot run's impacts, in order (:meth:`sim.recorder.Recorder.impact`):
+            the contact closing, each contact's impulse, the kinetic energy before and after,
+            the closing contacts' velocities after.
     """
 
     columns: list[str]
     rows: list[list]
     summary: dict = field(default_factory=dict)
     info: JumpSummary | None = None
+    impacts: list[dict] = field(default_factory=list)
 
     @property
     def status(self) -> Status:
@@ -122,7 +148,7 @@ class JumpResult:
         """One column as an array (``phase`` as an array of strings)."""
         i = self.columns.index(name)
         values = [row[i] for row in self.rows]
-        return np.array(values, dtype=object if name == "phase" else float)
+        return np.array(values, dtype=object if name in ("phase", "support") else float)
 
     def to_dataframe(self):
         """The trajectory as a pandas DataFrame: a column per :attr:`columns`, a row per step.

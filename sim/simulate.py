@@ -40,7 +40,6 @@ from .phases import PushOff
 from .profiles import VerticalProfile
 from .recorder import Recorder
 from .result import JumpResult
-from .schema import COLUMNS
 
 
 def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
@@ -87,6 +86,10 @@ class Simulator:
         priorities: with the limits (``params.qp_limits.enabled``), the stance QP's stack:
             "hard-soft" (the default), "strict" or "weighted"
             (:func:`~sim.limit_controllers.stance_stack`).
+        foot: "toe" (the paper's: the toe alone, the default) or "human" (:mod:`sim.human`: a
+            flat start, heel-off, the toe push-off, a forefoot landing, heel strike, a flat
+            rest), which needs ``contact="physical"``, the limits and one of the paper's
+            controllers.
     """
 
     def __init__(
@@ -97,7 +100,11 @@ class Simulator:
         params: JumpParameters | None = None,
         models: JumperModels | None = None,
         priorities: str = "hard-soft",
+        foot: str = "toe",
     ):
+        from .human import FOOTS
+
+        self.foot = check_choice("foot", foot, FOOTS)
         self.factory = None
         if callable(controller):  # your own push-off controller (sim.custom)
             self.factory, controller = controller, factory_name(controller)
@@ -120,6 +127,15 @@ class Simulator:
             raise InvalidParameter(
                 "priorities", priorities, "limits=True too (the priorities of the limits QP)"
             )
+        if self.foot == "human":
+            for name, ok, expected in (
+                ("contact", self.contact == "physical", "'physical' with foot 'human'"),
+                ("limits", self.params.qp_limits.enabled, "True with foot 'human' (its QP)"),
+                ("controller", self.factory is None, "one of the paper's with foot 'human'"),
+            ):
+                if not ok:
+                    value = {"contact": contact, "limits": False}.get(name, controller)
+                    raise InvalidParameter(name, value, expected)
         self.models = models or wbc.load_models()
         scales = self.params.plant.scales()
         # the plant: the simulated body, where it differs from the controllers' model
@@ -133,7 +149,13 @@ class Simulator:
         if not p.sensors.exact:
             s = p.sensors
             self.noise = SensorNoise(s.noise_q, s.noise_v, s.noise_seed, p.integration.dt)
-        self.q0 = initial_crouch(self.models, self.params.push_off.crouch)
+        if self.foot == "human":
+            from .human import flat_crouch
+
+            h = self.params.human
+            self.q0 = flat_crouch(self.models, h.knee, h.hip)
+        else:
+            self.q0 = initial_crouch(self.models, self.params.push_off.crouch)
         data = self.models.stance.createData()
         z0 = pin.centerOfMass(self.models.stance, data, self.q0)[2]
         self.profile = self.params.profile(z0)
@@ -143,17 +165,32 @@ class Simulator:
         context = self._context()
         p = self.params
         steps = int(round(p.t_max / p.integration.dt)) + 10  # rows at most
-        outcome: Transition | End = Transition(PushOff(context), self.q0.copy(), np.zeros(4), 0.0)
+        if self.foot == "human":
+            from .human import FlatPushOff
+
+            first = Transition(FlatPushOff(context, self.q0), self.q0[1:].copy(), np.zeros(3), 0.0)
+        else:
+            first = Transition(PushOff(context), self.q0.copy(), np.zeros(4), 0.0)
+        outcome: Transition | End = first
         while isinstance(outcome, Transition):
             phase, q, v, t = outcome
             outcome = phase.run(q, v, t, steps - len(context.recorder.rows))
-        info = context.recorder.finish(outcome)
-        return JumpResult(list(COLUMNS), context.recorder.rows, info.to_dict(), info)
+        recorder = context.recorder
+        info = recorder.finish(outcome)
+        result = JumpResult(list(recorder.columns), recorder.rows, info.to_dict(), info)
+        result.impacts = recorder.impacts
+        return result
 
     def _context(self) -> Context:
         """A new run's shared context (a new recorder)."""
         recorder = Recorder(
-            self.models, self.controller, self.solver, self.contact, self.params, self.priorities
+            self.models,
+            self.controller,
+            self.solver,
+            self.contact,
+            self.params,
+            self.priorities,
+            self.foot,
         )
         physical = self.contact == "physical"
         return Context(
@@ -171,6 +208,12 @@ class Simulator:
         )
 
 
+HUMAN_DEFAULTS = {"impact_joints": "free", "t_max": 5.0}
+"""The parameters a ``--foot human`` run takes where they are not given: impacts with the joints
+free, and 5 s (the weight shift before heel-off takes ~1 s, the landing comes to rest ~2 s
+after the heel strike: 3.7 s in all by default)."""
+
+
 def simulate(
     controller: str = "com-zmp",
     solver: str = "qp",
@@ -179,6 +222,7 @@ def simulate(
     urdf: str | None = None,
     enforce_effort_limits: bool = False,
     priorities: str = "hard-soft",
+    foot: str = "toe",
     **overrides,
 ) -> JumpResult:
     """Simulate one jump (see :class:`Simulator`); keyword overrides go to the parameters.
@@ -190,13 +234,18 @@ def simulate(
             needs a joint torque above the URDF's effort limit, with the largest jump height
             this controller reaches within the limits (found by bisection).
         priorities: the limits QP's stack (:class:`Simulator`).
+        foot: "toe" or "human" (:class:`Simulator`); with "human" and no ``params``,
+            :data:`HUMAN_DEFAULTS` unless asked otherwise.
     """
     if params is not None and not isinstance(params, JumpParameters):
         raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
+    if foot == "human" and params is None:
+        for name, value in HUMAN_DEFAULTS.items():
+            overrides.setdefault(name, value)
     if overrides:
         params = (params or JumpParameters()).replace(**overrides)
     models = wbc.load_models(urdf) if urdf is not None else None
-    result = Simulator(controller, solver, contact, params, models, priorities).run()
+    result = Simulator(controller, solver, contact, params, models, priorities, foot).run()
     if enforce_effort_limits:
         over = _over_limit(result)
         if over is not None:

@@ -8,6 +8,7 @@ import sim
 from sim.parameters import (
     FLAT,
     FlightParameters,
+    HumanFootParameters,
     IntegrationParameters,
     JumpParameters,
     LandingParameters,
@@ -60,7 +61,18 @@ MODEL_ERROR_FLAT = {
     "noise_v": 0.0,
     "noise_seed": 0,
 }
-ALL_FLAT = {**DEFAULT_FLAT, **LIMITS_FLAT, **MODEL_ERROR_FLAT}
+# the human foot's (--foot human), after the model error's: in summary.json only in such a run
+HUMAN_FLAT = {
+    "human_knee": -1.3,
+    "human_hip": 1.7,
+    "human_shift": 1.5,
+    "human_touchdown_pitch": 0.4,
+    "human_kp_x": 0.0,
+    "human_kd_x": 0.0,
+    "human_landing_knee": -0.6,
+    "human_landing_hip": 0.8,
+}
+ALL_FLAT = {**DEFAULT_FLAT, **LIMITS_FLAT, **MODEL_ERROR_FLAT, **HUMAN_FLAT}
 GROUPS = {
     "push_off": PushOffParameters,
     "flight": FlightParameters,
@@ -69,6 +81,7 @@ GROUPS = {
     "qp_limits": LimitParameters,
     "plant": PlantParameters,
     "sensors": SensorParameters,
+    "human": HumanFootParameters,
 }
 
 

@@ -8,7 +8,7 @@ import pytest
 from sim.hybrid import End, Transition
 from sim.parameters import JumpParameters
 from sim.phases import Flight, Landing, PushOff
-from sim.result import LIMIT_KEYS, JumpSummary
+from sim.result import HUMAN_SUMMARY_KEYS, LIMIT_KEYS, JumpSummary
 from sim.schema import Phase, Status
 from sim.simulate import Simulator
 
@@ -57,7 +57,8 @@ def test_contact_sets_tell_stance_from_flight():
 def test_summary_is_typed_and_the_dict_is_as_before(simulator):
     result = simulator.run()
     assert isinstance(result.info, JumpSummary)
-    optional = {*LIMIT_KEYS, "failing_row"}  # failing_row: a run that fell or slipped
+    # failing_row: a run that fell or slipped; the human foot's keys: --foot human
+    optional = {*LIMIT_KEYS, "failing_row", *HUMAN_SUMMARY_KEYS}
     assert {f.name for f in dataclasses.fields(JumpSummary)} == SUMMARY_KEYS | optional
     assert set(result.summary) == SUMMARY_KEYS  # the limits' keys only with --limits
     assert result.info.to_dict() == result.summary

@@ -37,6 +37,7 @@ from .exceptions import (
 )
 from .formulation import QPProblem, StackLayout, TaskEntry, build_qp
 from .limits import (
+    CoordinateBarrier,
     CopLimit,
     FrictionLimit,
     JointAccelerationLimit,
@@ -57,7 +58,7 @@ from .robot import (
 )
 from .solver import SolverSettings, SolveStatus
 from .state import RobotState
-from .tasks import ComTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
+from .tasks import ComTask, CoordinateTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
 
 __version__ = "0.1.0"
 
@@ -66,6 +67,7 @@ __all__ = [
     "TorqueLimit",
     "NormalForceLimit",
     "JointRangeLimit",
+    "CoordinateBarrier",
     "FrictionLimit",
     "CopLimit",
     "LimitsInfeasible",
@@ -89,6 +91,7 @@ __all__ = [
     "Limit",
     "LimitRows",
     "PostureTask",
+    "CoordinateTask",
     "QPController",
     "QPError",
     "QPNotConverged",

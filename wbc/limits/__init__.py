@@ -8,10 +8,11 @@ state; over ``x = (q̈, f)`` of the inverse-dynamics QP (:class:`TorqueLimit`,
 
 from .base import Limit, LimitRows
 from .contact import CopLimit, FrictionLimit, NormalForceLimit
-from .dynamics import JointRangeLimit, TorqueLimit
+from .dynamics import CoordinateBarrier, JointRangeLimit, TorqueLimit
 from .joint_acceleration import JointAccelerationLimit
 
 __all__ = [
+    "CoordinateBarrier",
     "CopLimit",
     "FrictionLimit",
     "JointAccelerationLimit",

@@ -205,3 +205,44 @@ class JointRangeLimit(Limit):
         up = np.minimum(k * k * (self._hi - q) - 2.0 * k * v, k * (self._vmax - v))
         lo = np.maximum(-k * k * (q - self._lo) - 2.0 * k * v, -k * (self._vmax + v))
         return LimitRows(self._C, lo, up)
+
+
+class CoordinateBarrier(Limit):
+    """One coordinate of ``q`` kept at or above ``lower`` by an acceleration bound (one row).
+
+    The second-order barrier of :class:`JointRangeLimit`, on one entry of ``q``::
+
+        q̈_i >= -rate² (q_i - lower) - 2 rate q̇_i
+
+    For a direction :class:`JointRangeLimit` cannot name: the flight model's planar base (e.g.
+    the foot's pitch α >= 0 on a toe: the heel stays off the ground). At ``q_i = lower`` and
+    ``q̇_i = 0`` the row is ``q̈_i >= 0``.
+
+    Args:
+        index: the coordinate's index in ``v`` (and ``q``: a model with ``nq = nv``).
+        lower: the bound [rad or m]; rate: the barrier's rate [1/s], > 0.
+    """
+
+    dim = 1
+
+    def __init__(self, index: int, lower: float = 0.0, rate: float = 100.0, name: str = ""):
+        if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+            raise InvalidInput("index", index, "a coordinate index >= 0")
+        if not isinstance(lower, int | float) or not math.isfinite(lower):
+            raise InvalidInput("lower", lower, "a finite bound")
+        self.index, self.lower = index, float(lower)
+        self.rate = check_scale("barrier rate", rate)
+        self.name = name or f"coordinate_{index}_lower"
+        self._C: np.ndarray | None = None
+
+    def rows(self, state: RobotState) -> LimitRows:
+        """The row ``q̈_i >= -rate² (q_i - lower) - 2 rate q̇_i``."""
+        nv = state.model.nv
+        if self.index >= nv or state.model.nq != nv:
+            raise InvalidInput("index", self.index, f"a coordinate of a model with nq = nv = {nv}")
+        if self._C is None or self._C.shape[1] != nv:
+            self._C = np.zeros((1, nv))
+            self._C[0, self.index] = 1.0
+        i, r = self.index, self.rate
+        low = -r * r * (state.q[i] - self.lower) - 2.0 * r * state.v[i]
+        return LimitRows(self._C, np.array([low]), np.array([math.inf]))

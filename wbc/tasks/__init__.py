@@ -3,7 +3,15 @@
 from .base import Task, TaskRows
 from .com import ComTask
 from .coupling import CouplingTask
-from .posture import PostureTask
+from .posture import CoordinateTask, PostureTask
 from .zmp import ZmpTask
 
-__all__ = ["ComTask", "CouplingTask", "PostureTask", "Task", "TaskRows", "ZmpTask"]
+__all__ = [
+    "ComTask",
+    "CoordinateTask",
+    "CouplingTask",
+    "PostureTask",
+    "Task",
+    "TaskRows",
+    "ZmpTask",
+]

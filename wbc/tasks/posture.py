@@ -103,3 +103,52 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     if np.array_equal(idx, np.arange(first, first + len(idx))):
         return slice(first, first + len(idx))
     return idx
+
+
+class CoordinateTask(Task):
+    """``q̈_i = kp (ref - q_i) - kd q̇_i`` for one coordinate ``i`` of ``v`` (one row).
+
+    For a direction whose position is one entry of ``q`` at the same index (``nq = nv`` up to
+    it): the flight model's planar base ``(x_F, z_F, α)`` (index 0, 1, 2), which
+    :class:`PostureTask` cannot name (it is one composite joint). With ``kp = kd = 0`` the row
+    is ``q̈_i = 0``, constant (e.g. the foot held flat: ``α̈ = 0``).
+
+    Args:
+        index: the coordinate's index in ``v`` (and ``q``).
+        reference: its reference [rad or m]; kp [1/s^2], kd [1/s]: gains, >= 0.
+    """
+
+    constant_matrix = True
+    kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
+    kd = Gain("Velocity gain [1/s], >= 0.")
+
+    def __init__(
+        self,
+        index: int,
+        reference: float = 0.0,
+        kp: float = 0.0,
+        kd: float = 0.0,
+        name: str | None = None,
+    ):
+        if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+            raise InvalidInput("index", index, "a coordinate index >= 0")
+        self.index = index
+        self.reference = real("reference", reference, "a finite position")
+        self.kp, self.kd = kp, kd
+        self.constant = self.kp == 0.0 and self.kd == 0.0
+        self.name = name or f"coordinate_{index}"
+        self.dim = 1
+        self._A: tuple | None = None
+
+    def rows(self, state: RobotState) -> TaskRows:
+        """The selection row and the PD acceleration."""
+        nv = state.model.nv
+        if self.index >= nv or state.model.nq != nv:
+            raise InvalidInput("index", self.index, f"a coordinate of a model with nq = nv = {nv}")
+        if self._A is None or self._A[0] != nv:
+            A = np.zeros((1, nv))
+            A[0, self.index] = 1.0
+            self._A = (nv, A)
+        i = self.index
+        b = self._kp * (self.reference - state.q[i]) - self._kd * state.v[i]
+        return TaskRows(self._A[1], np.array([b]))
