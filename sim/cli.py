@@ -72,6 +72,21 @@ def _parser() -> argparse.ArgumentParser:
         "hinge, unilateral contact with Coulomb friction [default: ideal]",
     )
     sim.add_argument(
+        "--foot",
+        default="toe",
+        choices=("toe", "human"),
+        help="toe: the paper's robot on its toe from start to end; human: a flat-footed start, "
+        "heel-off, the toe push-off, a forefoot landing, heel strike and a flat rest (needs "
+        "--contact physical and --limits) [default: toe]",
+    )
+    sim.add_argument(
+        "--impact-joints",
+        default=None,
+        choices=("locked", "free"),
+        help="at touchdown the joints' servos hold them through the impact (locked), or not "
+        "(free) [default: locked; free with --foot human]",
+    )
+    sim.add_argument(
         "--controller-from",
         metavar="MODULE:FACTORY",
         default=None,
@@ -116,7 +131,10 @@ def _parser() -> argparse.ArgumentParser:
         help="Coulomb friction coefficient at the toe (physical contact) [default: 0.8]",
     )
     sim.add_argument(
-        "--t-max", type=float, default=None, help="end of the run at the latest [s] [default: 3.0]"
+        "--t-max",
+        type=float,
+        default=None,
+        help="end of the run at the latest [s] [default: 3.0; 5.0 with --foot human]",
     )
     sim.add_argument(
         "--limits",
@@ -333,9 +351,23 @@ def _simulate(args) -> int:
         raise _UsageError("--priorities orders the tasks of --limits: give --limits too")
     if args.limits and args.solver != "qp":
         raise _UsageError("--limits are rows of the QP: they need --solver qp")
+    if args.foot == "human":
+        for flag, ok in (
+            ("--contact physical", args.contact == "physical"),
+            ("--limits", args.limits),
+        ):
+            if not ok:
+                raise _UsageError(
+                    f"--foot human stands on a toe and a heel of the contact QP: give {flag}"
+                )
+        if args.crouch is not None:
+            raise _UsageError(
+                "--crouch is the toe's start; --foot human starts flat-footed from "
+                "human_knee and human_hip (the ankle solved)"
+            )
     overrides = {"dt": args.dt}
     names = ("jump_height", "pushoff_duration", "mu", "t_max", "effort_scale", "crouch")
-    for name in (*names, "c1", "c2", "C1"):
+    for name in (*names, "c1", "c2", "C1", "impact_joints"):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.limits:
@@ -354,7 +386,13 @@ def _simulate(args) -> int:
     from .simulate import initial_crouch
 
     # the URDF checked (and cached for the run), the crouch in its joint ranges
-    initial_crouch(wbc.load_models(args.urdf), params.crouch)
+    models = wbc.load_models(args.urdf)
+    if args.foot == "human":
+        from .human import flat_crouch
+
+        flat_crouch(models, params.human.knee, params.human.hip)
+    else:
+        initial_crouch(models, params.crouch)
     controller = args.controller or "com-zmp"
     if args.controller_from is not None:
         from .custom import load_factory
@@ -375,7 +413,10 @@ def _simulate(args) -> int:
         raise
     write_case(result, out, animation=not args.no_animation)
     s = result.summary
-    print(f"{s['controller']} / {s['contact']} / {s['solver']}: {s['status']} ({s['reason']})")
+    foot = " / human foot" if s.get("foot") == "human" else ""
+    print(
+        f"{s['controller']} / {s['contact']} / {s['solver']}{foot}: {s['status']} ({s['reason']})"
+    )
     print(f"files in {out.resolve()}")
     return 0
 
@@ -391,6 +432,7 @@ def _run(simulate, controller, args, overrides):
         # give is jumped lower, not refused
         enforce_effort_limits=args.jump_height is not None and not args.limits,
         priorities=args.priorities or "hard-soft",
+        foot=args.foot,
         **overrides,
     )
 

@@ -147,8 +147,9 @@ class Recorder:
         """What an impact did (kept for tests and the API: :attr:`impacts`).
 
         ``closing``: the contact that closes; ``impulses``: contact -> its impulse ``(x, z)``
-        [N s]; the kinetic energies before and after [J] and the closing contacts' velocities
-        after [m/s] are computed here, on the floating model.
+        [N s]; ``q``, ``v_before``, ``v_after``: the floating state [m, rad, /s]. The kinetic
+        energies before and after [J] and the contacts' velocities after [m/s] are computed
+        here, on the floating model.
         """
         model = models.flight
         data = model.createData()
@@ -167,6 +168,9 @@ class Recorder:
                 impulse={k: [float(x) for x in val] for k, val in impulses.items()},
                 kinetic_energy=energy,
                 velocity_after=velocity,
+                q=np.array(q, dtype=float),
+                v_before=np.array(v_before, dtype=float),
+                v_after=np.array(v_after, dtype=float),
             )
         )
 

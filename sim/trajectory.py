@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .exceptions import TrajectoryFileError
+from .human.foot import SUPPORTS
 from .result import JumpResult
 from .schema import PHASE_NAMES, REQUIRED_COLUMNS, Phase
 
@@ -71,6 +72,7 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
     if missing:
         raise TrajectoryFileError(path, f"missing column(s) {', '.join(missing)}", line=1)
     phase_index = columns.index("phase")
+    support_index = columns.index("support") if "support" in columns else -1  # --foot human
     rows = []
     for line, raw in enumerate(table[1:], start=2):
         if not raw:
@@ -87,6 +89,13 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
                         path, f"unknown phase {text!r}; valid: {', '.join(PHASE_NAMES)}", line=line
                     )
                 row.append(Phase(text))
+                continue
+            if i == support_index:
+                if text not in SUPPORTS:
+                    raise TrajectoryFileError(
+                        path, f"unknown support {text!r}; valid: {', '.join(SUPPORTS)}", line=line
+                    )
+                row.append(text)
                 continue
             try:
                 row.append(float(text))

@@ -73,6 +73,12 @@ def _events(ax, result: JumpResult) -> None:
         ax.axvline(s["takeoff_time"], color="k", ls=":", lw=1, label="take-off")
     if s.get("touchdown_time") is not None:
         ax.axvline(s["touchdown_time"], color="k", ls="-.", lw=1, label="touchdown")
+    for key, style, label in (
+        ("heel_off_time", "--", "heel-off"),
+        ("heel_strike_time", "-", "heel strike"),
+    ):
+        if s.get(key) is not None:  # a --foot human run's
+            ax.axvline(s[key], color="tab:purple", ls=style, lw=1, label=label)
     if s["status"] != "landed":
         ax.axvline(t[-1], color="tab:red", lw=1.5, label=f"{s['status']}")
 
@@ -168,7 +174,13 @@ def joints_figure(result: JumpResult):
 
 
 def ground_figure(result: JumpResult):
-    """The ground's force (stance only) and the ZMP's distance from the toe [mm]."""
+    """The ground's force (stance only) and the ZMP's distance from the toe [mm].
+
+    A ``--foot human`` run's has the toe's and the heel's normal forces too, and its CoP
+    against the foot (heel to toe) in the flat rows.
+    """
+    if "support" in result.columns:
+        return _human_ground_figure(result)
     plt = _mpl()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
     t = result.column("t")
@@ -200,6 +212,51 @@ def ground_figure(result: JumpResult):
     return fig
 
 
+def _human_ground_figure(result: JumpResult):
+    """:func:`ground_figure` of a ``--foot human`` run: per-contact forces, the CoP in the foot."""
+    plt = _mpl()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    t = result.column("t")
+    support = result.column("support")
+    stance = support != "none"
+    weight = _weight(result)
+
+    def stance_only(name):
+        return np.where(stance, result.column(name), np.nan) / weight
+
+    top.plot(t, stance_only("grf_z"), color="C2", label="normal force (total)")
+    top.plot(t, stance_only("f_toe_z"), color="C0", lw=1, label="toe")
+    top.plot(t, stance_only("f_heel_z"), color="tab:purple", lw=1, label="heel")
+    top.plot(t, stance_only("grf_x"), color="C1", lw=1, label="tangential (total)")
+    top.axhline(0.0, color="k", lw=0.6)
+    top.set_ylabel("ground force [body weights]")
+    toe = result.column("q_xF")
+    cop = np.where(stance, result.column("zmp_x") - toe, np.nan)
+    heel = np.where(stance, result.column("heel_x") - toe, np.nan)
+    flat = support == "flat"
+    bottom.fill_between(
+        t, np.where(flat, heel, np.nan) * 1e3, 0.0, color="0.85", label="the foot (flat)"
+    )
+    bottom.plot(t, 1e3 * cop, color="C3", label="x_cop - x_toe")
+    bottom.set_ylabel("CoP from the toe [mm]")
+    bottom.set_xlabel("t [s]")
+    for ax in (top, bottom):
+        _events(ax, result)
+        ax.grid(alpha=0.3)
+    top.legend(fontsize=7, ncol=3)
+    bottom.legend(fontsize=7, ncol=2)
+    top.set_title(_title(result, "Ground force and CoP, human foot"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _weight(result: JumpResult) -> float:
+    """The body's weight [N] (the plant's)."""
+    import wbc
+
+    return body_of(result.summary).mass * wbc.robot.GRAVITY
+
+
 def stick_points(result: JumpResult, rows=None):
     """World (x, z) of toe, ankle, knee, hip and head for each row (stick figure)."""
     import pinocchio as pin
@@ -228,6 +285,17 @@ def stick_figure(result: JumpResult, frames: int = 12):
     plt = _mpl()
     n = len(result.rows)
     rows = np.unique(np.linspace(0, n - 1, frames).astype(int))
+    human = "support" in result.columns
+    if human:  # the events too: heel-off, take-off, touchdown, heel strike
+        t = result.column("t")
+        events = [
+            result.summary.get(k)
+            for k in ("heel_off_time", "takeoff_time", "touchdown_time", "heel_strike_time")
+        ]
+        extra = [int(np.searchsorted(t, e)) for e in events if e is not None]
+        rows = np.unique(np.r_[np.linspace(0, n - 1, frames - len(extra)).astype(int), extra]).clip(
+            0, n - 1
+        )
     figs = stick_points(result, rows)
     fig, ax = plt.subplots(figsize=(10, 3.2))
     spacing = 0.6
@@ -238,6 +306,13 @@ def stick_figure(result: JumpResult, frames: int = 12):
         color = {"push_off": "C0", "flight": "C1", "landing": "C2", "rest": "C2"}.get(phase, "C3")
         ax.plot(p[:, 0], p[:, 1], "-o", color=color, markersize=2.5, linewidth=2)
         ax.text(j * spacing, -0.12, f"{result.rows[k][0]:.2f}s", ha="center", fontsize=7)
+        if human:
+            row = dict(zip(result.columns, result.rows[k], strict=True))
+            if row["support"] != "none":  # the CoP on the ground; the heel when it is loaded
+                cop = row["zmp_x"] + shift[0]
+                ax.plot([cop], [0.0], "^", color="tab:red", markersize=5)
+            if row["f_heel_z"] > 0.0:
+                ax.plot([p[0, 0]], [p[0, 1]], "s", color="tab:purple", markersize=4)
     ax.axhline(0.0, color="k", linewidth=0.8)
     ax.set_aspect("equal")
     ax.set_axis_off()
@@ -254,6 +329,11 @@ def stick_figure(result: JumpResult, frames: int = 12):
         )
         if phases & seen
     ]
+    if human:
+        legend += [
+            Line2D([], [], color="tab:red", marker="^", ls="", label="CoP"),
+            Line2D([], [], color="tab:purple", marker="s", ls="", label="heel loaded"),
+        ]
     ax.legend(handles=legend, fontsize=7, loc="upper right", ncol=len(legend))
     ax.set_title(_title(result, "Motion"), fontsize=10)
     fig.tight_layout()

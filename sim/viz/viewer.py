@@ -50,6 +50,8 @@ COM_COLOR = 0x111111
 ZMP_COLOR = 0xD01010
 GRF_COLOR = 0x1E9E3E
 GROUND_COLOR = 0x9A9A9A
+HEEL_COLOR = 0x1F5FD0
+"""The heel-contact marker of a ``--foot human`` run (shown while the heel carries load)."""
 
 
 def _as_result(result_or_path) -> JumpResult:
@@ -78,6 +80,8 @@ class Frame:
         grf: transform of the GRF arrow (at the ZMP, its z axis along the force), ``None``
             when there is no ground force.
         grf_length: length of the arrow [m] (:data:`GRF_ARROW_PER_WEIGHT` per body weight).
+        heel: a ``--foot human`` run's heel-contact marker (at the heel, on the ground), while
+            the heel carries load; ``None`` otherwise, and in the toe-only runs.
     """
 
     time: float
@@ -86,6 +90,7 @@ class Frame:
     zmp: np.ndarray | None
     grf: np.ndarray | None
     grf_length: float = 0.0
+    heel: np.ndarray | None = None
 
 
 def _geometry(models):
@@ -192,7 +197,10 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
             rotation = np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]])
             length = GRF_ARROW_PER_WEIGHT * norm / weight
             grf = _translation(zmp_x, OVERLAY_Y, 0.0) @ rotation
-        frames.append(Frame(float(time_), links, com, zmp, grf, length))
+        heel = None
+        if value(row, "f_heel_z") > 1e-3 * weight:  # NaN (no such column): never
+            heel = _translation(value(row, "heel_x"), OVERLAY_Y, 0.012) @ _Y_TO_Z
+        frames.append(Frame(float(time_), links, com, zmp, grf, length, heel))
     return frames
 
 
@@ -215,6 +223,11 @@ def _extent(frames: list[Frame], models) -> tuple[np.ndarray, np.ndarray]:
 
 # ---------------------------------------------------------------------------------------------
 # the meshcat scene
+
+
+def _human(frames: list[Frame]) -> bool:
+    """Frames of a ``--foot human`` run (a heel contact somewhere)."""
+    return any(f.heel is not None for f in frames)
 
 
 def build_scene(vis, models, frames: list[Frame] | None = None):
@@ -257,6 +270,9 @@ def build_scene(vis, models, frames: list[Frame] | None = None):
     overlays["grf/shaft"].set_transform(_translation(0, 0, 0.4) @ _Y_TO_Z)
     overlays["grf/head"].set_object(g.Cylinder(0.2, radiusTop=0.0, radiusBottom=0.035), arrow)
     overlays["grf/head"].set_transform(_translation(0, 0, 0.9) @ _Y_TO_Z)
+    if frames and _human(frames):
+        heel = g.MeshLambertMaterial(color=HEEL_COLOR)
+        overlays["heel"].set_object(g.Cylinder(0.024, 0.03), heel)
 
     lower, upper = (np.array([-0.5, 0.0]), np.array([0.5, 1.8]))
     if frames:
@@ -276,6 +292,9 @@ def build_scene(vis, models, frames: list[Frame] | None = None):
     vis["/Background"].set_property("visible", False)  # white: the robot's colours stand out
     return geom
 
+
+SUPPORT_LABEL = {"flat": "foot flat", "toe": "on the toe", "none": "airborne"}
+"""The clock's words for a human-foot run's ``support``."""
 
 PHASE_LABEL = {
     "push_off": "push-off",
@@ -305,6 +324,12 @@ def overlay_html(result, frames, fps: float) -> str:
     index = np.searchsorted(times, [f.time for f in frames]).clip(0, len(times) - 1)
     index[-1] = len(times) - 1  # the last frame stands for the run's end (its last row)
     frame_phases = [PHASE_LABEL.get(str(phases[i]), str(phases[i])) for i in index]
+    if "support" in result.columns:  # a human-foot run: the support too (flat, toe, none)
+        supports = result.column("support")
+        frame_phases = [
+            f"{label}, {SUPPORT_LABEL.get(str(supports[i]), str(supports[i]))}"
+            for label, i in zip(frame_phases, index, strict=True)
+        ]
     s = result.summary  # empty for a trajectory.csv read back without its summary.json
     status = str(s.get("status", ""))
     data = {
@@ -319,16 +344,26 @@ def overlay_html(result, frames, fps: float) -> str:
     title = "a jump read back from its trajectory.csv"
     if "controller" in s:
         title = f"{s['controller']} · {s.get('contact', '?')} contact · {s.get('solver', '?')}"
+    if s.get("foot") == "human":
+        title += " · human foot"
     title = html.escape(title)
+    human = "support" in result.columns
     swatch = "display:inline-block;width:12px;height:12px;margin-right:6px;vertical-align:middle"
     legend = (
         f'<div id="jumper-legend" style="{BOX};left:12px">'
         f"<b>{title}</b><br>"
         f'<span style="{swatch};border-radius:6px;background:{_hex(COM_COLOR)}"></span>COM<br>'
         f'<span style="{swatch};border-radius:6px;background:{_hex(ZMP_COLOR)};height:5px"></span>'
-        "ZMP (in stance)<br>"
+        f"{'CoP' if human else 'ZMP'} (in stance)<br>"
         f'<span style="{swatch};background:{_hex(GRF_COLOR)};width:4px;height:14px"></span>'
-        f"ground force (arrow: {GRF_ARROW_PER_WEIGHT} m per body weight)</div>"
+        f"ground force (arrow: {GRF_ARROW_PER_WEIGHT} m per body weight)"
+        + (
+            f'<br><span style="{swatch};background:{_hex(HEEL_COLOR)};height:6px"></span>'
+            "heel on the ground (loaded)"
+            if human
+            else ""
+        )
+        + "</div>"
     )
     # below meshcat's "Open Controls" bar (top right)
     clock = (
@@ -375,6 +410,7 @@ def animation(vis, frames: list[Frame], fps: float):
     import meshcat.animation as ma
 
     anim = ma.Animation(default_framerate=fps)
+    human = _human(frames)
     for i, frame in enumerate(frames):
         with anim.at_frame(vis, i) as f:
             for link, T in frame.links.items():
@@ -389,6 +425,11 @@ def animation(vis, frames: list[Frame], fps: float):
             if frame.grf is not None:
                 grf.set_transform(frame.grf)
                 grf.set_property("scale", "vector3", [1.0, 1.0, frame.grf_length])
+            if human:
+                heel = f[f"{OVERLAY_PREFIX}/heel"]
+                heel.set_property("visible", "boolean", frame.heel is not None)
+                if frame.heel is not None:
+                    heel.set_transform(frame.heel)
     return anim
 
 

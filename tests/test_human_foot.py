@@ -1,0 +1,241 @@
+"""The human foot (issue 13): flat start, heel-off, toe push-off, forefoot landing, heel strike,
+flat rest; each contact unilateral with friction, each impact checked against momentum."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import sim
+import wbc
+from sim.exceptions import UnknownChoice
+from sim.human import HUMAN_COLUMNS, flat_crouch, heel_distance, split
+from sim.human.controllers import CAPTURE
+from sim.outputs import write_csv
+from sim.schema import COLUMNS
+
+MU = 0.8
+
+
+@pytest.fixture(scope="module")
+def human():
+    """The must-show run: ``jumper simulate --foot human --contact physical --limits``."""
+    return sim.simulate("com-zmp", "qp", "physical", foot="human", limits=True)
+
+
+@pytest.fixture(scope="module")
+def frame(human):
+    return human.to_dataframe()
+
+
+def weight(result):
+    return wbc.load_models().mass * wbc.robot.GRAVITY
+
+
+def test_it_lands_and_comes_to_rest_flat_footed(human, frame):
+    s = human.summary
+    assert s["status"] == "landed" and s["reason"] == "came to rest flat-footed"
+    assert s["support_sequence"] == ["flat", "toe", "none", "toe", "flat"]
+    assert s["foot"] == "human" and s["parameters"]["impact_joints"] == "free"
+    assert 0 < s["heel_off_time"] < s["takeoff_time"] < s["touchdown_time"]
+    assert s["touchdown_time"] < s["heel_strike_time"] < s["duration"]
+    assert s["jump_height"] > 0.2
+    last = frame.iloc[-1]
+    assert last.phase == "rest" and last.support == "flat"
+    assert last.heel_x < last.com_x < last.q_xF  # the COM over the foot at rest
+
+
+def test_no_stance_row_pulls_or_slides_and_the_cop_stays_in_the_support(human, frame):
+    w = weight(human)
+    stance = frame[frame.support != "none"]
+    assert len(stance) > 1000
+    # each contact only pushes (to rounding: 1e-12 body weights)
+    assert stance.f_toe_z.min() >= -1e-12 * w and stance.f_heel_z.min() >= -1e-12 * w
+    # each contact's friction ratio within mu (the tangential split keeps both at the total's)
+    for f_x, f_z in (("f_toe_x", "f_toe_z"), ("f_heel_x", "f_heel_z")):
+        loaded = stance[stance[f_z] > 1e-6 * w]
+        assert (loaded[f_x].abs() / loaded[f_z]).max() <= MU * (1 + 1e-9)
+    # the totals are the two contacts' sums
+    np.testing.assert_allclose(stance.f_toe_x + stance.f_heel_x, stance.grf_x, atol=1e-9 * w)
+    np.testing.assert_allclose(stance.f_toe_z + stance.f_heel_z, stance.grf_z, atol=1e-9 * w)
+    flat = frame[frame.support == "flat"]
+    assert (flat.zmp_x >= flat.heel_x - 1e-9).all() and (flat.zmp_x <= flat.q_xF + 1e-9).all()
+    assert (flat.q_alpha == 0).all() and (flat.heel_z == 0).all()  # the foot flat
+    toe = frame[frame.support == "toe"]
+    assert (toe.zmp_x - toe.q_xF).abs().max() <= 1e-6  # the ZMP at the toe on the toe
+    assert toe.heel_z.min() >= -1e-6  # the heel never below the ground on the toe
+
+
+def test_the_csv_has_the_human_columns_and_reads_back(human, tmp_path):
+    assert human.columns == [*COLUMNS, *HUMAN_COLUMNS]
+    path = write_csv(human, tmp_path / "trajectory.csv")
+    back = sim.load_trajectory(path)
+    assert back.columns == human.columns
+    for name in human.columns:  # bit for bit (NaN as NaN: the ZMP in flight)
+        np.testing.assert_array_equal(back.column(name), human.column(name), err_msg=name)
+    toe_run = sim.simulate(t_max=0.2)
+    assert toe_run.columns == list(COLUMNS)  # the paper's runs keep their columns
+    assert "support_sequence" not in toe_run.summary and "foot" not in toe_run.summary
+    assert not any(name.startswith("human_") for name in toe_run.summary["parameters"])
+
+
+def test_landing_peak_is_the_largest_normal_force_after_touchdown(human, frame):
+    after = frame[frame.phase.isin(["landing", "rest"])]
+    assert human.summary["landing_peak_grf_z"] == pytest.approx(
+        after.grf_z.max() / weight(human), rel=1e-12
+    )
+
+
+def test_each_impact_stops_the_closing_contacts_takes_energy_and_is_the_momentum_change(human):
+    """Forefoot touchdown closes the toe, heel strike the heel with the toe: after each, the
+    closing contacts' velocity is zero, the kinetic energy has not risen, the normal impulses
+    push, and the body's momentum changed by the impulses (an independent computation)."""
+    models = wbc.load_models()
+    model = models.flight
+    data = model.createData()
+    closing = [impact["closing"] for impact in human.impacts]
+    assert closing == ["toe", "heel"]
+    for impact in human.impacts:
+        before, after = impact["kinetic_energy"]
+        assert after <= before
+        for velocity in impact["velocity_after"].values():
+            assert np.abs(velocity).max() <= 1e-9
+        total = np.zeros(2)
+        for x, z in impact["impulse"].values():
+            assert z >= 0.0  # every contact's normal impulse pushes
+            total += (x, z)
+        assert abs(total[0]) <= MU * total[1]  # within the foot's friction cone
+        q = impact["q"]
+        v_com = []
+        for v in (impact["v_before"], impact["v_after"]):
+            pin.centerOfMass(model, data, q, v)
+            v_com.append(data.vcom[0][[0, 2]].copy())
+        np.testing.assert_allclose(models.mass * (v_com[1] - v_com[0]), total, atol=1e-9)
+
+
+def test_the_flat_foot_wrench_is_the_floating_models_base_wrench(human, frame):
+    """Where the foot is flat, the toe's and the heel's forces (from the stance model's RNEA
+    and the split) are the floating model's base wrench at the same motion: its unactuated
+    rows of the inverse dynamics equal ``J_toeᵀ f_toe + J_heelᵀ f_heel``."""
+    models = wbc.load_models()
+    model = models.flight
+    data = model.createData()
+    toe_id, heel_id = model.getFrameId("foot"), model.getFrameId("heel")
+    flat = frame[frame.support == "flat"].iloc[::150]
+    cols = ("xF", "zF", "alpha", "beta", "gamma", "delta")
+    for _, row in flat.iterrows():
+        q, v, a = (np.array([row[f"{p}_{c}"] for c in cols]) for p in ("q", "v", "a"))
+        tau = pin.rnea(model, data, q, v, a)
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        wrench = np.zeros(6)
+        for fid, fx, fz in (
+            (toe_id, row.f_toe_x, row.f_toe_z),
+            (heel_id, row.f_heel_x, row.f_heel_z),
+        ):
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            wrench += J[0] * fx + J[2] * fz
+        np.testing.assert_allclose(tau[:3], wrench[:3], atol=1e-7 * weight(human))
+
+
+def test_heel_off_is_where_the_heel_unloads_with_the_capture_point_at_the_toe(human, frame):
+    s = human.summary
+    t_off = s["heel_off_time"]
+    flat = frame[(frame.support == "flat") & (frame.t < t_off)]
+    toe = frame[frame.support == "toe"].iloc[0]
+    assert toe.t == t_off and toe.q_alpha == 0 and toe.v_alpha == 0  # no impact at heel-off
+    assert (flat.f_heel_z > 0).all()
+    assert toe.f_heel_z == 0 and flat.f_heel_z.iloc[-1] < 0.02 * weight(human)
+    # the weight shift drove the capture point x + vx / omega to CAPTURE past the toe
+    omega = np.sqrt(wbc.robot.GRAVITY / toe.com_z)
+    xi = toe.com_x + toe.com_vx / omega
+    assert xi - toe.q_xF == pytest.approx(CAPTURE, abs=5e-4)
+    # the CoP stepped back behind the COM first (the anticipatory adjustment), then forward
+    first = flat.iloc[0]
+    assert first.zmp_x < first.com_x - 0.05 and first.zmp_x >= first.heel_x
+    assert flat.zmp_x.iloc[-1] > flat.zmp_x.iloc[0] + 0.15
+
+
+def test_split_and_geometry():
+    models = wbc.load_models()
+    length = heel_distance(models)
+    assert length == pytest.approx(0.195, abs=1e-12)  # the URDF's heel, 0.195 m behind the toe
+    toe, heel = split((30.0, 800.0), 0.25 * 800.0 * length, length)  # CoP a quarter back
+    assert heel == pytest.approx((7.5, 200.0)) and toe == pytest.approx((22.5, 600.0))
+    q = flat_crouch(models, -1.3, 1.7)
+    com = pin.centerOfMass(models.stance, models.stance.createData(), q)
+    assert q[0] == 0 and com[0] == pytest.approx(models.toe_x - length / 2, abs=1e-12)
+    assert models.lower_limit[0] <= q[1] <= models.upper_limit[0]
+    with pytest.raises(sim.InvalidParameter, match="human_knee"):
+        flat_crouch(models, 0.5, 1.7)
+    with pytest.raises(sim.InvalidParameter, match="flat crouch"):
+        flat_crouch(models, -2.0, 1.4)  # the paper's crouch: no ankle puts it over the foot
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, needle",
+    [
+        (dict(contact="ideal", limits=True), sim.InvalidParameter, "contact = 'ideal'"),
+        (dict(contact="physical"), sim.InvalidParameter, "limits = False"),
+        (dict(contact="physical", limits=True, foot="heel"), UnknownChoice, "foot 'heel'"),
+    ],
+)
+def test_bad_foot_input_is_a_named_error(kwargs, error, needle):
+    with pytest.raises(error, match=needle):
+        sim.simulate("com-zmp", "qp", **{"foot": "human", **kwargs})
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ([], "give --contact physical"),
+        (["--contact", "physical"], "give --limits"),
+        (["--contact", "physical", "--limits", "--crouch", "0.5,-2,1.4"], "--crouch"),
+    ],
+)
+def test_cli_bad_foot_options_are_one_line_exit_2(tmp_path, extra, needle):
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim.cli", "simulate", "--foot", "human", *extra, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and needle in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_cli_writes_the_human_run(tmp_path, human):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "sim.cli", "simulate", "--foot", "human", "--contact"]
+    cmd += ["physical", "--limits", "--no-animation", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "human foot: landed (came to rest flat-footed)" in proc.stdout
+    back = sim.load_trajectory(out / "trajectory.csv")
+    assert back.columns == human.columns and back.summary["support_sequence"] == [
+        "flat",
+        "toe",
+        "none",
+        "toe",
+        "flat",
+    ]
+    for name in ("stick.png", "ground.png", "com.png", "joints.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_static_page_marks_the_heel_and_names_the_cop(human):
+    from sim.viz import viewer
+
+    frames = viewer.compute_frames(human)
+    loaded = [f.heel is not None for f in frames]
+    assert any(loaded) and not all(loaded)  # shown while the heel carries load only
+    flat_times = human.column("t")[human.column("support") == "flat"]
+    assert all(
+        flat_times.min() - 1e-9 <= f.time for f, on in zip(frames, loaded, strict=True) if on
+    )
+    page = viewer.static_html(human)
+    assert "heel on the ground (loaded)" in page and "CoP (in stance)" in page
+    assert "human foot" in page and "foot flat" in page and "on the toe" in page
