@@ -17,6 +17,7 @@ unilateral with Coulomb friction μ.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -65,6 +66,9 @@ class ToeStance(HybridPhase):
     contacts = ("toe",)
     heel_tolerance: float = 0.0
     """How far below the ground the heel may be before it has hit it [m] (0: not at all)."""
+    heel_ends_stance: ClassVar[bool] = True
+    """The heel reaching the ground ends the stance as fallen (False: a phase whose event it
+    is, the human foot's heel strike)."""
 
     def __init__(self, context: Context, models: wbc.JumperModels, controller):
         stance_substeps = context.params.integration.stance_substeps
@@ -136,7 +140,7 @@ class ToeStance(HybridPhase):
     def failure(self, q, com, grf) -> End | None:
         """Why the stance cannot go on at ``q`` (COM ``com`` [m], ground force ``grf`` [N])."""
         joints = q.tolist()[1:]
-        if self.heel.height(q) < -self.heel_tolerance:
+        if self.heel_ends_stance and self.heel.height(q) < -self.heel_tolerance:
             return End(
                 Status.FALLEN, f"heel hit the ground (foot rotated flat, alpha = {q[0]:.3f} rad)"
             )

@@ -45,7 +45,8 @@ def flat_crouch(models: JumperModels, knee: float, hip: float) -> np.ndarray:
     """The flat crouch: stance ``q = (0, β, knee, hip)``, the COM above the middle of the foot.
 
     At rest with the foot flat, the COM above ``x_F - L/2``; the ankle β is solved by bisection
-    in its URDF range (as :func:`sim.simulate.initial_crouch` solves the toe's α).
+    in its URDF range by Brent's method (as :func:`sim.simulate.initial_crouch` solves the
+    toe's α by bisection).
 
     Raises:
         InvalidParameter: the knee or hip outside its range, or no ankle angle in range that
@@ -71,13 +72,9 @@ def flat_crouch(models: JumperModels, knee: float, hip: float) -> np.ndarray:
             (knee, hip),
             "a flat crouch whose COM the ankle's range can put above the middle of the foot",
         )
-    for _ in range(200):
-        mid = 0.5 * (a + b)
-        if offset(a) * offset(mid) <= 0:
-            b = mid
-        else:
-            a = mid
-    return np.array([0.0, 0.5 * (a + b), knee, hip])
+    from scipy.optimize import brentq
+
+    return np.array([0.0, brentq(offset, a, b, xtol=1e-15), knee, hip])
 
 
 def split(grf, tau_alpha: float, length: float) -> tuple[tuple, tuple]:

@@ -345,9 +345,14 @@ def toe_impact(context: Context, data, q, v):
 
 
 class ToeLanding(_HumanToe, ToeStance):
-    """On the forefoot after touchdown: the heel lowered until it strikes the ground."""
+    """On the forefoot after touchdown: the heel lowered until it strikes the ground.
+
+    The toe stance's checks, but the heel reaching the ground is this phase's event (the heel
+    strike), not a fall.
+    """
 
     name = Phase.LANDING
+    heel_ends_stance = False
 
     def __init__(
         self, context: Context, models: JumperModels, com_z_rest: float, touchdown_time: float
@@ -359,25 +364,6 @@ class ToeLanding(_HumanToe, ToeStance):
         super().__init__(context, models, controller)
         self.com_z_rest = com_z_rest
         self.touchdown_time = touchdown_time
-
-    def failure(self, q, com, grf) -> End | None:
-        """The toe stance's failures, but the heel reaching the ground is the heel strike."""
-        if q[0] > math.pi / 2:
-            return End(Status.FALLEN, f"foot rotated over the toe (alpha = {q[0]:.3f} rad)")
-        if abs(com[0] - self.toe_x) > 0.4:
-            return End(Status.FALLEN, f"COM {com[0] - self.toe_x:+.3f} m from the toe: toppled")
-        if com[2] < 0.35:
-            return End(Status.FALLEN, f"COM height {com[2]:.3f} m: collapsed")
-        joints = q.tolist()[1:]
-        for value, lo, hi in zip(joints, self.range_lo, self.range_hi, strict=True):
-            if value < lo or value > hi:
-                return self._out_of_range(joints)
-        if grf[1] > 0 and abs(grf[0]) > self.mu_slip * grf[1]:
-            ratio = abs(grf[0]) / grf[1]
-            return End(
-                Status.SLIPPED, f"friction ratio |grf_x|/grf_z = {ratio:.3f} > mu = {self.mu}"
-            )
-        return None
 
     def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
         """Heel strike (the pitch reaches zero), else take-off as the toe stance's."""

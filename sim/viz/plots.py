@@ -201,15 +201,7 @@ def ground_figure(result: JumpResult):
     span = max(1.0, 1.1 * peak)
     bottom.set_ylim(-span, span)
     bottom.set_ylabel("ZMP from the toe [mm]")
-    bottom.set_xlabel("t [s]")
-    for ax in (top, bottom):
-        _events(ax, result)
-        ax.grid(alpha=0.3)
-    top.legend(fontsize=7, ncol=2)
-    bottom.legend(fontsize=7, ncol=2)
-    top.set_title(_title(result, "Ground force and ZMP"), fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _finish_ground(fig, top, bottom, result, "Ground force and ZMP", 2)
 
 
 def _human_ground_figure(result: JumpResult):
@@ -239,13 +231,18 @@ def _human_ground_figure(result: JumpResult):
     )
     bottom.plot(t, 1e3 * cop, color="C3", label="x_cop - x_toe")
     bottom.set_ylabel("CoP from the toe [mm]")
+    return _finish_ground(fig, top, bottom, result, "Ground force and CoP, human foot", 3)
+
+
+def _finish_ground(fig, top, bottom, result: JumpResult, what: str, ncol: int):
+    """The ground figures' events, grids, legends and title."""
     bottom.set_xlabel("t [s]")
     for ax in (top, bottom):
         _events(ax, result)
         ax.grid(alpha=0.3)
-    top.legend(fontsize=7, ncol=3)
+    top.legend(fontsize=7, ncol=ncol)
     bottom.legend(fontsize=7, ncol=2)
-    top.set_title(_title(result, "Ground force and CoP, human foot"), fontsize=10)
+    top.set_title(_title(result, what), fontsize=10)
     fig.tight_layout()
     return fig
 
