@@ -622,3 +622,40 @@ def test_a_trajectory_without_its_summary_still_animates(short_result, tmp_path)
     write_csv(short_result, tmp_path / "trajectory.csv")
     page = viewer.static_html(tmp_path / "trajectory.csv")
     assert "a jump read back from its trajectory.csv" in page and "MeshCat.Viewer" in page
+
+
+HEEL_SHOWN = """
+const overlays = viewer.scene_tree.children['meshcat'].children['overlays'].children;
+return overlays['heel'] ? overlays['heel'].object.visible : null;
+"""
+
+
+def test_a_human_foot_page_shows_the_heel_contact_and_the_cop(browser, tmp_path):
+    """Screenshots of a --foot human page: the heel marker while the heel is loaded, not in
+    flight; the legend names the CoP and the heel; the clock says the support."""
+    result = simulate("com-zmp", "qp", "physical", foot="human", limits=True)
+    page = tmp_path / "human.html"
+    page.write_text(viewer.static_html(result))
+    browser.get(page.as_uri())
+    wait_for_links(browser)
+    legend = browser.find_element("id", "jumper-legend")
+    assert "human foot" in legend.text
+    assert "CoP (in stance)" in legend.text and "heel on the ground (loaded)" in legend.text
+    frames = viewer.compute_frames(result)
+    flat = next(i for i, f in enumerate(frames) if f.heel is not None and i > 3)
+    flight = next(i for i, f in enumerate(frames) if f.zmp is None)
+    clock = browser.find_element("id", "jumper-clock")
+    for i, shown, words in ((flat, True, "foot flat"), (flight, False, "airborne")):
+        browser.execute_script(SEEK, i)
+        time.sleep(0.2)
+        assert browser.execute_script(HEEL_SHOWN) is shown, (i, shown)
+        assert clock.text.endswith(words), clock.text
+    browser.execute_script(SEEK, flat)
+    time.sleep(0.2)
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
+    colour = viewer.HEEL_COLOR
+    target = np.array([colour >> 16, (colour >> 8) & 255, colour & 255])
+    assert int((np.abs(rgb.astype(int) - target).max(axis=2) < 40).sum()) > 20  # on screen
+    assert not js_errors(browser), js_errors(browser)
