@@ -1301,7 +1301,10 @@ struct ContactStack {
       for (int i = 0; i < nf; ++i, ++r) lv_extra(r, nv + i) = 1.0, lv_extra_w[r] = fr;
   }
 
-  static Split split(const Mat &M) {
+  // the rank counts singular values above kRank * max(s_max, scale); scale: the size of the
+  // rows before a null-space projection (|A|_F of M = A Z), where rows the levels above fix
+  // project to rounding (wbc/hqp_faces.py's null_split)
+  static Split split(const Mat &M, double scale = 0.0) {
     Split out;
     const int cols = int(M.cols());
     if (M.rows() == 0 || cols == 0) {
@@ -1314,8 +1317,9 @@ struct ContactStack {
     Eigen::JacobiSVD<Mat> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const Vec &s = svd.singularValues();
     int rank = 0;
-    if (s.size() && s[0] > 0.0)
-      for (int i = 0; i < s.size(); ++i) rank += s[i] > kRank * s[0] ? 1 : 0;
+    const double top = s.size() ? std::max(s[0], scale) : 0.0;
+    if (top > 0.0)
+      for (int i = 0; i < s.size(); ++i) rank += s[i] > kRank * top ? 1 : 0;
     out.Ur = svd.matrixU().leftCols(rank);
     out.s = s.head(rank);
     out.Vr = svd.matrixV().leftCols(rank);
@@ -1380,7 +1384,7 @@ struct ContactStack {
   // along what stays free; false: the face is empty
   bool face(const Mat &M, const Vec &f, const Mat &R, const Vec &lo, const Vec &up,
             const std::vector<char> &at_lo, const std::vector<char> &at_up, const Vec &w_near,
-            Vec &w) const {
+            Vec &w, double m_scale, double r_scale) const {
     const int m = int(M.cols());
     std::vector<int> rl, ru;
     for (Eigen::Index i = 0; i < R.rows(); ++i) {
@@ -1399,7 +1403,7 @@ struct ContactStack {
     Vec w0 = Vec::Zero(m);
     Mat N = Mat::Identity(m, m);
     if (k > 0) {
-      const Split sr = split(Ra);
+      const Split sr = split(Ra, r_scale);
       w0 = solve_split(sr, t);
       N = sr.Vn;
       if (!((Ra * w0 - t).cwiseAbs().maxCoeff() <= 1e-9 * std::max(1.0, t.cwiseAbs().maxCoeff())))
@@ -1408,7 +1412,7 @@ struct ContactStack {
     w = w0;
     Mat K = N;
     if (M.rows() > 0 && N.cols() > 0) {
-      const Split sg = split(M * N);
+      const Split sg = split(M * N, m_scale);
       if (sg.s.size()) w = w0 - N * solve_split(sg, M * w0 + f);
       K = N * sg.Vn;
     }
@@ -1418,7 +1422,8 @@ struct ContactStack {
 
   // a level's answer polished on a candidate face, and whether the KKT conditions certify it
   std::pair<Vec, bool> polish(const Mat &M, const Vec &f, const Mat &R, const Vec &lo,
-                              const Vec &up, const Vec &w_qp, const Vec *duals) const {
+                              const Vec &up, const Vec &w_qp, const Vec *duals, double m_scale,
+                              double r_scale) const {
     const Eigen::Index rows = R.rows();
     std::vector<std::pair<std::vector<char>, std::vector<char>>> candidates;
     if (duals != nullptr && duals->size() == rows) {
@@ -1442,7 +1447,7 @@ struct ContactStack {
     const double scale = std::max(1.0, M.rows() ? (M.transpose() * f).cwiseAbs().maxCoeff() : 0.0);
     for (const auto &cand : candidates) {
       Vec w;
-      if (!face(M, f, R, lo, up, cand.first, cand.second, w_qp, w)) continue;
+      if (!face(M, f, R, lo, up, cand.first, cand.second, w_qp, w, m_scale, r_scale)) continue;
       if (!rows_within(R, lo, up, w, kLevelEps)) continue;
       const Vec grad = M.transpose() * (M * w + f);
       std::vector<int> idx;
@@ -1515,7 +1520,8 @@ struct ContactStack {
       const int dz = int(Z.cols());
       const Mat M = sw.asDiagonal() * (Ak * Z);
       const Vec r0 = sw.asDiagonal() * (Ak * xk - bk);
-      const Split sm = split(M);
+      const double m_scale = (sw.asDiagonal() * Ak).norm();  // before the projection
+      const Split sm = split(M, m_scale);
       Vec z = dz ? Vec(-solve_split(sm, r0)) : Vec(0);
       Vec point = xk + Z * z;
       if (n_in > 0 && dz > 0 && !rows_within(C, l, u, point, kLevelEps)) {
@@ -1524,7 +1530,7 @@ struct ContactStack {
         const Vec lo0 = l - Dx, up0 = u - Dx;
         bool done = false;
         if (feasible) {
-          auto here = polish(M, r0, DZ, lo0, up0, Vec::Zero(dz), nullptr);
+          auto here = polish(M, r0, DZ, lo0, up0, Vec::Zero(dz), nullptr, m_scale, C.norm());
           if (here.second) z = here.first, done = true;
         }
         if (!done) {
@@ -1580,7 +1586,7 @@ struct ContactStack {
           lv_iterations[k] = int(used->results.info.iter);
           total += lv_iterations[k];
           const Vec duals = used->results.z;
-          z = polish(M, r0, DZ, lo0, up0, used->results.x, &duals).first;
+          z = polish(M, r0, DZ, lo0, up0, used->results.x, &duals, m_scale, C.norm()).first;
         }
         point = xk + Z * z;
       }

@@ -234,15 +234,17 @@ class HierarchicalQP:
             sw = np.sqrt(_column(f"level {k} weights", level.w, A.shape[0]))
             M = (A @ Z) * sw[:, None]
             r0 = (A @ x - b) * sw
+            m_scale = float(np.linalg.norm(A * sw[:, None]))  # before the projection
         else:
             M, r0 = np.zeros((0, d)), np.zeros(0)
+            m_scale = 0.0
         if has_in:
             C = self._rows(f"level {k} C", level.C)
             cl = np.asarray(level.l, dtype=float)
             cu = np.asarray(level.u, dtype=float)
             cw = _column(f"level {k} slack weights", level.c, C.shape[0])
         p = C.shape[0] if has_in else 0
-        split = null_split(M) if M.shape[0] and d else None
+        split = null_split(M, m_scale) if M.shape[0] and d else None
         if split is not None:
             Ur, sr, Vr, Vn = split
             z = -(Vr @ ((Ur.T @ r0) / sr))  # the least-squares minimizer over the affine set
@@ -278,6 +280,10 @@ class HierarchicalQP:
             scale_lo = np.maximum(1.0, np.abs(lo0 + Dx))
             scale_up = np.maximum(1.0, np.abs(up0 + Dx))
             cws = cw if p else np.zeros(0)
+            scales = (  # the objective's and the rows' sizes before the projection
+                float(np.sqrt(m_scale**2 + cws.sum())),
+                float(np.sqrt(sum(np.linalg.norm(R) ** 2 for R in rows) + p)),
+            )
             eps = self._qp_settings.eps_abs
             w_here = None
             if self._feasible:  # first, the face of the rows the point is at (often the answer)
@@ -285,7 +291,7 @@ class HierarchicalQP:
                 if p:  # the least slacks at z = 0
                     y = Cm[-p:, :d] @ np.zeros(d)
                     here[d:] = y - np.clip(y, lo0[-p:], up0[-p:])
-                w_here, certified = polish(M, r0, cws, Cm, lo0, up0, here, None, eps)
+                w_here, certified = polish(M, r0, cws, Cm, lo0, up0, here, None, eps, scales)
                 if not certified:
                     w_here = None
             solvers = self._solver_pair((k, d, Cm.shape[0], self._feasible), m, Cm.shape[0])
@@ -315,7 +321,9 @@ class HierarchicalQP:
                 w, iterations = w_here, 0
             else:
                 iterations = solver.iterations
-                w, _ = polish(M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals(), eps)
+                w, _ = polish(
+                    M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals(), eps, scales
+                )
             z, slack = w[:d], w[d:]
             point = x + Z @ z
         self._feasible = self._feasible or bool(rows)

@@ -20,10 +20,17 @@ rank-deficient (singular values 1e-16 relative and below); 1e-9 separates the tw
 both ways."""
 
 
-def null_split(M: np.ndarray):
-    """SVD of ``M``: (U_r, s_r, V_r, V_null) with the rank from :data:`RANK_TOLERANCE`."""
+def null_split(M: np.ndarray, scale: float = 0.0):
+    """SVD of ``M``: (U_r, s_r, V_r, V_null) with the rank from :data:`RANK_TOLERANCE`.
+
+    A singular value counts above ``RANK_TOLERANCE * max(s_max, scale)``. ``scale`` is the size
+    of the rows before a null-space projection (``|A|_F`` for ``M = A Z``): rows that the
+    levels above already fix project to rounding (1e-16), and a tolerance relative to that
+    rounding alone would count it as rank and divide by it (answers of 1e17).
+    """
     U, s, Vt = np.linalg.svd(M, full_matrices=True)
-    rank = int(np.count_nonzero(s > RANK_TOLERANCE * s[0])) if s.size and s[0] > 0.0 else 0
+    top = max(float(s[0]), float(scale)) if s.size else 0.0
+    rank = int(np.count_nonzero(s > RANK_TOLERANCE * top)) if top > 0.0 else 0
     return U[:, :rank], s[:rank], Vt[:rank].T, Vt[rank:].T
 
 
@@ -35,7 +42,7 @@ relative). Otherwise the QP's answer stays (to ProxSuite's ``eps_abs``, :data:`L
 OSQP polishes its answers the same way."""
 
 
-def polish(M, r0, cw, Cm, lo, up, w_qp, z_qp, eps: float):
+def polish(M, r0, cw, Cm, lo, up, w_qp, z_qp, eps: float, scales=(0.0, 0.0)):
     """The QP's answer polished on its active face, and whether the KKT conditions certify it.
 
     Candidate active sets: the rows ProxSuite's multipliers ``z_qp`` mark (``z > 0``: the
@@ -44,7 +51,8 @@ def polish(M, r0, cw, Cm, lo, up, w_qp, z_qp, eps: float):
     SVD); the point is taken where it keeps every row (to ``eps``) and the face's
     multipliers have the right signs and make the gradient vanish (to 1e-9): the KKT
     conditions of the convex level, so it is its optimum. Otherwise ProxSuite's answer,
-    where no candidate does better.
+    where no candidate does better. ``scales`` are the sizes of the objective's and of the
+    rows' matrices before their projection (:func:`null_split`).
     """
     d, p = M.shape[1], cw.size
     m = d + p
@@ -66,7 +74,9 @@ def polish(M, r0, cw, Cm, lo, up, w_qp, z_qp, eps: float):
         )
     fallback = None
     for at_lo, at_up in candidates:
-        w = face_point(F, f, Cm, lo, up, at_lo & np.isfinite(lo), at_up & np.isfinite(up), w_qp)
+        w = face_point(
+            F, f, Cm, lo, up, at_lo & np.isfinite(lo), at_up & np.isfinite(up), w_qp, scales
+        )
         if w is None:
             continue
         yw = Cm @ w
@@ -96,17 +106,18 @@ def polish(M, r0, cw, Cm, lo, up, w_qp, z_qp, eps: float):
     return w_qp, False
 
 
-def face_point(F, f, Cm, lo, up, at_lo, at_up, w_qp):
+def face_point(F, f, Cm, lo, up, at_lo, at_up, w_qp, scales=(0.0, 0.0)):
     """The least-squares point of ``|F w + f|`` with the given rows at their bounds.
 
-    Along what stays free, the point nearest ``w_qp``. None: the face is empty.
+    Along what stays free, the point nearest ``w_qp``. None: the face is empty. ``scales``:
+    the sizes of ``F``'s and ``Cm``'s rows before projection (:func:`null_split`).
     """
     m = F.shape[1]
     R = np.vstack([Cm[at_lo], Cm[at_up]])
     t = np.concatenate([lo[at_lo], up[at_up]])
     w0, N = np.zeros(m), np.eye(m)
     if R.shape[0]:
-        Ur, sr, Vr, N = null_split(R)
+        Ur, sr, Vr, N = null_split(R, scales[1])
         if sr.size:
             w0 = Vr @ ((Ur.T @ t) / sr)
         if not np.abs(R @ w0 - t).max() <= 1e-9 * max(1.0, float(np.abs(t).max())):
@@ -115,7 +126,7 @@ def face_point(F, f, Cm, lo, up, at_lo, at_up, w_qp):
     w = w0
     K = N
     if G.shape[0] and G.shape[1]:
-        Ug, sg, Vg, Ng = null_split(G)
+        Ug, sg, Vg, Ng = null_split(G, scales[0])
         if sg.size:
             w = w0 - N @ (Vg @ ((Ug.T @ (F @ w0 + f)) / sg))
         K = N @ Ng
