@@ -321,9 +321,7 @@ class HierarchicalQP:
                 w, iterations = w_here, 0
             else:
                 iterations = solver.iterations
-                w, _ = polish(
-                    M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals(), eps, scales
-                )
+                w, _ = polish(M, r0, cws, Cm, lo0, up0, solver.x, solver.last_duals(), eps, scales)
             z, slack = w[:d], w[d:]
             point = x + Z @ z
         self._feasible = self._feasible or bool(rows)
