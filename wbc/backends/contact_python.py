@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from ..certify import certified_face
 from ..contacts import ContactState
 from ..exceptions import InvalidInput, LimitsInfeasible
 from ..formulation import QPProblem, StackAssembly, TaskResiduals
@@ -125,6 +126,7 @@ class ContactPythonBackend(Backend):
         # stage 0: where no limit is active, the equality-constrained optimum (one KKT solve)
         hard = self.settings.hard_residual_factor * self.settings.eps_abs
         self.direct = EqualityStage(n, self.n_eq, self.settings.eps_abs, hard)
+        self._eps = self.settings.eps_abs
         self._nan = np.full(n, np.nan)
         self._assembled = False
 
@@ -207,9 +209,22 @@ class ContactPythonBackend(Backend):
                     break
             else:
                 raise LimitsInfeasible(self._violated(state), solver.solver_status)
-            x = solver.x
+            x = self._certified(self.relaxed, solver)
             status = SolveStatus.LEAST_SQUARES
+        else:
+            x = self._certified(p, solver)
         return self._result(state, x, status, solver.iterations, solver.solve_time_us)
+
+    def _certified(self, problem, solver) -> np.ndarray:
+        """ProxSuite's answer, made exact on its active face where KKT certifies it.
+
+        :mod:`wbc.certify`: the face's own optimum, not a point within ProxSuite's tolerance.
+        """
+        p = problem
+        x, _ = certified_face(
+            p.H, p.g, p.A, p.b, p.C, p.l, p.u, solver.x, solver.last_duals(), self._eps
+        )
+        return x
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the state; return its (COM, COM velocity, centroidal momentum) views."""

@@ -1,0 +1,138 @@
+"""A ProxSuite answer of the contact QP made exact on its active face, and certified (KKT).
+
+ProxSuite's answer is exact only to its tolerance (``eps_abs``), and which point inside that
+tolerance it returns depends on where ProxSuite's own workspace lies in memory: the same QP,
+solved by two fresh ProxSuite objects, gave answers 1e-7 apart (the human foot's flat
+support; runs then differed between processes). On the face of the rows that answer holds at
+their bounds, the QP is solved again exactly and deterministically:
+
+    minimize 1/2 xᵀ H x + gᵀ x   subject to   A x = b,   C_a x = t_a   (the active rows)
+
+by the null space of the stacked equality rows (an SVD, ranks decided against the rows' own
+size: dependent rows are reduced, not left to the solver), and the reduced Hessian's
+eigendecomposition (directions the objective leaves free: the minimum-norm point). The point
+is taken where the KKT conditions of the whole QP certify it: every row within its bounds (to
+``eps``), and multipliers of the right signs (bounded least squares) that make the gradient
+vanish (to 1e-9 of the problem's scale). Otherwise ProxSuite's answer stays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.optimize
+
+from .hqp_faces import POLISH_ACTIVE, RANK_TOLERANCE, null_split
+
+STATIONARITY = 1e-9
+"""The largest ``|H x + g + Aᵀ y + C_aᵀ z|_inf`` of a certified point, times the problem's
+scale ``max(1, |g|_inf, |H x|_inf)``."""
+
+
+def _candidates(C, lo, up, x, z):
+    """Active sets to try: the multipliers' (ProxSuite's sign), then the rows at a bound."""
+    y = C @ x
+    out = []
+    if z is not None and z.size:
+        th = 1e-9 * max(1.0, float(np.abs(z).max()))
+        out.append((np.isfinite(lo) & (z < -th), np.isfinite(up) & (z > th)))
+    with np.errstate(invalid="ignore"):
+        out.append(
+            (
+                np.isfinite(lo) & (y - lo <= POLISH_ACTIVE * np.maximum(1.0, np.abs(lo))),
+                np.isfinite(up) & (up - y <= POLISH_ACTIVE * np.maximum(1.0, np.abs(up))),
+            )
+        )
+    return out
+
+
+def face_optimum(H, g, E, e):
+    """The minimum-norm minimizer of the QP's objective on ``E x = e`` (None: no such point)."""
+    n = H.shape[0]
+    x0, Z = np.zeros(n), np.eye(n)
+    if E.shape[0]:
+        Ur, sr, Vr, Z = null_split(E)
+        if sr.size:
+            x0 = Vr @ ((Ur.T @ e) / sr)
+        if not np.abs(E @ x0 - e).max() <= 1e-9 * max(1.0, float(np.abs(e).max())):
+            return None  # the face is empty
+    if not Z.shape[1]:
+        return x0
+    Hz = Z.T @ H @ Z
+    gz = Z.T @ (H @ x0 + g)
+    w, V = np.linalg.eigh(0.5 * (Hz + Hz.T))
+    top = max(float(np.abs(w).max(initial=0.0)), float(np.linalg.norm(H)))
+    keep = w > RANK_TOLERANCE * top
+    if np.any(w < -RANK_TOLERANCE * top):
+        return None  # not convex on the face (cannot happen for the contact QP's H)
+    c = V.T @ gz
+    if np.abs(c[~keep]).max(initial=0.0) > 1e-9 * max(1.0, float(np.abs(gz).max())):
+        return None  # unbounded along a free direction
+    dz = -(V[:, keep] @ (c[keep] / w[keep]))
+    return x0 + Z @ dz
+
+
+def certified_face(H, g, A, b, C, lo, up, x, z, eps: float):
+    """ProxSuite's answer ``x`` (multipliers ``z``) solved again on its face, if certified.
+
+    Where a face's optimum keeps every row but a bound's multiplier has the wrong sign (the
+    row would rather leave its bound: ProxSuite's answer sat on a face one row too large,
+    within its tolerance), that row is released and the smaller face tried, at most once per
+    active row. Returns ``(x, True)`` for the certified optimum, ``(x, False)`` for the input.
+    """
+    if C is None or not C.shape[0]:
+        return x, False
+    scale_g = float(np.abs(g).max(initial=0.0))
+    for at_lo, at_up in _candidates(C, lo, up, x, z):
+        at_lo, at_up = at_lo.copy(), at_up.copy()
+        for _ in range(int(at_lo.sum() + at_up.sum()) + 1):
+            w, release = _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g)
+            if release is None:
+                if w is not None:
+                    return w, True
+                break
+            at_lo[release[0]] = False
+            at_up[release[1]] = False
+    return x, False
+
+
+def _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g):
+    """The face's optimum and its certificate.
+
+    Returns ``(w, None)``: certified; ``(None, None)``: the face has no feasible optimum;
+    ``(w, (i_lo, i_up))``: the row whose multiplier has the wrong sign, to release (one of the
+    two masks, the other empty).
+    """
+    E = np.vstack([A, C[at_lo], C[at_up]])
+    e = np.concatenate([b, lo[at_lo], up[at_up]])
+    w = face_optimum(H, g, E, e)
+    if w is None:
+        return None, None
+    y = C @ w
+    with np.errstate(invalid="ignore"):
+        if np.any(y < lo - eps * np.maximum(1.0, np.abs(lo))) or np.any(
+            y > up + eps * np.maximum(1.0, np.abs(up))
+        ):
+            return None, None
+    grad = H @ w + g
+    idx_lo, idx_up = np.nonzero(at_lo)[0], np.nonzero(at_up)[0]
+    push = np.vstack([A, -C[idx_lo], C[idx_up]]).T  # multipliers >= 0 push off each bound
+    n_free = A.shape[0]
+    scale = max(1.0, scale_g, float(np.abs(H @ w).max(initial=0.0)))
+    if not push.shape[1]:
+        ok = float(np.abs(grad).max(initial=0.0)) <= STATIONARITY * scale
+        return (w, None) if ok else (None, None)
+    lower = np.r_[np.full(n_free, -np.inf), np.zeros(push.shape[1] - n_free)]
+    fit = scipy.optimize.lsq_linear(push, -grad, bounds=(lower, np.inf), method="bvls")
+    if float(np.abs(grad + push @ fit.x).max()) <= STATIONARITY * scale:
+        return w, None
+    # the signed multipliers: the most negative bound's row leaves the face
+    nu = np.linalg.lstsq(push, -grad, rcond=None)[0][n_free:]
+    if not nu.size or nu.min() >= 0.0:
+        return None, None
+    k = int(np.argmin(nu))
+    rel_lo, rel_up = np.zeros(lo.size, bool), np.zeros(up.size, bool)
+    if k < idx_lo.size:
+        rel_lo[idx_lo[k]] = True
+    else:
+        rel_up[idx_up[k - idx_lo.size]] = True
+    return w, (rel_lo, rel_up)
