@@ -88,11 +88,59 @@ def certified_face(H, g, A, b, C, lo, up, x, z, eps: float):
             w, release = _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g)
             if release is None:
                 if w is not None:
-                    return w, True
+                    return _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g), True
                 break
             at_lo[release[0]] = False
             at_up[release[1]] = False
     return x, False
+
+
+TIGHT = POLISH_ACTIVE
+"""A row is at its bound at a face's optimum within this (times ``max(1, |bound|)``): the
+tolerance that picks the faces to try from ProxSuite's point. Two certified points of one QP
+found from two ProxSuite points are within ProxSuite's tolerance of each other (1e-9 to
+1e-7 here), so the rows within this of a bound are the same at both unless a row's gap falls
+within that distance of this tolerance itself."""
+
+
+def _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g):
+    """The certified point moved to the minimum-norm optimum, on a face named by the point.
+
+    Where the optimum is not unique (a flat objective: a force along which nothing is
+    regularized, at a normal force of 0 with both friction rows at their bounds), the faces
+    of the optimal set certify with different minimum-norm points, and which face
+    ProxSuite's point suggested would decide the answer. From the rows at their bounds at
+    ``w`` (within :data:`TIGHT`), each row in turn (by index) is released where the smaller
+    face's optimum still keeps every row and certifies with no larger objective: its affine
+    set holds the larger face's, so its minimum-norm point is no longer. The answer is the
+    optimum of the face that remains, computed from the same rows in the same order
+    wherever it is reached.
+    """
+    y = C @ w
+    with np.errstate(invalid="ignore"):
+        tight_lo = np.isfinite(lo) & (np.abs(y - lo) <= TIGHT * np.maximum(1.0, np.abs(lo)))
+        tight_up = np.isfinite(up) & (np.abs(up - y) <= TIGHT * np.maximum(1.0, np.abs(up)))
+    best, best_f = w, _objective(H, g, w)
+    if not (np.array_equal(tight_lo, at_lo) and np.array_equal(tight_up, at_up)):
+        w2, release = _face_kkt(H, g, A, b, C, lo, up, tight_lo, tight_up, eps, scale_g)
+        if release is None and w2 is not None:
+            best, best_f = w2, _objective(H, g, w2)
+        else:
+            tight_lo, tight_up = at_lo.copy(), at_up.copy()
+    slack = 1e-12 * max(1.0, abs(best_f))
+    for mask in (tight_lo, tight_up):
+        for i in np.nonzero(mask)[0]:
+            mask[i] = False
+            w2, release = _face_kkt(H, g, A, b, C, lo, up, tight_lo, tight_up, eps, scale_g)
+            if release is None and w2 is not None and _objective(H, g, w2) <= best_f + slack:
+                best = w2
+            else:
+                mask[i] = True
+    return best
+
+
+def _objective(H, g, x) -> float:
+    return float(0.5 * x @ H @ x + g @ x)
 
 
 def _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g):
