@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test venv lint clean
 
-$(STAMP): pyproject.toml setup.py wbc/_core.cpp
+$(STAMP): pyproject.toml setup.py wbc/_core.cpp wbc/_faces.hpp
 	@echo "jumper: setting up $(VENV) from pyproject.toml (the first time takes 3-5 minutes)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@echo "jumper: [1/2] upgrading pip"

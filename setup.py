@@ -88,6 +88,7 @@ setup(
         Extension(
             "wbc._core",
             ["wbc/_core.cpp"],
+            depends=["wbc/_faces.hpp"],
             define_macros=DEFINES,
             language="c++",
             # -O2 and no -march (Eigen's alignment as the wheels'), -g0: a fifth of the memory

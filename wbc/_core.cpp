@@ -37,6 +37,8 @@
 
 #include <proxsuite/proxqp/dense/dense.hpp>
 
+#include "_faces.hpp"
+
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -99,6 +101,10 @@ namespace {
 
 namespace py = pybind11;
 namespace pqp = proxsuite::proxqp;
+using faces::nnls;
+using faces::solve_split;
+using faces::split;
+using faces::Split;
 
 using JC = pinocchio::JumperJointCollectionTpl<double, 0>;
 using Model = pinocchio::ModelTpl<double, 0, pinocchio::JumperJointCollectionTpl>;
@@ -1009,6 +1015,7 @@ struct ContactStack {
   Eigen::PartialPivLU<Mat> kkt_lu;
   double pivot_ratio_min = 0.0;
   bool direct_answer = false;  // the last answer is stage 0's
+  Vec z_last;                  // the inequality multipliers of the stage that answered last
 
   ContactStack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
                double damping, std::vector<ContactSpec> contacts_, std::vector<int> unactuated_,
@@ -1226,6 +1233,7 @@ struct ContactStack {
     raw = p.results.info.status;
     iterations = int(p.results.info.iter);
     x = p.results.x;
+    z_last = p.results.z;
     const bool ok = (raw == pqp::QPSolverOutput::PROXQP_SOLVED ||
                      raw == pqp::QPSolverOutput::PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE) &&
                     std::isfinite(x.dot(x * 0.0));
@@ -1235,6 +1243,18 @@ struct ContactStack {
       configure_qp(p, s, false, tuned);
     }
     return ok;
+  }
+
+  // ProxSuite's answer solved again on its active face where KKT certifies it (_faces.hpp,
+  // wbc/certify.py): exact and canonical instead of a point within ProxSuite's tolerance
+  void certify(const QPMat &Hs, const Vec &gs, int n_eq_rows) {
+    if (n_in == 0) return;
+    const Mat As = A.bottomRows(n_eq_rows);
+    const Vec bs = b.tail(n_eq_rows);
+    const Mat Hm = Hs, Cm = C;
+    const double g_max = gs.size() ? gs.cwiseAbs().maxCoeff() : 0.0;
+    const faces::FaceProblem p{Hm, gs, As, bs, Cm, l, u, settings.eps_abs, g_max};
+    faces::certified_face(p, z_last, x);
   }
 
   // stage 2's objective: the hard tasks' rows weighted by hard_weight, all of it divided by
@@ -1266,11 +1286,6 @@ struct ContactStack {
     std::unique_ptr<QP> qp;
     bool ready = false;
   };
-  struct Split {
-    Mat Ur;
-    Vec s;
-    Mat Vr, Vn;
-  };
   std::vector<std::vector<int>> lv_rows;
   std::vector<Vec> lv_w;
   Mat lv_extra;  // the last level's damping and force-regularization rows (identity rows)
@@ -1278,7 +1293,7 @@ struct ContactStack {
   std::map<std::tuple<int, int, bool, bool>, LevelQP> lv_qps;
   std::vector<double> lv_residual;
   std::vector<int> lv_iterations, lv_met;
-  static constexpr double kRank = 1e-9, kLevelEps = 1e-9, kPolish = 1e-7, kFeasibleInf = 1e-14;
+  static constexpr double kLevelEps = 1e-9, kPolish = 1e-7, kFeasibleInf = 1e-14;
 
   void set_levels(const std::vector<std::vector<int>> &rows, const std::vector<Vec> &w,
                   double damping, double fr) {
@@ -1299,76 +1314,6 @@ struct ContactStack {
       for (int i = 0; i < nv; ++i, ++r) lv_extra(r, i) = 1.0, lv_extra_w[r] = damping;
     if (fr > 0.0)
       for (int i = 0; i < nf; ++i, ++r) lv_extra(r, nv + i) = 1.0, lv_extra_w[r] = fr;
-  }
-
-  // the rank counts singular values above kRank * max(s_max, scale); scale: the size of the
-  // rows before a null-space projection (|A|_F of M = A Z), where rows the levels above fix
-  // project to rounding (wbc/hqp_faces.py's null_split)
-  static Split split(const Mat &M, double scale = 0.0) {
-    Split out;
-    const int cols = int(M.cols());
-    if (M.rows() == 0 || cols == 0) {
-      out.Ur = Mat(M.rows(), 0);
-      out.s = Vec(0);
-      out.Vr = Mat(cols, 0);
-      out.Vn = Mat::Identity(cols, cols);
-      return out;
-    }
-    Eigen::JacobiSVD<Mat> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Vec &s = svd.singularValues();
-    int rank = 0;
-    const double top = s.size() ? std::max(s[0], scale) : 0.0;
-    if (top > 0.0)
-      for (int i = 0; i < s.size(); ++i) rank += s[i] > kRank * top ? 1 : 0;
-    out.Ur = svd.matrixU().leftCols(rank);
-    out.s = s.head(rank);
-    out.Vr = svd.matrixV().leftCols(rank);
-    out.Vn = svd.matrixV().rightCols(cols - rank);
-    return out;
-  }
-
-  static Vec solve_split(const Split &sp, const Vec &rhs) {  // the minimum-norm M w = rhs
-    if (sp.s.size() == 0) return Vec::Zero(sp.Vr.rows());
-    return sp.Vr * ((sp.Ur.transpose() * rhs).cwiseQuotient(sp.s));
-  }
-
-  // Lawson and Hanson's non-negative least squares: min |B v - c|, v >= 0
-  static Vec nnls(const Mat &B, const Vec &c) {
-    const int m = int(B.cols());
-    Vec v = Vec::Zero(m);
-    std::vector<char> in(m, 0);
-    for (int outer = 0; outer < 3 * m + 3; ++outer) {
-      const Vec grad = B.transpose() * (c - B * v);
-      int j = -1;
-      double best = 1e-12 * std::max(1.0, grad.cwiseAbs().maxCoeff());
-      for (int i = 0; i < m; ++i)
-        if (!in[i] && grad[i] > best) best = grad[i], j = i;
-      if (j < 0) break;
-      in[j] = 1;
-      for (int inner = 0; inner < 3 * m + 3; ++inner) {
-        std::vector<int> idx;
-        for (int i = 0; i < m; ++i)
-          if (in[i]) idx.push_back(i);
-        Mat BP(B.rows(), Eigen::Index(idx.size()));
-        for (size_t k = 0; k < idx.size(); ++k) BP.col(Eigen::Index(k)) = B.col(idx[k]);
-        const Vec zP = BP.completeOrthogonalDecomposition().solve(c);
-        if (zP.minCoeff() > 0.0) {
-          v.setZero();
-          for (size_t k = 0; k < idx.size(); ++k) v[idx[k]] = zP[Eigen::Index(k)];
-          break;
-        }
-        double alpha = 1.0;
-        for (size_t k = 0; k < idx.size(); ++k) {
-          const double vi = v[idx[k]], zi = zP[Eigen::Index(k)];
-          if (zi <= 0.0 && vi - zi > 0.0) alpha = std::min(alpha, vi / (vi - zi));
-        }
-        for (size_t k = 0; k < idx.size(); ++k)
-          v[idx[k]] += alpha * (zP[Eigen::Index(k)] - v[idx[k]]);
-        for (int i = 0; i < m; ++i)
-          if (in[i] && v[i] <= 1e-15) in[i] = 0, v[i] = 0.0;
-      }
-    }
-    return v;
   }
 
   bool rows_within(const Mat &R, const Vec &lo, const Vec &up, const Vec &w, double eps) const {
@@ -1665,6 +1610,7 @@ struct ContactStack {
         continue;
       if (hard_rows_met()) {
         status = SolveStatus::SOLVED;
+        certify(H, g, n_eqs);
         break;
       }
     }
@@ -1675,6 +1621,8 @@ struct ContactStack {
           !run(qp_r2, qp_r2_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, false))
         status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED
                                                                      : SolveStatus::INFEASIBLE;
+      else
+        certify(Hr, gr, n_phys);
     }
     const double solve_us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)

@@ -13,7 +13,9 @@ size: dependent rows are reduced, not left to the solver), and the reduced Hessi
 eigendecomposition (directions the objective leaves free: the minimum-norm point). The point
 is taken where the KKT conditions of the whole QP certify it: every row within its bounds (to
 ``eps``), and multipliers of the right signs (bounded least squares) that make the gradient
-vanish (to 1e-9 of the problem's scale). Otherwise ProxSuite's answer stays.
+vanish (to 1e-9 of the problem's scale: non-negative least squares on the gradient projected
+on the equality rows' null space, where their free multipliers do not act). Otherwise
+ProxSuite's answer stays.
 """
 
 from __future__ import annotations
@@ -163,19 +165,23 @@ def _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g):
             return None, None
     grad = H @ w + g
     idx_lo, idx_up = np.nonzero(at_lo)[0], np.nonzero(at_up)[0]
-    push = np.vstack([A, -C[idx_lo], C[idx_up]]).T  # multipliers >= 0 push off each bound
-    n_free = A.shape[0]
-    scale = max(1.0, scale_g, float(np.abs(H @ w).max(initial=0.0)))
-    if not push.shape[1]:
-        ok = float(np.abs(grad).max(initial=0.0)) <= STATIONARITY * scale
-        return (w, None) if ok else (None, None)
-    lower = np.r_[np.full(n_free, -np.inf), np.zeros(push.shape[1] - n_free)]
-    fit = scipy.optimize.lsq_linear(push, -grad, bounds=(lower, np.inf), method="bvls")
-    if float(np.abs(grad + push @ fit.x).max()) <= STATIONARITY * scale:
+    push = np.vstack([-C[idx_lo], C[idx_up]]).T  # multipliers >= 0 push off each bound
+    # A's multipliers are free: the stationarity is that of the gradient projected on A's
+    # null space, where only the bounds' multipliers act
+    if A.shape[0]:
+        ZA = null_split(A)[3]
+        B, c = ZA.T @ push, -(ZA.T @ grad)
+    else:
+        B, c = push, -grad
+    tol = STATIONARITY * max(1.0, scale_g, float(np.abs(H @ w).max(initial=0.0)))
+    if not B.shape[1]:
+        return (w, None) if float(np.abs(c).max(initial=0.0)) <= tol else (None, None)
+    nu = scipy.optimize.nnls(B, c)[0] if B.shape[0] else np.zeros(B.shape[1])
+    if float(np.abs(B @ nu - c).max(initial=0.0)) <= tol:
         return w, None
     # the signed multipliers: the most negative bound's row leaves the face
-    nu = np.linalg.lstsq(push, -grad, rcond=None)[0][n_free:]
-    if not nu.size or nu.min() >= 0.0:
+    nu = np.linalg.lstsq(B, c, rcond=None)[0]
+    if nu.min() >= 0.0:
         return None, None
     k = int(np.argmin(nu))
     rel_lo, rel_up = np.zeros(lo.size, bool), np.zeros(up.size, bool)
