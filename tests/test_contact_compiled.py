@@ -68,20 +68,12 @@ def agree(a, b, tol=1e-9):
     assert b.dynamics_residual <= 1e-10 * scale and a.dynamics_residual <= 1e-10 * scale
 
 
-STRICT_TOL = 1e-8
-"""Both backends answered from the first stage: the same answer to this, relative to |x|_inf.
-Each is ProxSuite's answer to eps_abs = 1e-11 on its residuals, which leaves x within ~2e-9 of
-the exact KKT solution on these stacks (measured over 40 random states per stack: median
-5e-14, worst 2.1e-9, without the equilibration as with it), so two builds can differ by ~4e-9."""
-
-RANK_DEFICIENT_TOL = 1e-6
-"""A physical toe with the ZMP task at F: the ZMP row is a multiple of the base's rotation row
-of the dynamics (rank-deficient equality rows), where ProxSuite's "solved" answers from two
-warm-start histories agree to ~1e-7 (measured 1.7e-7) instead of ~1e-10."""
-
-DIVERGED_TOL = 1e-6
-"""Both first stages solved, but from warm starts that differ (after a tick whose stages
-differed): to ProxSuite's accuracy on these ill-conditioned QPs (measured up to 1e-7)."""
+CERTIFIED_TOL = 1e-8
+"""Both backends answered from the same stage: the same answer to this, relative to |x|_inf,
+binding limits included. Stage 0 is one KKT solve; a ProxSuite answer is solved again on its
+active face and certified (wbc.certify, wbc/_faces.hpp): measured over the 280 random ticks of
+these tests, 1e-9 at most. (Before the certificate, answers with a binding limit were not
+compared at all, and the stages agreed on 55-60 % of the ticks: see ``mostly_same``.)"""
 
 STAGE2_TOL = 1e-7
 """Where ProxSuite ends a first stage as "primal infeasible" on one backend only (below), both
@@ -100,31 +92,31 @@ def outcome(call, *args):
 class Tally:
     """Compare both backends tick by tick and count the ticks whose stages differ.
 
-    The first stage of these QPs is ill-posed for ProxSuite's primal-infeasibility test: with a
-    physical toe and the ZMP at F, the ZMP row is a multiple of the base's rotation row of the
-    dynamics (the equality rows are rank-deficient), and ProxSuite then ends some feasible
-    first stages as ``PROXQP_PRIMAL_INFEASIBLE`` (the Python backend on its own: ~1 tick in 4
-    on the zmp stacks with a physical toe, ~1 in 20 with an ideal one). Which ticks is decided
-    by rounding: the matrices are bit-identical on both backends (checked below), the
-    ProxSuite builds are not (the wheel's AVX-512 one, the extension's generic x86-64 one), and
-    after such a tick their warm starts differ. So: the same stage on both -> the same answer
-    to STRICT_TOL (x max(1, |x|_inf)); stages differ -> both valid answers, to ``loose`` of each
-    other (None: a binding limit, where the second stage's penalty answer is another point).
+    The same stage on both -> the same answer to CERTIFIED_TOL (x max(1, |x|_inf)), binding
+    limits included. Stages differ (ProxSuite's verdict on a first stage at the edge of
+    feasibility, whose builds differ: the wheel's AVX2 one, the extension's generic x86-64 one)
+    -> both valid answers, to ``loose`` of each other (None: a binding limit, where the second
+    stage's penalty answer is another point). Dependent hard rows (a physical toe's ZMP row at
+    F, a multiple of the base's rotation row of the dynamics) no longer reach ProxSuite: both
+    backends reduce them first, and with them ProxSuite had ended some feasible first stages as
+    ``PROXQP_PRIMAL_INFEASIBLE`` (~1 tick in 4 on the zmp stacks with a physical toe).
     """
 
-    def __init__(self, loose=STAGE2_TOL, strict=STRICT_TOL):
-        self.loose, self.strict = loose, strict
+    def __init__(self, loose=STAGE2_TOL):
+        self.loose = loose
         self.ticks = self.same = self.solved_both = 0
         self.diverged = False  # the warm starts differ from the first tick whose stages differ
 
     def __call__(self, a, b):
         self.ticks += 1
-        if a.status == b.status == "solved":
-            self.solved_both += 1
+        if a.status == b.status:
+            # both from the same stage: a KKT solve or a certified face optimum (wbc.certify),
+            # exact, whatever ProxSuite's point and warm start were
+            self.solved_both += a.status == "solved"
             self.same += 1
-            agree(a, b, max(self.strict, DIVERGED_TOL) if self.diverged else self.strict)
+            agree(a, b, CERTIFIED_TOL)
             return
-        self.diverged = self.diverged or a.status != b.status
+        self.diverged = True
         for r in (a, b):
             assert r.status in ("solved", "least_squares")
             scale = max(1.0, float(np.abs(r.x).max()))
@@ -152,7 +144,10 @@ class Tally:
             self(a, b)
         return a, b
 
-    def mostly_same(self, fraction=0.7, solved=0.5):
+    def mostly_same(self, fraction=0.95, solved=0.5):
+        """At least ``fraction`` of the ticks from the same stage on both backends (all but
+        ProxSuite's verdict on a stage 1 at the edge of feasibility: 2 of 280 measured), and
+        ``solved`` of them solved on both (the stacks reach the first stage)."""
         assert self.same >= fraction * self.ticks, vars(self)
         assert self.solved_both >= solved * self.ticks, vars(self)
 
@@ -192,11 +187,11 @@ def test_paper_stacks_agree_with_loose_limits(models, rng, name, moment):
 
     py, cc = pair(models, make)
     deficient = name != "com" and not moment
-    tally = Tally(strict=RANK_DEFICIENT_TOL if deficient else STRICT_TOL)
+    tally = Tally()
     for _ in range(40):
         tally.solve(py, cc, *flight_state(models, rng, speed=0.5))
     # without rank-deficient equality rows nearly every tick is answered by the first stage
-    tally.mostly_same(0.55, 0.4) if deficient else tally.mostly_same(0.9, 0.9)
+    tally.mostly_same(0.95, 0.4) if deficient else tally.mostly_same(0.95, 0.9)
     p, c = py.problem, cc.problem
     for f in ("H", "g", "A", "b", "C", "l", "u"):  # the same QP, open sides included
         np.testing.assert_allclose(getattr(c, f), getattr(p, f), rtol=1e-12, atol=1e-12)
@@ -215,11 +210,10 @@ def test_paper_stacks_agree_with_the_urdf_limits(models, rng, name, moment):
         )
 
     py, cc = pair(models, make)
-    deficient = name != "com" and not moment
-    tally = Tally(loose=None, strict=RANK_DEFICIENT_TOL if deficient else STRICT_TOL)
+    tally = Tally(loose=None)
     for _ in range(40):
         tally.solve(py, cc, *flight_state(models, rng, speed=0.5))
-    tally.mostly_same(0.6, 0.3)
+    tally.mostly_same(0.95, 0.3)
 
 
 def test_effort_scale_binding_second_stage(models, rng):
@@ -239,11 +233,11 @@ def test_effort_scale_binding_second_stage(models, rng):
     assert b.active_limits["torque"] >= 1
     assert np.all(np.abs(b.tau[3:]) <= 0.3 * models.effort_limit * (1 + 1e-9))
     agree(a, b)
-    tally = Tally(loose=None, strict=RANK_DEFICIENT_TOL)
+    tally = Tally(loose=None)
     for _ in range(20):  # nearby states, some on each stage
         q, v = STANCE[0] + rng.normal(scale=0.05, size=4), rng.normal(scale=0.2, size=4)
         tally.solve(py, cc, *wbc.stance_to_flight(models, q, v))
-    tally.mostly_same(0.6, 0.0)
+    tally.mostly_same(1.0, 0.0)
     for ctrl in (py, cc):  # the conflict gone: solved exactly again
         ctrl.entries[1].task.set_reference(2.0)
     qf, vf = wbc.stance_to_flight(models, *STANCE)
@@ -330,7 +324,7 @@ def test_warm_start_along_a_trajectory(models, rng):
             ctrl.entries[2].task.set_point(0.02 * np.sin(4 * t))
         qf, vf = wbc.stance_to_flight(models, q, v)
         tally(py.solve(qf, vf), cc.solve(qf, vf))
-    tally.mostly_same(0.9, 0.9)
+    tally.mostly_same(0.95, 0.9)
 
 
 def test_two_contacts_soft_tasks_and_force_regularization(models, rng):
@@ -435,7 +429,7 @@ def test_prepare_then_solve_prepared(models, rng):
         for x, y in zip(*feedback, strict=True):
             close(y, x, 1e-12)
         tally.record(outcome(py.solve_prepared), outcome(cc.solve_prepared))
-    tally.mostly_same(0.9, 0.3)
+    tally.mostly_same(0.95, 0.3)
     state = cc.state
     with pytest.raises(wbc.InvalidInput, match="own state"):
         cc.solve_state(wbc.ContactState(models.flight, toe(False)))

@@ -1213,8 +1213,14 @@ struct ContactStack {
   // (wbc/backends/contact_python.py says what was measured).
   bool run(QP &p, bool &ready, const SolverSettings &s, int n_eq_rows, const QPMat &Hs,
            const Vec &gs, pqp::QPSolverOutput &raw, int &iterations, bool tuned) {
-    const auto As = A.bottomRows(n_eq_rows);
-    const auto bs = b.tail(n_eq_rows);
+    return run_rows(p, ready, s, A.bottomRows(n_eq_rows), b.tail(n_eq_rows), Hs, gs, raw,
+                    iterations, tuned);
+  }
+
+  bool run_rows(QP &p, bool &ready, const SolverSettings &s, const Eigen::Ref<const QPMat> &As,
+                const Eigen::Ref<const Vec> &bs, const QPMat &Hs, const Vec &gs,
+                pqp::QPSolverOutput &raw, int &iterations, bool tuned) {
+    const int n_eq_rows = int(As.rows());
     using OM = proxsuite::optional<Eigen::Ref<const QPMat>>;
     using OV = proxsuite::optional<Eigen::Ref<const Vec>>;
     const OM Cs = n_in > 0 ? OM(C) : OM(proxsuite::nullopt);
@@ -1243,6 +1249,43 @@ struct ContactStack {
       configure_qp(p, s, false, tuned);
     }
     return ok;
+  }
+
+  // stage 1's equality rows reduced to independent ones (an SVD: diag(s) V^T x = U^T b, the
+  // same points), in A_ind, b_ind; returns their rank, n_eqs where they are independent
+  // (A_ind unused), -1 where they are inconsistent
+  struct ReducedQP {
+    std::unique_ptr<QP> qp, qp2;
+    bool ready = false, ready2 = false;
+  };
+  std::map<int, ReducedQP> reduced;
+  QPMat A_ind;
+  Vec b_ind;
+
+  int independent_rows() {
+    if (n_eqs == 0) return 0;
+    const Mat Ad = A;
+    const Split sp = split(Ad);
+    const int rank = int(sp.s.size());
+    if (rank == n_eqs) return rank;
+    const Vec x0 = solve_split(sp, b);
+    const double tol = settings.hard_residual_factor * settings.eps_abs;
+    if (!((Ad * x0 - b).cwiseAbs().maxCoeff() <= tol * std::max(1.0, b.cwiseAbs().maxCoeff())))
+      return -1;
+    A_ind = sp.s.asDiagonal() * sp.Vr.transpose();
+    b_ind = sp.Ur.transpose() * b;
+    return rank;
+  }
+
+  ReducedQP &reduced_qp(int rank) {
+    ReducedQP &red = reduced[rank];
+    if (!red.qp) {
+      red.qp = std::make_unique<QP>(n, rank, n_in);
+      red.qp2 = std::make_unique<QP>(n, rank, n_in);
+      configure_qp(*red.qp, settings, false, true);
+      configure_qp(*red.qp2, retry_settings, false, false);
+    }
+    return red;
   }
 
   // ProxSuite's answer solved again on its active face where KKT certifies it (_faces.hpp,
@@ -1602,12 +1645,23 @@ struct ContactStack {
       return answer(SolveStatus::LEAST_SQUARES, raw, iterations, us);
     }
     // stage 1 with the settings, then with ProxSuite's defaults (wbc/backends/contact_python.py)
-    for (int attempt = 0; attempt < 2; ++attempt) {
+    // on independent equality rows (ContactPythonBackend._independent); none: inconsistent
+    status = SolveStatus::LEAST_SQUARES;
+    const int rank = independent_rows();
+    for (int attempt = 0; rank >= 0 && attempt < 2; ++attempt) {
       const bool tuned = attempt == 0;
       status = SolveStatus::LEAST_SQUARES;
-      if (!run(tuned ? qp : qp2, tuned ? qp_ready : qp2_ready, tuned ? settings : retry_settings,
-               n_eqs, H, g, raw, iterations, tuned))
-        continue;
+      bool ok;
+      if (rank == n_eqs) {
+        ok = run(tuned ? qp : qp2, tuned ? qp_ready : qp2_ready, tuned ? settings : retry_settings,
+                 n_eqs, H, g, raw, iterations, tuned);
+      } else {
+        ReducedQP &red = reduced_qp(rank);
+        ok = run_rows(tuned ? *red.qp : *red.qp2, tuned ? red.ready : red.ready2,
+                      tuned ? settings : retry_settings, A_ind, b_ind, H, g, raw, iterations,
+                      tuned);
+      }
+      if (!ok) continue;
       if (hard_rows_met()) {
         status = SolveStatus::SOLVED;
         certify(H, g, n_eqs);

@@ -27,6 +27,7 @@ from ..certify import certified_face
 from ..contacts import ContactState
 from ..exceptions import InvalidInput, LimitsInfeasible
 from ..formulation import QPProblem, StackAssembly, TaskResiduals
+from ..hqp_faces import null_split
 from ..solver import ProxQPSolver, SolveStatus
 from .base import Backend
 from .contact_base import (
@@ -127,6 +128,7 @@ class ContactPythonBackend(Backend):
         hard = self.settings.hard_residual_factor * self.settings.eps_abs
         self.direct = EqualityStage(n, self.n_eq, self.settings.eps_abs, hard)
         self._eps = self.settings.eps_abs
+        self._reduced: dict[int, tuple[ProxQPSolver, ...]] = {}  # stage 1 by the rows' rank
         self._nan = np.full(n, np.nan)
         self._assembled = False
 
@@ -194,8 +196,10 @@ class ContactPythonBackend(Backend):
         if self.direct_only:
             us = (time.perf_counter() - start) * 1e6
             return self._result(state, self._nan, SolveStatus.LEAST_SQUARES, 0, us)
-        for solver in self.solvers:  # the second only where the first fails
-            status = solver.solve(p)
+        first, solvers = self._independent(p)
+        status = SolveStatus.LEAST_SQUARES  # (no solver: the hard rows contradict each other)
+        for solver in solvers:  # the second only where the first fails
+            status = solver.solve(first)
             x = solver.x
             if status is SolveStatus.SOLVED:
                 r = (p.A @ x - p.b).tolist()
@@ -214,6 +218,37 @@ class ContactPythonBackend(Backend):
         else:
             x = self._certified(p, solver)
         return self._result(state, x, status, solver.iterations, solver.solve_time_us)
+
+    def _independent(self, p: QPProblem):
+        """Stage 1's QP with independent equality rows, and its solvers.
+
+        Dependent but consistent hard rows (a physical toe's ZMP row at F is a multiple of the
+        base's rotation row of the dynamics) are replaced by the independent rows
+        ``diag(s) Vᵀ x = Uᵀ b`` of their SVD (:func:`wbc.hqp_faces.null_split`, the same set of
+        points): with them ProxSuite's infeasibility test called feasible first stages
+        infeasible, and whether it did depended on rounding. Inconsistent rows: no solver (the
+        hard tasks cannot be met: stage 2).
+        """
+        A, b = p.A, p.b
+        if not A.shape[0]:
+            return p, self.solvers
+        Ur, sr, Vr, _ = null_split(A)
+        rank = sr.size
+        if rank == A.shape[0]:
+            return p, self.solvers
+        x0 = Vr @ ((Ur.T @ b) / sr) if rank else np.zeros(A.shape[1])
+        tol = self.settings.hard_residual_factor * self.settings.eps_abs
+        if not np.abs(A @ x0 - b).max() <= tol * max(1.0, float(np.abs(b).max())):
+            return p, ()
+        solvers = self._reduced.get(rank)
+        if solvers is None:
+            solvers = self._reduced[rank] = tuple(
+                ProxQPSolver(
+                    self.n_x, rank, self.n_in, s, fallback=False, tuned=t, precondition=False
+                )
+                for s, t in ((self.settings, True), (retry_settings(self.settings), False))
+            )
+        return QPProblem(p.H, p.g, sr[:, None] * Vr.T, Ur.T @ b, p.C, p.l, p.u), solvers
 
     def _certified(self, problem, solver) -> np.ndarray:
         """ProxSuite's answer, made exact on its active face where KKT certifies it.
