@@ -76,14 +76,16 @@ def test_dynamics_equal_python_bindings(models, rng, which):
 
 
 def test_unsupported_joint_falls_back_to_python():
+    # a spherical joint (the URDF parser makes none; the free-flyer is supported since issue
+    # 24: tests/test_any_model.py)
     model = pin.Model()
-    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    joint = model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "base")
     model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
     with pytest.raises(wbc.UnsupportedJoint) as info:
         _compiled.export_model(model)
-    assert info.value.joint == "base" and "FreeFlyer" in str(info.value)
+    assert info.value.joint == "base" and "Spherical" in str(info.value)
     qp = wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3)
-    assert qp.backend == "python" and "FreeFlyer" in qp.backend_reason
+    assert qp.backend == "python" and "Spherical" in qp.backend_reason
     with pytest.raises(wbc.CompiledBackendError):
         wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3, backend="compiled")
     assert _compiled.integrator(model) is None

@@ -16,9 +16,11 @@ from __future__ import annotations
 import importlib
 import os
 
+import numpy as np
+
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 8
+API_VERSION = 9
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:
@@ -41,9 +43,16 @@ else:
 BACKENDS = ("auto", "python", "compiled")
 
 SIMPLE_JOINTS = frozenset(
-    f"JointModel{kind}{axis}" for kind in ("R", "P") for axis in ("X", "Y", "Z")
+    [f"JointModel{kind}{axis}" for kind in ("R", "P", "RUB") for axis in ("X", "Y", "Z")]
+    + ["JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"]
 )
-"""The joints the compiled model supports, alone or in a ``JointModelComposite``."""
+"""The 1-DoF joints the compiled model supports, alone or in a ``JointModelComposite``: those
+Pinocchio's URDF parser makes (revolute, continuous, prismatic, about any axis)."""
+
+ROOT_JOINTS = frozenset(["JointModelFreeFlyer"])
+"""The multi-DoF joints it supports, not in a composite: a humanoid's or a quadruped's base."""
+
+_UNALIGNED = frozenset(["JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"])
 
 
 def compiled_available() -> bool:
@@ -78,7 +87,8 @@ def export_model(model):
 
     Raises:
         CompiledBackendError: the extension is not built.
-        UnsupportedJoint: a joint other than R{X,Y,Z}, P{X,Y,Z} or a composite of those.
+        UnsupportedJoint: a joint not in :data:`SIMPLE_JOINTS` or :data:`ROOT_JOINTS`, or a
+            composite of other than :data:`SIMPLE_JOINTS`.
     """
     if _core is None:
         raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
@@ -93,8 +103,8 @@ def export_model(model):
             for sub, placement in zip(composite.joints, composite.jointPlacements, strict=True):
                 if sub.shortname() not in SIMPLE_JOINTS:
                     raise UnsupportedJoint(name, f"{kind} of {sub.shortname()}")
-                subs.append(_core.SubJointSpec(sub.shortname(), placement.homogeneous))
-        elif kind not in SIMPLE_JOINTS:
+                subs.append(_core.SubJointSpec(sub.shortname(), placement.homogeneous, _axis(sub)))
+        elif kind not in SIMPLE_JOINTS and kind not in ROOT_JOINTS:
             raise UnsupportedJoint(name, kind)
         inertia = model.inertias[i]
         joints.append(
@@ -107,11 +117,19 @@ def export_model(model):
                 inertia=inertia.inertia.copy(),
                 name=name,
                 subjoints=subs,
+                axis=_axis(joint),
             )
         )
     return _core.ModelSpec(
         joints=joints, gravity=model.gravity.linear.copy(), armature=model.armature.copy()
     )
+
+
+def _axis(joint):
+    """An unaligned joint's axis (zeros for the others, whose type names the axis)."""
+    if joint.shortname() in _UNALIGNED:
+        return np.asarray(joint.extract().axis, dtype=float).copy()
+    return np.zeros(3)
 
 
 def export_contact(model, contact):

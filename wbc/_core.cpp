@@ -63,9 +63,11 @@
 #include <vector>
 
 namespace pinocchio {
-// The joints a model description can name: R{X,Y,Z}, P{X,Y,Z} and a composite of them (the
-// flight model's planar base). Mimic is in the variant only because Pinocchio's algorithms
-// query it by type.
+// The joints a model description can name, those Pinocchio's URDF parser makes and a root:
+// R{X,Y,Z}, P{X,Y,Z}, the unaligned revolute and prismatic, the unbounded (continuous)
+// revolute RUB{X,Y,Z}, the free-flyer (a humanoid's base: talos, g1, solo12), and a composite
+// of the 1-DoF ones (the jumper's planar base). Mimic is in the variant only because
+// Pinocchio's algorithms query it by type.
 template <typename _Scalar, int _Options>
 struct JumperJointCollectionTpl {
   typedef _Scalar Scalar;
@@ -76,10 +78,18 @@ struct JumperJointCollectionTpl {
   typedef JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
   typedef JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
   typedef JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+  typedef JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
+  typedef JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
+  typedef JointModelRevoluteUnboundedTpl<Scalar, Options, 0> JointModelRUBX;
+  typedef JointModelRevoluteUnboundedTpl<Scalar, Options, 1> JointModelRUBY;
+  typedef JointModelRevoluteUnboundedTpl<Scalar, Options, 2> JointModelRUBZ;
+  typedef JointModelFreeFlyerTpl<Scalar, Options> JointModelFreeFlyer;
   typedef JointModelCompositeTpl<Scalar, Options, JumperJointCollectionTpl> JointModelComposite;
   typedef JointModelMimicTpl<Scalar, Options, JumperJointCollectionTpl> JointModelMimic;
   typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelPX, JointModelPY,
-                         JointModelPZ, boost::recursive_wrapper<JointModelComposite>,
+                         JointModelPZ, JointModelRevoluteUnaligned, JointModelPrismaticUnaligned,
+                         JointModelRUBX, JointModelRUBY, JointModelRUBZ, JointModelFreeFlyer,
+                         boost::recursive_wrapper<JointModelComposite>,
                          boost::recursive_wrapper<JointModelMimic>>
       JointModelVariant;
   typedef JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
@@ -88,10 +98,18 @@ struct JumperJointCollectionTpl {
   typedef JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
   typedef JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
   typedef JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
+  typedef JointDataRevoluteUnalignedTpl<Scalar, Options> JointDataRevoluteUnaligned;
+  typedef JointDataPrismaticUnalignedTpl<Scalar, Options> JointDataPrismaticUnaligned;
+  typedef JointDataRevoluteUnboundedTpl<Scalar, Options, 0> JointDataRUBX;
+  typedef JointDataRevoluteUnboundedTpl<Scalar, Options, 1> JointDataRUBY;
+  typedef JointDataRevoluteUnboundedTpl<Scalar, Options, 2> JointDataRUBZ;
+  typedef JointDataFreeFlyerTpl<Scalar, Options> JointDataFreeFlyer;
   typedef JointDataCompositeTpl<Scalar, Options, JumperJointCollectionTpl> JointDataComposite;
   typedef JointDataMimicTpl<Scalar, Options, JumperJointCollectionTpl> JointDataMimic;
   typedef boost::variant<JointDataRX, JointDataRY, JointDataRZ, JointDataPX, JointDataPY,
-                         JointDataPZ, boost::recursive_wrapper<JointDataComposite>,
+                         JointDataPZ, JointDataRevoluteUnaligned, JointDataPrismaticUnaligned,
+                         JointDataRUBX, JointDataRUBY, JointDataRUBZ, JointDataFreeFlyer,
+                         boost::recursive_wrapper<JointDataComposite>,
                          boost::recursive_wrapper<JointDataMimic>>
       JointDataVariant;
 };
@@ -127,8 +145,14 @@ SE3 se3_from(const Eigen::Matrix4d &T) {
   return SE3(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), Eigen::Vector3d(T.topRightCorner<3, 1>()));
 }
 
+// a 1-DoF joint by its Pinocchio short name (axis: of an unaligned one)
 template <typename F>
-void with_simple_joint(const std::string &type, F &&f) {
+void with_simple_joint(const std::string &type, const Eigen::Vector3d &axis, F &&f) {
+  if (type == "JointModelRevoluteUnaligned") return f(JC::JointModelRevoluteUnaligned(axis));
+  if (type == "JointModelPrismaticUnaligned") return f(JC::JointModelPrismaticUnaligned(axis));
+  if (type == "JointModelRUBX") return f(JC::JointModelRUBX());
+  if (type == "JointModelRUBY") return f(JC::JointModelRUBY());
+  if (type == "JointModelRUBZ") return f(JC::JointModelRUBZ());
   if (type == "JointModelRX") return f(JC::JointModelRX());
   if (type == "JointModelRY") return f(JC::JointModelRY());
   if (type == "JointModelRZ") return f(JC::JointModelRZ());
@@ -144,6 +168,7 @@ bool constant_subspace(const std::string &type) { return type != "JointModelComp
 struct SubJointSpec {
   std::string type;
   Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();  // an unaligned joint's
 };
 
 struct JointSpec {
@@ -155,6 +180,7 @@ struct JointSpec {
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
   std::string name;
   std::vector<SubJointSpec> subjoints;  // the joints of a composite, in order
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();  // an unaligned joint's
 };
 
 struct ModelSpec {
@@ -174,15 +200,18 @@ Model build_model(const ModelSpec &spec, bool &drift_from_dag) {
     if (j.type == "JointModelComposite") {
       JC::JointModelComposite composite;
       for (const auto &sub : j.subjoints)
-        with_simple_joint(sub.type, [&](const auto &jm) {
+        with_simple_joint(sub.type, sub.axis, [&](const auto &jm) {
           composite.addJoint(jm, se3_from(sub.placement));
         });
       if (composite.joints.empty())
         throw std::invalid_argument("joint " + j.name + ": empty composite");
       id = model.addJoint(pinocchio::JointIndex(j.parent), JointModel(composite), placement,
                           j.name);
+    } else if (j.type == "JointModelFreeFlyer") {
+      id = model.addJoint(pinocchio::JointIndex(j.parent), JointModel(JC::JointModelFreeFlyer()),
+                          placement, j.name);
     } else {
-      with_simple_joint(j.type, [&](const auto &jm) {
+      with_simple_joint(j.type, j.axis, [&](const auto &jm) {
         id = model.addJoint(pinocchio::JointIndex(j.parent), JointModel(jm), placement, j.name);
       });
     }
@@ -1836,23 +1865,27 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 8;
+  m.attr("API_VERSION") = 9;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
-      .def(py::init<std::string, Eigen::Matrix4d>(), py::arg("type"), py::arg("placement"))
+      .def(py::init([](std::string type, Eigen::Matrix4d placement, Eigen::Vector3d axis) {
+             return SubJointSpec{std::move(type), placement, axis};
+           }),
+           py::arg("type"), py::arg("placement"), py::arg("axis") = Eigen::Vector3d::Zero().eval())
       .def_readonly("type", &SubJointSpec::type)
       .def_readonly("placement", &SubJointSpec::placement);
   py::class_<JointSpec>(m, "JointSpec", "One joint of a model description and its body")
       .def(py::init([](int parent, std::string type, Eigen::Matrix4d placement, double mass,
                        Eigen::Vector3d lever, Eigen::Matrix3d inertia, std::string name,
-                       std::vector<SubJointSpec> subjoints) {
-             return JointSpec{parent,  std::move(type), placement,           mass,
-                              lever,   inertia,         std::move(name),     std::move(subjoints)};
+                       std::vector<SubJointSpec> subjoints, Eigen::Vector3d axis) {
+             return JointSpec{parent, std::move(type), placement,          mass, lever,
+                              inertia, std::move(name), std::move(subjoints), axis};
            }),
            py::kw_only(), py::arg("parent"), py::arg("type"), py::arg("placement"),
            py::arg("mass"), py::arg("lever"), py::arg("inertia"), py::arg("name"),
-           py::arg("subjoints") = std::vector<SubJointSpec>{})
+           py::arg("subjoints") = std::vector<SubJointSpec>{},
+           py::arg("axis") = Eigen::Vector3d::Zero().eval())
       .def_readonly("parent", &JointSpec::parent)
       .def_readonly("type", &JointSpec::type)
       .def_readonly("name", &JointSpec::name)

@@ -108,7 +108,7 @@ class CompiledBackendError(InvalidInput):
 
 
 class UnsupportedJoint(CompiledBackendError):
-    """A joint the compiled model cannot rebuild (it supports R/P about x, y, z and composites)."""
+    """A joint the compiled model cannot rebuild (not in ``wbc._compiled``'s joint sets)."""
 
     def __init__(self, joint: str, kind: str):
         super().__init__("joint", f"{joint!r} is a {kind}")

@@ -61,7 +61,8 @@ class QPController:
             environment variable ``JUMPER_BACKEND`` overrides "auto"). The compiled backend
             supports :class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` (those classes
             exactly), any task with ``constant = True`` and limits with ``constant = True``, on
-            models of revolute and prismatic joints about x, y, z and composites of them. Where a
+            models of the joints Pinocchio's URDF parser makes (revolute, continuous,
+            prismatic, about any axis; composites of them) and a free-flyer base. Where a
             task or a limit is what it does not support, "auto" runs the stack in Python with
             a :class:`~wbc.exceptions.BackendFallbackWarning`. Both give the same answers (to
             ~1e-12, so a tolerance or an iteration limit at the edge of machine precision can

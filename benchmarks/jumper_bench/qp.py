@@ -43,7 +43,7 @@ def scaling(n_states: int, repeats: int, robots=SCALING_ROBOTS) -> list[dict]:
     """Comparison 4: one QP tick (state, COM + posture QP, torques) on growing robots.
 
     ``qp_step_us`` is the default ("auto") backend's, named in ``backend`` (the compiled one
-    needs 1-DoF or planar joints: the free flyers run in Python); ``python_step_us`` is the
+    takes the free flyers too); ``python_step_us`` is the
     pure-Python backend's, timed in the same interleaved run.
     """
     rng = np.random.default_rng(SEED)
