@@ -146,6 +146,7 @@ struct FaceProblem {
   const Vec &u;
   double eps;
   double g_max;
+  Mat ZA;  // the null space of A (set by certified_face, once)
 };
 
 enum class Face { CERTIFIED, EMPTY, RELEASE };
@@ -182,9 +183,8 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
   Mat B = push;
   Vec rhs = -grad;
   if (p.A.rows() > 0) {  // A's free multipliers: the gradient on A's null space
-    const Mat ZA = split(p.A).Vn;
-    B = ZA.transpose() * push;
-    rhs = -(ZA.transpose() * grad);
+    B = p.ZA.transpose() * push;
+    rhs = -(p.ZA.transpose() * grad);
   }
   const double Hw = w.size() ? (p.H * w).cwiseAbs().maxCoeff() : 0.0;
   const double tol = kStationarity * std::max({1.0, p.g_max, Hw});
@@ -248,8 +248,9 @@ inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char>
 
 // ProxSuite's answer x (multipliers z) solved again on its face where KKT certifies it
 // (wbc.certify.certified_face); false: x is left as it is
-inline bool certified_face(const FaceProblem &p, const Vec &z, Vec &x) {
+inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
   if (p.C.rows() == 0) return false;
+  p.ZA = p.A.rows() > 0 ? split(p.A).Vn : Mat(Mat::Identity(p.H.rows(), p.H.rows()));
   const Eigen::Index m = p.C.rows();
   std::vector<std::pair<std::vector<char>, std::vector<char>>> candidates;
   if (z.size() == m) {

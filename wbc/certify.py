@@ -84,13 +84,15 @@ def certified_face(H, g, A, b, C, lo, up, x, z, eps: float):
     if C is None or not C.shape[0]:
         return x, False
     scale_g = float(np.abs(g).max(initial=0.0))
+    ZA = null_split(A)[3] if A.shape[0] else np.eye(H.shape[0])  # once: A is every face's
+    kkt = (H, g, A, b, C, lo, up, ZA, eps, scale_g)
     for at_lo, at_up in _candidates(C, lo, up, x, z):
         at_lo, at_up = at_lo.copy(), at_up.copy()
         for _ in range(int(at_lo.sum() + at_up.sum()) + 1):
-            w, release = _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g)
+            w, release = _face_kkt(kkt, at_lo, at_up)
             if release is None:
                 if w is not None:
-                    return _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g), True
+                    return _canonical(kkt, w, at_lo, at_up), True
                 break
             at_lo[release[0]] = False
             at_up[release[1]] = False
@@ -105,7 +107,7 @@ found from two ProxSuite points are within ProxSuite's tolerance of each other (
 within that distance of this tolerance itself."""
 
 
-def _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g):
+def _canonical(kkt, w, at_lo, at_up):
     """The certified point moved to the minimum-norm optimum, on a face named by the point.
 
     Where the optimum is not unique (a flat objective: a force along which nothing is
@@ -116,15 +118,17 @@ def _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g):
     face's optimum still keeps every row and certifies with no larger objective: its affine
     set holds the larger face's, so its minimum-norm point is no longer. The answer is the
     optimum of the face that remains, computed from the same rows in the same order
-    wherever it is reached.
+    wherever it is reached (also where the optimum is one point: the faces that certify it
+    give it to rounding, and only the same face gives it to the bit).
     """
+    H, g, _, _, C, lo, up, _, _, _ = kkt
     y = C @ w
     with np.errstate(invalid="ignore"):
         tight_lo = np.isfinite(lo) & (np.abs(y - lo) <= TIGHT * np.maximum(1.0, np.abs(lo)))
         tight_up = np.isfinite(up) & (np.abs(up - y) <= TIGHT * np.maximum(1.0, np.abs(up)))
     best, best_f = w, _objective(H, g, w)
     if not (np.array_equal(tight_lo, at_lo) and np.array_equal(tight_up, at_up)):
-        w2, release = _face_kkt(H, g, A, b, C, lo, up, tight_lo, tight_up, eps, scale_g)
+        w2, release = _face_kkt(kkt, tight_lo, tight_up)
         if release is None and w2 is not None:
             best, best_f = w2, _objective(H, g, w2)
         else:
@@ -133,7 +137,7 @@ def _canonical(H, g, A, b, C, lo, up, w, at_lo, at_up, eps, scale_g):
     for mask in (tight_lo, tight_up):
         for i in np.nonzero(mask)[0]:
             mask[i] = False
-            w2, release = _face_kkt(H, g, A, b, C, lo, up, tight_lo, tight_up, eps, scale_g)
+            w2, release = _face_kkt(kkt, tight_lo, tight_up)
             if release is None and w2 is not None and _objective(H, g, w2) <= best_f + slack:
                 best = w2
             else:
@@ -145,13 +149,14 @@ def _objective(H, g, x) -> float:
     return float(0.5 * x @ H @ x + g @ x)
 
 
-def _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g):
+def _face_kkt(kkt, at_lo, at_up):
     """The face's optimum and its certificate.
 
     Returns ``(w, None)``: certified; ``(None, None)``: the face has no feasible optimum;
     ``(w, (i_lo, i_up))``: the row whose multiplier has the wrong sign, to release (one of the
-    two masks, the other empty).
+    two masks, the other empty). ``kkt``: the QP, ``A``'s null space ``ZA``, the tolerances.
     """
+    H, g, A, b, C, lo, up, ZA, eps, scale_g = kkt
     E = np.vstack([A, C[at_lo], C[at_up]])
     e = np.concatenate([b, lo[at_lo], up[at_up]])
     w = face_optimum(H, g, E, e)
@@ -169,7 +174,6 @@ def _face_kkt(H, g, A, b, C, lo, up, at_lo, at_up, eps, scale_g):
     # A's multipliers are free: the stationarity is that of the gradient projected on A's
     # null space, where only the bounds' multipliers act
     if A.shape[0]:
-        ZA = null_split(A)[3]
         B, c = ZA.T @ push, -(ZA.T @ grad)
     else:
         B, c = push, -grad
