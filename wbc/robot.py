@@ -51,12 +51,20 @@ def default_urdf_path() -> Path:
 
     Looked up, in order: the ``JUMPER_URDF`` environment variable; the source tree next to the
     package (checkout or editable install); ``<prefix>/share/jumper/urdf`` (regular install).
+    A ``JUMPER_URDF`` that names no file is an error, never a silent fall back to the bundled
+    robot.
 
     Raises:
-        UrdfError: if none of those exists.
+        UrdfError: ``JUMPER_URDF`` names no regular file, or none of the others exists.
     """
     env = os.environ.get("JUMPER_URDF")
-    candidates = [Path(env)] if env else []
+    if env:
+        path = Path(env)
+        if not path.is_file():
+            what = "a folder" if path.is_dir() else "not a file" if path.exists() else "missing"
+            raise UrdfError(path, "JUMPER_URDF", f"{what}: expected the path of a URDF file")
+        return path
+    candidates = []
     candidates.append(Path(__file__).resolve().parent.parent / "urdf" / "jumper.urdf")
     for prefix in (sys.prefix, sys.base_prefix):
         candidates.append(Path(prefix) / "share" / "jumper" / "urdf" / "jumper.urdf")
@@ -199,7 +207,10 @@ class _stderr_captured:
 
 
 @lru_cache(maxsize=32)
-def _load_cached(path: str, toe_x: float, scales: BodyScales | None) -> JumperModels:
+def _load_cached(
+    path: str, stamp: tuple[int, int], toe_x: float, scales: BodyScales | None
+) -> JumperModels:
+    """The models of the file at ``path`` as it was at ``stamp`` (its mtime and size)."""
     urdf = Path(path)
     check_urdf(urdf)
     try:
@@ -259,7 +270,14 @@ def load_models(
     if scales is not None and scales.nominal:
         scales = None
     path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
-    return _load_cached(str(path.resolve()), float(toe_x), scales)
+    # the file's modification time and size in the cache key: an edited URDF is read again
+    # (a notebook that edits the trunk's mass and reloads gets the new model)
+    try:
+        st = path.stat()
+        stamp = (st.st_mtime_ns, st.st_size)
+    except OSError:
+        stamp = (0, 0)  # check_urdf names what is wrong with the path
+    return _load_cached(str(path.resolve()), stamp, float(toe_x), scales)
 
 
 def check_vector(name: str, value: object, size: int) -> np.ndarray:
