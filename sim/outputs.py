@@ -57,13 +57,19 @@ def _current_umask() -> int:
 
 _UMASK = _current_umask()
 
-_DEBRIS = re.compile(r"^\.(?:staging-|probe-|.+\.)(?P<pid>\d+)-[^.]*(?:\.tmp)?$")
-"""A temporary name of this module: its writer's pid (what :func:`remove_debris` checks)."""
+_DEBRIS = re.compile(
+    r"^\.(?:(?:staging|probe)-jumper-(?P<pid>\d+)-[a-z0-9_]{8}"
+    r"|.+\.jumper-(?P<pid_tmp>\d+)-[a-z0-9_]{8}\.tmp)$"
+)
+"""Exactly the temporary names this module makes: a marker (``jumper-``), the writer's pid and
+tempfile's random 8 characters, ``.staging-…`` and ``.probe-…`` or ``.<file>.….tmp``. A name
+that only looks like one (a user's ``.thesis.2023-draft``) is never removed: the marker and
+the token's length are jumper's (issue 31, item 1)."""
 
 
 def _tag() -> str:
     """The part of a temporary name that says which process wrote it."""
-    return f"{os.getpid()}-"
+    return f"jumper-{os.getpid()}-"
 
 
 def _alive(pid: int) -> bool:
@@ -88,7 +94,7 @@ def remove_debris(out: Path) -> list[Path]:
     removed = []
     for entry in out.iterdir():
         match = _DEBRIS.match(entry.name)
-        if match is None or _alive(int(match["pid"])):
+        if match is None or _alive(int(match["pid"] or match["pid_tmp"])):
             continue
         if entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry, ignore_errors=True)

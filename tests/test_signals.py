@@ -97,17 +97,22 @@ def test_remove_debris_spares_live_writers_and_other_files(tmp_path):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     names = {
-        f".staging-{dead.pid}-abc": True,  # removed: its writer is gone
-        f".summary.json.{dead.pid}-x1y2.tmp": True,
-        f".probe-{dead.pid}-zz": True,
-        f".staging-{os.getpid()}-live": False,  # a live writer's (this process)
+        f".staging-jumper-{dead.pid}-abc_1234": True,  # removed: its writer is gone
+        f".summary.json.jumper-{dead.pid}-x1y2z3w4.tmp": True,
+        f".probe-jumper-{dead.pid}-zzzzzzzz": True,
+        f".staging-jumper-{os.getpid()}-live1234": False,  # a live writer's (this process)
         ".staging-old": False,  # not a name of ours
         "notes.tmp": False,
         "trajectory.csv": False,
+        # a user's hidden files that look like temporaries (issue 31, item 1: removed before)
+        f".staging-{dead.pid}-abc": False,
+        ".thesis.2023-draft": False,
+        ".photos.2019-summer": False,
+        f".notes.{dead.pid}-x.tmp": False,
     }
     for name in names:
         path = tmp_path / name
-        path.mkdir() if "staging" in name else path.write_text("x")
+        path.mkdir() if "staging" in name or "photos" in name else path.write_text("x")
     removed = {p.name for p in outputs.remove_debris(tmp_path)}
     assert removed == {name for name, gone in names.items() if gone}
     assert {p.name for p in tmp_path.iterdir()} == {n for n, gone in names.items() if not gone}
