@@ -239,3 +239,14 @@ def test_the_static_page_marks_the_heel_and_names_the_cop(human):
     page = viewer.static_html(human)
     assert "heel on the ground (loaded)" in page and "CoP (in stance)" in page
     assert "human foot" in page and "foot flat" in page and "on the toe" in page
+
+
+def test_a_run_that_ends_before_heel_off_writes_its_figures(tmp_path):
+    """Issue 31, item 4: at mu 0.05 the weight shift slips before heel-off; the stick figure's
+    rows were floats without events (np.r_ of an empty list) and the run crashed, exit 1."""
+    from sim.outputs import write_case
+
+    res = sim.simulate(foot="human", contact="physical", limits=True, mu=0.05)
+    assert res.summary["status"] == "slipped" and res.summary.get("heel_off_time") is None
+    written = {p.name for p in write_case(res, tmp_path / "case", animation=False)}
+    assert {"stick.png", "trajectory.csv", "summary.json"} <= written

@@ -290,9 +290,9 @@ def stick_figure(result: JumpResult, frames: int = 12):
             for k in ("heel_off_time", "takeoff_time", "touchdown_time", "heel_strike_time")
         ]
         extra = [int(np.searchsorted(t, e)) for e in events if e is not None]
-        rows = np.unique(np.r_[np.linspace(0, n - 1, frames - len(extra)).astype(int), extra]).clip(
-            0, n - 1
-        )
+        # row indices, integers also where the run ended before any event (extra empty)
+        base = np.linspace(0, n - 1, frames - len(extra)).astype(int)
+        rows = np.unique(np.r_[base, np.asarray(extra, dtype=int)]).clip(0, n - 1)
     figs = stick_points(result, rows)
     fig, ax = plt.subplots(figsize=(10, 3.2))
     spacing = 0.6
