@@ -34,7 +34,7 @@ from pathlib import Path
 
 from .exceptions import OutputError
 from .result import JumpResult
-from .schema import COLUMNS, format_value
+from .schema import COLUMNS, HUMAN_COLUMNS, format_value
 
 CASE_FILES = (
     "trajectory.csv",
@@ -250,6 +250,10 @@ def _previous_files(out: Path) -> set[str]:
     return names
 
 
+_HEADERS = (",".join(COLUMNS), ",".join((*COLUMNS, *HUMAN_COLUMNS)))
+"""The header lines of the trajectory.csv files jumper writes (toe foot, human foot)."""
+
+
 def _is_ours(path: Path) -> bool:
     """Whether a ``trajectory.csv`` or ``summary.json`` reads as one jumper wrote.
 
@@ -260,9 +264,9 @@ def _is_ours(path: Path) -> bool:
         st = os.stat(path)
         if not stat.S_ISREG(st.st_mode):
             return False
-        if path.name == "trajectory.csv":
+        if path.name == "trajectory.csv":  # the toe's columns, or the human foot's after them
             with open(path, encoding="utf-8", errors="replace") as handle:
-                return handle.readline().strip() == ",".join(COLUMNS)
+                return handle.readline().strip() in _HEADERS
         if st.st_size > 1 << 20:  # a summary is a few kB
             return False
         data = json.loads(path.read_text(encoding="utf-8"))

@@ -13,7 +13,7 @@ from wbc.robot import JOINT_NAMES, JumperModels
 
 from .parameters import HUMAN_KEYS, MODEL_ERROR_KEYS, JumpParameters
 from .result import JumpSummary
-from .schema import COLUMNS, Phase, Status
+from .schema import COLUMNS, HUMAN_COLUMNS, Phase, Status
 
 _ACCELERATIONS = slice(COLUMNS.index("a_xF"), COLUMNS.index("a_delta") + 1)
 _TAIL = COLUMNS.index("tau_alpha")  # tau_alpha ... tau_alpha_required: what the statistics read
@@ -53,8 +53,6 @@ class Recorder:
         self.human = foot == "human"
         self.columns = list(COLUMNS)
         if self.human:
-            from .human import HUMAN_COLUMNS
-
             self.columns += HUMAN_COLUMNS
         self.heel_off_time = self.heel_strike_time = None
         self.impacts: list[dict] = []  # a human-foot run's: what each impact did

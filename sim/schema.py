@@ -92,6 +92,9 @@ SCHEMA: tuple[Column, ...] = (
 COLUMNS: tuple[str, ...] = tuple(column.name for column in SCHEMA)
 """The column names of :data:`SCHEMA`, in order."""
 
+HUMAN_COLUMNS = ("support", "f_toe_x", "f_toe_z", "f_heel_x", "f_heel_z", "heel_x", "heel_z")
+"""The columns a human-foot run adds to ``trajectory.csv`` (after :data:`COLUMNS`)."""
+
 Q_COLUMNS: tuple[str, ...] = tuple(f"q_{c}" for c in FLIGHT_COORDINATES)
 """The configuration columns, ``q_xF ... q_delta``: enough to draw the robot."""
 

@@ -250,3 +250,13 @@ def test_a_run_that_ends_before_heel_off_writes_its_figures(tmp_path):
     assert res.summary["status"] == "slipped" and res.summary.get("heel_off_time") is None
     written = {p.name for p in write_case(res, tmp_path / "case", animation=False)}
     assert {"stick.png", "trajectory.csv", "summary.json"} <= written
+
+
+def test_a_human_foot_run_is_rerun_into_its_own_folder(tmp_path):
+    """Issue 31, item 5: the ownership check knew the toe foot's header only, so a rerun into
+    the human run's folder stopped with "was not written by jumper", after the simulation."""
+    cmd = [sys.executable, "-m", "sim.cli", "simulate", "--foot", "human", "--contact"]
+    cmd += ["physical", "--limits", "--mu", "0.05", "--no-animation", "--out", str(tmp_path)]
+    for _ in range(2):
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr

@@ -36,6 +36,7 @@ after one, the closing contact's velocity is zero, the kinetic energy does not r
 contact whose impulse would pull (a normal impulse < 0) opens: the run ends there, named.
 """
 
+from ..schema import HUMAN_COLUMNS
 from .controllers import (
     CapturePoint,
     FlatController,
@@ -43,7 +44,7 @@ from .controllers import (
     ToeLandingController,
     WeightShift,
 )
-from .foot import FOOTS, HUMAN_COLUMNS, PITCH, SUPPORTS, flat_crouch, heel_distance, split
+from .foot import FOOTS, PITCH, SUPPORTS, flat_crouch, heel_distance, split
 from .phases import FlatLanding, FlatPushOff, FlatStance, HumanFlight, HumanPushOff, ToeLanding
 
 __all__ = [

@@ -17,8 +17,6 @@ FOOTS = ("toe", "human")
 SUPPORTS = ("flat", "toe", "none")
 """The ``support`` column of a human-foot run: both contacts, the toe alone, airborne."""
 
-HUMAN_COLUMNS = ("support", "f_toe_x", "f_toe_z", "f_heel_x", "f_heel_z", "heel_x", "heel_z")
-"""The columns a human-foot run adds to ``trajectory.csv`` (after the schema's)."""
 
 PITCH = 2
 """The index of the foot's pitch α in the floating model's ``q`` and ``v``."""
