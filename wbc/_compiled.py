@@ -20,7 +20,7 @@ import numpy as np
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 9
+API_VERSION = 10
 """The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
 
 try:

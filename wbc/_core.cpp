@@ -287,8 +287,9 @@ struct Core {
 
 // -- the task stack ------------------------------------------------------------------------
 // The kinds of task whose rows are computed here; any task whose rows are constant (couplings)
-// is CONSTANT, its rows given once by Python.
-enum class TaskKind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3 };
+// is CONSTANT, its rows given once by Python; any other task (a user's wbc.Task subclass) is
+// PYTHON: its rows come from its callable at each tick, inside this stack (the extension point).
+enum class TaskKind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3, PYTHON = 4 };
 
 // The per-tick parameters of a kind, in the order assemble() reads them. A name with
 // per_row = true stands for `dim` values (one per row of the task).
@@ -306,6 +307,7 @@ std::vector<Parameter> parameter_names(TaskKind kind) {
     case TaskKind::POSTURE:
       return {{"kp"}, {"kd"}, {"reference_values", true}};
     case TaskKind::CONSTANT:
+    case TaskKind::PYTHON:
       return {};
   }
   return {};
@@ -328,16 +330,57 @@ struct TaskSpec {
   std::vector<int> qidx, vidx;  // POSTURE: the joints' indices in q and v
   std::optional<Mat> A;         // the rows' matrix where it is constant
   std::optional<Vec> b;         // and their right-hand side where the task is constant
+  py::object fn = py::none();   // PYTHON: callable() -> (A, b) at the stack's current state
   // filled by the stack
   int row = 0;    // first row in the stacked rows
   int param = 0;  // first parameter in the per-tick parameter vector
 };
 
-// A limit whose rows l <= C x <= u are constant (wbc.limits.Limit with constant = True).
+// A limit's rows l <= C x <= u: constant (wbc.limits.Limit with constant = True), or, with fn,
+// those of a limit whose rows vary (a user's wbc.Limit): fn() -> (C, l, u) at each tick, of the
+// shape of the rows given at construction.
 struct LimitSpec {
   Mat C;
   Vec l, u;
+  py::object fn = py::none();
 };
+
+// a Python task's or limit's array (a callable's answer), converted: a real array of the shape
+// expected (the Python face checks and names a bad one before it comes here)
+using RowArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using RowMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+
+RowArray row_array(const py::handle &h, Eigen::Index rows, Eigen::Index cols, const char *what) {
+  auto a = py::cast<RowArray>(h);
+  const bool ok = cols < 0 ? (a.ndim() == 1 && a.shape(0) == rows)
+                           : (a.ndim() == 2 && a.shape(0) == rows && a.shape(1) == cols);
+  if (!ok)
+    throw std::invalid_argument(std::string(what) + ": an array of shape (" +
+                                std::to_string(rows) + (cols < 0 ? "" : ", " + std::to_string(cols)) +
+                                ") expected");
+  return a;
+}
+
+// a callable's rows: a tuple of `parts` arrays
+py::tuple call_rows(const py::object &fn, size_t parts, const char *what) {
+  py::object out = fn();
+  if (!py::isinstance<py::tuple>(out) || py::len(out) != parts)
+    throw std::invalid_argument(std::string(what) + ": a tuple of " + std::to_string(parts) +
+                                " arrays expected");
+  return py::reinterpret_borrow<py::tuple>(out);
+}
+
+// a varying limit's rows written into C (rows row.., columns 0..width), l and u
+template <class CMat>
+void write_limit_rows(const py::object &fn, int row, int k, int width, CMat &C, Vec &l, Vec &u) {
+  const py::tuple t = call_rows(fn, 3, "limit rows");
+  const auto Ca = row_array(t[0], k, width, "limit rows C");
+  const auto la = row_array(t[1], k, -1, "limit rows l");
+  const auto ua = row_array(t[2], k, -1, "limit rows u");
+  C.block(row, 0, k, width) = RowMap(Ca.data(), k, width);
+  l.segment(row, k) = Eigen::Map<const Vec>(la.data(), k);
+  u.segment(row, k) = Eigen::Map<const Vec>(ua.data(), k);
+}
 
 int stacked_rows(const std::vector<LimitSpec> &limits) {
   int n = 0;
@@ -473,6 +516,10 @@ struct TaskBlock {
           if (!s.constant || !s.A || !s.b)
             throw std::invalid_argument("constant task: rows A and b expected");
           break;
+        case TaskKind::PYTHON:
+          if (s.constant || s.fn.is_none() || !PyCallable_Check(s.fn.ptr()))
+            throw std::invalid_argument("Python task: a callable fn expected (not constant)");
+          break;
       }
       if ((s.constant_matrix || s.constant) && !s.A)
         throw std::invalid_argument("task with a constant matrix: rows A expected");
@@ -560,6 +607,16 @@ struct TaskBlock {
             rows_b[s.row + k] = kp * (tp[2 + k] - q[s.qidx[k]]) - kd * v[s.vidx[k]];
           break;
         }
+        case TaskKind::PYTHON: {
+          const py::tuple t = call_rows(s.fn, 2, "task rows");
+          if (!s.constant_matrix) {
+            const auto Aa = row_array(t[0], s.dim, nv, "task rows A");
+            rows_A.middleRows(s.row, s.dim) = RowMap(Aa.data(), s.dim, nv);
+          }
+          const auto ba = row_array(t[1], s.dim, -1, "task rows b");
+          rows_b.segment(s.row, s.dim) = Eigen::Map<const Vec>(ba.data(), s.dim);
+          break;
+        }
         default:
           break;
       }
@@ -584,8 +641,14 @@ struct Stack {
   Core core;
   TaskBlock tb;
   int nv, n_eq, n_in;
-  QPMat C_in;  // the limits' rows, stacked (constant)
+  QPMat C_in;  // the limits' rows, stacked (constant, but those of the varying limits)
   Vec l_in, u_in;
+  struct VaryingLimit {
+    int row, k;
+    py::object fn;
+  };
+  std::vector<VaryingLimit> varying;  // the limits whose rows come from Python at each tick
+  py::object on_update = py::none();  // callable(q, v) at each update: the Python state's
   QPMat A_eq;  // the hard rows, as ProxSuite takes them (column-major)
   Vec b_eq;
   SolverSettings settings;
@@ -612,6 +675,7 @@ struct Stack {
       C_in.middleRows(r, k) = lim.C;
       l_in.segment(r, k) = lim.l;
       u_in.segment(r, k) = lim.u;
+      if (!lim.fn.is_none()) varying.push_back({r, int(k), lim.fn});
       r += int(k);
     }
     A_eq = QPMat::Zero(n_eq, nv);
@@ -661,9 +725,11 @@ struct Stack {
     }
     using OM = proxsuite::optional<Eigen::Ref<const QPMat>>;
     using OV = proxsuite::optional<Eigen::Ref<const Vec>>;
-    // the limits are constant: ProxSuite keeps C, l, u from init
+    // constant limits: ProxSuite keeps C, l, u from init
+    const bool vary = !varying.empty();
     p.update(h_changed ? OM(H) : OM(proxsuite::nullopt), g_changed ? OV(g) : OV(proxsuite::nullopt),
-             A, b, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
+             A, b, vary ? OM(C_in) : OM(proxsuite::nullopt), vary ? OV(l_in) : OV(proxsuite::nullopt),
+             vary ? OV(u_in) : OV(proxsuite::nullopt));
     p.solve();
     return p;
   }
@@ -674,12 +740,14 @@ struct Stack {
     core.update(q, v);
     q_now = q;
     v_now = v;
+    if (!on_update.is_none()) on_update(to_array(q_now), to_array(v_now));
   }
 
   // status as wbc.solver: SOLVED, else LEAST_SQUARES (the fallback answered, or the hard rows
   // are not met to the tolerance), NOT_CONVERGED (iteration limit), INFEASIBLE
   py::object solve_current(const double *params) {
     auto [h_changed, g_changed] = tb.assemble(core, q_now, v_now, params);
+    for (const auto &lim : varying) write_limit_rows(lim.fn, lim.row, lim.k, nv, C_in, l_in, u_in);
     const auto start = std::chrono::steady_clock::now();
     auto *p = &solve_with(false, h_changed, g_changed);
     auto raw = p->results.info.status;
@@ -1031,6 +1099,12 @@ struct ContactStack {
   Vec g, gr, b, l, u;
   std::vector<TorqueRows> torque;
   std::vector<RangeRows> ranges;
+  struct VaryingRows {
+    int row, k, width;
+    py::object fn;
+  };
+  std::vector<VaryingRows> varying;   // the limits whose rows come from Python at each tick
+  py::object on_update = py::none();  // callable(q, v) at each update: the Python state's
   std::vector<int> limit_start, limit_dim_;
   std::vector<py::object> limit_keys, contact_keys;  // the result's dict keys (names)
   std::vector<int> force_start;                       // each contact's first force row in x
@@ -1112,6 +1186,7 @@ struct ContactStack {
         C.block(row, 0, k, c->C.cols()) = c->C;
         l.segment(row, k) = c->l;
         u.segment(row, k) = c->u;
+        if (!c->fn.is_none()) varying.push_back({row, k, int(c->C.cols()), c->fn});
       } else if (const auto *t = std::get_if<TorqueLimitSpec>(&spec)) {
         if (k != int(actuated.size()))
           throw std::invalid_argument("torque limit: one bound per actuated row expected");
@@ -1173,6 +1248,7 @@ struct ContactStack {
       if (contacts[k].moment) Jf.row(fr + 2) = J6[k].row(4);
       fr += contacts[k].moment ? 3 : 2;
     }
+    if (!on_update.is_none()) on_update(to_array(q_now), to_array(v_now));
   }
 
   // both stages' rows at the last update, the tasks' and the contacts' parameters p
@@ -1232,6 +1308,7 @@ struct ContactStack {
         u[rg.row + i] = up;
       }
     }
+    for (const auto &lim : varying) write_limit_rows(lim.fn, lim.row, lim.k, lim.width, C, l, u);
     assembled_once = true;
   }
 
@@ -1865,7 +1942,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 9;
+  m.attr("API_VERSION") = 10;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -1904,7 +1981,8 @@ PYBIND11_MODULE(_core, m) {
       .value("COM", TaskKind::COM)
       .value("ZMP", TaskKind::ZMP)
       .value("POSTURE", TaskKind::POSTURE)
-      .value("CONSTANT", TaskKind::CONSTANT);
+      .value("CONSTANT", TaskKind::CONSTANT)
+      .value("PYTHON", TaskKind::PYTHON);
   py::class_<Parameter>(m, "Parameter", "A per-tick task parameter: its attribute name")
       .def_readonly("name", &Parameter::name)
       .def_readonly("per_row", &Parameter::per_row);
@@ -1913,26 +1991,31 @@ PYBIND11_MODULE(_core, m) {
   py::class_<TaskSpec>(m, "TaskSpec", "One task of a compiled stack")
       .def(py::init([](TaskKind kind, int dim, double weight, bool constant_matrix,
                        bool constant, int axis, std::vector<int> qidx, std::vector<int> vidx,
-                       std::optional<Mat> A, std::optional<Vec> b) {
+                       std::optional<Mat> A, std::optional<Vec> b, py::object fn) {
              TaskSpec s;
              s.kind = kind, s.dim = dim, s.weight = weight;
              s.constant_matrix = constant_matrix, s.constant = constant, s.axis = axis;
              s.qidx = std::move(qidx), s.vidx = std::move(vidx);
-             s.A = std::move(A), s.b = std::move(b);
+             s.A = std::move(A), s.b = std::move(b), s.fn = std::move(fn);
              return s;
            }),
            py::kw_only(), py::arg("kind"), py::arg("dim"), py::arg("weight"),
            py::arg("constant_matrix"), py::arg("constant"), py::arg("axis") = 0,
            py::arg("qidx") = std::vector<int>{}, py::arg("vidx") = std::vector<int>{},
-           py::arg("A") = py::none(), py::arg("b") = py::none())
+           py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("fn") = py::none())
       .def_readonly("kind", &TaskSpec::kind)
       .def_readonly("dim", &TaskSpec::dim)
       .def_readonly("weight", &TaskSpec::weight)
       .def_readonly("row", &TaskSpec::row)
       .def_readonly("param", &TaskSpec::param);
-  py::class_<LimitSpec>(m, "LimitSpec", "A constant limit's rows l <= C x <= u")
-      .def(py::init([](Mat C, Vec l, Vec u) { return LimitSpec{std::move(C), std::move(l), std::move(u)}; }),
-           py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"));
+  py::class_<LimitSpec>(m, "LimitSpec",
+                        "A limit's rows l <= C x <= u: constant, or fn() -> (C, l, u) per tick")
+      .def(py::init([](Mat C, Vec l, Vec u, py::object fn) {
+             if (!fn.is_none() && !PyCallable_Check(fn.ptr()))
+               throw std::invalid_argument("limit: fn is a callable or None");
+             return LimitSpec{std::move(C), std::move(l), std::move(u), std::move(fn)};
+           }),
+           py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"), py::arg("fn") = py::none());
   py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
       .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor,
                        double eps_dual_inf, double mu_in, double eps_primal_inf) {
@@ -2075,6 +2158,8 @@ PYBIND11_MODULE(_core, m) {
            py::kw_only(), py::arg("model"), py::arg("tasks"), py::arg("n_eq"), py::arg("n_var"),
            py::arg("damping"), py::arg("settings"), py::arg("limits"), py::arg("statuses"))
       .def_property_readonly("n_params", [](const Stack &s) { return s.tb.n_params; })
+      .def_readwrite("on_update", &Stack::on_update,
+                     "None, or callable(q, v) at each update (the Python state of user rows)")
       .def_property_readonly("tasks", [](const Stack &s) { return s.tb.tasks; })
       .def(
           "solve",
@@ -2161,6 +2246,8 @@ PYBIND11_MODULE(_core, m) {
            py::arg("statuses"), py::arg("limit_names"), py::arg("contact_names"),
            py::arg("pivot_ratio_min"))
       .def_readonly("n_params", &ContactStack::n_params)
+      .def_readwrite("on_update", &ContactStack::on_update,
+                     "None, or callable(q, v) at each update (the Python state of user rows)")
       .def_readonly("n_x", &ContactStack::n)
       .def_readonly("n_eq", &ContactStack::n_eqs)
       .def_readonly("n_in", &ContactStack::n_in)
