@@ -45,7 +45,6 @@ class PushOffController:
         C1: float,
         kp_x: float = 0.0,
         kd_x: float = 0.0,
-        backend: str = "auto",
     ):
         self.controller = check_choice("controller", controller, CONTROLLERS)
         self.solver = check_choice("solver", solver, SOLVERS)
@@ -64,8 +63,8 @@ class PushOffController:
                 tasks, reg = [self.com_z, self.zmp], [wbc.CouplingTask.eq9(c1, c2)]
             else:
                 tasks, reg = [self.com_x, self.com_z, self.zmp], [wbc.CouplingTask.eq15(C1)]
-            self.qp = wbc.QPController(models.stance, tasks, reg, backend=backend)
-        self._compiled = self.qp is not None and self.qp.backend == "compiled"
+            self.qp = wbc.QPController(models.stance, tasks, reg)
+        self._compiled = self.qp is not None  # the engine's terms: no Python state update
 
     @classmethod
     def from_parameters(
@@ -75,11 +74,10 @@ class PushOffController:
         solver: str,
         profile: VerticalProfile,
         params,
-        backend: str = "auto",
     ) -> PushOffController:
         """The push-off controller with the constants of a :class:`~sim.JumpParameters`."""
         p = params.push_off
-        return cls(models, controller, solver, profile, p.c1, p.c2, p.C1, p.kp_x, p.kd_x, backend)
+        return cls(models, controller, solver, profile, p.c1, p.c2, p.C1, p.kp_x, p.kd_x)
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state ``(q, v)`` and time t [s]."""
@@ -108,27 +106,28 @@ class FlightController:
 
     Joint accelerations ``q̈_j = kp (q_land - q_j) - kd q̇_j``; the base accelerations follow
     from the unactuated rows (gravity only), and the joint torques from the floating-base
-    inverse dynamics (:func:`wbc.flight_accelerations`).
+    inverse dynamics: one call of the engine (``wbc._core.Dynamics.flight_controls``).
     """
 
     def __init__(self, models: JumperModels, landing_posture: np.ndarray, kp: float, kd: float):
         self.model = models.flight
-        self.data = self.model.createData()
         self.landing_posture = np.asarray(landing_posture, dtype=float)
         self.kp, self.kd = float(kp), float(kd)
-        # the same computation in C++ (wbc._core) where built, unless JUMPER_BACKEND=python
-        self._compiled = wbc._compiled.dynamics(self.model)
+        self._dynamics = wbc._compiled.dynamics(self.model)
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` with τ = (0, 0, 0, τ_ankle, τ_knee, τ_hip)."""
-        if self._compiled is not None:
-            try:
-                return self._compiled.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
-            except ValueError:  # wbc._core.BadState: a non-finite state or a wrong shape
-                pass  # the Python path answers as without the backend (NaN, or its own error)
-        joint_qdd = self.kp * (self.landing_posture - q[3:]) - self.kd * v[3:]
-        qdd, tau_j = wbc.flight_accelerations(self.model, self.data, q, v, joint_qdd)
-        return qdd, np.concatenate((np.zeros(3), tau_j))
+        try:
+            return self._dynamics.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
+        except ValueError:  # wbc._core.BadState: a wrong shape or a non-finite state
+            pass
+        model = self.model
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if q.shape != (model.nq,) or v.shape != (model.nv,):
+            expected = f"q ({model.nq},) and v ({model.nv},)"
+            raise wbc.InvalidInput("flight state", (q.shape, v.shape), expected) from None
+        nan = np.full(model.nv, np.nan)  # a non-finite state: the simulator stops on it
+        return nan, nan.copy()
 
 
 class LandingController:
@@ -163,7 +162,6 @@ class LandingController:
         kp_posture: float,
         kd_posture: float,
         posture_weight: float,
-        backend: str = "auto",
     ):
         self.models = models
         self.state = wbc.RobotState(models.stance)
@@ -182,12 +180,12 @@ class LandingController:
         ]
         self.qp = None
         if solver == "qp":
-            self.qp = wbc.QPController(models.stance, self.entries, backend=backend)
-        self._compiled = self.qp is not None and self.qp.backend == "compiled"
+            self.qp = wbc.QPController(models.stance, self.entries)
+        self._compiled = self.qp is not None  # the engine's terms: no Python state update
 
     @classmethod
     def from_parameters(
-        cls, models: JumperModels, solver: str, params, com_z_rest: float, backend: str = "auto"
+        cls, models: JumperModels, solver: str, params, com_z_rest: float
     ) -> LandingController:
         """The landing controller with the gains of a :class:`~sim.JumpParameters`.
 
@@ -207,7 +205,6 @@ class LandingController:
             p.kp_posture,
             p.kd_posture,
             p.posture_weight,
-            backend=backend,
         )
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:

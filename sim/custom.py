@@ -109,8 +109,9 @@ class TaskStack:
         follow: tasks whose reference is the profile's COM acceleration at each step (a
             ``ComTask("z")``); by default every ``ComTask`` on ``z`` in the stack.
         name: the summary's ``controller`` (default ``"task-stack"``).
-        backend: the QP's backend (:class:`wbc.QPController`): "auto" runs a task of your own
-            class on the Python backend, with a warning; "python" says so.
+
+    A task of your own class (a :class:`wbc.Task` subclass) runs inside the engine with the
+    built-in ones: its ``rows(state)`` is called at each tick.
 
     Example (the ZMP held 2 cm ahead of the toe, the COM height on the profile)::
 
@@ -127,9 +128,7 @@ class TaskStack:
         regularization=(),
         follow=None,
         name: str = "task-stack",
-        backend: str = "auto",
     ):
-        self.backend = backend
         self.tasks = tasks
         self.regularization = list(regularization)
         self.follow = follow
@@ -138,7 +137,7 @@ class TaskStack:
     def __call__(self, models, profile, params):
         """Build the stack's QP for one run; returns its ``control(q, v, t)``."""
         tasks = self.tasks(models) if callable(self.tasks) else list(self.tasks)
-        qp = wbc.QPController(models.stance, tasks, self.regularization, backend=self.backend)
+        qp = wbc.QPController(models.stance, tasks, self.regularization)
         bare = [entry.task if isinstance(entry, wbc.TaskEntry) else entry for entry in tasks]
         follow = self.follow
         if follow is None:

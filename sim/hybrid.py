@@ -165,7 +165,7 @@ class HybridPhase(abc.ABC):
 
             controller = Measured(controller, context.noise)
         self.controller = controller
-        self.integrator = RK4(model, substeps, self.data)
+        self.integrator = RK4(model, substeps)
         self.step = self.integrator.step
         self.zero_v = np.zeros(model.nv)  # a · 0 is NaN iff a has a NaN or an infinity
         # bound once: Pinocchio overwrites these in place

@@ -58,7 +58,6 @@ class ContactStanceController:
         params: the run's :class:`~sim.parameters.JumpParameters`.
         physical: physical contact (no toe moment, friction) or ideal (a toe moment).
         entries, regularization: the task stack (rows over the floating model's q̈).
-        backend: the QP's backend (:class:`wbc.ContactQPController`).
         extra_limits: limits added to the toe's (:func:`toe_limits`), kept when the contact
             opens.
         limits: the limits instead of :func:`toe_limits` (None: those).
@@ -72,7 +71,6 @@ class ContactStanceController:
         physical: bool,
         entries,
         regularization,
-        backend: str = "auto",
         extra_limits=(),
         limits=None,
         eps_abs: float | None = None,
@@ -80,7 +78,7 @@ class ContactStanceController:
         self.models = models
         contact = wbc.PointContact(TOE_FRAME, "toe", moment=not physical)
         limits = [*(toe_limits(params, physical) if limits is None else limits), *extra_limits]
-        options = dict(backend=backend, eps_abs=eps_abs)
+        options = dict(eps_abs=eps_abs)
         self.qp = wbc.ContactQPController(
             models.flight, [contact], entries, regularization, limits=limits, **options
         )
@@ -191,7 +189,7 @@ class PushOffLimitsController(ContactStanceController):
         priorities: str = "hard-soft",
         **options,
     ):
-        """``options``: ``backend``, ``extra_limits`` (:class:`ContactStanceController`)."""
+        """``options``: ``extra_limits``, ``eps_abs`` (:class:`ContactStanceController`)."""
         p = params.push_off
         self.profile = profile
         self.priorities = priorities
@@ -249,7 +247,7 @@ class LandingLimitsController(ContactStanceController):
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the stance ``(q̈, τ)`` at ``(q, v)``."""
-        # the COM, its velocity and the momentum first (from C++ on the compiled backend), then
+        # the COM, its velocity and the momentum first (from C++), then
         # the balance reference from them, then the solve at those terms
         com, vcom, momentum = self.qp.prepare(*self.floating(q, v))
         xdd = (

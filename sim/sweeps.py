@@ -336,15 +336,15 @@ def summary_numbers(s: dict) -> list:
 
 
 def backend_in_use() -> str:
-    """The backend this process's simulations run on: "compiled" or "python".
+    """The engine this process's simulations run on: "compiled" (``wbc._core``), else "none".
 
-    The two agree to ~1e-12, not bit for bit: a sweep's rows are the same on every executor
-    only where every case runs on the same one (``sweep.json`` records it).
+    ``sweep.json`` records it (a sweep from before the one engine may say "python": its rows
+    are not resumed here). A process without the engine ("none") fails each case with its
+    import error.
     """
     import wbc
 
-    choice = os.environ.get("JUMPER_BACKEND", "auto")
-    return "compiled" if wbc.compiled_available() and choice != "python" else "python"
+    return "compiled" if wbc.compiled_available() else "none"
 
 
 def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle

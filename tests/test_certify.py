@@ -11,7 +11,7 @@ import qpsolvers
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wbc.certify import certified_face
+from .reference.certify import certified_face
 
 
 def prox(H, g, A, b, C, lo, up, eps=1e-6):

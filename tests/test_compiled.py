@@ -1,4 +1,5 @@
-"""The compiled backend (wbc._core) against the pure-Python one: same dynamics, QP, integrator.
+"""The engine (wbc._core) against the Python references (tests/reference): same dynamics, QP,
+integrator, and a user's task or limit run inside the engine.
 
 Skipped where the extension is not built, except under CI (``CI`` set), where that fails.
 """
@@ -16,6 +17,8 @@ from sim.simulate import JumpParameters, initial_crouch, simulate
 from wbc import _compiled
 
 from .conftest import random_stance_state
+from .reference import as_backend, on_reference, use_reference
+from .reference.integrator import ReferenceRK4
 from .test_controllers import stack, straight_leg_state
 
 REASON = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
@@ -23,11 +26,6 @@ REASON = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
 pytestmark = pytest.mark.skipif(
     not wbc.compiled_available() and not os.environ.get("CI"), reason=REASON
 )
-
-
-@pytest.fixture(autouse=True)
-def no_backend_override(monkeypatch):
-    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
 
 
 def test_compiled_backend_is_built():
@@ -75,40 +73,33 @@ def test_dynamics_equal_python_bindings(models, rng, which):
         close(dyn.rnea(q, v, a), pin.rnea(model, model.createData(), q, v, a), 1e-12)
 
 
-def test_unsupported_joint_falls_back_to_python():
+def test_unsupported_joint_is_named():
     # a spherical joint (the URDF parser makes none; the free-flyer is supported since issue
-    # 24: tests/test_any_model.py)
+    # 24: tests/test_any_model.py): refused by name, by the controllers and the integrator
     model = pin.Model()
     joint = model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "base")
     model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
     with pytest.raises(wbc.UnsupportedJoint) as info:
         _compiled.export_model(model)
     assert info.value.joint == "base" and "Spherical" in str(info.value)
-    qp = wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3)
-    assert qp.backend == "python" and "Spherical" in qp.backend_reason
-    with pytest.raises(wbc.CompiledBackendError):
-        wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3, backend="compiled")
-    assert _compiled.integrator(model) is None
+    with pytest.raises(wbc.UnsupportedJoint, match="base"):
+        wbc.QPController(model, [wbc.ComTask("z")], damping=1e-3)
+    with pytest.raises(wbc.CompiledBackendError, match="nq 4 != nv 3"):
+        _compiled.integrator(model)
 
 
-def test_unsupported_task_named(models):
-    class Custom(wbc.ComTask):
-        pass
+def test_a_subclass_of_a_built_in_task_runs_its_own_rows(models, rng):
+    # a subclass may change rows(): the engine takes its rows, not the built-in kind's
+    class Doubled(wbc.ComTask):
+        def rows(self, state):
+            A, b = super().rows(state)
+            return wbc.TaskRows(2.0 * A, 2.0 * b)
 
-    task = Custom("z", name="custom_z")
-    assert wbc.QPController(models.stance, [task]).backend == "python"
-    with pytest.raises(wbc.CompiledBackendError, match="custom_z"):
-        wbc.QPController(models.stance, [task], backend="compiled")
-    with pytest.raises(wbc.InvalidInput):
-        wbc.QPController(models.stance, [task], backend="fortran")
-
-
-def test_env_forces_python(models, monkeypatch):
-    monkeypatch.setenv("JUMPER_BACKEND", "python")
-    assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "python"
-    assert _compiled.integrator(models.stance) is None
-    monkeypatch.delenv("JUMPER_BACKEND")
-    assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "compiled"
+    q, v = random_stance_state(rng)
+    own = wbc.QPController(models.stance, [Doubled("z", 1.5)], damping=1e-3).solve(q, v)
+    ref = on_reference(wbc.QPController(models.stance, [Doubled("z", 1.5)], damping=1e-3))
+    close(own.qdd, ref.solve(q, v).qdd, 1e-9)
+    assert own.residuals["com_z"] == pytest.approx(0.0, abs=1e-9)
 
 
 # -- the QP --------------------------------------------------------------------------------------
@@ -116,8 +107,8 @@ def pair(model, make):
     """The same stack (``make()`` -> tasks, kwargs) on both backends, tasks not shared."""
     tasks_p, kw_p = make()
     tasks_c, kw_c = make()
-    py = wbc.QPController(model, tasks_p, backend="python", **kw_p)
-    cc = wbc.QPController(model, tasks_c, backend="compiled", **kw_c)
+    py = on_reference(wbc.QPController(model, tasks_p, **kw_p))
+    cc = wbc.QPController(model, tasks_c, **kw_c)
     return py, cc
 
 
@@ -217,7 +208,6 @@ def test_qp_3d_robot_y_axes_agree(rng):
         }
 
     py, cc = pair(model, make)
-    assert cc.backend == "compiled"
     for _ in range(60):
         q = rng.uniform(-2.0, 2.0, model.nq)
         v = rng.normal(scale=0.5, size=model.nv)
@@ -252,14 +242,14 @@ def test_qp_errors_agree(models):
     for bad in bad_inputs:
         errors = []
         for backend in ("python", "compiled"):
-            qp = wbc.QPController(models.stance, [wbc.ComTask("z")], backend=backend)
+            qp = as_backend(wbc.QPController(models.stance, [wbc.ComTask("z")]), backend)
             with pytest.raises(wbc.InvalidInput) as info:
                 qp.solve(bad, v)
             errors.append(str(info.value))
         assert errors[0] == errors[1]
     errors = []
     for backend in ("python", "compiled"):
-        qp = wbc.QPController(models.stance, [wbc.PostureTask({"elbow": 0.0})], backend=backend)
+        qp = as_backend(wbc.QPController(models.stance, [wbc.PostureTask({"elbow": 0.0})]), backend)
         with pytest.raises(wbc.UnknownJoint) as info:
             qp.solve(q, v)
         errors.append(str(info.value))
@@ -269,7 +259,7 @@ def test_qp_errors_agree(models):
     outcomes = []
     for backend in ("python", "compiled"):
         tasks, reg = stack(17, 5.0)
-        qp = wbc.QPController(models.stance, tasks, reg, max_iter=0, backend=backend)
+        qp = as_backend(wbc.QPController(models.stance, tasks, reg, max_iter=0), backend)
         with pytest.raises(wbc.QPNotConverged) as info:
             qp.solve(q, v)
         outcomes.append((type(info.value).__name__, info.value.status))
@@ -309,10 +299,11 @@ def _profile(models):
 def test_push_off_controller_agrees_without_python_state(models, rng, controller):
     p, q0, profile = _profile(models)
     ctl = {
-        b: PushOffController(models, controller, "qp", profile, p.c1, p.c2, p.C1, 4.0, 1.0, b)
+        b: PushOffController(models, controller, "qp", profile, p.c1, p.c2, p.C1, 4.0, 1.0)
         for b in ("python", "compiled")
     }
-    assert ctl["compiled"].qp.backend == "compiled"
+    on_reference(ctl["python"].qp)
+    ctl["python"]._compiled = False  # the reference reads the controller's Python state
     before = ctl["compiled"].state.q.copy()
     for _ in range(100):
         q = q0 + rng.normal(scale=0.05, size=4)
@@ -327,11 +318,10 @@ def test_push_off_controller_agrees_without_python_state(models, rng, controller
 def test_landing_controller_agrees(models, rng):
     p, q0, _ = _profile(models)
 
-    def make(backend):
-        return LandingController.from_parameters(models, "qp", p, 0.8, backend=backend)
-
-    a, b = make("python"), make("compiled")
-    assert b.qp.backend == "compiled"
+    a = LandingController.from_parameters(models, "qp", p, 0.8)
+    b = LandingController.from_parameters(models, "qp", p, 0.8)
+    on_reference(a.qp)
+    a._compiled = False  # the reference reads the controller's Python state
     for _ in range(100):
         q = q0 + rng.normal(scale=0.05, size=4)
         v = rng.normal(scale=0.5, size=4)
@@ -344,10 +334,8 @@ def test_landing_controller_agrees(models, rng):
 def test_flight_controller_agrees(models, rng, monkeypatch):
     posture = np.array([0.4, -1.5, 1.2])
     compiled = FlightController(models, posture, 400.0, 40.0)
-    assert compiled._compiled is not None
-    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    use_reference(monkeypatch)
     python = FlightController(models, posture, 400.0, 40.0)
-    assert python._compiled is None
     for _ in range(50):
         q = rng.uniform(-1.0, 1.0, 6)
         v = rng.normal(size=6)
@@ -361,10 +349,7 @@ def test_flight_controller_agrees(models, rng, monkeypatch):
 def test_integrator_matches_python(models, rng, monkeypatch, which, substeps):
     model = getattr(models, which)
     compiled = RK4(model, substeps)
-    assert compiled.compiled is not None
-    monkeypatch.setenv("JUMPER_BACKEND", "python")
-    python = RK4(model, substeps)
-    assert python.compiled is None
+    python = ReferenceRK4(model, substeps)
     for _ in range(30):
         q = rng.uniform(-1.0, 1.0, model.nq)
         v = rng.normal(size=model.nv)
@@ -389,14 +374,9 @@ def test_integrator_matches_python(models, rng, monkeypatch, which, substeps):
 
 # -- a whole jump --------------------------------------------------------------------------------
 def test_whole_jump_same_csv(monkeypatch):
-    # the jump below does run compiled: its controller's QP and its phases' integrator
-    models = wbc.load_models()
-    p = JumpParameters()
-    push = PushOffController(models, "com-zmp", "qp", p.profile(0.9), p.c1, p.c2, p.C1)
-    assert push.qp.backend == "compiled"
-    assert RK4(models.stance, 1).compiled is not None
+    # the same jump on the engine and on the references (QP, flight controls, integrator)
     compiled = simulate("com-zmp", "qp", "ideal")
-    monkeypatch.setenv("JUMPER_BACKEND", "python")
+    use_reference(monkeypatch)
     python = simulate("com-zmp", "qp", "ideal")
     assert compiled.status == python.status == "landed"
     assert len(compiled.rows) == len(python.rows)
@@ -413,11 +393,12 @@ def test_whole_jump_same_csv(monkeypatch):
 
 def test_unstable_flight_ends_as_fallen_on_both_backends(monkeypatch):
     # a flight PD stiff enough to make RK4 diverge: the state turns non-finite in flight, and
-    # the simulator ends the jump with a status on both backends (the compiled flight controls
-    # refuse a non-finite state; the controller then answers as the Python one does)
+    # the simulator ends the jump with a status, on the engine (its flight controls refuse a
+    # non-finite state; the controller then answers NaN) as on the references (NaN throughout)
     outcomes = []
-    for backend in ("auto", "python"):
-        monkeypatch.setenv("JUMPER_BACKEND", backend)
+    for reference in (False, True):
+        if reference:
+            use_reference(monkeypatch)
         r = simulate("com-zmp", "closed-form", "ideal", flight_kd=1e5)
         outcomes.append((r.status, r.summary["reason"]))
     assert outcomes[0] == outcomes[1]
@@ -428,11 +409,13 @@ def test_solve_prepared_before_prepare(models):
     # both backends start at the model's neutral state
     answers = []
     for backend in ("python", "compiled"):
-        qp = wbc.QPController(
-            models.stance,
-            [wbc.ComTask("z", 0.3), wbc.ComTask("x")],
-            [wbc.CouplingTask.eq15(1.0)],
-            backend=backend,
+        qp = as_backend(
+            wbc.QPController(
+                models.stance,
+                [wbc.ComTask("z", 0.3), wbc.ComTask("x")],
+                [wbc.CouplingTask.eq15(1.0)],
+            ),
+            backend,
         )
         answers.append(qp.solve_prepared().qdd)
     np.testing.assert_allclose(answers[1], answers[0], atol=1e-8)
@@ -451,7 +434,6 @@ def test_qp_constant_limits_agree(models, rng):
         }
 
     py, cc = pair(models.stance, make)
-    assert cc.backend == "compiled"
     for _ in range(30):
         q, v = random_stance_state(rng)
         a, b = py.solve(q, v), cc.solve(q, v)
@@ -497,7 +479,7 @@ def test_small_damping_solves_on_both_backends(models, rng, damping):
 def test_compiled_solution_is_typed(models, rng):
     """The C++ answer is a named structseq whose status is the Python SolveStatus member."""
     tasks, reg = stack(17, 5.0)
-    qp = wbc.QPController(models.stance, tasks, reg, backend="compiled")
+    qp = wbc.QPController(models.stance, tasks, reg)
     q, v = random_stance_state(rng)
     backend = qp._backend
     qp.solve(q, v)  # builds the stack

@@ -1,4 +1,5 @@
-"""ContactQPController's compiled backend (wbc._core.ContactStack) against the Python one.
+"""ContactQPController's engine (wbc._core.ContactStack) against the Python reference
+(tests/reference/contact_python.py).
 
 Skipped where the extension is not built, except under CI (``CI`` set), where that fails.
 """
@@ -14,6 +15,7 @@ import wbc
 from wbc import _compiled
 
 from .conftest import random_stance_state
+from .reference import as_backend, on_reference
 from .test_contact_qp import contact_limits, paper_stack, toe
 
 REASON = f"compiled backend wbc._core not built: {wbc.compiled_import_error()}"
@@ -26,16 +28,11 @@ NAMES = ["com", "zmp", "com-zmp"]
 STANCE = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
 
 
-@pytest.fixture(autouse=True)
-def no_backend_override(monkeypatch):
-    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
-
-
-def test_contact_stack_is_compiled_by_default(models):
-    assert wbc.compiled_available(), REASON + " (CI is set: the compiled backend is required)"
+def test_contact_stack_runs_in_the_engine(models):
+    assert wbc.compiled_available(), REASON + " (CI is set: the engine is required)"
     tasks, reg = paper_stack("com-zmp")
     ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=contact_limits())
-    assert ctrl.backend == "compiled" and ctrl.backend_reason is None
+    assert isinstance(ctrl._backend._stack, _compiled._core.ContactStack)
 
 
 def close(a, b, tol):
@@ -154,9 +151,7 @@ class Tally:
 
 def pair(models, make):
     """The same controller (``make(backend)``) on both backends, nothing shared."""
-    py, cc = make("python"), make("compiled")
-    assert py.backend == "python" and cc.backend == "compiled"
-    return py, cc
+    return make("python"), make("compiled")
 
 
 def loose_limits():
@@ -181,8 +176,8 @@ def test_paper_stacks_agree_with_loose_limits(models, rng, name, moment):
     def make(backend):
         tasks, reg = paper_stack(name)
         limits = loose_limits() + ([wbc.CopLimit("toe", -20.0, 20.0)] if moment else [])
-        return wbc.ContactQPController(
-            models.flight, toe(moment), tasks, reg, limits=limits, backend=backend
+        return as_backend(
+            wbc.ContactQPController(models.flight, toe(moment), tasks, reg, limits=limits), backend
         )
 
     py, cc = pair(models, make)
@@ -205,8 +200,8 @@ def test_paper_stacks_agree_with_the_urdf_limits(models, rng, name, moment):
     def make(backend):
         tasks, reg = paper_stack(name)
         limits = contact_limits() + ([wbc.CopLimit("toe", -0.2, 0.0)] if moment else [])
-        return wbc.ContactQPController(
-            models.flight, toe(moment), tasks, reg, limits=limits, backend=backend
+        return as_backend(
+            wbc.ContactQPController(models.flight, toe(moment), tasks, reg, limits=limits), backend
         )
 
     py, cc = pair(models, make)
@@ -222,8 +217,8 @@ def test_effort_scale_binding_second_stage(models, rng):
     def make(backend):
         tasks, reg = paper_stack("com-zmp", zdd=8.0)
         limits = contact_limits(0.3)
-        return wbc.ContactQPController(
-            models.flight, toe(False), tasks, reg, limits=limits, backend=backend
+        return as_backend(
+            wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits), backend
         )
 
     py, cc = pair(models, make)
@@ -257,8 +252,8 @@ def test_limits_that_cannot_be_met_raise_the_same_error(models):
     for backend in ("python", "compiled"):
         tasks, reg = paper_stack("com-zmp")
         limits = contact_limits(0.05, minimum=5 * models.mass * 9.81)
-        ctrl = wbc.ContactQPController(
-            models.flight, toe(False), tasks, reg, limits=limits, backend=backend
+        ctrl = as_backend(
+            wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits), backend
         )
         with pytest.raises(wbc.LimitsInfeasible, match="cannot all be met") as info:
             ctrl.solve(qf, vf)
@@ -271,8 +266,11 @@ def test_recovery_after_infeasible_equals_a_fresh_controller(models):
 
     def make(backend, scale):
         tasks, reg = paper_stack("com-zmp")
-        return wbc.ContactQPController(
-            models.flight, toe(False), tasks, reg, limits=contact_limits(scale), backend=backend
+        return as_backend(
+            wbc.ContactQPController(
+                models.flight, toe(False), tasks, reg, limits=contact_limits(scale)
+            ),
+            backend,
         )
 
     qf, vf = wbc.stance_to_flight(models, *STANCE)
@@ -302,14 +300,16 @@ def test_warm_start_along_a_trajectory(models, rng):
         zmp = wbc.ZmpTask(0.0)
         posture = wbc.PostureTask({"ankle": 0.2, "knee": -1.0, "hip": 0.7}, 16.0, 8.0)
         tasks = [cx, wbc.TaskEntry(cz, False, 1.0), wbc.TaskEntry(zmp, False, 10.0)]
-        return wbc.ContactQPController(
-            models.flight,
-            toe(True),
-            tasks,
-            [posture],
-            limits=contact_limits(0.8) + [wbc.CopLimit("toe", -0.2, 0.0)],
-            damping=1e-6,
-            backend=backend,
+        return as_backend(
+            wbc.ContactQPController(
+                models.flight,
+                toe(True),
+                tasks,
+                [posture],
+                limits=contact_limits(0.8) + [wbc.CopLimit("toe", -0.2, 0.0)],
+                damping=1e-6,
+            ),
+            backend,
         )
 
     py, cc = pair(models, make)
@@ -346,15 +346,17 @@ def test_two_contacts_soft_tasks_and_force_regularization(models, rng):
             wbc.FrictionLimit("heel", 0.8),
             wbc.JointAccelerationLimit({"knee": (-50.0, 50.0), "hip": (-np.inf, 30.0)}),
         ]
-        return wbc.ContactQPController(
-            models.flight,
-            contacts,
-            tasks,
-            [posture],
-            limits=limits,
-            damping=1e-6,
-            force_regularization=1e-6,
-            backend=backend,
+        return as_backend(
+            wbc.ContactQPController(
+                models.flight,
+                contacts,
+                tasks,
+                [posture],
+                limits=limits,
+                damping=1e-6,
+                force_regularization=1e-6,
+            ),
+            backend,
         )
 
     py, cc = pair(models, make)
@@ -371,7 +373,7 @@ def test_contact_gains_and_reference_set_at_the_first_solve(models, rng):
 
     def make(backend):
         tasks, reg = paper_stack("com-zmp")
-        return wbc.ContactQPController(models.flight, toe(True), tasks, reg, backend=backend)
+        return as_backend(wbc.ContactQPController(models.flight, toe(True), tasks, reg), backend)
 
     py, cc = pair(models, make)
     for ctrl in (py, cc):
@@ -405,8 +407,8 @@ def test_prepare_then_solve_prepared(models, rng):
                 wbc.PostureTask({"ankle": 0.3, "knee": -1.0, "hip": 0.8}, 9, 6), False, 0.1
             ),
         ]
-        return wbc.ContactQPController(
-            models.flight, toe(True), tasks, limits=loose_limits(), backend=backend
+        return as_backend(
+            wbc.ContactQPController(models.flight, toe(True), tasks, limits=loose_limits()), backend
         )
 
     py, cc = pair(models, make)
@@ -439,9 +441,7 @@ def test_prepare_then_solve_prepared(models, rng):
 
 def test_problem_is_a_copy_and_none_before_the_first_solve(models, rng):
     tasks, reg = paper_stack("com-zmp")
-    cc = wbc.ContactQPController(
-        models.flight, toe(False), tasks, reg, limits=contact_limits(), backend="compiled"
-    )
+    cc = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=contact_limits())
     assert cc.problem is None
     cc.solve(*flight_state(models, rng))
     p = cc.problem
@@ -463,8 +463,9 @@ def test_bad_state_is_invalid_input_on_both(models, rng):
     ctrls = {}
     for backend in ("python", "compiled"):
         tasks, reg = paper_stack("com-zmp")
-        ctrls[backend] = wbc.ContactQPController(
-            models.flight, toe(False), tasks, reg, limits=contact_limits(), backend=backend
+        ctrls[backend] = as_backend(
+            wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=contact_limits()),
+            backend,
         )
     for q, v in bad_inputs:
         messages = []
@@ -491,51 +492,45 @@ def test_bad_state_is_invalid_input_on_both(models, rng):
         cc.solve(qf, vf)
 
 
-def test_unsupported_limits_fall_back_to_python(models, monkeypatch):
+def test_user_limits_and_tasks_run_in_the_engine(models, rng):
+    """A subclass of a built-in limit, a limit whose rows vary and a user's task: inside the
+    engine's stack (no fallback, no warning), the reference's answers."""
+
     class Tighter(wbc.TorqueLimit):
         pass
 
     class Varying(wbc.NormalForceLimit):
         constant = False  # e.g. a minimum that depends on the state
 
-    tasks, reg = paper_stack("com-zmp")
-    for limit, name in ((Tighter(name="tighter"), "tighter"), (Varying("toe"), "normal_toe")):
-        with pytest.warns(wbc.BackendFallbackWarning, match=name):
-            ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=[limit])
-        assert ctrl.backend == "python" and name in ctrl.backend_reason
-        with pytest.raises(wbc.CompiledBackendError, match=name):
-            wbc.ContactQPController(
-                models.flight, toe(False), tasks, reg, limits=[limit], backend="compiled"
-            )
-
     class Custom(wbc.ComTask):
         pass
 
-    with pytest.warns(wbc.BackendFallbackWarning, match="custom_z"):
-        ctrl = wbc.ContactQPController(models.flight, toe(False), [Custom("z", name="custom_z")])
-    assert ctrl.backend == "python"
+    tasks, reg = paper_stack("com-zmp")
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # explicit choices and supported stacks: no warning
-        limits = contact_limits() + [wbc.JointAccelerationLimit({"knee": (-1.0, 1.0)})]
-        ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, limits=limits)
-        assert ctrl.backend == "compiled"
-        ctrl = wbc.ContactQPController(
-            models.flight, toe(False), tasks, reg, limits=[Tighter()], backend="python"
-        )
-        assert ctrl.backend_reason == "backend python requested"
-    monkeypatch.setenv("JUMPER_BACKEND", "python")
-    assert wbc.ContactQPController(models.flight, toe(False), tasks, reg).backend == "python"
-    monkeypatch.setenv("JUMPER_BACKEND", "compiled")
-    assert wbc.ContactQPController(models.flight, toe(False), tasks, reg).backend == "compiled"
-    with pytest.raises(wbc.InvalidInput):
-        wbc.ContactQPController(models.flight, toe(False), tasks, reg, backend="fortran")
+        warnings.simplefilter("error")
+        for extra in ([Tighter(name="tighter", scale=0.8)], [Varying("toe")]):
+            limits = contact_limits() + extra
+
+            def make(backend, limits=limits):
+                ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits)
+                return as_backend(ctrl, backend)
+
+            py, cc = pair(models, make)
+            assert cc._backend._stack.on_update is not None  # the Python state, for their rows
+            for _ in range(20):
+                q, v = flight_state(models, rng)
+                agree(py.solve(q, v), cc.solve(q, v), 1e-8)
+        custom = [wbc.ComTask("x", 0.3), Custom("z", 2.0, name="custom_z"), wbc.ZmpTask(0.0)]
+        cc = wbc.ContactQPController(models.flight, toe(False), custom, reg)
+        py = on_reference(wbc.ContactQPController(models.flight, toe(False), custom, reg))
+        for _ in range(10):
+            q, v = flight_state(models, rng)
+            agree(py.solve(q, v), cc.solve(q, v), 1e-9)
 
 
 def test_contact_solution_is_typed_and_frames_exported(models, rng):
     tasks, reg = paper_stack("com-zmp")
-    cc = wbc.ContactQPController(
-        models.flight, toe(True), tasks, reg, limits=contact_limits(), backend="compiled"
-    )
+    cc = wbc.ContactQPController(models.flight, toe(True), tasks, reg, limits=contact_limits())
     stack = cc._backend._stack
     sol = stack.solve(*flight_state(models, rng), cc._backend._params())
     assert isinstance(sol, _compiled._core.ContactSolution)
@@ -556,9 +551,7 @@ def test_heel_frame_placement_is_the_pinocchio_frame(models, rng):
     import pinocchio as pin
 
     tasks, reg = paper_stack("com-zmp")
-    cc = wbc.ContactQPController(
-        models.flight, [wbc.PointContact("heel")], tasks, reg, backend="compiled"
-    )
+    cc = wbc.ContactQPController(models.flight, [wbc.PointContact("heel")], tasks, reg)
     data = models.flight.createData()
     for _ in range(5):
         qf, vf = flight_state(models, rng)

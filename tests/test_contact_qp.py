@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 import wbc
 
 from .conftest import random_stance_state
+from .reference import as_backend, on_reference
 
 MU = 0.8
 
@@ -70,7 +71,7 @@ def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
         q, v = random_stance_state(rng)
         state = wbc.RobotState(models.stance).update(q, v)
         tasks, reg = paper_stack(name)
-        hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
+        hinge = on_reference(wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12))
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
         # the Python backend, as the hinge: the formulation, not the backend, is under test
@@ -97,7 +98,7 @@ def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
     for _ in range(5):
         q, v = random_stance_state(rng)
         tasks, reg = paper_stack(name)
-        hinge = wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12, backend="python")
+        hinge = on_reference(wbc.QPController(models.stance, tasks, reg, eps_abs=1e-12))
         hinge = hinge.solve(q, v)
         tasks, reg = paper_stack(name)
         tasks = [t for t in tasks if not isinstance(t, wbc.ZmpTask)]
@@ -318,13 +319,13 @@ def test_bad_contact_setups_are_named(models):
             models.flight, toe(False), tasks, reg, limits=[wbc.FrictionLimit("heel", 0.5)]
         )
     with pytest.raises(wbc.InvalidInput, match="ContactState"):
-        wbc.QPController(models.flight, tasks, reg, limits=[wbc.TorqueLimit()], backend="python")
+        on_reference(wbc.QPController(models.flight, tasks, reg, limits=[wbc.TorqueLimit()]))
 
 
 def python_contact_qp(models, name, moment, limits, **kw):
     tasks, reg = paper_stack(name)
-    return wbc.ContactQPController(
-        models.flight, toe(moment), tasks, reg, limits=limits, backend="python", **kw
+    return on_reference(
+        wbc.ContactQPController(models.flight, toe(moment), tasks, reg, limits=limits, **kw)
     )
 
 
@@ -374,7 +375,7 @@ def test_stage_zero_refuses_an_active_limit_and_a_singular_system(models):
     # the COM x task twice, hard: rank-deficient rows, a singular KKT matrix (its pivots)
     tasks, reg = paper_stack("com-zmp")
     twice = [*tasks, wbc.ComTask("x", tasks[0].acceleration, name="com_x_again")]
-    ctrl = wbc.ContactQPController(models.flight, toe(True), twice, reg, backend="python")
+    ctrl = on_reference(wbc.ContactQPController(models.flight, toe(True), twice, reg))
     res = ctrl.solve(qf, vf)
     p = ctrl._backend.problem
     assert ctrl._backend.direct.solve(p.H, p.g, p.A, p.b, p.C, p.l, p.u) is None
@@ -390,7 +391,7 @@ def test_the_answer_carries_the_com_it_was_solved_at(models, rng, backend):
     if backend == "compiled" and not wbc.compiled_available() and not os.environ.get("CI"):
         pytest.skip(f"compiled backend wbc._core not built: {wbc.compiled_import_error()}")
     tasks, reg = paper_stack("com-zmp")
-    ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, backend=backend)
+    ctrl = as_backend(wbc.ContactQPController(models.flight, toe(True), tasks, reg), backend)
     data = models.flight.createData()
     for _ in range(4):
         qf, vf = wbc.stance_to_flight(models, *random_stance_state(rng))

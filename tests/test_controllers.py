@@ -6,6 +6,7 @@ import pytest
 import wbc
 
 from .conftest import random_stance_state
+from .reference import on_reference
 
 C1, C2, CC = -1.4, 0.9, -1.3
 
@@ -174,7 +175,7 @@ def test_qp_soft_tasks_weighted_least_squares(models, rng):
 
 def test_qp_reuses_its_solver(models, rng):
     tasks, reg = stack(17, 5.0)
-    qp = wbc.QPController(models.stance, tasks, reg, backend="python")
+    qp = on_reference(wbc.QPController(models.stance, tasks, reg))
     q, v = random_stance_state(rng)
     qp.solve(q, v)
     first = qp._backend.solver._qp

@@ -39,7 +39,6 @@ MY_STACK = textwrap.dedent(
             wbc.TaskEntry(HipKnee(), hard=False),
         ],
         name="com-zmp-hip-knee",
-        backend="python",
     )
     '''
 )

@@ -7,10 +7,12 @@ import pytest
 import qpsolvers
 
 import wbc
-from wbc.formulation import StackAssembly, StackLayout
-from wbc.solver import ProxQPSolver
+from wbc.formulation import StackLayout
 
 from .conftest import random_stance_state
+from .reference import as_backend, on_reference
+from .reference.assembly import StackAssembly
+from .reference.solver import ProxQPSolver
 from .test_controllers import stack
 
 
@@ -73,7 +75,7 @@ def test_result_status_is_typed(models, rng, backend):
     if backend == "compiled" and not wbc.compiled_available():
         pytest.skip(f"compiled backend not built: {wbc.compiled_import_error()}")
     tasks, reg = stack(17, 5.0)
-    qp = wbc.QPController(models.stance, tasks, reg, backend=backend)
+    qp = as_backend(wbc.QPController(models.stance, tasks, reg), backend)
     res = qp.solve(*random_stance_state(rng))
     assert res.status is wbc.SolveStatus.SOLVED
 
@@ -100,8 +102,8 @@ def test_joint_acceleration_limit_against_an_independent_qp(models, rng):
     limit = wbc.JointAccelerationLimit(bounds)
     tasks = [wbc.ComTask("x"), wbc.TaskEntry(wbc.ComTask("z", 12.0), hard=False)]
     reg = [wbc.CouplingTask.eq15(-1.2)]
-    qp = wbc.QPController(models.stance, tasks, reg, limits=[limit], damping=1e-3, backend="python")
-    free = wbc.QPController(models.stance, tasks, reg, damping=1e-3, backend="python")
+    qp = on_reference(wbc.QPController(models.stance, tasks, reg, limits=[limit], damping=1e-3))
+    free = on_reference(wbc.QPController(models.stance, tasks, reg, damping=1e-3))
     active = 0
     for _ in range(30):
         q, v = random_stance_state(rng)
@@ -140,29 +142,27 @@ def test_limit_rows_and_errors(models):
         ).solve(np.zeros(4), np.zeros(4))
 
 
-@pytest.mark.skipif(not wbc.compiled_available(), reason="compiled backend not built")
-def test_auto_says_when_a_stack_falls_back_to_python(models, monkeypatch):
-    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
+def test_a_user_task_and_a_varying_limit_run_in_the_engine_without_a_warning(models, rng):
+    """No fallback, no warning: a subclass of a built-in task and a limit whose rows vary run
+    inside the engine's stack; the reference (tests/reference) gives the same answer."""
 
     class Custom(wbc.ComTask):
         pass
 
-    with pytest.warns(wbc.BackendFallbackWarning, match="custom_z"):
-        qp = wbc.QPController(models.stance, [Custom("z", name="custom_z")])
-    assert qp.backend == "python" and "custom_z" in qp.backend_reason
-
     class Varying(wbc.JointAccelerationLimit):
         constant = False  # e.g. a bound that depends on the state
 
-    limit = Varying({"knee": (-1.0, 1.0)})
-    with pytest.warns(wbc.BackendFallbackWarning, match="qdd_bounds"):
-        wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[limit])
+    def make():
+        limit = Varying({"knee": (-1.0, 1.0)})
+        tasks = [wbc.ComTask("x"), wbc.TaskEntry(Custom("z", 9.0, name="custom_z"), hard=False)]
+        return wbc.QPController(models.stance, tasks, damping=1e-3, limits=[limit])
+
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # explicit choices and supported stacks: no warning
-        wbc.QPController(models.stance, [Custom("z")], backend="python")
-        assert wbc.QPController(models.stance, [wbc.ComTask("z")]).backend == "compiled"
-        constant = wbc.JointAccelerationLimit({"knee": (-1.0, 1.0)})
-        qp = wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[constant])
-        assert qp.backend == "compiled"
-    with pytest.raises(wbc.CompiledBackendError, match="qdd_bounds"):
-        wbc.QPController(models.stance, [wbc.ComTask("z")], limits=[limit], backend="compiled")
+        warnings.simplefilter("error")
+        engine, ref = make(), on_reference(make())
+    for _ in range(10):
+        q, v = random_stance_state(rng)
+        a, b = engine.solve(q, v), ref.solve(q, v)
+        assert engine._backend._stack.on_update is not None  # the Python state, for their rows
+        np.testing.assert_allclose(a.qdd, b.qdd, rtol=0, atol=1e-9 * max(1, abs(b.qdd).max()))
+        assert a.qdd[2] <= 1.0 + 1e-9  # the knee's bound

@@ -6,6 +6,8 @@ import pytest
 import sim
 import wbc
 
+from .reference import on_reference
+
 Q, V = np.array([0.45, 0.5, -2.0, 1.4]), np.zeros(4)
 
 
@@ -117,7 +119,7 @@ def test_bad_arguments_are_named(case, call, exc, text):
 
 def test_a_posture_value_assigned_into_its_dict_is_checked_at_the_solve():
     task = wbc.PostureTask({"ankle": 0.1, "knee": -1.0, "hip": 0.5}, kp=4.0)
-    qp = wbc.QPController(_models().stance, [task], backend="python")
+    qp = on_reference(wbc.QPController(_models().stance, [task]))
     qp.solve(Q, V)
     task.reference["knee"] = float("nan")
     with pytest.raises(wbc.InvalidInput, match="reference\\['knee'\\]"):

@@ -89,7 +89,7 @@ def test_a_joint_pressed_against_its_range_never_leaves_it(models):
         limits=[wbc.JointRangeLimit(rate=250.0), wbc.TorqueLimit()],
         damping=1e-6,
     )
-    plant = RK4(models.stance, 1, models.stance.createData())
+    plant = RK4(models.stance, 1)
     q, v = np.array([0.4, 0.3, -1.2, 0.8]), np.zeros(4)
     knee, statuses = [], set()
     for _ in range(1000):

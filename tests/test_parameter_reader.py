@@ -16,17 +16,13 @@ from hypothesis import strategies as st
 import wbc
 from wbc.robot import JOINT_NAMES
 
+from .reference import on_reference
 from .test_contact_qp import contact_limits, paper_stack
 
 pytestmark = pytest.mark.skipif(
     not wbc.compiled_available() and not os.environ.get("CI"),
     reason=f"compiled backend wbc._core not built: {wbc.compiled_import_error()}",
 )
-
-
-@pytest.fixture(autouse=True)
-def no_backend_override(monkeypatch):
-    monkeypatch.delenv("JUMPER_BACKEND", raising=False)
 
 
 def contact_controller(models, contact_kp=0.0):
@@ -40,7 +36,6 @@ def contact_controller(models, contact_kp=0.0):
         [*tasks, wbc.TaskEntry(posture, hard=False, weight=1e-2)],
         reg,
         limits=contact_limits(),
-        backend="compiled",
     )
     qp.test_regularization = reg
     return qp, posture
@@ -91,13 +86,14 @@ def test_fallbacks_give_the_python_values(models):
     assert read == python() and reader.fallbacks == before + 2
     assert -1.0 in read and 0.25 in read
     state = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
-    expected = wbc.ContactQPController(
-        models.flight,
-        [wbc.PointContact(wbc.robot.TOE_FRAME, "toe", kp=10.0, kd=10.0, reference=(0.25, 0.0))],
-        qp.entries,
-        qp.test_regularization,
-        limits=contact_limits(),
-        backend="python",
+    expected = on_reference(
+        wbc.ContactQPController(
+            models.flight,
+            [wbc.PointContact(wbc.robot.TOE_FRAME, "toe", kp=10.0, kd=10.0, reference=(0.25, 0.0))],
+            qp.entries,
+            qp.test_regularization,
+            limits=contact_limits(),
+        )
     ).solve(*state)
     np.testing.assert_allclose(qp.solve(*state).x, expected.x, atol=1e-8)
 
@@ -135,8 +131,8 @@ def test_qp_controller_reads_through_the_reader(models, rng):
     from .test_controllers import stack
 
     tasks, reg = stack(17, 5.0)
-    compiled = wbc.QPController(models.stance, tasks, reg, backend="compiled")
-    python = wbc.QPController(models.stance, tasks, reg, backend="python")
+    compiled = wbc.QPController(models.stance, tasks, reg)
+    python = on_reference(wbc.QPController(models.stance, tasks, reg))
     for _ in range(5):
         q, v = random_stance_state(rng)
         np.testing.assert_allclose(compiled.solve(q, v).qdd, python.solve(q, v).qdd, atol=1e-9)

@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 
 import wbc
 
+from .reference import as_backend
 from .test_controllers import stack
 
-BACKENDS = ["python"] + (["compiled"] if wbc.compiled_available() else [])
+BACKENDS = ["python", "compiled"]  # the reference and the engine
 Q = np.array([0.45, 0.5, -2.0, 1.4])
 V = np.array([0.3, -0.2, 0.5, 0.1])
 
@@ -26,7 +27,7 @@ def controller(backend):
     com_z = wbc.ComTask("z", 5.0)
     tasks = [wbc.ComTask("x"), com_z, wbc.TaskEntry(zmp, hard=False, weight=1.0)]
     reg = [wbc.CouplingTask.eq15(-1.2)]
-    return wbc.QPController(models(), tasks, reg, backend=backend), zmp, com_z
+    return as_backend(wbc.QPController(models(), tasks, reg), backend), zmp, com_z
 
 
 _MODELS = []
@@ -107,7 +108,7 @@ def test_any_sequence_then_a_sane_reference_equals_a_fresh_controller(backend, s
 def test_posture_on_universe_is_refused(backend):
     tasks, reg = stack(17, 5.0)
     posture = wbc.PostureTask({"universe": 0.0})
-    qp = wbc.QPController(models(), tasks, [*reg, posture], backend=backend)
+    qp = as_backend(wbc.QPController(models(), tasks, [*reg, posture]), backend)
     with pytest.raises(wbc.UnknownJoint, match="universe") as info:
         qp.solve(Q, V)
     assert "universe" not in info.value.valid_names
@@ -123,8 +124,9 @@ def test_after_a_least_squares_stretch_the_main_qp_solves_again(backend):
         x2 = wbc.ComTask("x", 0.0, name="x2")
         tasks = [wbc.ComTask("x", 0.0), x2, wbc.ComTask("z", 5.0), wbc.ZmpTask(0.0)]
         return (
-            wbc.QPController(
-                models(), tasks, [wbc.CouplingTask.eq15(-1.2)], damping=1e-3, backend=backend
+            as_backend(
+                wbc.QPController(models(), tasks, [wbc.CouplingTask.eq15(-1.2)], damping=1e-3),
+                backend,
             ),
             x2,
         )
@@ -150,7 +152,7 @@ def test_a_subclass_override_sees_every_call():
             calls.append(state)
             return super().solve_state(state)
 
-    qp = Counting(models(), [wbc.ComTask("z")], damping=1e-3, backend="python")
+    qp = Counting(models(), [wbc.ComTask("z")], damping=1e-3)
     qp.solve_state(qp.state.update(Q, V))
     assert len(calls) == 1
 
@@ -177,7 +179,7 @@ def test_a_task_attribute_past_its_setter_is_named_on_the_compiled_backend(value
     raw TypeError. The attribute itself now refuses it where it is set (issue 16, item 8), so
     only the private field gets it past the checks."""
     task = wbc.ComTask("z", 1.0)
-    qp = wbc.QPController(models(), [task], damping=1e-3, backend="compiled")
+    qp = wbc.QPController(models(), [task], damping=1e-3)
     qp.solve(Q, V)
     with pytest.raises(wbc.InvalidInput, match="com_z"):
         task.acceleration = value

@@ -18,6 +18,8 @@ from hypothesis import strategies as st
 
 import wbc
 
+from .reference import as_backend
+
 MODELS = wbc.load_models()
 FLIGHT = MODELS.flight
 JOINTS = ("ankle", "knee", "hip")
@@ -124,8 +126,9 @@ def solve_case(backend, moment, q_f, v_f, specs_by_level):
             task = build_task(spec)
             task.name = f"l{p}_{i}_{spec[0]}_{spec[1]}"
             entries.append(wbc.TaskEntry(task, priority=p))
-    qp = wbc.ContactQPController(
-        FLIGHT, [wbc.PointContact("foot", "toe", moment=moment)], entries, backend=backend
+    qp = as_backend(
+        wbc.ContactQPController(FLIGHT, [wbc.PointContact("foot", "toe", moment=moment)], entries),
+        backend,
     )
     return qp.solve(q_f, v_f)
 
@@ -137,11 +140,13 @@ def test_readme_strict_example_gives_the_com_acceleration_asked_first(backend):
     q_f, v_f = wbc.stance_to_flight(MODELS, q, v)
     up, down = wbc.ComTask("z", 2.0), wbc.ComTask("z", -2.0)
     up.name, down.name = "up", "down"
-    qp = wbc.ContactQPController(
-        FLIGHT,
-        [wbc.PointContact("foot", "toe", moment=True)],
-        [wbc.TaskEntry(up, priority=1), wbc.TaskEntry(down, priority=2)],
-        backend=backend,
+    qp = as_backend(
+        wbc.ContactQPController(
+            FLIGHT,
+            [wbc.PointContact("foot", "toe", moment=True)],
+            [wbc.TaskEntry(up, priority=1), wbc.TaskEntry(down, priority=2)],
+        ),
+        backend,
     )
     res = qp.solve(q_f, v_f)
     data = FLIGHT.createData()

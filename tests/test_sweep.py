@@ -3,7 +3,6 @@ bad input as one line and exit 2 with nothing written, the DataFrame API."""
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -362,7 +361,6 @@ def test_a_killed_local_worker_is_one_line_and_the_rows_are_kept(tmp_path):
 
 
 def test_resume_refuses_a_damaged_file_or_another_backend(tmp_path, local_twelve):
-    import wbc
 
     out = tmp_path / "s"
     out.mkdir()
@@ -375,20 +373,18 @@ def test_resume_refuses_a_damaged_file_or_another_backend(tmp_path, local_twelve
     (out / "sweep.csv").write_text(lines[0] + lines[1].replace(",fallen,", ",FALLEN,"))
     proc = jumper(*TWELVE, "--out", str(out), "--resume", "--quiet")
     assert proc.returncode == 2 and "status 'FALLEN'" in proc.stderr, proc.stderr
-    if not wbc.compiled_available():
-        return
+    # a sweep from before the one engine (its rows ran on the Python backend): not resumed
     (out / "sweep.csv").write_text("".join(lines[:3]))
-    recorded = json.loads((out / "sweep.json").read_text())["backend"]
-    other = "python" if recorded == "compiled" else "compiled"
-    env = {**os.environ, "JUMPER_BACKEND": other}
+    spec = json.loads((out / "sweep.json").read_text())
+    assert spec["backend"] == "compiled"
+    (out / "sweep.json").write_text(json.dumps({**spec, "backend": "python"}))
     proc = subprocess.run(
         [sys.executable, "-m", "sim.cli", "sweep", *TWELVE, "--out", str(out), "--resume"],
         capture_output=True,
         text=True,
         timeout=300,
-        env=env,
     )
-    assert proc.returncode == 2 and f"ran on the {recorded} backend" in proc.stderr, proc.stderr
+    assert proc.returncode == 2 and "ran on the python backend" in proc.stderr, proc.stderr
     assert (out / "sweep.csv").read_text() == "".join(lines[:3])  # untouched
 
 

@@ -8,6 +8,7 @@ import wbc
 from wbc.robots import load_example_robot
 
 from .conftest import random_stance_state
+from .reference import as_backend
 
 EPS = 1e-6
 
@@ -159,8 +160,8 @@ def test_posture_reference_read_by_joint_name(models, rng, backend):
 
     def controller():
         posture = wbc.PostureTask(dict(ref), 16.0, 8.0)
-        return posture, wbc.QPController(
-            models.stance, [wbc.ComTask("z", 2.0)], [posture], backend=backend
+        return posture, as_backend(
+            wbc.QPController(models.stance, [wbc.ComTask("z", 2.0)], [posture]), backend
         )
 
     posture, qp = controller()

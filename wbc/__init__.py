@@ -12,7 +12,6 @@ from .contact_qp import ContactQPController, ContactQPResult
 from .contacts import ContactState, PointContact
 from .dynamics import (
     GroundReaction,
-    flight_accelerations,
     ground_reaction,
     stance_torques,
     zmp_from_centroidal,
@@ -20,7 +19,6 @@ from .dynamics import (
     zmp_from_toe_torque,
 )
 from .exceptions import (
-    BackendFallbackWarning,
     CompiledBackendError,
     InfeasibleQP,
     InvalidInput,
@@ -75,7 +73,6 @@ __all__ = [
     "ContactState",
     "ContactQPResult",
     "ContactQPController",
-    "BackendFallbackWarning",
     "OverdeterminedStack",
     "CONDITION_THRESHOLD",
     "ClosedFormResult",
@@ -117,7 +114,6 @@ __all__ = [
     "compiled_available",
     "compiled_import_error",
     "default_urdf_path",
-    "flight_accelerations",
     "flight_to_stance",
     "ground_reaction",
     "load_models",

@@ -1,20 +1,14 @@
-"""The optional compiled backend (``wbc._core``): model export and backend selection.
+"""The engine (``wbc._core``, C++): its import, and the model and contacts handed to it.
 
-The extension is built at ``pip install`` time when a C++ compiler is present (``setup.py``);
-without it the package works in pure Python. The C++ side rebuilds the Pinocchio model from a
-description exported here from the Python ``pin.Model`` (joint types, parents, placements,
-inertias, armature, gravity): Pinocchio is used header-only there, so nothing couples the
-module to the ``pin`` wheel's binary.
-
-``JUMPER_BACKEND`` (``auto``, ``python`` or ``compiled``) overrides the default ``auto`` of
-:class:`~wbc.QPController` and :class:`~wbc.ContactQPController` and selects the simulator's
-integrator.
+The extension is built at ``pip install`` time (``setup.py``; a C++ compiler is needed). The C++
+side rebuilds the Pinocchio model from a description exported here from the Python ``pin.Model``
+(joint types, parents, placements, inertias, armature, gravity): Pinocchio is used header-only
+there, so nothing couples the module to the ``pin`` wheel's binary.
 """
 
 from __future__ import annotations
 
 import importlib
-import os
 
 import numpy as np
 
@@ -40,8 +34,6 @@ else:
         )
         _core = None
 
-BACKENDS = ("auto", "python", "compiled")
-
 SIMPLE_JOINTS = frozenset(
     [f"JointModel{kind}{axis}" for kind in ("R", "P", "RUB") for axis in ("X", "Y", "Z")]
     + ["JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"]
@@ -56,27 +48,13 @@ _UNALIGNED = frozenset(["JointModelRevoluteUnaligned", "JointModelPrismaticUnali
 
 
 def compiled_available() -> bool:
-    """True when the compiled backend (``wbc._core``) imported."""
+    """True when the engine (``wbc._core``) imported."""
     return _core is not None
 
 
 def compiled_import_error() -> str | None:
     """Why ``wbc._core`` did not import (None when it did)."""
     return IMPORT_ERROR
-
-
-def requested_backend(backend: str = "auto") -> str:
-    """``backend``, or ``JUMPER_BACKEND`` where ``backend`` is "auto"."""
-    from .exceptions import InvalidInput
-
-    if backend not in BACKENDS:
-        raise InvalidInput("backend", backend, f"one of {', '.join(BACKENDS)}")
-    if backend == "auto":
-        env = os.environ.get("JUMPER_BACKEND", "auto") or "auto"
-        if env not in BACKENDS:
-            raise InvalidInput("JUMPER_BACKEND", env, f"one of {', '.join(BACKENDS)}")
-        return env
-    return backend
 
 
 def export_model(model):
@@ -154,30 +132,20 @@ def export_contact(model, contact):
 
 
 def integrator(model):
-    """A compiled RK4 integrator of ``model``, or None (backend python, unavailable, unsupported).
+    """The engine's RK4 integrator of ``model`` (``wbc._core.Integrator``).
 
     Raises:
-        CompiledBackendError: ``JUMPER_BACKEND=compiled`` and it cannot be used.
+        CompiledBackendError: the extension is not built, or ``nq != nv`` (a free-flyer or a
+            quaternion joint: the engine's RK4 integrates ``q`` as a vector).
+        UnsupportedJoint: a joint the engine does not know.
     """
-    return _make(model, "Integrator")
+    if model.nq != model.nv:
+        raise CompiledBackendError("model", f"nq {model.nq} != nv {model.nv}: RK4 needs nq == nv")
+    spec = export_model(model)  # CompiledBackendError where the extension is not built
+    return _core.Integrator(spec)
 
 
 def dynamics(model):
-    """The compiled model of ``model`` (``wbc._core.Dynamics``), or None (as :func:`integrator`)."""
-    return _make(model, "Dynamics")
-
-
-def _make(model, kind: str):
-    backend = requested_backend("auto")
-    if backend == "python":
-        return None
-    try:
-        if _core is None:
-            raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
-        if model.nq != model.nv:
-            raise CompiledBackendError("model", f"nq {model.nq} != nv {model.nv}")
-        return getattr(_core, kind)(export_model(model))
-    except CompiledBackendError:
-        if backend == "compiled":
-            raise
-        return None
+    """The engine's model of ``model`` (``wbc._core.Dynamics``; errors as :func:`integrator`)."""
+    spec = export_model(model)
+    return _core.Dynamics(spec)

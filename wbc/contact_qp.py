@@ -20,9 +20,8 @@ result's status is ``least_squares``. When even that has no answer the limits (w
 dynamics and the contacts) cannot be met at this state: :class:`~wbc.LimitsInfeasible`.
 
 Both QPs are ProxSuite dense objects built once and warm-started; each tick assembles the
-matrices in place. The controller validates its arguments and delegates each solve to a
-backend (:mod:`wbc.backends`): pure Python (:mod:`wbc.backends.contact_python`) or compiled
-C++ (:mod:`wbc.backends.contact_compiled`), which give the same answers.
+matrices in place. The controller validates its arguments and delegates each solve to the
+engine (:mod:`wbc.backends.contact_compiled`, C++).
 """
 
 from __future__ import annotations
@@ -73,35 +72,20 @@ class ContactQPController:
             forces are not fixed by the dynamics, e.g. two contacts).
         hard_weight: > 0, the weight of the hard tasks when the limits do not let them be met.
         eps_abs, max_iter: ProxSuite's settings (defaults: :class:`~wbc.SolverSettings`).
-        backend: "python", "compiled" (``wbc._core``; raises
-            :class:`~wbc.exceptions.CompiledBackendError` if it is not built or a task, limit
-            or joint is unsupported) or "auto" (compiled where it can be, else Python; the
-            environment variable ``JUMPER_BACKEND`` overrides "auto"), as for
-            :class:`~wbc.QPController`. The compiled backend runs the tasks QPController's
-            does (:class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` exactly, and any
-            task with ``constant = True``), :class:`TorqueLimit` and :class:`JointRangeLimit`
-            (those classes exactly) and any limit with ``constant = True`` (the force and CoP
-            limits, :class:`JointAccelerationLimit`); where a task or a limit is what it does
-            not support, "auto" runs the stack in Python with a
-            :class:`~wbc.exceptions.BackendFallbackWarning`. Both build the same QP (to
-            rounding), answer it first by one KKT solve where no limit is active
-            (:class:`~wbc.backends.contact_base.EqualityStage`), and give the same answer (to
-            ~1e-10 relative) wherever that or ProxSuite ends the same way on both; its
-            "primal infeasible" verdict on a feasible first stage (frequent when the equality
-            rows are rank-deficient, e.g. a physical toe with the ZMP task at F) is decided by
-            rounding, so such a tick can take the second stage on one backend only
-            (tests/test_contact_compiled.py).
-            With the compiled one, :meth:`solve` does not update :attr:`state`
-            (the terms are computed in C++; :meth:`solve_state` solves at the state's own
-            ``(q, v)``), the contacts' gains and references are read at each solve, and the
-            model and the limits' bounds are copied into C++ here: edit them before building
-            the controller.
+
+    The stack runs in the engine (``wbc._core``), as :class:`~wbc.QPController`'s: a user's
+    task or limit inside it, its rows from its ``rows(state)`` at each tick. It answers first
+    by one KKT solve where no limit is active
+    (:class:`~wbc.backends.contact_base.EqualityStage`), else by ProxSuite, whose answer is
+    certified on its active face (KKT conditions) and made exact there. :meth:`solve` updates
+    :attr:`state` only where a user's task or limit needs it (the terms are computed in C++;
+    :meth:`solve_state` solves at the state's own ``(q, v)``); the contacts' gains and
+    references are read at each solve; the model and the built-in limits' bounds are copied
+    into the engine here: edit them before building the controller.
 
     Attributes:
-        backend: "python" or "compiled", the one in use.
-        backend_reason: why "auto" chose Python (None otherwise).
-        state: the controller's :class:`~wbc.contacts.ContactState` (updated by each solve on
-            the Python backend only).
+        state: the controller's :class:`~wbc.contacts.ContactState` (updated by each solve
+            where a user's task or limit reads it).
         layout: the tasks' :class:`~wbc.formulation.StackLayout`.
         n_x, n_eq, n_in: the QP's variables, equality rows (stage 1) and limit rows.
 
@@ -123,7 +107,6 @@ class ContactQPController:
         hard_weight: float = 1e4,
         eps_abs: float | None = None,
         max_iter: int | None = None,
-        backend: str = "auto",
     ):
         self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
         if not self.entries and not regularization:
@@ -163,7 +146,7 @@ class ContactQPController:
         stack = shortcut_entries(self.entries) if self.strict else self.entries
         self.layout = StackLayout(stack, list(regularization), float(regularization_weight))
         nv, n = model.nv, state.n_x
-        for limit in self.limits:  # the rows' width, checked once for both backends
+        for limit in self.limits:  # the rows' width, checked once
             width = limit.rows(state).C.shape[1]
             if width not in (nv, n):
                 raise InvalidInput(f"limit {limit.name!r} columns", width, f"{nv} or {n}")
@@ -180,17 +163,12 @@ class ContactQPController:
             self.hard_weight,
             self.settings,
         )
-        self._backend, self.backend_reason = backends.choose_contact(config, backend)
-        self.backend = self._backend.name
+        self._config = config
+        self._backend = backends.build_contact(config)
         self._strict: StrictStack | None = None
         if self.strict:
             self._strict = StrictStack(
-                self._backend,
-                config,
-                self.entries,
-                unactuated,
-                float(damping),
-                float(force_regularization),
+                self._backend, config, self.entries, float(damping), float(force_regularization)
             )
             return
         # each tick goes straight to the backend's method (one Python call less per solve),
@@ -203,9 +181,8 @@ class ContactQPController:
     def problem(self) -> QPProblem | None:
         """The first stage's QP of the last solve.
 
-        H, g, A (hard tasks, dynamics, contacts), b, and the limits' C, l, u. On the Python
-        backend the buffers themselves (overwritten by the next solve); on the compiled one a
-        copy, None before the first solve.
+        H, g, A (hard tasks, dynamics, contacts), b, and the limits' C, l, u: a copy out of the
+        engine, None before the first solve.
         """
         return self._backend.problem
 
@@ -256,7 +233,7 @@ class ContactQPController:
         """Update the terms at ``(q, v)``; return (COM, COM velocity, centroidal momentum).
 
         Then set the task references from them and call :meth:`solve_prepared`. With the
-        compiled backend the three are tuples computed in C++ (no Python state update).
+        engine the three are tuples computed in C++.
         """
         return self._backend.prepare(q, v)
 
@@ -271,6 +248,4 @@ class ContactQPController:
         strict = self._strict
         if res.status is SolveStatus.SOLVED:
             return strict.finish_shortcut(res)
-        if strict.compiled:
-            return strict.solve_compiled()
-        return strict.solve_levels(strict.python.state)  # the Python backend's, just updated
+        return strict.solve_levels()

@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInput
-
 
 def stance_torques(model: pin.Model, data: pin.Data, q, v, qdd) -> np.ndarray:
     """Eq. 18: ``τ = H(q) q̈ + C(q, q̇) + g(q)`` (Pinocchio's RNEA) [N·m].
@@ -15,25 +13,6 @@ def stance_torques(model: pin.Model, data: pin.Data, q, v, qdd) -> np.ndarray:
     supply at F (about +y).
     """
     return pin.rnea(model, data, q, v, qdd).copy()
-
-
-def flight_accelerations(
-    model: pin.Model, data: pin.Data, q, v, joint_qdd, n_base: int = 3
-) -> tuple[np.ndarray, np.ndarray]:
-    """Flight: base accelerations from the unactuated rows, then the joint torques.
-
-    The first ``n_base`` rows of ``H q̈ + C + g = S^T τ`` carry no torque:
-    ``H_bb q̈_b = -(H_bj q̈_j + h_b)``. Returns ``(q̈, τ_j)``, with q̈ the full (nv,) vector.
-    """
-    joint_qdd = np.asarray(joint_qdd, dtype=float)
-    if joint_qdd.shape != (model.nv - n_base,):
-        raise InvalidInput("joint_qdd", joint_qdd.shape, f"shape ({model.nv - n_base},)")
-    pin.computeAllTerms(model, data, q, v)  # H (both triangles) and h = C + g in one call
-    H, h = data.M, data.nle
-    base_qdd = np.linalg.solve(H[:n_base, :n_base], -(H[:n_base, n_base:] @ joint_qdd + h[:n_base]))
-    qdd = np.concatenate((base_qdd, joint_qdd))
-    tau = H[n_base:] @ qdd + h[n_base:]
-    return qdd, tau
 
 
 def ground_reaction(model: pin.Model, data: pin.Data, q, v, qdd) -> tuple[np.ndarray, float]:

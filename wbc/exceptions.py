@@ -96,9 +96,9 @@ class QPNotConverged(QPError):
 
 
 class CompiledBackendError(InvalidInput):
-    """The compiled backend (``wbc._core``) cannot be used (the pure-Python one can).
+    """The engine (``wbc._core``) cannot be used: it is not built, or a model it cannot take.
 
-    It is not built, or a task or joint of the controller is unsupported.
+    ``what`` names the part (its build, the model, a joint), ``reason`` says why.
     """
 
     def __init__(self, what: str, reason: object):
@@ -122,14 +122,4 @@ class OverdeterminedStack(UserWarning):
     They can then be met together only where their rows are consistent; in general the QP
     returns their least-squares answer (``status == "least_squares"``) with the residuals. The
     controller says so once, when it is built (``QPController.overdetermined``).
-    """
-
-
-class BackendFallbackWarning(UserWarning):
-    """``backend="auto"`` runs a stack on the Python backend because of a task or a limit.
-
-    The compiled backend computes the rows of the built-in task kinds only; a stack with any
-    other task (a user's own class, a subclass of a built-in one) or with a limit whose rows
-    vary with the state runs on the Python backend whole. ``backend="python"`` chooses that
-    explicitly, without this warning.
     """

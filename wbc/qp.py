@@ -2,10 +2,9 @@
 
 A stack of task entries (hard or soft), regularization tasks and limits becomes one QP
 (:mod:`wbc.formulation`), solved by ProxSuite's dense ProxQP (:mod:`wbc.solver`, settings
-defined once, warm-started, least-squares fallback, typed status), on a backend
-(:mod:`wbc.backends`: pure Python, or compiled C++ where built). The controller validates its
-arguments, fixes the layout and the settings at construction and delegates each solve to its
-backend.
+defined once, warm-started, least-squares fallback, typed status), in the engine
+(:mod:`wbc.backends`, C++). The controller validates its arguments, fixes the layout and the
+settings at construction and delegates each solve to the engine.
 
 With the paper's tasks hard and its coupling as the regularization the QP returns the closed
 form's answer (Eq. 11, 14, 17); where the hard rows are rank-deficient and inconsistent (the
@@ -25,7 +24,7 @@ from .backends.base import QPResult, StackConfig
 from .exceptions import InvalidInput, OverdeterminedStack
 from .formulation import QPProblem, StackLayout, TaskEntry, TaskResiduals, build_qp
 from .limits.base import Limit
-from .solver import SolverSettings, proxsuite_qp
+from .solver import SolverSettings
 from .state import RobotState
 from .tasks.base import Task
 
@@ -36,7 +35,6 @@ __all__ = [
     "TaskEntry",
     "TaskResiduals",
     "build_qp",
-    "proxsuite_qp",
 ]
 
 
@@ -55,31 +53,24 @@ class QPController:
         eps_abs: ProxSuite's absolute tolerance (default: :class:`~wbc.solver.SolverSettings`'s,
             1e-11).
         max_iter: ProxSuite's iteration limit (default: SolverSettings's, 1000).
-        backend: "python", "compiled" (``wbc._core``; raises
-            :class:`~wbc.exceptions.CompiledBackendError` if it is not built or a task, limit
-            or joint is unsupported) or "auto" (compiled where it can be, else Python; the
-            environment variable ``JUMPER_BACKEND`` overrides "auto"). The compiled backend
-            supports :class:`ComTask`, :class:`ZmpTask`, :class:`PostureTask` (those classes
-            exactly), any task with ``constant = True`` and limits with ``constant = True``, on
-            models of the joints Pinocchio's URDF parser makes (revolute, continuous,
-            prismatic, about any axis; composites of them) and a free-flyer base. Where a
-            task or a limit is what it does not support, "auto" runs the stack in Python with
-            a :class:`~wbc.exceptions.BackendFallbackWarning`. Both give the same answers (to
-            ~1e-12, so a tolerance or an iteration limit at the edge of machine precision can
-            end one solve differently); with the compiled one, :meth:`solve` does not update
-            :attr:`state` (the terms are computed in C++), and the model is copied into C++
-            here: edit the model (masses, gravity, armature) before building the controller.
         limits: :class:`~wbc.limits.Limit` objects: hard inequality rows.
 
+    The stack runs in the engine (``wbc._core``): the built-in tasks' and limits' rows are
+    computed there; any other :class:`~wbc.Task` or :class:`~wbc.Limit` (a user's subclass)
+    runs inside it, its rows taken from its ``rows(state)`` at each tick, :attr:`state` updated
+    at the tick's ``(q, v)`` for it (without one, :meth:`solve` does not update :attr:`state`:
+    the terms are computed in C++). The model is copied into the engine here: edit it (masses,
+    gravity, armature) before building the controller. The engine takes any model of the
+    joints Pinocchio's URDF parser makes (revolute, continuous, prismatic, about any axis;
+    composites of them) and a free-flyer base.
+
     Attributes:
-        backend: "python" or "compiled", the one in use.
-        backend_reason: why "auto" chose Python (None otherwise).
         n_eq: the hard tasks' rows.
         overdetermined: more hard rows than accelerations (``n_eq > model.nv``): the hard tasks
             can only be met where they agree (:class:`~wbc.exceptions.OverdeterminedStack`,
             warned once at construction).
         layout: the :class:`~wbc.formulation.StackLayout` (the order of the stacked rows).
-        settings: the :class:`~wbc.solver.SolverSettings` of both backends.
+        settings: the :class:`~wbc.solver.SolverSettings` of the solve.
     """
 
     def __init__(
@@ -91,7 +82,6 @@ class QPController:
         damping: float = 0.0,
         eps_abs: float | None = None,
         max_iter: int | None = None,
-        backend: str = "auto",
         limits: Sequence[Limit] = (),
     ):
         self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
@@ -117,7 +107,7 @@ class QPController:
             raise InvalidInput("damping", damping, "a finite value >= 0")
         self.regularization = list(regularization)
         self.limits = list(limits)
-        # fixed at construction (read-only properties below): both backends build their
+        # fixed at construction (read-only properties below): the engine builds its
         # Hessian's constant part and their ProxSuite objects from them once
         self._regularization_weight = float(regularization_weight)
         self._damping = float(damping)
@@ -146,8 +136,8 @@ class QPController:
                 stacklevel=2,
             )
         config = StackConfig(model, self.state, self.layout, self._damping, self.settings)
-        self._backend, self.backend_reason = backends.choose(config, backend)
-        self.backend = self._backend.name
+        self._config = config
+        self._backend = backends.build(config)
         # each tick goes straight to the backend's method (one Python call less per solve),
         # unless a subclass overrides any of them (its override then sees every call)
         if all(getattr(type(self), n) is getattr(QPController, n) for n in _DELEGATED):
@@ -201,7 +191,7 @@ class QPController:
         """Update the terms at ``(q, v)``; return (COM, COM velocity, centroidal momentum).
 
         Then set the task references from them and call :meth:`solve_prepared`. With the
-        compiled backend the three are tuples computed in C++ (no Python state update).
+        engine the three are tuples computed in C++.
         """
         return self._backend.prepare(q, v)
 

@@ -273,9 +273,7 @@ class ToeLandingController(ContactStanceController):
             wbc.NormalForceLimit("toe", 0.0),
             wbc.FrictionLimit("toe", params.mu),
         ]
-        super().__init__(
-            models, params, True, entries, [], backend="python", limits=limits, eps_abs=EPS_ABS
-        )
+        super().__init__(models, params, True, entries, [], limits=limits, eps_abs=EPS_ABS)
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the stance ``(q̈, τ)`` at ``(q, v)``."""

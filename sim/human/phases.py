@@ -252,7 +252,6 @@ class HumanPushOff(_HumanToe, ToeStance):
             params,
             True,
             context.priorities,
-            backend="python",
             extra_limits=[heel_up],
             eps_abs=EPS_ABS,
         )

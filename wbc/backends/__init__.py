@@ -1,117 +1,48 @@
-"""The backends of :class:`~wbc.QPController` and :class:`~wbc.ContactQPController`.
+"""The engine behind :class:`~wbc.QPController` and :class:`~wbc.ContactQPController`.
 
-One small interface (:class:`~wbc.backends.base.Backend`), two implementations each:
+One implementation (``wbc._core``, C++) and its Python face here:
 
-- :class:`~wbc.backends.python.PythonBackend` and
-  :class:`~wbc.backends.contact_python.ContactPythonBackend`: numpy and ProxSuite's Python
-  bindings; the reference, and the extension point (any task, any limit).
-- :class:`~wbc.backends.compiled.CompiledBackend` and
-  :class:`~wbc.backends.contact_compiled.ContactCompiledBackend`: the same stacks in C++
-  (``wbc._core``).
+- :class:`~wbc.backends.compiled.CompiledBackend`: a task stack over ``q̈``;
+- :class:`~wbc.backends.contact_compiled.ContactCompiledBackend`: the inverse-dynamics QP over
+  ``(q̈, f)`` on a floating model.
 
-:func:`choose` and :func:`choose_contact` pick one for a stack, as the controllers'
-``backend=...`` asks.
+The built-in tasks and limits are computed in C++; any other :class:`~wbc.Task` or
+:class:`~wbc.Limit` (a user's subclass) runs inside the same stack, its rows taken from its
+``rows(state)`` at each tick (the extension point). The unoptimized Python references the
+engine is tested against live in ``tests/reference/``, not here.
 """
 
 from __future__ import annotations
 
-import warnings
-
 from .. import _compiled
-from ..exceptions import BackendFallbackWarning, CompiledBackendError
 from .base import Backend, QPResult, StackConfig
 from .contact_base import ContactQPResult, ContactStackConfig
-from .contact_python import ContactPythonBackend
-from .python import PythonBackend
 
 __all__ = [
     "Backend",
-    "ContactPythonBackend",
     "ContactQPResult",
     "ContactStackConfig",
-    "PythonBackend",
     "QPResult",
     "StackConfig",
-    "choose",
-    "choose_contact",
+    "build",
+    "build_contact",
 ]
 
 
-def _choose(front: str, config, backend: str, python, compiled, unsupported):
-    """The backend for ``config`` by the rule of :func:`choose`.
-
-    ``python(config)`` and ``compiled(config, model_spec)`` build one; ``unsupported()`` names
-    a task or limit the compiled one cannot run, or returns None.
-    """
-    requested = _compiled.requested_backend(backend)
-    if requested == "python":
-        return python(config), "backend python requested"
-    try:
-        model_spec = _compiled.export_model(config.model)
-        reason = unsupported()
-        if reason is not None:
-            raise CompiledBackendError("task or limit", reason)
-    except CompiledBackendError as exc:
-        if requested == "compiled":
-            raise
-        if exc.what == "task or limit":
-            warnings.warn(
-                f"{front}: {exc.reason}; the compiled backend cannot run it, so the whole "
-                "stack runs on the Python backend (pass backend='python' to choose it)",
-                BackendFallbackWarning,
-                stacklevel=4,
-            )
-        return python(config), str(exc)
-    return compiled(config, model_spec), None
-
-
-def choose(config: StackConfig, backend: str = "auto") -> tuple[Backend, str | None]:
-    """The backend for ``config`` and why "auto" chose Python (None otherwise).
-
-    "auto" (or ``JUMPER_BACKEND``) is compiled where the extension is built and supports the
-    model, every task and every limit; where a task or a limit is what it does not support,
-    the Python backend runs the stack with a :class:`BackendFallbackWarning` naming it.
+def build(config: StackConfig) -> Backend:
+    """The engine's stack for ``config``.
 
     Raises:
-        CompiledBackendError: "compiled" asked for and not possible (the reason says why).
-        InvalidInput: an unknown backend name.
+        CompiledBackendError: ``wbc._core`` is not built (the reason says why).
+        UnsupportedJoint: a joint the engine does not know, named.
     """
+    from .compiled import CompiledBackend
 
-    def compiled(config, model_spec):
-        from .compiled import CompiledBackend
-
-        return CompiledBackend(config, model_spec)
-
-    def unsupported():
-        from .compiled import unsupported
-
-        return unsupported(config.layout)
-
-    return _choose("QPController", config, backend, PythonBackend, compiled, unsupported)
+    return CompiledBackend(config, _compiled.export_model(config.model))
 
 
-def choose_contact(config: ContactStackConfig, backend: str = "auto") -> tuple[Backend, str | None]:
-    """The backend of a :class:`~wbc.ContactQPController`, by :func:`choose`'s rule.
+def build_contact(config: ContactStackConfig) -> Backend:
+    """The engine's contact stack for ``config`` (errors as :func:`build`)."""
+    from .contact_compiled import ContactCompiledBackend
 
-    Compiled where the extension is built and supports the model, every task (as
-    :func:`choose`) and every limit (:class:`~wbc.TorqueLimit`, :class:`~wbc.JointRangeLimit`
-    and any limit with ``constant = True``).
-
-    Raises:
-        CompiledBackendError: "compiled" asked for and not possible (the reason says why).
-        InvalidInput: an unknown backend name.
-    """
-
-    def compiled(config, model_spec):
-        from .contact_compiled import ContactCompiledBackend
-
-        return ContactCompiledBackend(config, model_spec)
-
-    def unsupported():
-        from .contact_compiled import unsupported_contact
-
-        return unsupported_contact(config)
-
-    return _choose(
-        "ContactQPController", config, backend, ContactPythonBackend, compiled, unsupported
-    )
+    return ContactCompiledBackend(config, _compiled.export_model(config.model))

@@ -1,4 +1,4 @@
-"""The compiled backend: the stack's tick in C++ (``wbc._core.Stack``), one call per solve.
+"""The engine's face for a task stack: the tick in C++ (``wbc._core.Stack``), one call a solve.
 
 The seam with the C++ side is typed: the model goes over as a ``ModelSpec``, each task as a
 ``TaskSpec`` of a ``TaskKind`` (:data:`COMPILED_KINDS` maps the task classes the C++ side
@@ -11,16 +11,19 @@ anything unexpected takes the task's Python gather (which checks and names a bad
 answer comes back as a ``wbc._core.Solution`` whose ``status`` is a
 :class:`~wbc.solver.SolveStatus` member (the stack is given the members by name).
 
-A task of another class (a user's own, a subclass of a built-in one) or a limit whose rows vary
-with the state cannot run here (constant limits go over once, as ``LimitSpec`` rows):
-:func:`unsupported` names it, and ``backend="auto"`` then runs the whole stack on the Python
-backend with a :class:`~wbc.exceptions.BackendFallbackWarning` (``backend="python"`` chooses
-that explicitly, without the warning).
+A task of another class (a user's own, a subclass of a built-in one) goes over as a
+``TaskKind.PYTHON`` spec whose callable is its :meth:`~wbc.Task.checked_rows`, and a limit whose
+rows vary as a ``LimitSpec`` with such a callable (:meth:`~wbc.Limit.checked_rows`; constant
+limits go over once, as rows): the engine calls them at each tick, inside the stack, after it
+has updated the controller's Python state at the tick's ``(q, v)`` (the stack's
+``on_update``, set only where such a task or limit exists). That is the extension point: no
+second implementation of the stack runs it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import operator
 
 import numpy as np
@@ -53,16 +56,33 @@ compiled stack computes."""
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
 
 
-def unsupported(layout: StackLayout) -> str | None:
-    """Why the compiled stack cannot run this layout (a task or a limit), or None."""
-    for item in layout.items:
-        task = item.task
-        if type(task) not in COMPILED_KINDS and not task.constant:
-            return f"task {task.name!r} is a {type(task).__name__}, which varies"
-    for limit in layout.limits:
-        if not limit.constant:
-            return f"limit {limit.name!r} is a {type(limit).__name__}, which varies"
-    return None
+def python_items(layout: StackLayout, limits=None) -> bool:
+    """Whether a task or a limit of the stack has its rows from Python (a user's subclass).
+
+    The engine then updates the Python state at each tick, for their ``rows(state)``.
+    """
+    limits = layout.limits if limits is None else limits
+    return any(task_kind(item.task) == _core.TaskKind.PYTHON for item in layout.items) or any(
+        not limit.constant for limit in limits
+    )
+
+
+def task_kind(task):
+    """The ``wbc._core.TaskKind`` of a task: CONSTANT, a built-in's, else PYTHON."""
+    if task.constant:
+        return _core.TaskKind.CONSTANT
+    return COMPILED_KINDS.get(type(task), _core.TaskKind.PYTHON)
+
+
+def limit_spec(limit, state, widths: tuple[int, ...]):
+    """A limit's ``wbc._core.LimitSpec``: its rows now, and a varying limit's callable.
+
+    The engine takes a varying limit's rows from that callable at each tick
+    (:meth:`~wbc.limits.Limit.checked_rows`).
+    """
+    C, lo, up = limit.checked_rows(state, widths)
+    fn = None if limit.constant else functools.partial(limit.checked_rows, state, (C.shape[1],))
+    return _core.LimitSpec(C=C, l=lo, u=up, fn=fn)
 
 
 def _gather(kind, task):
@@ -135,7 +155,7 @@ def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, lis
     specs, getters = [], []
     for item in layout.items:
         task = item.task
-        kind = _core.TaskKind.CONSTANT if task.constant else COMPILED_KINDS[type(task)]
+        kind = task_kind(task)
         extra = {}
         if kind == _core.TaskKind.COM:
             extra["axis"] = "xyz".index(task.axis)
@@ -144,8 +164,10 @@ def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, lis
         elif kind == _core.TaskKind.POSTURE:
             extra["vidx"] = [state.velocity_index(j) for j in task.joints]
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
+        elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
+            extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
         if task.constant_matrix or task.constant:
-            rows = task.rows(state)
+            rows = task.checked_rows(state, model.nv)
             extra["A"] = np.asarray(rows.A, dtype=float)
             if task.constant:
                 extra["b"] = np.asarray(rows.b, dtype=float)
@@ -211,11 +233,8 @@ class CompiledBackend(Backend):
         self._reader = parameter_reader(sources, self._params())
         layout = self.layout
         state = self.state
-        limits = []
-        for limit in layout.limits:
-            C, lo, up = limit.rows(state)
-            limits.append(_core.LimitSpec(C=np.asarray(C, float), l=lo, u=up))
-        self._stack = _core.Stack(
+        limits = [limit_spec(limit, state, (self.model.nv,)) for limit in layout.limits]
+        stack = _core.Stack(
             model=self._model_spec,
             tasks=specs,
             n_eq=layout.n_eq,
@@ -226,7 +245,10 @@ class CompiledBackend(Backend):
             limits=limits,
             statuses={member.name: member for member in SolveStatus},
         )
-        return self._stack
+        if python_items(layout):  # the Python state their rows(state) read, at each update
+            stack.on_update = state.update
+        self._stack = stack
+        return stack
 
     @property
     def problem(self) -> QPProblem | None:

@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from ..contacts import ContactState
 from ..formulation import StackLayout
 from ..limits.base import Limit
-from ..solver import SolverSettings
+from ..solver import SolverSettings, SolveStatus
 from .base import QPResult
 
 EPS_PRIMAL_INF = 1e-8
@@ -53,61 +51,6 @@ a unique minimizer. Measured: the jumper's push-off and landing QPs 1e-4; a sing
 is not unique and ProxSuite's proximal steps pick one near the last answer) 1e-18 and below."""
 
 
-class EqualityStage:
-    """Stage 0 of the contact QP: the equality-constrained optimum, by one KKT solve.
-
-    The QP is convex, so where the minimizer of the objective under the equality rows alone
-    (hard tasks, dynamics, contacts) already meets every limit row, it is the minimizer of the
-    whole QP: no limit is active and none needs ProxSuite. That point solves the KKT system
-    ``[[H, Aᵀ], [A, 0]] (x, ν) = (-g, b)`` (one LU factorization with partial pivoting: LAPACK's
-    here, Eigen's in C++). It is the answer when the system is regular (its pivots,
-    :data:`PIVOT_RATIO_MIN`), the point is certified as ProxSuite's own answers are, by its
-    residuals (the equality rows ``|A x - b|_inf`` and the stationarity
-    ``|H x + g + Aᵀ ν|_inf`` within ``hard_residual_factor * eps_abs``, times ``max(1, |b|_inf)``
-    and ``max(1, |g|_inf)``), and every limit row holds to ``eps_abs`` (times
-    ``max(1, |bound|)``). Otherwise (a singular system, a limit that would be violated) the
-    ProxSuite stages run as before. Active-set solvers start the
-    same way (the unconstrained optimum, then the violated rows): TSID's eiquadprog, daqp.
-    """
-
-    def __init__(self, n: int, n_eq: int, eps_abs: float, hard_tolerance: float):
-        self.n = n
-        self.K = np.zeros((n + n_eq, n + n_eq))
-        self.rhs = np.zeros(n + n_eq)
-        self.eps_abs = eps_abs
-        self.hard_tolerance = hard_tolerance
-
-    def solve(self, H, g, A, b, C, lo, up) -> np.ndarray | None:
-        """The QP's answer x where stage 0 finds it, else None (then ProxSuite)."""
-        n, K, rhs, tol = self.n, self.K, self.rhs, self.hard_tolerance
-        K[:n, :n] = H
-        K[:n, n:] = A.T
-        K[n:, :n] = A
-        np.negative(g, out=rhs[:n])
-        rhs[n:] = b
-        with warnings.catch_warnings():  # an exactly zero pivot: refused below, not a warning
-            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
-            lu = scipy.linalg.lu_factor(K, check_finite=False)
-        pivots = np.abs(np.diagonal(lu[0]))
-        if not pivots.min() >= PIVOT_RATIO_MIN * pivots.max():  # also NaN
-            return None
-        z = scipy.linalg.lu_solve(lu, rhs, check_finite=False)
-        x, nu = z[:n], z[n:]
-        stationarity = float(np.abs(H @ x + g + A.T @ nu).max(initial=0.0))
-        if not stationarity <= tol * max(1.0, float(np.abs(g).max(initial=0.0))):
-            return None  # also NaN
-        if b.size and not float(np.abs(A @ x - b).max()) <= tol * max(1.0, float(np.abs(b).max())):
-            return None
-        if C is not None and C.shape[0]:
-            y = C @ x
-            eps = self.eps_abs  # an open side (inf) stays open
-            below = y < lo - eps * np.maximum(1.0, np.abs(lo))
-            above = y > up + eps * np.maximum(1.0, np.abs(up))
-            if below.any() or above.any():
-                return None
-        return x
-
-
 ACTIVE_TOLERANCE = 1e-6
 """A limit row is active when ``C x`` is within this (times ``max(1, |bound|)``) of a bound."""
 
@@ -116,6 +59,29 @@ def at_bound(y: np.ndarray, lo: np.ndarray) -> np.ndarray:
     """Rows with ``y`` within :data:`ACTIVE_TOLERANCE` of a finite lower bound ``lo``."""
     with np.errstate(invalid="ignore"):  # inf - inf where a side is open
         return np.isfinite(lo) & (y - lo <= ACTIVE_TOLERANCE * np.maximum(1.0, np.abs(lo)))
+
+
+@dataclass
+class LevelSolution:
+    """How one level ended.
+
+    Attributes:
+        residual: ``|A x - b|`` of its equality rows at the answer (2-norm, unweighted).
+        slack: ``|s|`` of its inequality rows (2-norm; 0: every row within its bounds).
+        met: the level's tasks are all met (residual and slack within the tolerance).
+        status: ``solved`` (met) or ``least_squares`` (the best the levels above leave).
+        iterations: ProxSuite's iterations (0: solved by the SVD, no QP).
+        priority, tasks: the level's priority and its tasks' names (where a controller set
+            them: :class:`~wbc.ContactQPController`'s levels).
+    """
+
+    residual: float
+    slack: float
+    met: bool
+    status: SolveStatus
+    iterations: int
+    priority: int = 0
+    tasks: tuple[str, ...] = ()
 
 
 @dataclass

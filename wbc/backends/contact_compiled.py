@@ -1,6 +1,6 @@
-"""The compiled backend of :class:`~wbc.ContactQPController`: one C++ call per tick.
+"""The engine's face for :class:`~wbc.ContactQPController`: one C++ call per tick.
 
-``wbc._core.ContactStack`` does the whole tick of :mod:`wbc.backends.contact_python`: the robot
+``wbc._core.ContactStack`` does the whole tick: the robot
 terms, each contact's Jacobian rows and drift, the task rows, the dynamics' and the contacts'
 equality rows, the limits' rows, stage 0's KKT solve, both ProxSuite stages (built once,
 warm-started, reset after a failure) and the result's terms (torques, task residual, active limit
@@ -15,13 +15,13 @@ with ``constant = True``, its ``LimitSpec`` rows (width ``nv`` or ``n_x``), both
 
 Per tick the tasks' parameters and each contact's ``kp``, ``kd`` and reference are read by C++
 from the objects (a ``wbc._core.ParameterReader``, as in :mod:`wbc.backends.compiled`), in the
-order ``wbc._core.contact_parameter_names()`` declares. Any other limit (a subclass, a user's
-own whose rows vary) or task cannot run here (:func:`unsupported_contact` names it):
-``backend="auto"`` then runs the stack in Python.
+order ``wbc._core.contact_parameter_names()`` declares. Any other limit or task (a user's own
+class, a subclass of a built-in one) runs inside the stack through its ``checked_rows``, as in
+:mod:`wbc.backends.compiled` (a limit's rows of width ``nv`` or ``n_x``).
 
-The result's ``solve_time_us`` is stage 0's KKT solve and the ProxSuite stages' update and solve
-(the Python backend reports the answering stage's); ``iterations`` are the answering stage's on
-both (0: stage 0 answered).
+The result's ``solve_time_us`` is stage 0's KKT solve and the ProxSuite stages' update and solve;
+``iterations`` are the answering stage's (0: stage 0 answered). The unoptimized Python
+reference this engine is tested against is ``tests/reference/contact_python.py``.
 """
 
 from __future__ import annotations
@@ -37,11 +37,12 @@ from ..limits.dynamics import JointRangeLimit, TorqueLimit
 from ..solver import SolveStatus
 from .base import Backend
 from .compiled import (
+    limit_spec,
     parameter_reader,
     parameter_source,
+    python_items,
     raise_refused,
     task_specs,
-    unsupported,
 )
 from .contact_base import (
     ACTIVE_TOLERANCE,
@@ -79,17 +80,6 @@ def contact_source(c):
 
 
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
-
-
-def unsupported_contact(config: ContactStackConfig) -> str | None:
-    """Why the compiled contact stack cannot run this configuration (a task or a limit)."""
-    reason = unsupported(config.layout)
-    if reason is not None:
-        return reason
-    for limit in config.limits:
-        if type(limit) not in COMPILED_LIMITS and not limit.constant:
-            return f"limit {limit.name!r} is a {type(limit).__name__}, which varies"
-    return None
 
 
 def _settings(settings):
@@ -148,18 +138,12 @@ class ContactCompiledBackend(Backend):
                         rate=limit.rate,
                     )
                 )
-            else:  # constant (unsupported_contact let nothing else through)
-                C, lo, up = limit.rows(state)
-                limits.append(
-                    _core.LimitSpec(
-                        C=np.asarray(C, dtype=float),
-                        l=np.asarray(lo, dtype=float),
-                        u=np.asarray(up, dtype=float),
-                    )
-                )
+            else:  # constant rows, or a user's limit: its rows from Python at each tick
+                widths = (self._nv, state.n_x)
+                limits.append(limit_spec(limit, state, widths))
         settings = self.config.settings
         relaxed = settings  # both stages: the contact QP's settings (contact_settings)
-        return _core.ContactStack(
+        stack = _core.ContactStack(
             model=model_spec,
             tasks=specs,
             n_eq=layout.n_eq,
@@ -179,6 +163,10 @@ class ContactCompiledBackend(Backend):
             contact_names=[c.name for c in self._contacts],
             pivot_ratio_min=PIVOT_RATIO_MIN,
         )
+        varying = [limit for limit in self.limits if type(limit) not in COMPILED_LIMITS]
+        if python_items(layout, varying):  # the Python state their rows(state) read, per update
+            stack.on_update = state.update
+        return stack
 
     @property
     def problem(self) -> QPProblem | None:

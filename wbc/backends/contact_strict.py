@@ -13,26 +13,20 @@ in two steps:
    to the iteration limit, 0.3 s a tick.)
 2. **The levels**, where the shortcut has no answer: the dynamics' unactuated rows and the
    contact rows as the equalities, the limits as the inequalities, then each level in turn at its
-   least-squares optimum: :class:`~wbc.hqp.HierarchicalQP` on the Python backend,
-   ``ContactStack::solve_levels`` (the same method, for levels of equality tasks) in C++ on the
-   compiled one.
+   least-squares optimum, in the engine (``ContactStack::solve_levels``: each level's
+   equalities eliminated by SVDs, its least-squares point where it keeps the limits, else the
+   face that point is at, certified by the KKT conditions, else ProxSuite, polished).
 
 The result's :attr:`~wbc.ContactQPResult.levels` says how each level ended.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from ..contacts import ContactState
-from ..exceptions import InfeasibleQP, LimitsInfeasible
 from ..formulation import TaskEntry
-from ..hqp import HierarchicalQP, HierarchyLevel, LevelSolution
 from ..solver import SolveStatus
-from .contact_base import ContactQPResult, ContactStackConfig, infeasible_what
-from .contact_python import ContactPythonBackend
+from .contact_base import ContactQPResult, ContactStackConfig, LevelSolution
 
 
 def shortcut_entries(entries: list[TaskEntry]) -> list[TaskEntry]:
@@ -45,34 +39,19 @@ class StrictStack:
     """The two steps of the module docstring, for one controller.
 
     Args:
-        backend: the controller's backend, built on the shortcut's stack.
-        config: its config (where ``backend`` is compiled, a Python backend is built from it to
-            lay the levels out; the levels are then solved in C++).
+        backend: the controller's engine stack, built on the shortcut's stack.
+        config: its config (the layout, the limits and the contacts the levels are laid out of).
         entries: the user's entries (with their priorities), in the layout's origin order.
-        unactuated: the controller's unactuated joints (None: the root joint).
         damping, force_reg: the last level's extra terms (rows ``I`` on q̈ and on f).
     """
 
-    def __init__(
-        self, backend, config: ContactStackConfig, entries, unactuated, damping, force_reg
-    ):
+    def __init__(self, backend, config: ContactStackConfig, entries, damping, force_reg):
         self.backend = backend
         self.entries = list(entries)
         self.priorities = sorted({e.priority for e in self.entries})
-        if isinstance(backend, ContactPythonBackend):
-            backend.direct_only = True  # where stage 0 has no answer, the levels
-            self.python = backend
-        else:
-            backend._stack.direct_only = True
-            state = ContactState(config.model, config.state.contacts, unactuated)
-            self.python = ContactPythonBackend(dataclasses.replace(config, state=state))
-        py = self.python
-        nv, n = config.model.nv, py.n_x
-        self.nv, self.n = nv, n
-        self.hqp = HierarchicalQP(n, config.settings)
-        self._what = infeasible_what(py.limits, py.contacts)
-        # each level's rows of the assembly's stacked task rows (regularization: the last level)
-        layout = py.layout
+        backend._stack.direct_only = True  # where stage 0 has no answer, the levels
+        # each level's rows of the stacked task rows (regularization: the last level)
+        layout = config.layout
         last = self.priorities[-1]
         n_entries = len(self.entries)
         per_level: dict[int, list] = {p: [] for p in self.priorities}
@@ -91,29 +70,15 @@ class StrictStack:
             rows = np.concatenate([np.arange(a, b) for a, b, _ in per_level[p]]).astype(int)
             w = np.concatenate([np.full(b - a, w) for a, b, w in per_level[p]])
             self._levels.append((p, rows, w, tuple(names[p])))
-        self._A = np.zeros((layout.n_rows, n))
-        extra_rows, extra_w = [], []  # the damping and the force regularization: rows I
-        if damping > 0.0:
-            extra_rows.append(np.eye(nv, n))
-            extra_w.append(np.full(nv, damping))
-        if force_reg > 0.0 and n > nv:
-            extra_rows.append(np.eye(n - nv, n, nv))
-            extra_w.append(np.full(n - nv, force_reg))
-        self._extra = (np.vstack(extra_rows), np.concatenate(extra_w)) if extra_rows else None
-        # the shortcut's levels report: task name ranges per level
-        self._ranges = [(p, names_, w) for p, _, w, names_ in self._levels]
         settings = config.settings
         self._tol = settings.hard_residual_factor * settings.eps_abs
-        # compiled: the levels in C++ (ContactStack::solve_levels, the same method), at the
-        # backend's own state; the Python backend above then only lays the levels out
-        self.compiled = py is not backend
-        if self.compiled:
-            backend._stack.set_levels(
-                [rows.tolist() for _, rows, _, _ in self._levels],
-                [w for _, _, w, _ in self._levels],
-                float(damping),
-                float(force_reg),
-            )
+        # the levels in C++ (ContactStack::solve_levels), at the engine's own state
+        backend._stack.set_levels(
+            [rows.tolist() for _, rows, _, _ in self._levels],
+            [w for _, _, w, _ in self._levels],
+            float(damping),
+            float(force_reg),
+        )
 
     def finish_shortcut(self, res: ContactQPResult) -> ContactQPResult:
         """The shortcut's answer (status SOLVED) with its levels' report.
@@ -132,8 +97,8 @@ class StrictStack:
         res.levels = tuple(levels)
         return res
 
-    def solve_compiled(self) -> ContactQPResult:
-        """The levels in C++ at the compiled backend's state (of the shortcut's solve)."""
+    def solve_levels(self) -> ContactQPResult:
+        """The levels in the engine at its state (of the shortcut's solve)."""
         stack = self.backend._stack
         res = self.backend._result(stack.solve_levels())  # LimitsInfeasible: no point at all
         reports = []
@@ -146,42 +111,6 @@ class StrictStack:
         ):
             status = SolveStatus.SOLVED if met else SolveStatus.LEAST_SQUARES
             reports.append(LevelSolution(float(r), 0.0, bool(met), status, int(it), p, names))
-        res.levels = tuple(reports)
-        return res
-
-    def solve_levels(self, state: ContactState) -> ContactQPResult:
-        """The levels one after another at the Python backend's state (as the shortcut left it)."""
-        py = self.python
-        asm = py._tasks
-        A = self._A
-        A[:, : self.nv] = asm.rows_A
-        b_all = asm.rows_b
-        levels = []
-        last = self.priorities[-1]
-        for p, rows, w, _ in self._levels:
-            Ak, bk, wk = A[rows], b_all[rows], w
-            if p == last and self._extra is not None:
-                E_rows, E_w = self._extra
-                Ak = np.vstack([Ak, E_rows])
-                bk = np.concatenate([bk, np.zeros(E_rows.shape[0])])
-                wk = np.concatenate([wk, E_w])
-            levels.append(HierarchyLevel(Ak, bk, wk))
-        prob = py.problem
-        n_task = py.layout.n_eq
-        try:
-            sol = self.hqp.solve(levels, prob.A[n_task:], prob.b[n_task:], prob.C, prob.l, prob.u)
-        except InfeasibleQP as exc:
-            raise LimitsInfeasible(self._what, exc.status) from None
-        reports = []
-        for (p, rows, _, names), lv in zip(self._levels, sol.levels, strict=True):
-            if p == last and self._extra is not None:  # the level's tasks, without the damping
-                lv.residual = float(np.linalg.norm(A[rows] @ sol.x - b_all[rows]))
-            lv.priority, lv.tasks = p, names
-            reports.append(lv)
-        above = reports[:-1]
-        status = SolveStatus.SOLVED if all(lv.met for lv in above) else SolveStatus.LEAST_SQUARES
-        iterations = sum(lv.iterations for lv in reports)
-        res = py._result(state, sol.x, status, iterations, sol.solve_time_us)
         res.levels = tuple(reports)
         return res
 

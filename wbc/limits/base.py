@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..exceptions import InvalidInput
 from ..state import RobotState
 
 
@@ -38,6 +39,40 @@ class Limit(ABC):
     @abstractmethod
     def rows(self, state: RobotState) -> LimitRows:
         """Return the limit's rows at the state's current ``(q, v)``."""
+
+    def checked_rows(self, state: RobotState, widths: tuple[int, ...]) -> LimitRows:
+        """:meth:`rows` as the engine takes them: float arrays ``C`` (dim, w), ``l``, ``u``.
+
+        ``w`` is one of ``widths`` (``nv``; on a contact stack also ``nv + nf``, rows over the
+        contact forces too). The engine calls this at each tick for a limit whose rows it does
+        not compute itself (a user's subclass): the extension point. ``-inf`` and ``inf`` bounds
+        are allowed, NaN is not.
+
+        Raises:
+            InvalidInput: rows of another shape, or NaN, naming the limit.
+        """
+        C, lo, up = self.rows(state)
+        C = np.ascontiguousarray(C, dtype=float)
+        lo = np.ascontiguousarray(lo, dtype=float)
+        up = np.ascontiguousarray(up, dtype=float)
+        k = self.dim
+        if (
+            C.ndim != 2
+            or C.shape[0] != k
+            or C.shape[1] not in widths
+            or lo.shape != (k,)
+            or up.shape != (k,)
+        ):
+            shapes = (C.shape, lo.shape, up.shape)
+            width = " or ".join(str(w) for w in widths)
+            raise InvalidInput(
+                f"limit {self.name!r} rows", shapes, f"C ({k}, {width}), l and u ({k},)"
+            )
+        if not np.isfinite(C).all() or np.isnan(lo).any() or np.isnan(up).any():
+            raise InvalidInput(
+                f"limit {self.name!r} rows", "NaN or infinite C", "finite C, l and u not NaN"
+            )
+        return LimitRows(C, lo, up)
 
     def write_rows(
         self, state: RobotState, C_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray

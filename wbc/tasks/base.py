@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..exceptions import InvalidInput
 from ..state import RobotState
 
 
@@ -36,6 +37,28 @@ class Task(ABC):
     @abstractmethod
     def rows(self, state: RobotState) -> TaskRows:
         """Return the task's rows at the state's current ``(q, v)``."""
+
+    def checked_rows(self, state: RobotState, nv: int) -> TaskRows:
+        """:meth:`rows` as the engine takes them: float arrays ``A`` (dim, nv), ``b`` (dim,).
+
+        The engine calls this at each tick for a task whose rows it does not compute itself
+        (a user's subclass): the extension point. A subclass overrides :meth:`rows`, not this.
+
+        Raises:
+            InvalidInput: rows of another shape, or not finite, naming the task.
+        """
+        A, b = self.rows(state)
+        A = np.ascontiguousarray(A, dtype=float)
+        b = np.ascontiguousarray(b, dtype=float)
+        if A.shape != (self.dim, nv) or b.shape != (self.dim,):
+            raise InvalidInput(
+                f"task {self.name!r} rows",
+                (A.shape, b.shape),
+                f"A ({self.dim}, {nv}), b ({self.dim},)",
+            )
+        if not (np.isfinite(A).all() and np.isfinite(b).all()):
+            raise InvalidInput(f"task {self.name!r} rows", "non-finite values", "finite A and b")
+        return TaskRows(A, b)
 
     def write_rows(self, state: RobotState, A_out: np.ndarray, b_out: np.ndarray) -> None:
         """Write the rows into ``A_out`` (dim, nv) and ``b_out`` (dim,) (the QP's buffers).

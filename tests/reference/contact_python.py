@@ -20,24 +20,84 @@ ProxSuite dense objects built once and warm-started; each tick assembles the mat
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
+import scipy.linalg
 
-from ..certify import certified_face
-from ..contacts import ContactState
-from ..exceptions import InvalidInput, LimitsInfeasible
-from ..formulation import QPProblem, StackAssembly, TaskResiduals
-from ..hqp_faces import null_split
-from ..solver import ProxQPSolver, SolveStatus
-from .base import Backend
-from .contact_base import (
+from wbc.backends.base import Backend
+from wbc.backends.contact_base import (
+    PIVOT_RATIO_MIN,
     ContactQPResult,
     ContactStackConfig,
-    EqualityStage,
     at_bound,
     infeasible_what,
     retry_settings,
 )
+from wbc.contacts import ContactState
+from wbc.exceptions import InvalidInput, LimitsInfeasible
+from wbc.formulation import QPProblem, TaskResiduals
+from wbc.solver import SolveStatus
+
+from .assembly import StackAssembly
+from .certify import certified_face
+from .hqp_faces import null_split
+from .solver import ProxQPSolver
+
+
+class EqualityStage:
+    """Stage 0 of the contact QP: the equality-constrained optimum, by one KKT solve.
+
+    The QP is convex, so where the minimizer of the objective under the equality rows alone
+    (hard tasks, dynamics, contacts) already meets every limit row, it is the minimizer of the
+    whole QP: no limit is active and none needs ProxSuite. That point solves the KKT system
+    ``[[H, Aᵀ], [A, 0]] (x, ν) = (-g, b)`` (one LU factorization with partial pivoting: LAPACK's
+    here, Eigen's in C++). It is the answer when the system is regular (its pivots,
+    :data:`PIVOT_RATIO_MIN`), the point is certified as ProxSuite's own answers are, by its
+    residuals (the equality rows ``|A x - b|_inf`` and the stationarity
+    ``|H x + g + Aᵀ ν|_inf`` within ``hard_residual_factor * eps_abs``, times ``max(1, |b|_inf)``
+    and ``max(1, |g|_inf)``), and every limit row holds to ``eps_abs`` (times
+    ``max(1, |bound|)``). Otherwise (a singular system, a limit that would be violated) the
+    ProxSuite stages run as before. Active-set solvers start the
+    same way (the unconstrained optimum, then the violated rows): TSID's eiquadprog, daqp.
+    """
+
+    def __init__(self, n: int, n_eq: int, eps_abs: float, hard_tolerance: float):
+        self.n = n
+        self.K = np.zeros((n + n_eq, n + n_eq))
+        self.rhs = np.zeros(n + n_eq)
+        self.eps_abs = eps_abs
+        self.hard_tolerance = hard_tolerance
+
+    def solve(self, H, g, A, b, C, lo, up) -> np.ndarray | None:
+        """The QP's answer x where stage 0 finds it, else None (then ProxSuite)."""
+        n, K, rhs, tol = self.n, self.K, self.rhs, self.hard_tolerance
+        K[:n, :n] = H
+        K[:n, n:] = A.T
+        K[n:, :n] = A
+        np.negative(g, out=rhs[:n])
+        rhs[n:] = b
+        with warnings.catch_warnings():  # an exactly zero pivot: refused below, not a warning
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            lu = scipy.linalg.lu_factor(K, check_finite=False)
+        pivots = np.abs(np.diagonal(lu[0]))
+        if not pivots.min() >= PIVOT_RATIO_MIN * pivots.max():  # also NaN
+            return None
+        z = scipy.linalg.lu_solve(lu, rhs, check_finite=False)
+        x, nu = z[:n], z[n:]
+        stationarity = float(np.abs(H @ x + g + A.T @ nu).max(initial=0.0))
+        if not stationarity <= tol * max(1.0, float(np.abs(g).max(initial=0.0))):
+            return None  # also NaN
+        if b.size and not float(np.abs(A @ x - b).max()) <= tol * max(1.0, float(np.abs(b).max())):
+            return None
+        if C is not None and C.shape[0]:
+            y = C @ x
+            eps = self.eps_abs  # an open side (inf) stays open
+            below = y < lo - eps * np.maximum(1.0, np.abs(lo))
+            above = y > up + eps * np.maximum(1.0, np.abs(up))
+            if below.any() or above.any():
+                return None
+        return x
 
 
 class ContactPythonBackend(Backend):

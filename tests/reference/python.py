@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..formulation import QPProblem, StackAssembly, TaskResiduals
-from ..solver import ProxQPSolver, SolveStatus
-from ..state import RobotState
-from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+from wbc.backends.base import Backend, QPResult, StackConfig, check_model, raise_for_status
+from wbc.formulation import QPProblem, TaskResiduals
+from wbc.solver import SolveStatus
+from wbc.state import RobotState
+
+from .assembly import StackAssembly
+from .solver import ProxQPSolver
 
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
 

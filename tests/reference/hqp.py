@@ -41,10 +41,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .exceptions import InfeasibleQP, InvalidInput
-from .formulation import QPProblem
+from wbc.backends.contact_base import LevelSolution
+from wbc.exceptions import InfeasibleQP, InvalidInput
+from wbc.formulation import QPProblem
+from wbc.solver import SolverSettings, SolveStatus
+
 from .hqp_faces import POLISH_ACTIVE, RANK_TOLERANCE, null_split, polish
-from .solver import ProxQPSolver, SolverSettings, SolveStatus
+from .solver import ProxQPSolver
 
 __all__ = ["RANK_TOLERANCE", "HierarchicalQP", "HierarchyLevel", "HierarchySolution"]
 
@@ -64,29 +67,6 @@ class HierarchyLevel:
     l: np.ndarray | None = None  # noqa: E741 (the QP literature's name)
     u: np.ndarray | None = None
     c: np.ndarray | None = None
-
-
-@dataclass
-class LevelSolution:
-    """How one level ended.
-
-    Attributes:
-        residual: ``|A x - b|`` of its equality rows at the answer (2-norm, unweighted).
-        slack: ``|s|`` of its inequality rows (2-norm; 0: every row within its bounds).
-        met: the level's tasks are all met (residual and slack within the tolerance).
-        status: ``solved`` (met) or ``least_squares`` (the best the levels above leave).
-        iterations: ProxSuite's iterations (0: solved by the SVD, no QP).
-        priority, tasks: the level's priority and its tasks' names (where a controller set
-            them: :class:`~wbc.ContactQPController`'s levels).
-    """
-
-    residual: float
-    slack: float
-    met: bool
-    status: SolveStatus
-    iterations: int
-    priority: int = 0
-    tasks: tuple[str, ...] = ()
 
 
 @dataclass
