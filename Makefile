@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml setup.py wbc/_core.cpp wbc/_faces.hpp
 	@echo "jumper: [1/2] upgrading pip"
 	@$(BIN)/python -m pip install --quiet --upgrade pip
 	@echo "jumper: [2/2] installing jumper and its dependencies (Pinocchio, ProxSuite, meshcat, ...)"
-	@echo "jumper:       and compiling its optional C++ backend wbc/_core.cpp: ~3 minutes, quiet"
+	@echo "jumper:       and compiling its C++ engine (wbc._core): ~5 minutes, quiet"
 	@$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $(STAMP)
 	@echo "jumper: $(VENV) is ready"
@@ -24,10 +24,8 @@ demo: $(STAMP)
 	$(BIN)/jumper compare --out results/
 	@echo "results written to $(CURDIR)/results/ (comparison.md, figures, one folder per case with animation.html)"
 
-# the suite twice: on the compiled backend where it is built, then on the pure-Python one
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
-	JUMPER_BACKEND=python $(BIN)/python -m pytest -q
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 

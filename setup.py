@@ -1,22 +1,28 @@
-"""Build of the optional compiled backend ``wbc._core`` (pyproject.toml holds the metadata).
+"""Build of the engine ``wbc._core`` (pyproject.toml holds the metadata).
 
 The extension is compiled against the headers of the ``pin``, ``proxsuite`` and
 ``cmeel-eigen`` wheels (``site-packages/cmeel.prefix/include``) and pybind11; Pinocchio is
-used header-only, nothing is linked. It is optional: without a compiler, without the headers,
-or on any build error, the install goes on without it and ``wbc`` runs in pure Python
-(``wbc.compiled_available()`` is False, ``wbc.compiled_import_error()`` says why).
-``JUMPER_BUILD_EXT=0`` skips it; with ``CI`` or ``JUMPER_REQUIRE_EXT=1`` set, a failed build
-fails the install. One translation unit, ~1.5 min and ~3.5 GB peak at -O2.
+used header-only, nothing is linked. It is jumper's one implementation of the stack, so it is
+required: without a C++17 compiler the install stops with one error naming what to install.
+``JUMPER_BUILD_EXT=0`` skips it (a wheel of the Python files and data only: ``wbc`` then
+imports, and each controller raises ``CompiledBackendError``). One translation unit, ~4.5 min
+and ~3.5 GB peak at -O2.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+
+try:
+    from setuptools.errors import CCompilerError, CompileError
+except ImportError:  # setuptools < 59
+    from distutils.errors import CCompilerError, CompileError
 
 # Pinocchio's variant-based joints need Boost.MPL/Fusion above their default limits
 DEFINES = [
@@ -42,41 +48,39 @@ def _include_dirs() -> list[str]:
     return [*dirs, pybind11.get_include()]
 
 
-class OptionalBuildExt(build_ext):
-    """build_ext that warns instead of failing: the package works without the extension."""
+NO_COMPILER = (
+    "jumper: its engine wbc._core is C++ and needs a C++17 compiler, which was not found or "
+    "failed ({error}). Install one (Debian/Ubuntu: apt-get install g++; Fedora: dnf install "
+    "gcc-c++; macOS: xcode-select --install), then pip install jumper again."
+)
+
+
+class EngineBuildExt(build_ext):
+    """build_ext of the engine: a missing compiler or headers is one clear error."""
 
     def run(self):
-        """Build, or skip with ``JUMPER_BUILD_EXT=0``; a failure is a warning."""
+        """Build, or skip with ``JUMPER_BUILD_EXT=0``."""
         if os.environ.get("JUMPER_BUILD_EXT", "1") == "0":
-            print("JUMPER_BUILD_EXT=0: wbc._core not built (pure-Python backend)")
+            print("JUMPER_BUILD_EXT=0: wbc._core not built (wbc's controllers will not run)")
             return
-        try:
-            super().run()
-        except Exception as exc:  # no compiler, missing headers, ...
-            self._warn(exc)
+        super().run()
 
     def build_extension(self, ext):
-        """Compile against the headers found on ``sys.path``; a failure is a warning."""
+        """Compile against the headers found on ``sys.path``."""
+        ext.include_dirs = _include_dirs() + list(ext.include_dirs)
+        missing = [h for h in ("pinocchio", "proxsuite", "Eigen") if not _has(ext, h)]
+        if missing:
+            raise RuntimeError(
+                f"jumper: headers not found: {', '.join(missing)} (they come with the pin, "
+                "proxsuite and cmeel-eigen wheels: pip install pin proxsuite cmeel-eigen)"
+            )
+        compiler = self.compiler.compiler_cxx[0] if self.compiler.compiler_cxx else "c++"
+        if shutil.which(compiler) is None:
+            raise RuntimeError(NO_COMPILER.format(error=f"no {compiler} on PATH"))
         try:
-            ext.include_dirs = _include_dirs() + list(ext.include_dirs)
-            missing = [h for h in ("pinocchio", "proxsuite", "Eigen") if not _has(ext, h)]
-            if missing:
-                raise RuntimeError(f"headers not found: {', '.join(missing)}")
             super().build_extension(ext)
-        except Exception as exc:
-            self._warn(exc)
-
-    @staticmethod
-    def _warn(exc):
-        # where the backend is required (CI, or JUMPER_REQUIRE_EXT=1), a failed build fails the
-        # install, with the compiler's output, instead of a warning pip hides without -v
-        if os.environ.get("JUMPER_REQUIRE_EXT") == "1" or os.environ.get("CI"):
-            raise exc
-        print(
-            f"WARNING: wbc._core (compiled backend) not built: {type(exc).__name__}: {exc}; "
-            "wbc runs in pure Python",
-            file=sys.stderr,
-        )
+        except (CCompilerError, CompileError) as exc:
+            raise RuntimeError(NO_COMPILER.format(error=exc)) from exc
 
 
 def _has(ext, header: str) -> bool:
@@ -93,8 +97,7 @@ setup(
             language="c++",
             # -O2 and no -march (Eigen's alignment as the wheels'), -g0: a fifth of the memory
             extra_compile_args=["-std=c++17", "-O2", "-g0", "-fvisibility=hidden"],
-            optional=True,
         )
     ],
-    cmdclass={"build_ext": OptionalBuildExt},
+    cmdclass={"build_ext": EngineBuildExt},
 )

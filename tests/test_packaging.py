@@ -1,8 +1,10 @@
 """The URDF is found from a checkout, an editable install and a regular (wheel) install."""
 
 import os
+import shutil
 import subprocess
 import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -53,29 +55,66 @@ def test_wheel_ships_the_urdf_where_the_loader_looks(tmp_path, monkeypatch):
     assert robot.default_urdf_path() == target / "jumper.urdf"
 
 
+def _source_copy(dest: Path) -> Path:
+    """The checkout's tracked files (and this change's) copied to ``dest``: a clean tree."""
+    files = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    ).stdout.split(b"\0")
+    for name in filter(None, files):
+        src = ROOT / name.decode()
+        if src.is_file():
+            target = dest / name.decode()
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, target)
+    return dest
+
+
+def _engine_build(tree: Path) -> None:
+    """The checkout's built engine placed where setuptools' build looks for it in ``tree``.
+
+    The engine is compiled from these very sources by the checkout's install (~4.5 min);
+    setuptools' ``build_ext`` then finds its output up to date (newer than every source and
+    header) and skips the compile, as it does in a checkout built twice. Everything else of
+    the wheel is built here.
+    """
+    built = Path(wbc._compiled._core.__file__)
+    lib = tree / "build" / f"lib.{sysconfig.get_platform()}-{sys.implementation.cache_tag}"
+    (lib / "wbc").mkdir(parents=True)
+    shutil.copy(built, lib / "wbc" / built.name)  # copy: a fresh mtime, newer than the sources
+
+
 def test_a_regular_install_from_the_wheel_imports_everything_and_jumps(tmp_path):
     """``pip install`` of the wheel (not editable) into a fresh venv, then a jump from it.
 
-    The fresh venv sees the test venv's dependencies through a path file, but not jumper's
-    editable install (a path file's own path files are not read): ``wbc`` and ``sim`` come
-    from the wheel, and every package of the source tree is in it.
+    The wheel holds the engine (``wbc._core``). The fresh venv sees the test venv's
+    dependencies through a path file, but not jumper's editable install (a path file's own
+    path files are not read): ``wbc`` and ``sim`` come from the wheel, and every package of the
+    source tree is in it.
     """
+    tree = _source_copy(tmp_path / "src")
+    _engine_build(tree)
     wheel_dir = tmp_path / "wheel"
-    env = {**os.environ, "JUMPER_BUILD_EXT": "0"}  # the Python files under test, not the build
+    env = dict(os.environ)
     env.pop("JUMPER_URDF", None)
     build = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q"]
     proc = subprocess.run(
-        [*build, "-w", str(wheel_dir), str(ROOT)], capture_output=True, text=True, env=env
+        [*build, "-w", str(wheel_dir), str(tree)], capture_output=True, text=True, env=env
     )
     assert proc.returncode == 0, proc.stderr
     wheel = next(wheel_dir.glob("jumper-*.whl"))
-    shipped = {n.rsplit("/", 1)[0] for n in zipfile.ZipFile(wheel).namelist() if n.endswith(".py")}
+    names = zipfile.ZipFile(wheel).namelist()
+    assert any(n.startswith("wbc/_core.") and n.endswith(".so") for n in names), names
+    shipped = {n.rsplit("/", 1)[0] for n in names if n.endswith(".py")}
     source = {
         str(p.parent.relative_to(ROOT))
         for top in ("wbc", "sim")
         for p in (ROOT / top).rglob("__init__.py")
     }
     assert source <= shipped, sorted(source - shipped)
+    assert not any(n.startswith("tests/") for n in names), "the references are not shipped"
     venv = tmp_path / "fresh"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, env=env)
     py = venv / "bin" / "python"
@@ -104,7 +143,12 @@ def test_a_regular_install_from_the_wheel_imports_everything_and_jumps(tmp_path)
     work = tmp_path / "elsewhere"
     work.mkdir()
     where = subprocess.run(
-        [str(py), "-c", "import sim, sim.human, wbc; print(sim.__file__, wbc.__file__)"],
+        [
+            str(py),
+            "-c",
+            "import sim, sim.human, wbc; assert wbc.compiled_available(); "
+            "print(sim.__file__, wbc.__file__, wbc._compiled._core.__file__)",
+        ],
         capture_output=True,
         text=True,
         cwd=work,
@@ -122,3 +166,19 @@ def test_a_regular_install_from_the_wheel_imports_everything_and_jumps(tmp_path)
     assert jump.returncode == 0, jump.stderr
     assert (work / "run" / "trajectory.csv").is_file()
     assert (work / "run" / "summary.json").is_file()
+
+
+def test_no_compiler_is_one_clear_install_error(tmp_path):
+    """Without a C++ compiler the build stops with an error that names what to install."""
+    tree = _source_copy(tmp_path / "src")
+    env = {**os.environ, "CXX": str(tmp_path / "no-such-compiler" / "g++")}
+    env.pop("JUMPER_BUILD_EXT", None)
+    build = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q"]
+    proc = subprocess.run(
+        [*build, "-w", str(tmp_path / "wheel"), str(tree)], capture_output=True, text=True, env=env
+    )
+    assert proc.returncode != 0
+    out = proc.stdout + proc.stderr
+    assert "needs a C++17 compiler" in out, out
+    assert "apt-get install g++" in out, out
+    assert not list(tmp_path.glob("wheel/*.whl"))
