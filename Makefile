@@ -6,13 +6,13 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test venv lint clean
 
-$(STAMP): pyproject.toml setup.py wbc/_core.cpp wbc/_faces.hpp
+$(STAMP): pyproject.toml setup.py $(wildcard wbc/engine/*)
 	@echo "jumper: setting up $(VENV) from pyproject.toml (the first time takes 3-5 minutes)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@echo "jumper: [1/2] upgrading pip"
 	@$(BIN)/python -m pip install --quiet --upgrade pip
 	@echo "jumper: [2/2] installing jumper and its dependencies (Pinocchio, ProxSuite, meshcat, ...)"
-	@echo "jumper:       and compiling its C++ engine (wbc._core): ~5 minutes, quiet"
+	@echo "jumper:       and compiling its C++ engine (wbc/engine/): ~5 minutes, quiet"
 	@$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $(STAMP)
 	@echo "jumper: $(VENV) is ready"

@@ -34,6 +34,11 @@ DEFINES = [
 ]
 
 
+# the engine's headers, globbed so that a new one is never forgotten: a change to any of them
+# rebuilds the extension, and they ship in the sdist (setuptools adds ``depends`` to it)
+ENGINE_HEADERS = sorted(p.as_posix() for p in Path("wbc/engine").glob("*.hpp"))
+
+
 def _include_dirs() -> list[str]:
     """cmeel.prefix/include (Pinocchio, ProxSuite, Boost) and its eigen3, and pybind11's."""
     dirs = []
@@ -91,8 +96,9 @@ setup(
     ext_modules=[
         Extension(
             "wbc._core",
-            ["wbc/_core.cpp"],
-            depends=["wbc/_faces.hpp"],
+            # one translation unit: bindings.cpp includes every header of wbc/engine/
+            ["wbc/engine/bindings.cpp"],
+            depends=ENGINE_HEADERS,
             define_macros=DEFINES,
             language="c++",
             # -O2 and no -march (Eigen's alignment as the wheels'), -g0: a fifth of the memory

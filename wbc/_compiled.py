@@ -15,7 +15,7 @@ import numpy as np
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
 API_VERSION = 10
-"""The interface of ``wbc/_core.cpp`` this package expects (its ``API_VERSION``)."""
+"""The interface of the engine, ``wbc/engine/``, this package expects (its ``API_VERSION``)."""
 
 try:
     _core = importlib.import_module("._core", __package__)
@@ -26,7 +26,7 @@ except ImportError as exc:  # not built (no compiler at install time), or a brok
         IMPORT_ERROR += " (not built at install time: no C++ compiler, or JUMPER_BUILD_EXT=0)"
 else:
     IMPORT_ERROR = None
-    if getattr(_core, "API_VERSION", None) != API_VERSION:  # built from another _core.cpp
+    if getattr(_core, "API_VERSION", None) != API_VERSION:  # built from another engine
         IMPORT_ERROR = (
             f"wbc._core at {_core.__file__} has API_VERSION "
             f"{getattr(_core, 'API_VERSION', None)}, this wbc needs {API_VERSION}: a stale build, "

@@ -120,7 +120,7 @@ class ContactCompiledBackend(Backend):
         state, model, layout = self.state, self.model, self.layout
         specs, self._getters = task_specs(layout, state, model)
         declared = tuple(_core.contact_parameter_names())
-        if declared != CONTACT_PARAMETERS:  # a build of another _core.cpp
+        if declared != CONTACT_PARAMETERS:  # a build of another engine
             raise CompiledBackendError("build of wbc._core", f"contact {declared}")
         limits = []
         for limit in self.limits:

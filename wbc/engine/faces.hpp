@@ -1,6 +1,7 @@
-// Faces of a convex QP, for the compiled engine (wbc/_core.cpp): rank-revealing splits, the
-// non-negative least squares of multipliers, and the certificate of a ProxSuite answer on its
-// active face (wbc/certify.py says what and why; the two follow the same steps).
+// Faces of a convex QP, for the compiled engine (wbc/engine/: contact_stages.hpp, levels.hpp):
+// rank-revealing splits, the non-negative least squares of multipliers, and the certificate of
+// a ProxSuite answer on its active face (wbc/certify.py says what and why; the two follow the
+// same steps).
 #pragma once
 
 #include <Eigen/Dense>
