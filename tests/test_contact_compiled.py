@@ -68,9 +68,10 @@ def agree(a, b, tol=1e-9):
 CERTIFIED_TOL = 1e-8
 """Both backends answered from the same stage: the same answer to this, relative to |x|_inf,
 binding limits included. Stage 0 is one KKT solve; a ProxSuite answer is solved again on its
-active face and certified (wbc/engine/faces.hpp; tests/reference/certify.py): measured over the 280 random ticks of
-these tests, 1e-9 at most. (Before the certificate, answers with a binding limit were not
-compared at all, and the stages agreed on 55-60 % of the ticks: see ``mostly_same``.)"""
+active face and certified (wbc/engine/faces.hpp; tests/reference/certify.py): measured over
+the 280 random ticks of these tests, 1e-9 at most. (Before the certificate, answers with a
+binding limit were not compared at all, and the stages agreed on 55-60 % of the ticks: see
+``mostly_same``.)"""
 
 STAGE2_TOL = 1e-7
 """Where ProxSuite ends a first stage as "primal infeasible" on one backend only (below), both

@@ -56,8 +56,10 @@ def test_in_place_assembly_equals_build_qp(models, rng):
         ref = wbc.build_qp(state, entries, reg, 1e-2, damping=1e-3)
         np.testing.assert_allclose(asm.problem.H, ref.H, rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(asm.problem.g, ref.g, rtol=1e-13, atol=1e-13)
-        np.testing.assert_array_equal(asm.problem.A, ref.A[[0, 1]])
-        np.testing.assert_array_equal(asm.problem.b, ref.b[[0, 1]])
+        # the reference's rows (tests/reference/rows.py) against the engine's (build_qp's
+        # tasks): two computations now, equal to rounding
+        np.testing.assert_allclose(asm.problem.A, ref.A[[0, 1]], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(asm.problem.b, ref.b[[0, 1]], rtol=1e-13, atol=1e-13)
 
 
 def test_solver_settings_are_validated_and_typed():

@@ -178,3 +178,30 @@ def test_posture_reference_read_by_joint_name(models, rng, backend):
     posture.reference["toe"] = 0.0
     with pytest.raises(wbc.InvalidInput, match="joints"):
         qp.solve(q, v)
+
+
+def test_built_in_rows_come_from_the_engine_and_equal_the_reference(models, rng):
+    """ComTask, ZmpTask and PostureTask rows at a Python state are the engine's (one formula,
+    wbc/backends/rows.py); the Python reference (tests/reference/rows.py) agrees to 1e-12."""
+    from wbc.backends import rows as engine
+
+    from .reference.rows import reference_rows
+
+    tasks = [
+        wbc.ComTask("x", 0.3, position=0.05, velocity=-0.1, kp=9.0, kd=3.0),
+        wbc.ComTask("z", -1.0),
+        wbc.ZmpTask(point=0.02, ground_height=0.01),
+        wbc.PostureTask({"knee": -0.7, "hip": 0.4}, kp=16.0, kd=8.0),
+    ]
+    state = wbc.RobotState(models.stance)
+    for _ in range(20):
+        state.update(*random_stance_state(rng))
+        for task in tasks:
+            A, b = task.rows(state)
+            A_ref, b_ref = reference_rows(task, state)
+            np.testing.assert_allclose(A, A_ref, rtol=0, atol=1e-12 * max(1, abs(A_ref).max()))
+            np.testing.assert_allclose(b, b_ref, rtol=0, atol=1e-12 * max(1, abs(b_ref).max()))
+    assert all(task in engine._STACKS for task in tasks)  # computed by the engine's stacks
+    com_x = tasks[0]
+    expected = 0.3 + 9.0 * (0.05 - state.com[0]) + 3.0 * (-0.1 - state.com_velocity[0])
+    assert com_x.desired_acceleration(state) == pytest.approx(expected, abs=1e-12)

@@ -35,7 +35,6 @@ import numpy as np
 
 from .exceptions import InvalidInput, SingularTaskMatrix
 from .state import RobotState
-from .tasks.zmp import zmp_rows
 
 CONDITION_THRESHOLD = 1e8
 """Largest accepted condition number of the closed forms' 2x2 / 3x3 matrices."""
@@ -76,10 +75,29 @@ def _coefficients(state: RobotState, zmp_point: float):
     """Rows k1, k2, k3 and drifts (d1, d2, d3) of Eq. 7 as Python lists."""
     if state.model.nv != 4:
         raise InvalidInput("model.nv", state.model.nv, "4 (the jumper's stance model)")
-    zmp = zmp_rows(state, zmp_point)
+    k3, d3 = _zmp_coefficients(state, zmp_point)
     jc = state.com_jacobian.tolist()
     drift = state.com_drift.tolist()
-    return jc[0], jc[2], zmp.A[0].tolist(), (drift[0], drift[2], -float(zmp.b[0]))
+    return jc[0], jc[2], k3, (drift[0], drift[2], d3)
+
+
+def _zmp_coefficients(state: RobotState, p: float) -> tuple[list[float], float]:
+    """Eq. 7's third row: ``(N - p D) / (m g) = k3 q̈ + d3`` from Pinocchio's centroidal terms.
+
+    The paper's own derivation (Eq. 2, 3, 6), written here on purpose beside the engine's ZMP
+    task: the closed forms are the QP's independent check. With ``c̈ = A_G,lin q̈ / m + ...``
+    and ``L̇_G = A_G,ang q̈ + Ȧ_G,ang q̇``: ``N - p D = m g (c_x - p) - L̇_G,y - m z_c c̈_x +
+    m (c_x - p) c̈_z``, so ``k3`` is a weighted sum of the rows of ``A_G`` and ``d3`` the same
+    sum of the centroidal drift, plus ``c_x - p``.
+    """
+    s = 1.0 / (state.mass * state.gravity)
+    cx, _, zc = state.com.tolist()
+    off = cx - p
+    w = (-zc * s, 0.0, off * s, 0.0, -s, 0.0)  # on A_G's rows m ċ_x, m ċ_z and L_G,y
+    k3 = (np.array((w,)) @ state.centroidal_map)[0].tolist()
+    d = state.centroidal_drift.tolist()
+    wd = w[0] * d[0] + w[1] * d[1] + w[2] * d[2] + w[3] * d[3] + w[4] * d[4]
+    return k3, -(-off - wd)
 
 
 def _lambda_max(a: list[list[float]]) -> float:

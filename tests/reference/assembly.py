@@ -7,6 +7,8 @@ import numpy as np
 from wbc.formulation import QPProblem, StackLayout
 from wbc.state import RobotState
 
+from .rows import reference_rows
+
 
 class StackAssembly:
     """The layout's QP, assembled in place at each tick into buffers allocated once.
@@ -27,7 +29,7 @@ class StackAssembly:
         r = 0
         for item in layout.items:
             task, k = item.task, item.task.dim
-            A, b = task.rows(state)
+            A, b = reference_rows(task, state)
             rows_A[r : r + k] = A
             rows_b[r : r + k] = b
             weights[r : r + k] = item.weight
@@ -66,10 +68,10 @@ class StackAssembly:
     def assemble(self, state: RobotState) -> tuple[bool, bool]:
         """Fill the buffers at the state; return whether H and g changed."""
         for task, A_out, b_out, fill_A in self.fill:
+            A, b = reference_rows(task, state)
             if fill_A:
-                task.write_rows(state, A_out, b_out)
-            else:  # constant matrix, only b can change
-                b_out[:] = task.rows(state).b
+                A_out[:] = A
+            b_out[:] = b  # constant matrix: only b can change
         layout, problem = self.layout, self.problem
         h_changed = layout.n_var > layout.n_eq
         if h_changed:  # H = H_fixed + S^T W S over the soft rows whose matrix varies

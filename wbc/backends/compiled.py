@@ -146,16 +146,17 @@ def parameter_reader(sources, expected: list[float]):
     return reader
 
 
-def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, list]:
+def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> tuple[list, list]:
     """The layout's tasks as ``wbc._core.TaskSpec`` and their per-tick parameter getters.
 
     Constant rows are read from the state once; the getters are (gather, task) pairs of the
-    tasks with per-tick parameters, in layout order.
+    tasks with per-tick parameters, in layout order. ``kind_of(task)``: the task's kind
+    (default :func:`task_kind`).
     """
     specs, getters = [], []
     for item in layout.items:
         task = item.task
-        kind = task_kind(task)
+        kind = (kind_of or task_kind)(task)
         extra = {}
         if kind == _core.TaskKind.COM:
             extra["axis"] = "xyz".index(task.axis)
@@ -166,7 +167,11 @@ def task_specs(layout: StackLayout, state: RobotState, model) -> tuple[list, lis
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
         elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
             extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
-        if task.constant_matrix or task.constant:
+        if kind == _core.TaskKind.POSTURE:  # its constant matrix: the joints' selection rows
+            A = np.zeros((task.dim, model.nv))
+            A[np.arange(task.dim), extra["vidx"]] = 1.0
+            extra["A"] = A
+        elif task.constant_matrix or task.constant:
             rows = task.checked_rows(state, model.nv)
             extra["A"] = np.asarray(rows.A, dtype=float)
             if task.constant:

@@ -97,7 +97,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 10;
+  m.attr("API_VERSION") = 11;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -341,6 +341,18 @@ PYBIND11_MODULE(_core, m) {
             return s.solve_current(buf.data());
           },
           py::arg("params"), "solve at the state of the last update")
+      .def(
+          "task_rows",
+          [](Stack &s, const InArray &q, const InArray &v, const py::handle &params) {
+            thread_local std::vector<double> buf;
+            read_parameters(params, buf, s.tb.n_params);
+            s.update(vector_of(q, s.core.model.nq), vector_of(v, s.nv));
+            s.tb.assemble(s.core, s.q_now, s.v_now, buf.data());
+            return py::make_tuple(Mat(s.tb.rows_A), Vec(s.tb.rows_b));
+          },
+          py::arg("q"), py::arg("v"), py::arg("params"),
+          "the stacked task rows (A, b) at (q, v), without a solve: a built-in task's rows for "
+          "its Python face (wbc/backends/rows.py)")
       .def("problem", [](const Stack &s) {
         py::dict out;  // wbc.formulation.QPProblem's fields
         out["H"] = Mat(s.tb.H);

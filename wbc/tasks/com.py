@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..checks import Gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
@@ -100,7 +98,12 @@ class ComTask(Task):
         self._velocity = real(f"com_{self._axis} reference velocity", value)
 
     def desired_acceleration(self, state: RobotState) -> float:
-        """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback)."""
+        """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback).
+
+        The closed forms' input (Eq. 11, 17), written here in Python on purpose: the closed
+        forms are the paper's own derivation, the engine's independent check. The QPs take
+        the same law from the engine's COM row (:meth:`rows`).
+        """
         i = self._i
         return (
             self._acceleration
@@ -109,14 +112,11 @@ class ComTask(Task):
         )
 
     def rows(self, state: RobotState) -> TaskRows:
-        """Return ``(J_c[axis], c̈_des - drift[axis])``."""
-        i = self._i
-        A = state.com_jacobian[i : i + 1, :]
-        b = np.array([self.desired_acceleration(state) - state.com_drift[i]])
-        return TaskRows(A, b)
+        """Return ``(J_c[axis], c̈_des - drift[axis])``.
 
-    def write_rows(self, state: RobotState, A_out: np.ndarray, b_out: np.ndarray) -> None:
-        """:meth:`rows` written into the QP's buffers."""
-        i = self._i
-        A_out[0] = state.com_jacobian[i]
-        b_out[0] = self.desired_acceleration(state) - state.com_drift[i]
+        Computed by the engine (``wbc._core``'s COM row, the controllers' own), at the state's
+        ``(q, v)``.
+        """
+        from ..backends.rows import engine_rows
+
+        return engine_rows(self, state)

@@ -48,8 +48,6 @@ class PostureTask(Task):
         self.kd = kd
         self.name = name
         self.dim = len(self.reference)
-        self._cache: tuple | None = None
-        self._ref: tuple | None = None  # (reference values, as an array)
         self._checked: tuple = tuple(self.reference.values())
 
     @property
@@ -78,31 +76,14 @@ class PostureTask(Task):
         return values
 
     def rows(self, state: RobotState) -> TaskRows:
-        """Return selection rows and the PD acceleration."""
-        key = id(state.model)
-        if self._cache is None or self._cache[0] != key:
-            idx = np.array([state.velocity_index(j) for j in self.joints])
-            A = np.zeros((self.dim, state.model.nv))
-            A[np.arange(self.dim), idx] = 1.0
-            model = state.model
-            qidx = np.array([model.joints[model.getJointId(j)].idx_q for j in self.joints])
-            # consecutive indices (the usual case) as slices: views instead of gathers
-            self._cache = (key, A, _as_slice(idx), _as_slice(qidx))
-        _, A, idx, qidx = self._cache
-        values = self.reference_values
-        if self._ref is None or self._ref[0] != values:
-            self._ref = (values, np.array(values))
-        b = self._kp * (self._ref[1] - state.q[qidx])
-        b -= self._kd * state.v[idx]
-        return TaskRows(A, b)
+        """Return selection rows and the PD acceleration.
 
+        Computed by the engine (``wbc._core``'s posture rows, the controllers' own), at the
+        state's ``(q, v)``.
+        """
+        from ..backends.rows import engine_rows
 
-def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
-    """``idx`` as a slice where it is a run of consecutive indices, else unchanged."""
-    first = int(idx[0])
-    if np.array_equal(idx, np.arange(first, first + len(idx))):
-        return slice(first, first + len(idx))
-    return idx
+        return engine_rows(self, state)
 
 
 class CoordinateTask(Task):

@@ -19,7 +19,7 @@ moment about p of gravity and inertial forces has no y component. The row is div
 
 from __future__ import annotations
 
-import numpy as np
+import threading
 
 from ..checks import real
 from ..exceptions import InvalidInput
@@ -60,14 +60,22 @@ class ZmpTask(Task):
         return self._axis
 
     def rows(self, state: RobotState) -> TaskRows:
-        """Return the ZMP row ``(N - p D) / (m g) = 0`` as ``A q̈ = b``."""
-        return zmp_rows(state, self._point, self._axis, self._ground_height)
+        """Return the ZMP row ``(N - p D) / (m g) = 0`` as ``A q̈ = b``, from the engine.
 
-    def write_rows(self, state: RobotState, A_out: np.ndarray, b_out: np.ndarray) -> None:
-        """:meth:`rows` written into the QP's buffers."""
-        w, b = _zmp_weights(state, self._point, self._axis, self._ground_height)
-        np.matmul(np.array((w,)), state.centroidal_map, out=A_out)
-        b_out[0] = b
+        With ``J_c = A_G,lin / m`` and ``J̇_c q̇ = (Ȧ_G q̇)_lin / m`` (the rate of linear momentum
+        is ``m c̈``), the row is one weighted sum of the rows of the centroidal map ``A_G`` and
+        ``b`` the same sum of the centroidal drift. For axis x::
+
+            N - p D = m g (c_x - p) - L̇_G,y - m zc c̈_x + m (c_x - p) c̈_z
+            A = (-A_G[4] - zc A_G[0] + (c_x - p) A_G[2]) / (m g)
+
+        (the h c̈_x term of N cancels with the shift of L̇_O to height h); for axis y,
+        ``N - p D = m g (c_y - p) + L̇_G,x - m zc c̈_y + m (c_y - p) c̈_z``. Computed by the
+        engine (``wbc._core``'s ZMP rows, the controllers' own), at the state's ``(q, v)``.
+        """
+        from ..backends.rows import engine_rows
+
+        return engine_rows(self, state)
 
     def set_point(self, point: float) -> None:
         """Move the desired ZMP to ``point`` [m]."""
@@ -92,34 +100,19 @@ class ZmpTask(Task):
         self._ground_height = real("ground_height", value, "a finite coordinate [m]")
 
 
+_LOCAL = threading.local()
+
+
 def zmp_rows(state: RobotState, point: float, axis: str = "x", ground_height: float = 0.0):
-    """The rows of :class:`ZmpTask` (no argument checks: the task validated them).
+    """The rows of a :class:`ZmpTask` at ``point`` (no argument checks: the callers' are).
 
-    With ``J_c = A_G,lin / m`` and ``J̇_c q̇ = (Ȧ_G q̇)_lin / m`` (the rate of linear momentum is
-    ``m c̈``), the row is one weighted sum of the rows of the centroidal map ``A_G`` and ``b``
-    the same sum of the centroidal drift. For axis x::
-
-        N - p D = m g (c_x - p) - L̇_G,y - m zc c̈_x + m (c_x - p) c̈_z
-        A = (-A_G[4] - zc A_G[0] + (c_x - p) A_G[2]) / (m g)
-
-    (the h c̈_x term of N cancels with the shift of L̇_O to height h); for axis y,
-    ``N - p D = m g (c_y - p) + L̇_G,x - m zc c̈_y + m (c_y - p) c̈_z``.
+    One task per thread and axis, moved to ``point``: the engine's stack for it is built once.
     """
-    w, b = _zmp_weights(state, point, axis, ground_height)
-    return TaskRows(np.array((w,)) @ state.centroidal_map, np.array((b,)))
-
-
-def _zmp_weights(state: RobotState, point: float, axis: str, ground_height: float):
-    """The row's weights on the rows of ``A_G`` and its right-hand side ``b``."""
-    s = 1.0 / (state.mass * state.gravity)
-    cx, cy, cz = state.com.tolist()
-    zc = cz - ground_height
-    if axis == "x":
-        off = cx - point
-        w = (-zc * s, 0.0, off * s, 0.0, -s, 0.0)
-    else:
-        off = cy - point
-        w = (0.0, -zc * s, off * s, s, 0.0, 0.0)
-    d = state.centroidal_drift.tolist()
-    wd = w[0] * d[0] + w[1] * d[1] + w[2] * d[2] + w[3] * d[3] + w[4] * d[4]
-    return w, -off - wd
+    tasks = getattr(_LOCAL, "tasks", None)
+    if tasks is None:
+        tasks = _LOCAL.tasks = {}
+    task = tasks.get(axis)
+    if task is None:
+        task = tasks[axis] = ZmpTask(point, axis, ground_height)
+    task._point, task._ground_height = float(point), float(ground_height)
+    return task.rows(state)
