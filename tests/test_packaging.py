@@ -115,6 +115,7 @@ def test_a_regular_install_from_the_wheel_imports_everything_and_jumps(tmp_path)
     }
     assert source <= shipped, sorted(source - shipped)
     assert not any(n.startswith("tests/") for n in names), "the references are not shipped"
+    assert not any(n.startswith("wbc/engine/") for n in names), "C++ sources: sdist only"
     venv = tmp_path / "fresh"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, env=env)
     py = venv / "bin" / "python"
