@@ -1,12 +1,11 @@
 """Helpers of the before/after scripts: an older commit exported beside this tree, and built.
 
-``git archive`` exports the commit into a folder (nothing is checked out here); its compiled
-backend is then built in place (~1.5 min), as its ``pip install`` would, so that both trees
-run on the same backend: without it the old tree would run in pure Python and the new one
-compiled, and a comparison would measure the backends, not the change.
+``git archive`` exports the commit into a folder (nothing is checked out here); its extension
+``wbc._core`` is then always built in place (~1.5 min), as its ``pip install`` would: this tree
+has one engine (the compiled one), and an older commit without its extension would fall back to
+its pure-Python backend, so that a comparison would measure the backends, not the change.
 """
 
-import argparse
 import os
 import subprocess
 import sys
@@ -27,7 +26,10 @@ def export_tree(commit: str, dest: Path) -> Path:
 
 
 def build_extension(tree: Path) -> None:
-    """Build ``tree``'s ``wbc._core`` in place (needs pybind11 and the headers, as setup.py)."""
+    """Build ``tree``'s ``wbc._core`` in place (needs pybind11 and the headers, as setup.py).
+
+    A commit without ``setup.py`` predates the extension: nothing to build, it runs in Python.
+    """
     if not (tree / "setup.py").is_file():
         return
     env = dict(os.environ, JUMPER_REQUIRE_EXT="1")
@@ -37,25 +39,19 @@ def build_extension(tree: Path) -> None:
         raise SystemExit(f"{tree}: building wbc._core failed:\n{proc.stderr[-3000:]}")
 
 
-def tree_env(tree: Path, backend: str | None = None) -> dict:
-    """The environment that runs ``tree``'s packages (``PYTHONPATH``, its URDF, a backend)."""
+def tree_env(tree: Path) -> dict:
+    """The environment that runs ``tree``'s packages (``PYTHONPATH``, its URDF).
+
+    ``JUMPER_BACKEND`` is dropped from it: this tree ignores it, and an older tree must not
+    read it either (both run their compiled engine).
+    """
     env = dict(os.environ, PYTHONPATH=str(tree), JUMPER_URDF=str(tree / "urdf" / "jumper.urdf"))
-    if backend:
-        env["JUMPER_BACKEND"] = backend
+    env.pop("JUMPER_BACKEND", None)
     return env
 
 
-BACKENDS = ("auto", "python", "compiled")
-
-
-def add_backend_option(parser: argparse.ArgumentParser) -> None:
-    """``--backend``: ``JUMPER_BACKEND`` for both trees (``python`` skips the old build)."""
-    parser.add_argument("--backend", choices=BACKENDS, default=None)
-
-
-def old_tree(commit: str, tmp: Path, backend: str | None) -> Path:
-    """``commit`` exported into ``tmp/before`` and, unless ``backend`` is python, built."""
+def old_tree(commit: str, tmp: Path) -> Path:
+    """``commit`` exported into ``tmp/before``, its extension built."""
     tree = export_tree(commit, Path(tmp) / "before")
-    if backend != "python":
-        build_extension(tree)
+    build_extension(tree)
     return tree

@@ -1,10 +1,10 @@
 """Before/after: the same timings on an older commit and on this tree, interleaved.
 
-    python benchmarks/before_after.py [--before 7342c50] [--rounds 3] [--backend python]
+    python benchmarks/before_after.py [--before 7342c50] [--rounds 3]
 
 The older commit is exported with ``git archive`` into a temporary folder (nothing is checked
-out here) and its compiled backend built there (``benchmarks/_trees.py``; not with
-``--backend python``, which times both trees in pure Python). Both trees are timed by the same
+out here) and its extension ``wbc._core`` always built there (``benchmarks/_trees.py``: this
+tree has one engine, so both trees run compiled). Both trees are timed by the same
 snippet, in alternating subprocesses of this interpreter with ``PYTHONPATH`` pointing at one
 tree or the other: the push-off tick of both solvers on the same seeded states,
 ``RobotState.update`` on them, and one whole jump per solver at dt = 1 ms. Prints medians over
@@ -18,7 +18,7 @@ import subprocess
 import sys
 import tempfile
 
-from _trees import HERE, add_backend_option, old_tree, tree_env
+from _trees import HERE, old_tree, tree_env
 
 SNIPPET = r"""
 import json, statistics, time
@@ -74,15 +74,14 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--before", default="7342c50", help="commit to compare against")
     parser.add_argument("--rounds", type=int, default=3)
-    add_backend_option(parser)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        old = old_tree(args.before, tmp, args.backend)
+        old = old_tree(args.before, tmp)
         trees = {"before": old, "after": HERE}
         results = {name: [] for name in trees}
         for r in range(args.rounds):
             for name in trees if r % 2 == 0 else list(trees)[::-1]:
-                env = tree_env(trees[name], args.backend)
+                env = tree_env(trees[name])
                 # cwd: ``python -c`` puts the working folder first on sys.path
                 proc = subprocess.run(
                     [sys.executable, "-c", SNIPPET + CHECK],

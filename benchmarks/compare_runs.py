@@ -1,12 +1,12 @@
 """Behaviour check: every default jump of this tree against an older commit's, column by column.
 
-    python benchmarks/compare_runs.py [--against 7339246] [--tol 1e-9] [--backend python]
+    python benchmarks/compare_runs.py [--against 7342c50] [--tol 1e-9]
 
 The older commit is exported with ``git archive`` into a temporary folder (nothing is checked
-out here) and its compiled backend built there in place (unless ``--backend python``, which
-runs both trees in pure Python). Each tree runs ``jumper simulate`` (as ``python -m
-sim.cli``, with ``PYTHONPATH`` at that tree) for every controller x solver x contact,
-``--no-animation``, into its own folder.
+out here) and its extension ``wbc._core`` always built there in place
+(``benchmarks/_trees.py``: this tree has one engine, so both trees run compiled). Each tree
+runs ``jumper simulate`` (as ``python -m sim.cli``, with ``PYTHONPATH`` at that tree) for
+every controller x solver x contact, ``--no-animation``, into its own folder.
 Then, per case: the same CSV columns, the same number of rows, the same ``phase`` strings,
 every numeric column equal within ``tol`` (absolute, or relative to the value where it is
 larger than 1; NaN equals NaN), and every ``summary.json`` value likewise (nested dicts and
@@ -23,16 +23,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _trees import HERE, add_backend_option, old_tree, tree_env
+from _trees import HERE, old_tree, tree_env
 
 CONTROLLERS = ("com", "zmp", "com-zmp")
 SOLVERS = ("closed-form", "qp")
 CONTACTS = ("ideal", "physical")
 
 
-def run_tree(tree: Path, out: Path, backend: str | None) -> None:
+def run_tree(tree: Path, out: Path) -> None:
     """All twelve cases of one tree, each in a subprocess of this interpreter."""
-    env = tree_env(tree, backend)
+    env = tree_env(tree)
     for controller in CONTROLLERS:
         for solver in SOLVERS:
             for contact in CONTACTS:
@@ -109,13 +109,12 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--against", default="7342c50", help="commit to compare against")
     parser.add_argument("--tol", type=float, default=1e-9)
-    add_backend_option(parser)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        before = old_tree(args.against, tmp, args.backend)
+        before = old_tree(args.against, tmp)
         runs = {"before": Path(tmp) / "runs-before", "after": Path(tmp) / "runs-after"}
-        run_tree(before, runs["before"], args.backend)
-        run_tree(HERE, runs["after"], args.backend)
+        run_tree(before, runs["before"])
+        run_tree(HERE, runs["after"])
         failed = 0
         for case in sorted(p.name for p in runs["before"].iterdir()):
             worst = {"csv": 0.0, "summary": 0.0}

@@ -38,7 +38,7 @@ def test_bench_quick_writes_json(tmp_path):
         )
     assert {"ur5", "solo12", "talos", "g1"} <= {s["robot"] for s in data["scaling"]}
     for entry in data["scaling"]:
-        assert set(entry) >= {"robot", "nv", "qp_step_us", "backend", "python_step_us"}
+        assert set(entry) >= {"robot", "nv", "qp_step_us", "python_step_us"}
     assert "proxsuite_dense_warm" in data["qp_backends"]["solvers"]
     assert "closed form" in proc.stdout
 

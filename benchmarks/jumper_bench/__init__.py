@@ -5,16 +5,20 @@ Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
 1. control step on the same seeded push-off states: the closed form (Eq. 17) against the QP
    controller (the same three tasks hard, the Eq. 15 coupling as regularization), each the whole
    tick of :class:`sim.controllers.PushOffController` (Pinocchio terms, task rows, solve, Eq. 18
-   torques), with a breakdown of the QP tick;
+   torques), the QP on the engine (``wbc._core``) and on the Python reference
+   (``tests/reference``, the engine's unoptimized second implementation), with a breakdown of
+   the reference's tick;
 2. a whole jump (push-off, flight, landing) per solver at dt = 1, 0.5 and 0.25 ms, and with
-   ``--limits`` at 1 ms (``limits_sim_realtime_factor``);
+   ``--limits`` at 1 ms (``limits_sim_realtime_factor``), and the QP jump on the Python
+   references at 1 ms (``qp-reference``);
 3. peers on the same problem (jumper URDF, point contact at the toe, COM task, posture task):
    PlaCo and TSID, each run in its own interpreter (both pin their own Pinocchio); and the
    same with limits (unilateral toe with friction, torque bounds): ours is the contact QP
    :class:`wbc.ContactQPController` (``limits_qp_step_us``); and the strict four-level stance
    stack against the weighted one on the same states (``hqp_step_us``,
-   :mod:`~jumper_bench.priorities`);
-4. scaling: the same QP (COM task, posture regularization, torques) on example robots;
+   :mod:`~jumper_bench.priorities`); ours each on the engine and on the Python reference;
+4. scaling: the same QP (COM task, posture regularization, torques) on example robots, on the
+   engine and on the Python reference;
 5. QP backends on the same QPs: ProxSuite dense (warm-started object) against qpsolvers'
    backends that are installed (daqp, quadprog, osqp), answers checked equal.
 
@@ -23,7 +27,8 @@ interquartile range of the repeats. Comparisons are interleaved: each repeat tim
 candidate once, in rotating order, so drift of the machine hits all of them alike.
 
 Lives in the source tree, not in the installed packages: ``jumper bench`` imports it from the
-``benchmarks`` folder beside ``sim`` (a checkout or an editable install).
+``benchmarks`` folder beside ``sim`` (a checkout or an editable install), and the Python
+references from ``tests/reference`` there.
 """
 
 from __future__ import annotations

@@ -1,7 +1,13 @@
-"""Comparisons 1 and 2: the push-off control step (closed form vs QP) and the whole jump."""
+"""Comparisons 1 and 2: the push-off control step (closed form vs QP) and the whole jump.
+
+The QP runs on the engine (``wbc._core``); beside it, the same QP on the Python reference
+(``tests/reference``, :func:`tests.reference.on_reference`): ``qp_python_step_us``, the
+breakdown of its tick (the engine's tick is one C++ call), and the ``qp-reference`` jump.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -11,7 +17,7 @@ import wbc
 from sim.controllers import PushOffController
 from sim.simulate import JumpParameters, Simulator, initial_crouch
 
-from .timing import SEED, backend_env, interleaved, stats
+from .timing import SEED, interleaved, on_references, reference, stats
 
 
 def pushoff_states(models: wbc.JumperModels, n: int, seed: int = SEED):
@@ -33,17 +39,19 @@ def pushoff_controllers(models):
     q0 = initial_crouch(models, p.push_off.crouch)
     profile = p.profile(pin.centerOfMass(models.stance, data, q0)[2])
 
-    def make(solver, backend="auto"):
-        return PushOffController.from_parameters(models, "com-zmp", solver, profile, p, backend)
+    def make(solver):
+        return PushOffController.from_parameters(models, "com-zmp", solver, profile, p)
 
-    # the breakdown times the Python backend's parts (the compiled tick is one C++ call)
-    return {"closed-form": make("closed-form"), "qp": make("qp"), "qp-python": make("qp", "python")}
+    # the breakdown times the Python reference's parts (the engine's tick is one C++ call)
+    on_ref = make("qp")
+    reference().on_reference(on_ref.qp)
+    return {"closed-form": make("closed-form"), "qp": make("qp"), "qp-reference": on_ref}
 
 
 def control_step(models, states, repeats: int) -> dict:
     """Comparison 1: the whole push-off tick, closed form vs QP, and the QP's breakdown."""
     ctl = pushoff_controllers(models)
-    cf, qp_auto, qp = ctl["closed-form"], ctl["qp"], ctl["qp-python"]
+    cf, qp_auto, qp = ctl["closed-form"], ctl["qp"], ctl["qp-reference"]
     worst = 0.0
     for q, v, t in states:  # warm up, and check all give the same answer
         a, _ = cf(q, v, t)
@@ -61,7 +69,7 @@ def control_step(models, states, repeats: int) -> dict:
 
     # the parts of one QP tick, each timed over the same states (state updated first)
     state, qpc = qp.state, qp.qp
-    backend = qpc._backend  # the Python backend's parts: its assembly and its solver
+    ref = qpc._backend  # the Python reference's parts: its assembly and its solver
     profile = qp.profile
     updated = [wbc.RobotState(models.stance).update(q, v) for q, v, _ in states]
     refs = [profile.acceleration(t) for _, _, t in states]
@@ -80,15 +88,15 @@ def control_step(models, states, repeats: int) -> dict:
     def assembly():
         for s, acc in zip(updated, refs, strict=True):
             qp.com_z.set_reference(acc)
-            backend.assembly.assemble(s)
+            ref.assembly.assemble(s)
         return len(states)
 
     def solve():
         problem = qpc.problem
         for s, acc in zip(updated, refs, strict=True):
             qp.com_z.set_reference(acc)
-            backend.assembly.assemble(s)
-            backend.solver.solve(problem, False, True)
+            ref.assembly.assemble(s)
+            ref.solver.solve(problem, False, True)
         return len(states)
 
     def torques():
@@ -122,8 +130,7 @@ def control_step(models, states, repeats: int) -> dict:
     return {
         "closed_form_step_us": cf_us,
         "qp_step_us": qp_us,
-        "qp_backend": qp_auto.qp.backend,
-        "qp_python_step_us": timed["qp_python"]["median"],
+        "qp_python_step_us": timed["qp_python"]["median"],  # the Python reference's
         "qp_over_closed_form": qp_us / cf_us,
         "closed_form_step": timed["closed_form"],
         "qp_step": timed["qp"],
@@ -138,8 +145,8 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
     models = wbc.load_models()
     runs = {}
     cases = [(solver, dt) for dt in dts for solver in ("closed-form", "qp")]
-    # the same QP jump with the pure-Python backend, where the compiled one is the default
-    cases.append(("qp-python", dts[0]))
+    # the same QP jump on the Python references (controllers, integrator, flight control)
+    cases.append(("qp-reference", dts[0]))
     # and the jump with --limits (the contact QP in push-off and landing)
     cases.append(("qp-limits", dts[0]))
     results: dict[tuple, list[float]] = {c: [] for c in cases}
@@ -149,9 +156,10 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
         for k in range(len(cases)):
             solver, dt = cases[(r + k) % len(cases)]
             params = JumpParameters(dt=dt, limits=solver == "qp-limits")
-            with backend_env("python" if solver == "qp-python" else None):
+            references = on_references() if solver == "qp-reference" else contextlib.nullcontext()
+            with references:
                 start = time.perf_counter()
-                kind = solver.removesuffix("-python").removesuffix("-limits")
+                kind = solver.removesuffix("-reference").removesuffix("-limits")
                 result = Simulator("com-zmp", kind, "ideal", params, models).run()
                 results[(solver, dt)].append(time.perf_counter() - start)
             simulated[(solver, dt)] = float(result.summary["duration"])

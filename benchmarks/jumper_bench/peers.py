@@ -5,7 +5,8 @@ The peer scripts are ``benchmarks/peers/peer_<name>.py``: they import only numpy
 Each peer times two problems on the same states: ``push_off`` (toe contact, COM task, posture
 task; ``step_us``, against ours) and ``limits`` (the same plus a unilateral toe contact with
 friction μ = 0.8 and joint torque bounds, the URDF effort limits times ``effort_scale``;
-``limits_step_us``, the peers alone).
+``limits_step_us``, the peers alone). Ours runs on the engine (``jumper``) and, beside it, on
+the Python reference (``jumper-python``: ``tests/reference``, :func:`tests.reference.on_reference`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import wbc
 from sim.exceptions import InvalidParameter
 from sim.simulate import JumpParameters
 
-from .timing import stats
+from .timing import reference, stats
 
 PEERS_DIR = Path(__file__).resolve().parent.parent / "peers"
 """Where the peer scripts are (``benchmarks/peers``)."""
@@ -46,12 +47,15 @@ PEER_HOWTO = {
 }
 
 
-def _our_peer_problem(models, backend: str = "auto"):
-    """Ours on the peers' problem: COM x, z hard, posture soft (weight 1e-2), torques."""
+def _our_peer_problem(models, on_reference: bool = False):
+    """Ours on the peers' problem: COM x, z hard, posture soft (weight 1e-2), torques; on the
+    engine, or on the Python reference where ``on_reference``."""
     crouch = JumpParameters().push_off.crouch
     com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
     posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, crouch, strict=True)), 16.0, 8.0)
-    qp = wbc.QPController(models.stance, [com_x, com_z], [posture], backend=backend)
+    qp = wbc.QPController(models.stance, [com_x, com_z], [posture])
+    if on_reference:
+        reference().on_reference(qp)
 
     def step(q, v, acc):
         com_x.set_reference(acc[0])
@@ -61,10 +65,11 @@ def _our_peer_problem(models, backend: str = "auto"):
     return step
 
 
-def _our_limits_problem(models, effort_scale: float, backend: str = "auto"):
+def _our_limits_problem(models, effort_scale: float, on_reference: bool = False):
     """Ours on the peers' ``limits`` problem: the contact QP ``x = (q̈, f)`` on the floating
     model, the toe a point contact with f_z >= 0 and friction μ = 0.8, torques within the
-    scaled efforts, COM x, z hard, posture soft (weight 1e-2)."""
+    scaled efforts, COM x, z hard, posture soft (weight 1e-2); on the engine, or on the Python
+    reference where ``on_reference``."""
     crouch = JumpParameters().push_off.crouch
     com_x, com_z = wbc.ComTask("x"), wbc.ComTask("z")
     posture = wbc.PostureTask(dict(zip(wbc.robot.JOINT_NAMES, crouch, strict=True)), 16.0, 8.0)
@@ -79,8 +84,9 @@ def _our_limits_problem(models, effort_scale: float, backend: str = "auto"):
         [com_x, com_z],
         [posture],
         limits=limits,
-        backend=backend,
     )
+    if on_reference:
+        reference().on_reference(qp)
     qf, vf = np.zeros(6), np.zeros(6)
     qf[0] = models.toe_x
 
@@ -91,7 +97,6 @@ def _our_limits_problem(models, effort_scale: float, backend: str = "auto"):
         vf[2:] = v
         return qp.solve(qf, vf)
 
-    step.backend = qp.backend
     return step
 
 
@@ -117,9 +122,9 @@ def peers(
     """
     accs = [(0.0, 0.0, 5.0 * math.sin(7.0 * t)) for _, _, t in states]
     step = _our_peer_problem(models)
-    step_python = _our_peer_problem(models, "python")
+    step_python = _our_peer_problem(models, on_reference=True)
     limits_step = _our_limits_problem(models, effort_scale)
-    limits_python = _our_limits_problem(models, effort_scale, "python")
+    limits_python = _our_limits_problem(models, effort_scale, on_reference=True)
     peer_states = [(q, v, a) for (q, v, _), a in zip(states, accs, strict=True)]
     worst = 0.0
     for s in peer_states:
@@ -177,24 +182,18 @@ def peers(
                     del peer_samples[name]
     ours = stats(ours_samples)
     out["jumper"] = {"step_us": ours["median"], "ratio_to_ours": 1.0, "iqr": ours["iqr"]}
-    py = stats(python_samples)  # ours on the pure-Python backend, where auto is compiled
+    py = stats(python_samples)  # ours on the Python reference (tests/reference)
     out["jumper-python"] = {
         "step_us": py["median"],
         "ratio_to_ours": py["median"] / ours["median"],
         "iqr": py["iqr"],
     }
-    for key, samples, backend in (
-        ("jumper", ours_limits, limits_step.backend),
-        ("jumper-python", python_limits, "python"),
-    ):
+    for key, samples in (("jumper", ours_limits), ("jumper-python", python_limits)):
         st = stats(samples)
         out[key].update(
-            limits_step_us=st["median"],
-            limits_iqr=st["iqr"],
-            limits_backend=backend,
-            limits_effort_scale=effort_scale,
+            limits_step_us=st["median"], limits_iqr=st["iqr"], limits_effort_scale=effort_scale
         )
-    out["jumper"]["limits_max_abs_x_difference_backends"] = worst
+    out["jumper"]["limits_max_abs_x_difference_to_reference"] = worst
     out["jumper"].update(_stage_zero_and_binding(models, peer_states, repeats, effort_scale))
     for name in PEERS:
         if name in peer_samples:

@@ -13,12 +13,12 @@ from sim.simulate import JumpParameters
 from wbc.robots import load_example_robot
 
 from .control import pushoff_states
-from .timing import SEED, interleaved
+from .timing import SEED, interleaved, reference
 
 SCALING_ROBOTS = ("ur5", "solo12", "g1", "talos")
 
 
-def _scaling_controller(model: pin.Model, backend: str = "auto"):
+def _scaling_controller(model: pin.Model, on_reference: bool = False):
     names = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv == 1]
     q_ref = pin.neutral(model)
     ref = {n: float(q_ref[model.joints[model.getJointId(n)].idx_q]) for n in names}
@@ -26,7 +26,8 @@ def _scaling_controller(model: pin.Model, backend: str = "auto"):
     posture = wbc.PostureTask(ref, kp=16.0, kd=8.0)
     # the free-flyer's base is in no posture row: a damping keeps the Hessian definite (1e-6
     # is below ProxSuite's dual-infeasibility tolerance and gets the QP declared unbounded)
-    return wbc.QPController(model, tasks, [posture], damping=1e-3, backend=backend)
+    qp = wbc.QPController(model, tasks, [posture], damping=1e-3)
+    return reference().on_reference(qp) if on_reference else qp
 
 
 def _random_states(model: pin.Model, n: int, rng) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -42,21 +43,20 @@ def _random_states(model: pin.Model, n: int, rng) -> list[tuple[np.ndarray, np.n
 def scaling(n_states: int, repeats: int, robots=SCALING_ROBOTS) -> list[dict]:
     """Comparison 4: one QP tick (state, COM + posture QP, torques) on growing robots.
 
-    ``qp_step_us`` is the default ("auto") backend's, named in ``backend`` (the compiled one
-    takes the free flyers too); ``python_step_us`` is the
-    pure-Python backend's, timed in the same interleaved run.
+    ``qp_step_us`` is the engine's (``wbc._core``); ``python_step_us`` is the same controller's
+    on the Python reference (``tests/reference``, :func:`tests.reference.on_reference`), timed
+    in the same interleaved run.
     """
     rng = np.random.default_rng(SEED)
     loops = {}
     sizes = {}
-    backend = {}
     models = {"jumper": wbc.load_models().stance}
     for name in robots:
         models[name] = load_example_robot(name)
     for name, model in models.items():
         states = _random_states(model, n_states, rng)
-        for key, which in ((name, "auto"), (f"{name}/python", "python")):
-            qp = _scaling_controller(model, which)
+        for key, on_reference in ((name, False), (f"{name}/python", True)):
+            qp = _scaling_controller(model, on_reference)
             for q, v in states:
                 qp.solve(q, v)
 
@@ -66,15 +66,12 @@ def scaling(n_states: int, repeats: int, robots=SCALING_ROBOTS) -> list[dict]:
                 return len(states)
 
             loops[key] = run
-            if which == "auto":
-                backend[name] = qp.backend
         sizes[name] = model.nv
     timed = interleaved(loops, repeats)
     return [
         {
             "robot": n,
             "nv": sizes[n],
-            "backend": backend[n],
             "qp_step_us": timed[n]["median"],
             "iqr": timed[n]["iqr"],
             "python_step_us": timed[f"{n}/python"]["median"],
@@ -103,9 +100,10 @@ def backends(models, n: int, repeats: int) -> dict:
     """Comparison 5: ProxSuite dense (warm-started, and a new object per solve) vs qpsolvers."""
     import proxsuite
 
+    proxsuite_qp = reference("solver").proxsuite_qp  # the controller's SolverSettings
     problems = _landing_problems(models, n)
     nv, n_eq = problems[0][0].shape[0], problems[0][2].shape[0]
-    qp = wbc.solver.proxsuite_qp(nv, n_eq)  # the controller's settings
+    qp = proxsuite_qp(nv, n_eq)
     H, g, A, b, _ = problems[0]
     qp.init(H, g, A, b, None, None, None)
     qp.solve()
@@ -124,7 +122,7 @@ def backends(models, n: int, repeats: int) -> dict:
     def prox_new():
         xs = []
         for H, g, A, b, _ in problems:
-            fresh = wbc.solver.proxsuite_qp(nv, n_eq)
+            fresh = proxsuite_qp(nv, n_eq)
             fresh.init(H, g, A, b, None, None, None)
             fresh.solve()
             xs.append(fresh.results.x.copy())

@@ -1,6 +1,13 @@
-"""The plain-text table that ``jumper bench`` prints."""
+"""The plain-text table that ``jumper bench`` prints.
+
+Ours runs on the engine (``wbc._core``); the rows labelled :data:`REFERENCE` are the same
+controllers on the Python reference (``tests/reference``), the engine's unoptimized second
+implementation kept for the tests (not something jumper runs on).
+"""
 
 from __future__ import annotations
+
+REFERENCE = "Python reference (tests/reference)"
 
 
 def table(r: dict) -> str:
@@ -10,21 +17,20 @@ def table(r: dict) -> str:
     lines.append(f"machine: {m['cpu']}, {m['nproc']} cores, Python {m['python']}")
     lines.append("")
     lines.append("1. control step, push-off com-zmp (median µs per tick, same states)")
-    for key, label in (("closed_form_step", "closed form Eq. 17"), ("qp_step", "QP (ProxSuite)")):
+    for key, label in (("closed_form_step", "closed form Eq. 17"), ("qp_step", "QP (engine)")):
         st = r[key]
         lines.append(
-            f"   {label:28s} {st['median']:8.1f}   IQR {st['iqr'][0]:.1f}-{st['iqr'][1]:.1f}"
+            f"   {label:42s} {st['median']:8.1f}   IQR {st['iqr'][0]:.1f}-{st['iqr'][1]:.1f}"
         )
-    lines.append(f"   {'QP / closed form':28s} {r['qp_over_closed_form']:8.2f}")
-    lines.append(f"   QP backend: {r['qp_backend']}")
-    lines.append(f"   {'QP, Python backend':28s} {r['qp_python_step_us']:8.1f}")
-    lines.append("   breakdown of the Python backend's tick:")
+    lines.append(f"   {'QP / closed form':42s} {r['qp_over_closed_form']:8.2f}")
+    lines.append(f"   {'QP, ' + REFERENCE:42s} {r['qp_python_step_us']:8.1f}")
+    lines.append("   breakdown of the Python reference's tick (the engine's is one C++ call):")
     for k, v in r["qp_breakdown"].items():
-        lines.append(f"     {k:26s} {v:8.1f}")
+        lines.append(f"     {k:40s} {v:8.1f}")
     lines.append(f"   max |qdd_QP - qdd_closed_form| = {r['max_abs_qdd_difference']:.1e} rad/s^2")
     lines.append("")
     lines.append("2. whole jump, com-zmp ideal (median wall time)")
-    for name, run_ in r["sim"].items():
+    for name, run_ in r["sim"].items():  # qp-reference: the jump on the Python references
         lines.append(
             f"   {name:18s} wall {run_['wall_s']:7.3f} s  simulated {run_['simulated_s']:.3f} s  "
             f"x{run_['realtime_factor']:5.1f} real time  ({run_['status']})"
@@ -36,16 +42,18 @@ def table(r: dict) -> str:
     lines.append("")
     lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
     for name, p in r["peers"].items():
+        if name == "jumper-python":
+            name = "jumper, " + REFERENCE
         if p.get("available", True):
-            line = f"   {name:14s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours"
+            line = f"   {name:42s} {p['step_us']:8.1f}   x{p['ratio_to_ours']:.2f} ours"
             if "limits_step_us" in p:
                 line += f"   limits {p['limits_step_us']:8.1f}"
             lines.append(line)
         else:
-            lines.append(f"   {name:14s} not available: {p['how_to_install']}")
+            lines.append(f"   {name:42s} not available: {p['how_to_install']}")
     j = r["peers"]["jumper"]
     lines.append(
-        f"   limits_qp_step_us (ours, {j['limits_backend']}) = {r['limits_qp_step_us']:.1f}"
+        f"   limits_qp_step_us (ours, engine) = {r['limits_qp_step_us']:.1f}"
         f"   ({j['limits_stage0_states']} of {j['limits_states']} states answered by stage 0)"
     )
     lines.append(
@@ -55,17 +63,21 @@ def table(r: dict) -> str:
     )
     if "hqp_step_us" in r:
         lines.append(
-            f"   strict priorities (four levels, {r['hqp_backend']}), efforts x "
+            f"   strict priorities (four levels, engine), efforts x "
             f"{r['hqp_effort_scale']}: hqp_step_us {r['hqp_step_us']:.1f}, the weighted stack "
             f"{r['hqp_weighted_step_us']:.1f} (x{r['hqp_ratio']:.2f}; a limit binds at "
             f"{r['hqp_binding_states']} of {r['hqp_states']} states)"
         )
+        lines.append(
+            f"   strict priorities, {REFERENCE}: {r['hqp_reference_step_us']:.1f} (max |qdd "
+            f"- engine's| {r['hqp_max_abs_qdd_difference_to_reference']:.1e})"
+        )
     lines.append("")
-    lines.append("4. scaling: COM + posture QP tick (median µs; default backend, then Python)")
+    lines.append(f"4. scaling: COM + posture QP tick (median µs; engine, then {REFERENCE})")
     for s in r["scaling"]:
         lines.append(
-            f"   {s['robot']:8s} nv {s['nv']:3d}   {s['qp_step_us']:8.1f} ({s['backend']})"
-            f"   python {s['python_step_us']:8.1f}"
+            f"   {s['robot']:8s} nv {s['nv']:3d}   engine {s['qp_step_us']:8.1f}"
+            f"   reference {s['python_step_us']:8.1f}"
         )
     lines.append("")
     b = r["qp_backends"]

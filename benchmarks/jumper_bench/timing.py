@@ -1,10 +1,12 @@
-"""Timing helpers: interleaved repeats, medians and IQRs, the backend switch, the machine."""
+"""Timing helpers: interleaved repeats, medians and IQRs, the Python references, the machine."""
 
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import platform
+import sys
 import time
 from collections.abc import Callable
 from importlib import metadata
@@ -38,21 +40,48 @@ def interleaved(candidates: dict[str, Callable[[], int]], repeats: int) -> dict[
     return {n: stats(s) for n, s in samples.items()}
 
 
+CHECKOUT = Path(__file__).resolve().parent.parent.parent
+"""The source checkout the benchmark runs from (``tests/reference`` is there, not installed)."""
+
+
+def reference(module: str | None = None):
+    """``tests.reference`` (or its submodule ``module``): the Python references of the engine,
+    imported from the checkout.
+
+    Not the engine: the unoptimized numpy and ProxSuite-Python versions of its steps, kept for
+    the tests; timed here beside the engine to show what the engine buys.
+    """
+    if str(CHECKOUT) not in sys.path:
+        sys.path.insert(0, str(CHECKOUT))
+    return importlib.import_module("tests.reference" + (f".{module}" if module else ""))
+
+
+class _Patches:
+    """The ``setattr``/undo part of pytest's ``monkeypatch``, for :func:`on_references`."""
+
+    def __init__(self):
+        self._undo: list[tuple[object, str, object]] = []
+
+    def setattr(self, target, name: str, value) -> None:
+        self._undo.append((target, name, getattr(target, name)))
+        setattr(target, name, value)
+
+    def undo(self) -> None:
+        while self._undo:
+            target, name, value = self._undo.pop()
+            setattr(target, name, value)
+
+
 @contextlib.contextmanager
-def backend_env(name: str | None):
-    """``JUMPER_BACKEND=name`` inside the block (nothing when ``name`` is None)."""
-    if name is None:
-        yield
-        return
-    before = os.environ.get("JUMPER_BACKEND")
-    os.environ["JUMPER_BACKEND"] = name
+def on_references():
+    """Inside the block, every controller, integrator and flight control built runs on the
+    Python references (``tests.reference.use_reference``), not on the engine."""
+    patches = _Patches()
+    reference().use_reference(patches)
     try:
         yield
     finally:
-        if before is None:
-            del os.environ["JUMPER_BACKEND"]
-        else:
-            os.environ["JUMPER_BACKEND"] = before
+        patches.undo()
 
 
 def machine() -> dict:
