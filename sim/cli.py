@@ -342,7 +342,7 @@ class _UsageError(Exception):
 
 
 def _simulate(args) -> int:
-    from .outputs import prepare_out_dir, write_case
+    from .outputs import check_case_folder, prepare_out_dir, write_case
     from .simulate import simulate
 
     if args.effort_scale is not None and not args.limits:
@@ -402,6 +402,7 @@ def _simulate(args) -> int:
         if args.limits:
             raise _UsageError("--controller-from runs without --limits (the paper's controllers)")
         controller = load_factory(args.controller_from)
+    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
     existed = args.out.exists()
     out = prepare_out_dir(args.out)
     try:
@@ -438,10 +439,18 @@ def _run(simulate, controller, args, overrides):
 
 
 def _compare(args) -> int:
-    from .outputs import comparison_table, prepare_out_dir, write_case, write_figure, write_text
+    from .outputs import (
+        check_compare_folder,
+        comparison_table,
+        prepare_out_dir,
+        write_case,
+        write_comparison,
+    )
     from .simulate import simulate
     from .viz import plots
 
+    cases = [f"{controller}-{contact}" for controller in CONTROLLERS for contact in CONTACTS]
+    check_compare_folder(args.out, cases)  # a file jumper did not write: before any run
     out = prepare_out_dir(args.out)
     results = {}
     for controller in CONTROLLERS:
@@ -457,9 +466,10 @@ def _compare(args) -> int:
             s = result.summary
             print(f"{controller:8s} {contact:9s} {s['status']:8s} {s['reason']}")
     fig = plots.side_by_side(results)
-    write_figure(fig, out / "controllers.png")
-    plots.close(fig)
-    write_text(comparison_table(results), out / "comparison.md")
+    try:
+        write_comparison(comparison_table(results), fig, out)
+    finally:
+        plots.close(fig)
     print(f"files in {out.resolve()}")
     return 0
 

@@ -7,19 +7,23 @@ interrupted run leaves none behind. Every temporary name carries the writing pro
 (SIGKILL, a power cut) could not clean up, the next run into the folder removes
 (:func:`remove_debris`), and never what a live concurrent run is still writing.
 
-A case folder's files are moved in as one set (:func:`write_case`): where the folder holds an
-earlier run (its ``trajectory.csv`` or ``summary.json`` reads as jumper's), the files of that
-run the new one does not write (an ``animation.html`` where the rerun has ``--no-animation``)
-are removed with the move, so that a rerun never mixes with an earlier run. A file in the way
-that jumper did not write (the user's own ``trajectory.csv``, a folder named ``summary.json``)
-stops the run before anything is moved: :class:`~sim.exceptions.OutputError`, the folder as it
-was.
+A case folder's files are moved in as one set (:func:`write_case`). jumper replaces or removes
+only what it can prove it wrote: ``summary.json`` (a summary's keys) records the SHA-256 of every
+other file of its case (``files``), and a file is jumper's where its bytes still have that hash;
+the top of a ``compare`` folder is recorded the same way by the last line of ``comparison.md``
+(:func:`write_comparison`), a sweep's maps by ``sweep.json``. So a rerun never mixes with an
+earlier run (its files that the new one does not write, an ``animation.html`` where the rerun has
+``--no-animation``, are removed with the move), and a file at one of jumper's names that jumper
+did not write, or that was edited since (the user's own ``trajectory.csv``, an edited
+``animation.html``, a folder named ``summary.json``), stops the run before anything is touched:
+:class:`~sim.exceptions.OutputError`, the folder as it was (issue 31, item 2).
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import io
 import json
 import math
@@ -34,7 +38,7 @@ from pathlib import Path
 
 from .exceptions import OutputError
 from .result import JumpResult
-from .schema import COLUMNS, HUMAN_COLUMNS, format_value
+from .schema import format_value
 
 CASE_FILES = (
     "trajectory.csv",
@@ -46,7 +50,10 @@ CASE_FILES = (
     "stick.png",
     "animation.html",
 )
-"""The files of a case folder (an earlier run's, where its CSV or JSON reads as jumper's)."""
+"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``)."""
+
+COMPARE_FILES = ("comparison.md", "controllers.png")
+"""The files at the top of a ``compare`` folder: ``comparison.md``'s last line records both."""
 
 
 def _current_umask() -> int:
@@ -186,9 +193,10 @@ def _json_safe(value):
     return value
 
 
-def write_summary(result: JumpResult, path: Path) -> Path:
-    """Write ``summary.json``."""
-    text = json.dumps(_json_safe(result.summary), indent=2, sort_keys=True)
+def write_summary(result: JumpResult, path: Path, files: dict[str, str] | None = None) -> Path:
+    """Write ``summary.json``; ``files``: the SHA-256 of the case's other files, by name."""
+    summary = result.summary if files is None else {**result.summary, "files": dict(files)}
+    text = json.dumps(_json_safe(summary), indent=2, sort_keys=True)
     with atomic_open(path, "w") as handle:
         handle.write(text + "\n")
     return path
@@ -233,61 +241,103 @@ def _sigint_deferred():
                 signal.raise_signal(signum)
 
 
-def _previous_files(out: Path) -> set[str]:
-    """The case files of an earlier run in ``out`` (none where its CSV or JSON is not jumper's).
+def sha256_of(path: Path) -> str | None:
+    """The SHA-256 (hex) of a regular file's bytes; None for anything else (a FIFO is not opened).
 
-    A ``trajectory.csv`` with the schema's header or a ``summary.json`` with a summary's keys
-    says the folder is an earlier run's; its other case files (figures, animation) go with it.
-    A case file whose own contents are not jumper's is never counted.
-    """
-    csv_ours, json_ours = _is_ours(out / "trajectory.csv"), _is_ours(out / "summary.json")
-    if not (csv_ours or json_ours):
-        return set()
-    names = {n for n in CASE_FILES if (out / n).is_file() and not (out / n).is_symlink()}
-    for name, ours in (("trajectory.csv", csv_ours), ("summary.json", json_ours)):
-        if not ours:
-            names.discard(name)
-    return names
-
-
-_HEADERS = (",".join(COLUMNS), ",".join((*COLUMNS, *HUMAN_COLUMNS)))
-"""The header lines of the trajectory.csv files jumper writes (toe foot, human foot)."""
-
-
-def _is_ours(path: Path) -> bool:
-    """Whether a ``trajectory.csv`` or ``summary.json`` reads as one jumper wrote.
-
-    Only a regular file is opened (a FIFO would block the run); a large one is not jumper's
-    summary and its CSV header is read alone.
+    A symbolic link is never counted as a file jumper wrote: jumper writes regular files.
     """
     try:
-        st = os.stat(path)
+        st = os.lstat(path)
         if not stat.S_ISREG(st.st_mode):
-            return False
-        if path.name == "trajectory.csv":  # the toe's columns, or the human foot's after them
-            with open(path, encoding="utf-8", errors="replace") as handle:
-                return handle.readline().strip() in _HEADERS
-        if st.st_size > 1 << 20:  # a summary is a few kB
-            return False
+            return None
+        digest = hashlib.sha256()
+        with open(path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+        return digest.hexdigest()
+    except OSError:
+        return None
+
+
+def _read_json(path: Path, keys: set[str]) -> dict | None:
+    """A JSON object file that has ``keys`` (a document jumper writes), else None."""
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > 1 << 24:
+            return None
         data = json.loads(path.read_text(encoding="utf-8"))
-        return isinstance(data, dict) and {"controller", "status", "parameters"} <= set(data)
     except (OSError, ValueError):
-        return False
+        return None
+    return data if isinstance(data, dict) and keys <= set(data) else None
 
 
-def _check_in_the_way(out: Path, names, previous: set[str]) -> None:
-    """Raise OutputError where a name to be written is a folder, or a file jumper did not write."""
+def _record(data: dict | None) -> dict[str, str]:
+    """The ``files`` record of a jumper document: file name -> SHA-256 (hex), checked."""
+    files = (data or {}).get("files")
+    if not isinstance(files, dict):
+        return {}
+    return {k: v for k, v in files.items() if isinstance(k, str) and isinstance(v, str)}
+
+
+def _proven(out: Path, record: dict[str, str]) -> set[str]:
+    """The names of ``record`` whose file in ``out`` still has the recorded bytes."""
+    return {name for name, digest in record.items() if sha256_of(out / name) == digest}
+
+
+SUMMARY_KEYS = {"controller", "status", "parameters"}
+"""Keys every summary.json jumper writes has: a JSON object with them reads as jumper's."""
+
+
+def _owned_case_files(out: Path) -> set[str]:
+    """The case files in ``out`` that jumper can prove it wrote (module docstring)."""
+    summary = _read_json(out / "summary.json", SUMMARY_KEYS)
+    if summary is None or os.path.islink(out / "summary.json"):
+        return set()
+    record = {k: v for k, v in _record(summary).items() if k in CASE_FILES and k != "summary.json"}
+    return {"summary.json", *_proven(out, record)}
+
+
+def check_owned(out: Path, names, owned: set[str]) -> None:
+    """Raise OutputError where one of ``names`` in ``out`` is a folder or a file not in ``owned``.
+
+    ``names``: every name the run writes or removes there. Nothing is touched.
+    """
     for name in names:
         target = out / name
         if target.is_dir() and not target.is_symlink():
             raise OutputError(
                 target, "is a folder where the run writes a file (move it or choose another --out)"
             )
-        if (target.exists() or target.is_symlink()) and name not in previous:
+        if (target.exists() or target.is_symlink()) and name not in owned:
             raise OutputError(
                 target,
-                "was not written by jumper; it is left as it is (move it or choose another --out)",
+                "was not written by jumper (or was edited since); it is left as it is "
+                "(move it or choose another --out)",
             )
+
+
+def check_case_folder(out: str | os.PathLike) -> None:
+    """Raise OutputError where a case run into ``out`` would replace a file not jumper's.
+
+    A file that jumper cannot prove it wrote, at a name the run writes or removes, or ``out``
+    not a folder; nothing is touched.
+    """
+    out = Path(out)
+    if not (out.exists() or out.is_symlink()):
+        return
+    if not out.is_dir():
+        raise OutputError(out, "exists and is not a folder")
+    check_owned(out, CASE_FILES, _owned_case_files(out))
+
+
+def _move_in(out: Path, staged: list[Path], remove) -> None:
+    """Move the staged files into ``out`` and remove ``remove`` (Ctrl-C held over both)."""
+    with _sigint_deferred():
+        for path in staged:
+            os.replace(path, out / path.name)
+        for name in remove:
+            with contextlib.suppress(FileNotFoundError):
+                (out / name).unlink()
 
 
 def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Path]:
@@ -295,21 +345,19 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
 
     The files are made in a hidden staging folder inside ``out`` and moved into place together
     at the end (Ctrl-C held over the moves), with the earlier run's files that this run does not
-    write removed: a failing or interrupted run adds no file, and a
-    rerun never mixes with an earlier run (module docstring).
+    write removed: a failing or interrupted run adds no file, and a rerun never mixes with an
+    earlier run. ``summary.json`` records the others' SHA-256 (``files``; module docstring).
 
     Raises:
         OutputError: a file or folder in the way that jumper did not write (nothing is moved).
     """
     from .viz import plots
 
+    check_case_folder(out)  # before the figures are drawn
     out = prepare_out_dir(out)
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
     try:
-        staged = [
-            write_csv(result, staging / "trajectory.csv"),
-            write_summary(result, staging / "summary.json"),
-        ]
+        staged = [write_csv(result, staging / "trajectory.csv")]
         for name, fig in plots.case_figures(result).items():
             try:
                 staged.append(write_figure(fig, staging / name))
@@ -319,16 +367,84 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
             from .viz.viewer import static_html
 
             staged.append(write_text(static_html(result), staging / "animation.html"))
+        files = {path.name: sha256_of(path) for path in staged}
+        staged.append(write_summary(result, staging / "summary.json", files=files))
         names = [path.name for path in staged]
-        previous = _previous_files(out)
-        _check_in_the_way(out, names, previous)
-        with _sigint_deferred():
-            for path in staged:
-                os.replace(path, out / path.name)
-            for name in previous - set(names):  # the earlier run's, not rewritten: not kept
-                with contextlib.suppress(FileNotFoundError):
-                    (out / name).unlink()
+        owned = _owned_case_files(out)
+        check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
+        _move_in(out, staged, owned - set(names))
         return [out / name for name in names]
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+_COMPARISON_MARK = re.compile(r"^<!-- written by jumper compare: (?P<files>[^>]*) -->\n\Z")
+
+
+def _comparison_record(path: Path) -> dict[str, str]:
+    """``comparison.md``'s record of the top of its folder: name -> SHA-256.
+
+    Where its text above the record line is as jumper wrote it; ``{}`` for any other file.
+    """
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > 1 << 20:
+            return {}
+        text = path.read_bytes().decode("utf-8")
+    except (OSError, ValueError):
+        return {}
+    body, _, last = text[:-1].rpartition("\n")
+    match = _COMPARISON_MARK.match(last + "\n")
+    if match is None:
+        return {}
+    record = dict(item.split("=", 1) for item in match["files"].split() if "=" in item)
+    if record.get("comparison.md") != hashlib.sha256((body + "\n").encode()).hexdigest():
+        return {}  # edited since
+    return record
+
+
+def check_compare_folder(out: str | os.PathLike, cases) -> None:
+    """Raise OutputError where ``jumper compare`` into ``out`` would replace a file not jumper's.
+
+    At the top (:data:`COMPARE_FILES`) or in a case folder; nothing is touched.
+    """
+    out = Path(out)
+    if not (out.exists() or out.is_symlink()):
+        return
+    if not out.is_dir():
+        raise OutputError(out, "exists and is not a folder")
+    record = _comparison_record(out / "comparison.md")
+    owned = {"comparison.md"} & set(record)
+    owned |= _proven(out, {k: v for k, v in record.items() if k == "controllers.png"})
+    check_owned(out, COMPARE_FILES, owned)
+    for case in cases:
+        check_case_folder(out / case)
+
+
+def write_comparison(text: str, fig, out: Path) -> list[Path]:
+    """Write ``controllers.png`` and ``comparison.md`` into ``out``, moved in together.
+
+    ``comparison.md`` ends with a line (an HTML comment: not rendered) recording the SHA-256 of
+    both, its own of the text above that line: what a rerun may replace (module docstring).
+
+    Raises:
+        OutputError: either is in the way and not jumper's (nothing is moved).
+    """
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
+    try:
+        png = write_figure(fig, staging / "controllers.png")
+        body = text if text.endswith("\n") else text + "\n"
+        record = {
+            "controllers.png": sha256_of(png),
+            "comparison.md": hashlib.sha256(body.encode()).hexdigest(),
+        }
+        files = " ".join(f"{name}={digest}" for name, digest in record.items())
+        md = write_text(
+            f"{body}<!-- written by jumper compare: {files} -->\n", staging / "comparison.md"
+        )
+        check_compare_folder(out, ())
+        _move_in(out, [png, md], ())
+        return [out / "controllers.png", out / "comparison.md"]
     finally:
         shutil.rmtree(staging, ignore_errors=True)
 

@@ -104,7 +104,11 @@ minus take-off COM), apart from the parameter of that name. ``within_effort_limi
 push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
 
 STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
-FILES = ("sweep.csv", "sweep.json", "sweep_status.png", "sweep_jump_height.png")
+MAPS = ("sweep_status.png", "sweep_jump_height.png")
+FILES = ("sweep.csv", "sweep.json", *MAPS)
+SWEEP_KEYS = {"command", "sweep", "cases", "complete"}
+"""Keys of every ``sweep.json`` jumper writes: a JSON object with them reads as jumper's (and
+its ``files`` records the SHA-256 of the maps: a map is replaced only where it still has it)."""
 
 
 # -- the sweep's definition ------------------------------------------------------------------
@@ -543,7 +547,7 @@ def _versions() -> dict:
 class _Files:
     """``sweep.csv`` appended row by row, ``sweep.json`` rewritten whole, in one folder."""
 
-    def __init__(self, out: Path, spec: SweepSpec, resume: bool, command):
+    def __init__(self, out: Path, spec: SweepSpec, resume: bool, command, kept=()):
         from .outputs import check_replaceable
 
         self.out, self.spec, self.command = out, spec, command
@@ -557,12 +561,34 @@ class _Files:
             raise SweepError(
                 f"{self.csv} exists: --resume completes that sweep, or give another --out"
             )
+        self.maps = self._check_owned(kept)
         if resume and self.csv.exists():
             self._check_json()
             self.done = _read_rows(self.csv, spec.columns)
             cases = spec.cases()
             for row in self.done:
                 self._check_row(row, cases)
+
+    def _check_owned(self, kept) -> dict[str, str]:
+        """Stop, touching nothing, where the sweep would replace a file jumper did not write.
+
+        ``sweep.json`` must read as a sweep's, each map be the one its record names, each
+        case folder of ``kept`` (``runs/case-NNNNN`` to write) hold only jumper's case files.
+        Returns the record of the maps still as written (kept until the new maps replace them).
+        """
+        from . import outputs
+
+        info = None
+        if self.json.exists() or self.json.is_symlink():
+            info = outputs._read_json(self.json, SWEEP_KEYS)
+            if info is None or self.json.is_symlink():
+                outputs.check_owned(self.out, ["sweep.json"], set())
+        record = {k: v for k, v in outputs._record(info).items() if k in MAPS}
+        proven = outputs._proven(self.out, record)
+        outputs.check_owned(self.out, MAPS, proven)
+        for folder in kept:
+            outputs.check_case_folder(folder)
+        return {k: v for k, v in record.items() if k in proven}
 
     def _check_json(self) -> None:
         try:
@@ -614,6 +640,7 @@ class _Files:
 
     def finish(self, complete: bool) -> None:
         """Close the CSV; when complete, rewrite it in case order; ``sweep.json`` either way."""
+        self.complete = complete
         self.handle.close()
         if complete:
             from .outputs import write_text
@@ -642,6 +669,7 @@ class _Files:
             "workers": self.executor.workers,
             "backend": self.executor.backend,
             "wall_time": round(time.time() - self.started, 3),
+            "files": dict(self.maps),
         }
         write_text(json.dumps(info, indent=2) + "\n", self.json)
 
@@ -688,7 +716,15 @@ def sweep(
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise OutputError(out, "exists and is not a folder")
-        files = _Files(out, spec, resume, command)
+        kept = ()
+        if keep_runs:
+            runs = out / "runs"
+            if runs.exists() and not runs.is_dir():
+                raise OutputError(runs, "exists and is not a folder")
+            if runs.is_dir():
+                kept = [runs / f"case-{i:05d}" for i in range(len(cases))]
+                kept = [folder for folder in kept if folder.exists() or folder.is_symlink()]
+        files = _Files(out, spec, resume, command, kept)
     executor = DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
     if files and files.recorded_backend not in (None, executor.backend):
         executor.close()
@@ -722,7 +758,7 @@ def sweep(
             files.finish(complete)
     if files:
         rows = files.done
-        _figures(out, spec, frame := _frame(spec, rows))
+        _figures(files, spec, frame := _frame(spec, rows))
         return frame
     return _frame(spec, rows)
 
@@ -737,15 +773,31 @@ def _frame(spec: SweepSpec, rows: list[list[str]]):
     return frame
 
 
-def _figures(out: Path, spec: SweepSpec, frame) -> None:
-    from .outputs import write_figure
+def _figures(files: _Files, spec: SweepSpec, frame) -> None:
+    """The maps, moved in together; then ``sweep.json`` records their SHA-256."""
+    import shutil
+    import tempfile
+
+    from . import outputs
     from .viz import plots, sweep_plots
 
-    for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
-        try:
-            write_figure(fig, out / name)
-        finally:
-            plots.close(fig)
+    out = files.out
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{outputs._tag()}", dir=out))
+    try:
+        staged = []
+        for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
+            try:
+                staged.append(outputs.write_figure(fig, staging / name))
+            finally:
+                plots.close(fig)
+        record = {path.name: outputs.sha256_of(path) for path in staged}
+        outputs.check_owned(out, MAPS, outputs._proven(out, files.maps))
+        with outputs._sigint_deferred():
+            outputs._move_in(out, staged, ())
+            files.maps = record
+            files.write_json(files.complete)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 class _progress:
