@@ -222,6 +222,8 @@ class Recorder:
             pushoff_max_task_residual=pushoff_residual,
             failing_row=dict(zip(self.columns, last, strict=True)) if failed else None,
             **self._human(),
+            urdf=str(self.models.urdf_path),
+            urdf_sha256=self.models.urdf_sha256,
         )
 
     def _human(self) -> dict:

@@ -65,6 +65,8 @@ class JumpSummary:
         support_sequence: the supports in order ("flat", "toe", "none").
         heel_off_time, heel_strike_time: the first heel-off, the last heel strike [s].
         landing_peak_grf_z: the largest normal ground force after touchdown, in body weights.
+        urdf: the path of the URDF the run's models were built from (absolute);
+            urdf_sha256: the SHA-256 (hex) of its bytes as they were read.
     """
 
     controller: str
@@ -103,6 +105,8 @@ class JumpSummary:
     heel_off_time: float | None = None
     heel_strike_time: float | None = None
     landing_peak_grf_z: float | None = None
+    urdf: str | None = None
+    urdf_sha256: str | None = None
 
     def to_dict(self) -> dict:
         """The ``summary.json`` dict (a copy; ``status`` as its plain string)."""

@@ -53,3 +53,37 @@ def test_an_edited_urdf_is_read_again(tmp_path):
     after = wbc.load_models(urdf).mass
     assert after == pytest.approx(before + 10.0, abs=1e-9)
     assert wbc.load_models(urdf).mass == after  # and cached again
+
+
+def test_the_summary_records_the_urdfs_path_and_sha256(tmp_path, monkeypatch):
+    """Issue 31, item 9: summary.json says which URDF was used, by its path and its bytes."""
+    import hashlib
+    import json
+
+    from sim.cli import main
+
+    urdf = tmp_path / "mine.urdf"
+    text = default_urdf_path().read_text()
+    urdf.write_text(text + "<!-- my copy -->\n")  # other bytes than the bundled robot's
+    digest = hashlib.sha256(urdf.read_bytes()).hexdigest()
+    runs = []
+    for source, args in (("--urdf", ["--urdf", str(urdf)]), ("JUMPER_URDF", [])):
+        if source == "JUMPER_URDF":
+            monkeypatch.setenv("JUMPER_URDF", str(urdf))
+        out = tmp_path / source
+        assert main(["simulate", "--t-max", "0.3", "--no-animation", "--out", str(out), *args]) == 0
+        runs.append(json.loads((out / "summary.json").read_text()))
+    monkeypatch.delenv("JUMPER_URDF")
+    bundled = sim_summary()
+    for summary in runs:
+        assert summary["urdf"] == str(urdf.resolve())
+        assert summary["urdf_sha256"] == digest
+    assert bundled["urdf"] == str(default_urdf_path().resolve())
+    assert bundled["urdf_sha256"] == hashlib.sha256(default_urdf_path().read_bytes()).hexdigest()
+    assert bundled["urdf_sha256"] != digest
+
+
+def sim_summary():
+    import sim
+
+    return sim.simulate(t_max=0.1).summary

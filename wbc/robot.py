@@ -20,6 +20,7 @@ base is a composite joint (prismatic x, prismatic z, revolute y) whose origin is
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import tempfile
@@ -80,6 +81,7 @@ class JumperModels:
 
     Attributes:
         urdf_path: the URDF both models come from.
+        urdf_sha256: the SHA-256 (hex) of the bytes both models were built from.
         stance: toe hinge at F = (toe_x, 0, 0) then ankle, knee, hip (nq = nv = 4).
         flight: planar floating base (x_F, z_F, α) then ankle, knee, hip (nq = nv = 6).
         toe_x: x of the toe hinge of :attr:`stance` [m].
@@ -97,6 +99,7 @@ class JumperModels:
     lower_limit: np.ndarray = field(repr=False)
     upper_limit: np.ndarray = field(repr=False)
     scales: BodyScales | None = None
+    urdf_sha256: str = ""
 
     def with_toe_at(self, toe_x: float) -> JumperModels:
         """Return models whose stance toe hinge is at x = ``toe_x`` [m] (same URDF and scales)."""
@@ -214,9 +217,14 @@ def _load_cached(
     urdf = Path(path)
     check_urdf(urdf)
     try:
+        data = urdf.read_bytes()  # once: the models and the hash of the same bytes
+        xml = data.decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UrdfError(urdf, "file", f"cannot be read ({exc})") from None
+    try:
         with _stderr_captured() as captured:
-            stance = pin.buildModelFromUrdf(str(urdf), pin.JointModelRY(), TOE_JOINT)
-            flight = pin.buildModelFromUrdf(str(urdf), _planar_base(), BASE_JOINT)
+            stance = pin.buildModelFromXML(xml, pin.JointModelRY(), TOE_JOINT)
+            flight = pin.buildModelFromXML(xml, _planar_base(), BASE_JOINT)
     except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
         said = captured.text().strip().splitlines()
         detail = f"; urdfdom: {said[0]}" if said else ""
@@ -244,6 +252,7 @@ def _load_cached(
         lower_limit=np.array(stance.lowerPositionLimit)[vidx].copy(),
         upper_limit=np.array(stance.upperPositionLimit)[vidx].copy(),
         scales=scales,
+        urdf_sha256=hashlib.sha256(data).hexdigest(),
     )
 
 
