@@ -87,3 +87,44 @@ def sim_summary():
     import sim
 
     return sim.simulate(t_max=0.1).summary
+
+
+RACE = """
+import os, threading, time
+import pinocchio as pin
+import wbc.robot as robot
+
+real = pin.buildModelFromXML
+
+
+def slow(*args, **kwargs):  # the two loads overlap: the second starts while the first parses
+    time.sleep(0.3)
+    return real(*args, **kwargs)
+
+
+pin.buildModelFromXML = slow
+loaded = {}
+threads = [
+    threading.Thread(target=lambda x=x: loaded.update({x: robot.load_models(toe_x=x).toe_x}))
+    for x in (0.1, 0.2)
+]
+threads[0].start()
+time.sleep(0.1)
+threads[1].start()
+for thread in threads:
+    thread.join()
+os.write(2, b"stderr is still the process's\\n")
+print(sorted(loaded.values()))
+"""
+
+
+def test_two_threads_loading_models_keep_the_process_stderr():
+    """Issue 31, item 11: the capture of fd 2 while urdfdom parses is one thread's at a time.
+
+    Two overlapping captures each saved the other's temporary file as the stderr to restore:
+    after them, what the process wrote to fd 2 went into a deleted file.
+    """
+    proc = subprocess.run([sys.executable, "-c", RACE], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[0.1, 0.2]"
+    assert "stderr is still the process's" in proc.stderr

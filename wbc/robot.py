@@ -24,6 +24,7 @@ import hashlib
 import os
 import sys
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -182,26 +183,41 @@ def _planar_base() -> pin.JointModelComposite:
     return base
 
 
+_STDERR_LOCK = threading.RLock()
+"""Held over a capture of file descriptor 2 (:class:`_stderr_captured`): fd 2 is the process's,
+so two threads capturing at once would each save the other's temporary file as "the" stderr
+and the process would lose its own (issue 31, item 11)."""
+
+
 class _stderr_captured:
     """File descriptor 2 into a temporary file while Pinocchio parses.
 
     urdfdom writes its messages there directly (C++): they belong in the error, not on the
-    user's terminal.
+    user's terminal. One thread at a time captures (:data:`_STDERR_LOCK`), and fd 2 is given
+    back whatever happens inside the block.
     """
 
     def __enter__(self):
-        self._file = tempfile.TemporaryFile(mode="w+b")
-        sys.stderr.flush()
-        self._saved = os.dup(2)
-        os.dup2(self._file.fileno(), 2)
+        _STDERR_LOCK.acquire()
+        try:
+            self._file = tempfile.TemporaryFile(mode="w+b")
+            sys.stderr.flush()
+            self._saved = os.dup(2)
+            os.dup2(self._file.fileno(), 2)
+        except BaseException:
+            _STDERR_LOCK.release()
+            raise
         return self
 
     def __exit__(self, *exc):
-        os.dup2(self._saved, 2)
-        os.close(self._saved)
-        self._file.seek(0)
-        self.said = self._file.read().decode(errors="replace")
-        self._file.close()
+        try:
+            os.dup2(self._saved, 2)
+            os.close(self._saved)
+            self._file.seek(0)
+            self.said = self._file.read().decode(errors="replace")
+            self._file.close()
+        finally:
+            _STDERR_LOCK.release()
         return False
 
     def text(self) -> str:
