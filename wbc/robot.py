@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from .checks import real
 from .exceptions import InvalidInput, UrdfError
-from .urdf_check import check_urdf
+from .urdf_check import check_model, check_urdf, read_urdf
 
 JOINT_NAMES = ("ankle", "knee", "hip")
 LINK_NAMES = ("foot", "shank", "thigh", "trunk")
@@ -231,12 +231,12 @@ def _load_cached(
 ) -> JumperModels:
     """The models of the file at ``path`` as it was at ``stamp`` (its mtime and size)."""
     urdf = Path(path)
-    check_urdf(urdf)
+    data = read_urdf(urdf)  # once: the check, the models and the hash of the same bytes
+    check_urdf(urdf, data)
     try:
-        data = urdf.read_bytes()  # once: the models and the hash of the same bytes
         xml = data.decode("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UrdfError(urdf, "file", f"cannot be read ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise UrdfError(urdf, "file", f"not UTF-8 text ({exc})") from None
     try:
         with _stderr_captured() as captured:
             stance = pin.buildModelFromXML(xml, pin.JointModelRY(), TOE_JOINT)
@@ -245,6 +245,10 @@ def _load_cached(
         said = captured.text().strip().splitlines()
         detail = f"; urdfdom: {said[0]}" if said else ""
         raise UrdfError(urdf, "model", f"Pinocchio could not build it ({exc}{detail})") from None
+    said = [line.strip() for line in captured.text().strip().splitlines() if line.strip()]
+    if said:  # urdfdom zeroes what it cannot read and says so: never a model of zeros
+        raise UrdfError(urdf, "model", f"urdfdom could not read it as written: {said[0]}")
+    check_model(urdf, stance)
     stance.jointPlacements[1] = pin.SE3(np.eye(3), np.array([toe_x, 0.0, 0.0]))
     if scales is not None:
         for model in (stance, flight):
@@ -302,7 +306,11 @@ def load_models(
         stamp = (st.st_mtime_ns, st.st_size)
     except OSError:
         stamp = (0, 0)  # check_urdf names what is wrong with the path
-    return _load_cached(str(path.resolve()), stamp, float(toe_x), scales)
+    try:
+        resolved = path.resolve()
+    except (OSError, RuntimeError) as exc:  # a symbolic link loop
+        raise UrdfError(path, "file", f"cannot be resolved ({exc})") from None
+    return _load_cached(str(resolved), stamp, float(toe_x), scales)
 
 
 def check_vector(name: str, value: object, size: int) -> np.ndarray:
