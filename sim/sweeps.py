@@ -104,6 +104,12 @@ minus take-off COM), apart from the parameter of that name. ``within_effort_limi
 push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
 
 STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
+MAX_CASES = 100_000
+"""The most cases a sweep runs (grid points times samples): a case is a whole jump (0.5-5 s on
+a core), so 100k are days of a workstation; above, the sweep is refused before anything is
+built (a billion samples ran out of memory after 41 s, a 1000 x 1000 grid grew to 2.6 GB)."""
+WORKERS_PER_CORE = 4
+"""Local workers per core at most (each is a process of ~500 MB)."""
 MAPS = ("sweep_status.png", "sweep_jump_height.png")
 FILES = ("sweep.csv", "sweep.json", *MAPS)
 SWEEP_KEYS = {"command", "sweep", "cases", "complete"}
@@ -247,6 +253,14 @@ class SweepSpec:
             raise SweepError(f"samples {samples}: no random parameter to sample (give random)")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(f"seed {seed!r}: expected an integer >= 0")
+        if samples > MAX_CASES:
+            raise SweepError(f"samples {samples}: expected at most {MAX_CASES}")
+        total = math.prod(len(values) for _, values in grids) * max(samples, 1)
+        if total > MAX_CASES:
+            sizes = " x ".join(str(len(v)) for _, v in grids) + (f" x {samples}" if samples else "")
+            raise SweepError(
+                f"{total} cases ({sizes.removeprefix(' x ')}): a sweep runs at most {MAX_CASES}"
+            )
         return cls(tuple(grids), tuple(randoms), samples, seed)
 
     @property
@@ -363,12 +377,20 @@ class LocalExecutor:
     guard; they are forked before the progress bar's thread starts (:meth:`start`).
     """
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, cases: int | None = None):
         if workers is not None and (
             isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
         ):
             raise SweepError(f"workers {workers!r}: expected an integer >= 1")
-        self.workers = workers or os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+        most = WORKERS_PER_CORE * cores
+        if workers is not None and workers > most:
+            raise SweepError(
+                f"workers {workers}: expected at most {most} ({WORKERS_PER_CORE} per core, "
+                f"{cores} cores)"
+            )
+        # no more processes than cases to run: each idle one would hold ~500 MB for nothing
+        self.workers = max(1, min(workers or cores, cases if cases is not None else cores))
         self.name = "local"
         self.backend = backend_in_use()
         self._pool = None
@@ -725,7 +747,11 @@ def sweep(
                 kept = [runs / f"case-{i:05d}" for i in range(len(cases))]
                 kept = [folder for folder in kept if folder.exists() or folder.is_symlink()]
         files = _Files(out, spec, resume, command, kept)
-    executor = DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+    if scheduler is not None:
+        executor = DaskExecutor(scheduler)
+    else:
+        pending = len(cases) - len(files.done) if files else len(cases)
+        executor = LocalExecutor(workers, cases=pending)
     if files and files.recorded_backend not in (None, executor.backend):
         executor.close()
         raise SweepError(

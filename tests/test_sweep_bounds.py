@@ -1,0 +1,60 @@
+"""A sweep's size bounded before work starts (issue 31, item 7).
+
+``--samples 1000000000`` ran out of memory after 41 s; a 1000 x 1000 grid grew to 2.6 GB with
+no case run; ``--workers 24`` forked 24 processes for 2 cases. Now each is refused at once (one
+line naming the bound, exit 2, nothing written), and a sweep forks no more workers than cases.
+"""
+
+import json
+import os
+import time
+
+import pytest
+
+import sim
+from sim.cli import main
+from sim.sweeps import MAX_CASES, WORKERS_PER_CORE, SweepSpec
+
+MOST = WORKERS_PER_CORE * (os.cpu_count() or 1)
+THOUSAND = ",".join(str(0.30 + i * 1e-5) for i in range(1000))
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--random", "kp_x=0:50", "--samples", "1000000000"], f"at most {MAX_CASES}"),
+        (
+            ["--grid", f"jump_height={THOUSAND}", "--grid", f"pushoff_duration={THOUSAND}"],
+            f"1000000 cases (1000 x 1000): a sweep runs at most {MAX_CASES}",
+        ),
+        (
+            ["--grid", "mu=0.5,0.6,0.7", "--random", "kp_x=0:50", "--samples", "50000"],
+            f"150000 cases (3 x 50000): a sweep runs at most {MAX_CASES}",
+        ),
+        (["--grid", "mu=0.5,0.8", "--workers", str(MOST + 1)], f"expected at most {MOST}"),
+    ],
+    ids=["samples", "grid", "grid-times-samples", "workers"],
+)
+def test_a_sweep_too_large_is_refused_before_it_starts(tmp_path, capsys, args, needle):
+    out = tmp_path / "never"
+    start = time.monotonic()
+    try:
+        code = main(["sweep", *args, "--out", str(out), "--quiet"])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and needle in err, err
+    assert time.monotonic() - start < 10 and not out.exists()
+
+
+def test_the_api_refuses_it_too():
+    with pytest.raises(sim.SweepError, match=f"at most {MAX_CASES}"):
+        SweepSpec.build(random={"kp_x": (0, 50)}, samples=MAX_CASES + 1)
+
+
+def test_no_more_workers_than_cases(tmp_path):
+    """Two workers asked for one case: one process is forked (sweep.json says how many)."""
+    out = tmp_path / "s"
+    frame = sim.sweep(grid={"t_max": [0.3]}, workers=min(2, MOST), out=out)
+    assert len(frame) == 1
+    assert json.loads((out / "sweep.json").read_text())["workers"] == 1
