@@ -456,6 +456,8 @@ class DaskExecutor:
             ) from None
         self.address = address
         self.name = f"dask {address}"
+        with _quiet_dask():
+            _handshake(address, timeout)  # Client's own handshake has no timeout: it hung
         try:
             with _quiet_dask():
                 self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
@@ -511,6 +513,58 @@ class DaskExecutor:
                 self.client.cancel(self._futures)
             with contextlib.suppress(Exception):
                 self.client.close()
+
+
+def _handshake(address: str, timeout: float) -> None:
+    """Connect to ``address`` and ask who it is, within ``timeout`` seconds in all.
+
+    ``distributed.Client`` waits for the handshake's answer without a timeout: a listener that
+    never answers, or an HTTP server (whose reply Dask reads as a frame of exabytes), kept
+    ``jumper sweep --scheduler`` waiting for minutes (issue 31, item 6).
+
+    Raises:
+        SweepError: unreachable, no answer in time, or an answer that is not a scheduler's.
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask():
+        deadline = time.monotonic() + timeout
+
+        def left():
+            return max(deadline - time.monotonic(), 0.001)
+
+        try:
+            comm = await asyncio.wait_for(connect(address, timeout=timeout), left())
+        except TimeoutError:
+            return "no answer"
+        except Exception as exc:  # OSError: refused, no route
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), left())
+            return await asyncio.wait_for(comm.read(), left())
+        except TimeoutError:
+            return "no answer"
+        except Exception as exc:  # a reply that is not Dask's (MemoryError on a bogus frame)
+            return f"an answer that is not Dask's ({type(exc).__name__})"
+        finally:
+            comm.abort()
+
+    reply = asyncio.run(ask())
+    if reply == "no answer":
+        raise SweepError(
+            f"scheduler {address}: no Dask handshake within {timeout:g} s "
+            "(is it a Dask scheduler's address?)"
+        )
+    if not isinstance(reply, dict):
+        what = reply if isinstance(reply, str) else "an answer that is not Dask's"
+        raise SweepError(f"scheduler {address}: not a Dask scheduler ({what})")
+    if reply.get("type") != "Scheduler":
+        raise SweepError(
+            f"scheduler {address}: not a Dask scheduler (it says it is a {reply.get('type')!r})"
+        )
 
 
 @contextlib.contextmanager

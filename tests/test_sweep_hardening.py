@@ -1,12 +1,18 @@
-"""A sweep's size bounded before work starts (issue 31, item 7).
+"""Sweeps hardened (issue 31): sizes bounded before work starts (item 7), a ``--scheduler``
+that is not a Dask scheduler a timeout, not a hang (item 6).
 
 ``--samples 1000000000`` ran out of memory after 41 s; a 1000 x 1000 grid grew to 2.6 GB with
 no case run; ``--workers 24`` forked 24 processes for 2 cases. Now each is refused at once (one
 line naming the bound, exit 2, nothing written), and a sweep forks no more workers than cases.
 """
 
+import http.server
 import json
 import os
+import socket
+import subprocess
+import sys
+import threading
 import time
 
 import pytest
@@ -58,3 +64,57 @@ def test_no_more_workers_than_cases(tmp_path):
     frame = sim.sweep(grid={"t_max": [0.3]}, workers=min(2, MOST), out=out)
     assert len(frame) == 1
     assert json.loads((out / "sweep.json").read_text())["workers"] == 1
+
+
+def silent_listener():
+    """A TCP port that accepts connections and never says a word."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(16)
+    held = []
+
+    def accept():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+
+    threading.Thread(target=accept, daemon=True).start()
+    return server, server.getsockname()[1]
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.mark.parametrize("kind", ["silent-tcp", "http"])
+def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
+    """Issue 31, item 6: Dask's handshake waited without a timeout (an HTTP server: still
+    running at 590 s; a listener that never answers: 120 s)."""
+    if kind == "http":
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        port = server.server_address[1]
+    else:
+        server, port = silent_listener()
+    out = tmp_path / "never"
+    start = time.monotonic()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "mu=0.8", "--quiet"]
+            + ["--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=90,
+        )
+    finally:
+        (server.shutdown if kind == "http" else server.close)()
+    assert time.monotonic() - start < 60
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "no Dask handshake within 10 s" in lines[0] or "not a Dask scheduler" in lines[0]
+    assert not out.exists()
