@@ -369,6 +369,29 @@ def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _start_worker(lifeline: int | None = None, parent_end: int | None = None) -> None:
+    """A local worker's start: Ctrl-C ignored, and a watchdog that ends it with its parent.
+
+    ``lifeline`` is the read end of a pipe whose only write end the sweep's process holds
+    (``parent_end``, closed here: a forked worker has a copy). When that process dies, even by
+    SIGKILL, the read sees end of file and the worker exits: orphaned workers (~500 MB each)
+    ran on for minutes before (issue 31, item 8).
+    """
+    _ignore_sigint()
+    if lifeline is None:
+        return
+    with contextlib.suppress(OSError):
+        os.close(parent_end)
+
+    def watch():
+        with contextlib.suppress(OSError):
+            while os.read(lifeline, 1):
+                pass
+        os._exit(1)  # the sweep is gone: nothing to report to, nobody to wait for
+
+    threading.Thread(target=watch, name="jumper-lifeline", daemon=True).start()
+
+
 # -- executors -------------------------------------------------------------------------------
 class LocalExecutor:
     """Local worker processes, forked from this one.
@@ -394,13 +417,21 @@ class LocalExecutor:
         self.name = "local"
         self.backend = backend_in_use()
         self._pool = None
+        self._lifeline = None
         self._futures = []
 
     def start(self) -> None:
         """Fork the workers now (a no-op submitted to each), before any other thread runs."""
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        lifeline = ()
+        if method == "fork":  # a pipe the forked workers watch (_start_worker)
+            self._lifeline = os.pipe()
+            lifeline = self._lifeline
         self._pool = ProcessPoolExecutor(
-            self.workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint
+            self.workers,
+            mp_context=multiprocessing.get_context(method),
+            initializer=_start_worker,
+            initargs=lifeline,
         )
         self._pool.submit(int).result()
 
@@ -420,12 +451,17 @@ class LocalExecutor:
             yield row
 
     def close(self) -> None:
-        """Cancel what has not started; the running cases finish in the background."""
+        """Cancel what has not started and end the workers (a case still running with them)."""
         if self._pool is not None:
             for future in self._futures:
                 future.cancel()
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
+        if self._lifeline is not None:  # the workers end with it (those running a case too)
+            for fd in self._lifeline:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+            self._lifeline = None
 
 
 class DaskExecutor:

@@ -6,6 +6,7 @@ no case run; ``--workers 24`` forked 24 processes for 2 cases. Now each is refus
 line naming the bound, exit 2, nothing written), and a sweep forks no more workers than cases.
 """
 
+import contextlib
 import http.server
 import json
 import os
@@ -118,3 +119,49 @@ def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert "no Dask handshake within 10 s" in lines[0] or "not a Dask scheduler" in lines[0]
     assert not out.exists()
+
+
+def test_local_workers_die_with_a_sigkilled_sweep(tmp_path):
+    """Issue 31, item 8: after SIGKILL of ``jumper sweep`` its local workers (re-parented,
+    ~560 MB each) ran on 78 s later. Now none is alive within 5 s (``ps`` by psutil)."""
+    import psutil
+
+    grid = ["--grid", "jump_height=0.3,0.31,0.32,0.33,0.34,0.35", "--grid", "dt=1e-4"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", "sweep", *grid, "--workers", "2", "--quiet"]
+        + ["--out", str(tmp_path / "s")],
+        stderr=subprocess.PIPE,
+    )
+    workers = []
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(workers) < 2:
+            workers = psutil.Process(proc.pid).children()
+            time.sleep(0.05)
+        assert len(workers) == 2, "the sweep forked no workers"
+        time.sleep(1.0)  # the workers are running cases
+        assert proc.poll() is None, "the sweep ended before the kill"
+        proc.kill()
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 5
+        alive = workers
+        while alive and time.monotonic() < deadline:
+            alive = [w for w in alive if _alive(w)]
+            time.sleep(0.05)
+        assert not alive, f"workers still running 5 s after SIGKILL: {[w.pid for w in alive]}"
+    finally:  # orphans are no longer our children: killed by the pids recorded
+        for worker in [*workers, *psutil.Process().children(recursive=True)]:
+            with contextlib.suppress(psutil.Error):
+                worker.kill()
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+
+
+def _alive(process) -> bool:
+    import psutil
+
+    try:
+        return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
