@@ -271,17 +271,31 @@ def _read_json(path: Path, keys: set[str]) -> dict | None:
     return data if isinstance(data, dict) and keys <= set(data) else None
 
 
-def _record(data: dict | None) -> dict[str, str]:
-    """The ``files`` record of a jumper document: file name -> SHA-256 (hex), checked."""
+def _record(data: dict | None) -> dict[str, set[str]]:
+    """The ``files`` record of a jumper document: file name -> its SHA-256s (hex), checked.
+
+    A name has one hash, or a list of them while a rerun moves its files in (the earlier run's
+    and the new one's: either is jumper's, :func:`write_case`).
+    """
     files = (data or {}).get("files")
     if not isinstance(files, dict):
         return {}
-    return {k: v for k, v in files.items() if isinstance(k, str) and isinstance(v, str)}
+    record = {}
+    for name, value in files.items():
+        digests = [value] if isinstance(value, str) else value
+        if isinstance(name, str) and isinstance(digests, list):
+            record[name] = {d for d in digests if isinstance(d, str)}
+    return record
 
 
-def _proven(out: Path, record: dict[str, str]) -> set[str]:
-    """The names of ``record`` whose file in ``out`` still has the recorded bytes."""
-    return {name for name, digest in record.items() if sha256_of(out / name) == digest}
+def _proven(out: Path, record: dict) -> set[str]:
+    """The names of ``record`` whose file in ``out`` still has (one of) the recorded bytes."""
+    proven = set()
+    for name, digests in record.items():
+        digests = {digests} if isinstance(digests, str) else digests
+        if sha256_of(out / name) in digests:
+            proven.add(name)
+    return proven
 
 
 SUMMARY_KEYS = {"controller", "status", "parameters"}
@@ -368,11 +382,22 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
 
             staged.append(write_text(static_html(result), staging / "animation.html"))
         files = {path.name: sha256_of(path) for path in staged}
-        staged.append(write_summary(result, staging / "summary.json", files=files))
-        names = [path.name for path in staged]
+        summary = write_summary(result, staging / "summary.json", files=files)
+        names = [path.name for path in staged] + ["summary.json"]
         owned = _owned_case_files(out)
         check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
-        _move_in(out, staged, owned - set(names))
+        # first a summary that owns the earlier run's files and the new ones alike, so that a
+        # SIGKILL between two moves leaves a folder whose every file a rerun can still prove
+        earlier = _read_json(out / "summary.json", SUMMARY_KEYS) if owned else None
+        both = {n: sorted(d) for n, d in _record(earlier).items() if n in owned}
+        for name, digest in files.items():
+            both[name] = sorted({digest, *both.get(name, ())})
+        (staging / "interim").mkdir()
+        interim = write_summary(result, staging / "interim" / "summary.json", files=both)
+        with _sigint_deferred():
+            os.replace(interim, out / "summary.json")
+            _move_in(out, staged, owned - set(names))
+            os.replace(summary, out / "summary.json")
         return [out / name for name in names]
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -700,7 +700,7 @@ class _Files:
         outputs.check_owned(self.out, MAPS, proven)
         for folder in kept:
             outputs.check_case_folder(folder)
-        return {k: v for k, v in record.items() if k in proven}
+        return {k: sorted(v) for k, v in record.items() if k in proven}
 
     def _check_json(self) -> None:
         try:

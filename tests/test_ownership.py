@@ -126,3 +126,33 @@ def test_sweep_keep_runs_stops_before_any_case_on_a_users_file_in_a_case(tmp_pat
     (out / "runs" / "case-00000").mkdir(parents=True)
     (out / "runs" / "case-00000" / "trajectory.csv").write_text("t,x\n0,1\n")
     refused(capsys, [*SWEEP, "--out", str(out), "--keep-runs"], out, "case-00000/trajectory.csv")
+
+
+class Killed(BaseException):
+    """A SIGKILL between two moves, as far as the folder can tell."""
+
+
+@pytest.mark.parametrize("moves", [1, 2, 5])
+def test_a_rerun_after_a_kill_between_two_moves_proves_every_file(tmp_path, monkeypatch, moves):
+    """The first move is a summary.json that owns the earlier run's files and the new ones: a
+    run killed after any move leaves a folder whose every file the next run can prove."""
+    import os
+
+    out = tmp_path / "run"
+    assert main(["simulate", *FAST, "--out", str(out)]) == 0
+    real = os.replace
+    done = []
+
+    def dying(src, dst):
+        if os.path.dirname(os.path.abspath(dst)) == str(out):
+            if len(done) == moves:
+                raise Killed
+            done.append(dst)
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", dying)
+    with pytest.raises(Killed):
+        main(["simulate", "--t-max", "0.4", "--out", str(out)])  # other bytes than the first
+    monkeypatch.setattr(os, "replace", real)
+    assert len(done) == moves
+    assert main(["simulate", *FAST, "--out", str(out)]) == 0
