@@ -104,7 +104,17 @@ minus take-off COM), apart from the parameter of that name. ``within_effort_limi
 push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
 
 STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
-FILES = ("sweep.csv", "sweep.json", "sweep_status.png", "sweep_jump_height.png")
+MAX_CASES = 100_000
+"""The most cases a sweep runs (grid points times samples): a case is a whole jump (0.5-5 s on
+a core), so 100k are days of a workstation; above, the sweep is refused before anything is
+built (a billion samples ran out of memory after 41 s, a 1000 x 1000 grid grew to 2.6 GB)."""
+WORKERS_PER_CORE = 4
+"""Local workers per core at most (each is a process of ~500 MB)."""
+MAPS = ("sweep_status.png", "sweep_jump_height.png")
+FILES = ("sweep.csv", "sweep.json", *MAPS)
+SWEEP_KEYS = {"command", "sweep", "cases", "complete"}
+"""Keys of every ``sweep.json`` jumper writes: a JSON object with them reads as jumper's (and
+its ``files`` records the SHA-256 of the maps: a map is replaced only where it still has it)."""
 
 
 # -- the sweep's definition ------------------------------------------------------------------
@@ -243,6 +253,14 @@ class SweepSpec:
             raise SweepError(f"samples {samples}: no random parameter to sample (give random)")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(f"seed {seed!r}: expected an integer >= 0")
+        if samples > MAX_CASES:
+            raise SweepError(f"samples {samples}: expected at most {MAX_CASES}")
+        total = math.prod(len(values) for _, values in grids) * max(samples, 1)
+        if total > MAX_CASES:
+            sizes = " x ".join(str(len(v)) for _, v in grids) + (f" x {samples}" if samples else "")
+            raise SweepError(
+                f"{total} cases ({sizes.removeprefix(' x ')}): a sweep runs at most {MAX_CASES}"
+            )
         return cls(tuple(grids), tuple(randoms), samples, seed)
 
     @property
@@ -351,6 +369,29 @@ def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _start_worker(lifeline: int | None = None, parent_end: int | None = None) -> None:
+    """A local worker's start: Ctrl-C ignored, and a watchdog that ends it with its parent.
+
+    ``lifeline`` is the read end of a pipe whose only write end the sweep's process holds
+    (``parent_end``, closed here: a forked worker has a copy). When that process dies, even by
+    SIGKILL, the read sees end of file and the worker exits: orphaned workers (~500 MB each)
+    ran on for minutes before (issue 31, item 8).
+    """
+    _ignore_sigint()
+    if lifeline is None:
+        return
+    with contextlib.suppress(OSError):
+        os.close(parent_end)
+
+    def watch():
+        with contextlib.suppress(OSError):
+            while os.read(lifeline, 1):
+                pass
+        os._exit(1)  # the sweep is gone: nothing to report to, nobody to wait for
+
+    threading.Thread(target=watch, name="jumper-lifeline", daemon=True).start()
+
+
 # -- executors -------------------------------------------------------------------------------
 class LocalExecutor:
     """Local worker processes, forked from this one.
@@ -359,22 +400,38 @@ class LocalExecutor:
     guard; they are forked before the progress bar's thread starts (:meth:`start`).
     """
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, cases: int | None = None):
         if workers is not None and (
             isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
         ):
             raise SweepError(f"workers {workers!r}: expected an integer >= 1")
-        self.workers = workers or os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+        most = WORKERS_PER_CORE * cores
+        if workers is not None and workers > most:
+            raise SweepError(
+                f"workers {workers}: expected at most {most} ({WORKERS_PER_CORE} per core, "
+                f"{cores} cores)"
+            )
+        # no more processes than cases to run: each idle one would hold ~500 MB for nothing
+        self.workers = max(1, min(workers or cores, cases if cases is not None else cores))
         self.name = "local"
         self.backend = backend_in_use()
         self._pool = None
+        self._lifeline = None
         self._futures = []
 
     def start(self) -> None:
         """Fork the workers now (a no-op submitted to each), before any other thread runs."""
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        lifeline = ()
+        if method == "fork":  # a pipe the forked workers watch (_start_worker)
+            self._lifeline = os.pipe()
+            lifeline = self._lifeline
         self._pool = ProcessPoolExecutor(
-            self.workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint
+            self.workers,
+            mp_context=multiprocessing.get_context(method),
+            initializer=_start_worker,
+            initargs=lifeline,
         )
         self._pool.submit(int).result()
 
@@ -394,12 +451,17 @@ class LocalExecutor:
             yield row
 
     def close(self) -> None:
-        """Cancel what has not started; the running cases finish in the background."""
+        """Cancel what has not started and end the workers (a case still running with them)."""
         if self._pool is not None:
             for future in self._futures:
                 future.cancel()
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
+        if self._lifeline is not None:  # the workers end with it (those running a case too)
+            for fd in self._lifeline:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+            self._lifeline = None
 
 
 class DaskExecutor:
@@ -430,6 +492,8 @@ class DaskExecutor:
             ) from None
         self.address = address
         self.name = f"dask {address}"
+        with _quiet_dask():
+            _handshake(address, timeout)  # Client's own handshake has no timeout: it hung
         try:
             with _quiet_dask():
                 self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
@@ -485,6 +549,58 @@ class DaskExecutor:
                 self.client.cancel(self._futures)
             with contextlib.suppress(Exception):
                 self.client.close()
+
+
+def _handshake(address: str, timeout: float) -> None:
+    """Connect to ``address`` and ask who it is, within ``timeout`` seconds in all.
+
+    ``distributed.Client`` waits for the handshake's answer without a timeout: a listener that
+    never answers, or an HTTP server (whose reply Dask reads as a frame of exabytes), kept
+    ``jumper sweep --scheduler`` waiting for minutes (issue 31, item 6).
+
+    Raises:
+        SweepError: unreachable, no answer in time, or an answer that is not a scheduler's.
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask():
+        deadline = time.monotonic() + timeout
+
+        def left():
+            return max(deadline - time.monotonic(), 0.001)
+
+        try:
+            comm = await asyncio.wait_for(connect(address, timeout=timeout), left())
+        except TimeoutError:
+            return "no answer"
+        except Exception as exc:  # OSError: refused, no route
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), left())
+            return await asyncio.wait_for(comm.read(), left())
+        except TimeoutError:
+            return "no answer"
+        except Exception as exc:  # a reply that is not Dask's (MemoryError on a bogus frame)
+            return f"an answer that is not Dask's ({type(exc).__name__})"
+        finally:
+            comm.abort()
+
+    reply = asyncio.run(ask())
+    if reply == "no answer":
+        raise SweepError(
+            f"scheduler {address}: no Dask handshake within {timeout:g} s "
+            "(is it a Dask scheduler's address?)"
+        )
+    if not isinstance(reply, dict):
+        what = reply if isinstance(reply, str) else "an answer that is not Dask's"
+        raise SweepError(f"scheduler {address}: not a Dask scheduler ({what})")
+    if reply.get("type") != "Scheduler":
+        raise SweepError(
+            f"scheduler {address}: not a Dask scheduler (it says it is a {reply.get('type')!r})"
+        )
 
 
 @contextlib.contextmanager
@@ -543,7 +659,7 @@ def _versions() -> dict:
 class _Files:
     """``sweep.csv`` appended row by row, ``sweep.json`` rewritten whole, in one folder."""
 
-    def __init__(self, out: Path, spec: SweepSpec, resume: bool, command):
+    def __init__(self, out: Path, spec: SweepSpec, resume: bool, command, kept=()):
         from .outputs import check_replaceable
 
         self.out, self.spec, self.command = out, spec, command
@@ -557,12 +673,34 @@ class _Files:
             raise SweepError(
                 f"{self.csv} exists: --resume completes that sweep, or give another --out"
             )
+        self.maps = self._check_owned(kept)
         if resume and self.csv.exists():
             self._check_json()
             self.done = _read_rows(self.csv, spec.columns)
             cases = spec.cases()
             for row in self.done:
                 self._check_row(row, cases)
+
+    def _check_owned(self, kept) -> dict[str, str]:
+        """Stop, touching nothing, where the sweep would replace a file jumper did not write.
+
+        ``sweep.json`` must read as a sweep's, each map be the one its record names, each
+        case folder of ``kept`` (``runs/case-NNNNN`` to write) hold only jumper's case files.
+        Returns the record of the maps still as written (kept until the new maps replace them).
+        """
+        from . import outputs
+
+        info = None
+        if self.json.exists() or self.json.is_symlink():
+            info = outputs._read_json(self.json, SWEEP_KEYS)
+            if info is None or self.json.is_symlink():
+                outputs.check_owned(self.out, ["sweep.json"], set())
+        record = {k: v for k, v in outputs._record(info).items() if k in MAPS}
+        proven = outputs._proven(self.out, record)
+        outputs.check_owned(self.out, MAPS, proven)
+        for folder in kept:
+            outputs.check_case_folder(folder)
+        return {k: sorted(v) for k, v in record.items() if k in proven}
 
     def _check_json(self) -> None:
         try:
@@ -614,6 +752,7 @@ class _Files:
 
     def finish(self, complete: bool) -> None:
         """Close the CSV; when complete, rewrite it in case order; ``sweep.json`` either way."""
+        self.complete = complete
         self.handle.close()
         if complete:
             from .outputs import write_text
@@ -642,6 +781,7 @@ class _Files:
             "workers": self.executor.workers,
             "backend": self.executor.backend,
             "wall_time": round(time.time() - self.started, 3),
+            "files": dict(self.maps),
         }
         write_text(json.dumps(info, indent=2) + "\n", self.json)
 
@@ -688,8 +828,20 @@ def sweep(
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise OutputError(out, "exists and is not a folder")
-        files = _Files(out, spec, resume, command)
-    executor = DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+        kept = ()
+        if keep_runs:
+            runs = out / "runs"
+            if runs.exists() and not runs.is_dir():
+                raise OutputError(runs, "exists and is not a folder")
+            if runs.is_dir():
+                kept = [runs / f"case-{i:05d}" for i in range(len(cases))]
+                kept = [folder for folder in kept if folder.exists() or folder.is_symlink()]
+        files = _Files(out, spec, resume, command, kept)
+    if scheduler is not None:
+        executor = DaskExecutor(scheduler)
+    else:
+        pending = len(cases) - len(files.done) if files else len(cases)
+        executor = LocalExecutor(workers, cases=pending)
     if files and files.recorded_backend not in (None, executor.backend):
         executor.close()
         raise SweepError(
@@ -722,7 +874,7 @@ def sweep(
             files.finish(complete)
     if files:
         rows = files.done
-        _figures(out, spec, frame := _frame(spec, rows))
+        _figures(files, spec, frame := _frame(spec, rows))
         return frame
     return _frame(spec, rows)
 
@@ -737,15 +889,31 @@ def _frame(spec: SweepSpec, rows: list[list[str]]):
     return frame
 
 
-def _figures(out: Path, spec: SweepSpec, frame) -> None:
-    from .outputs import write_figure
+def _figures(files: _Files, spec: SweepSpec, frame) -> None:
+    """The maps, moved in together; then ``sweep.json`` records their SHA-256."""
+    import shutil
+    import tempfile
+
+    from . import outputs
     from .viz import plots, sweep_plots
 
-    for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
-        try:
-            write_figure(fig, out / name)
-        finally:
-            plots.close(fig)
+    out = files.out
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{outputs._tag()}", dir=out))
+    try:
+        staged = []
+        for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
+            try:
+                staged.append(outputs.write_figure(fig, staging / name))
+            finally:
+                plots.close(fig)
+        record = {path.name: outputs.sha256_of(path) for path in staged}
+        outputs.check_owned(out, MAPS, outputs._proven(out, files.maps))
+        with outputs._sigint_deferred():
+            outputs._move_in(out, staged, ())
+            files.maps = record
+            files.write_json(files.complete)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 class _progress:

@@ -20,9 +20,11 @@ base is a composite joint (prismatic x, prismatic z, revolute y) whose origin is
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -32,7 +34,7 @@ import pinocchio as pin
 
 from .checks import real
 from .exceptions import InvalidInput, UrdfError
-from .urdf_check import check_urdf
+from .urdf_check import check_model, check_urdf, read_urdf
 
 JOINT_NAMES = ("ankle", "knee", "hip")
 LINK_NAMES = ("foot", "shank", "thigh", "trunk")
@@ -80,6 +82,7 @@ class JumperModels:
 
     Attributes:
         urdf_path: the URDF both models come from.
+        urdf_sha256: the SHA-256 (hex) of the bytes both models were built from.
         stance: toe hinge at F = (toe_x, 0, 0) then ankle, knee, hip (nq = nv = 4).
         flight: planar floating base (x_F, z_F, α) then ankle, knee, hip (nq = nv = 6).
         toe_x: x of the toe hinge of :attr:`stance` [m].
@@ -97,6 +100,7 @@ class JumperModels:
     lower_limit: np.ndarray = field(repr=False)
     upper_limit: np.ndarray = field(repr=False)
     scales: BodyScales | None = None
+    urdf_sha256: str = ""
 
     def with_toe_at(self, toe_x: float) -> JumperModels:
         """Return models whose stance toe hinge is at x = ``toe_x`` [m] (same URDF and scales)."""
@@ -179,26 +183,41 @@ def _planar_base() -> pin.JointModelComposite:
     return base
 
 
+_STDERR_LOCK = threading.RLock()
+"""Held over a capture of file descriptor 2 (:class:`_stderr_captured`): fd 2 is the process's,
+so two threads capturing at once would each save the other's temporary file as "the" stderr
+and the process would lose its own (issue 31, item 11)."""
+
+
 class _stderr_captured:
     """File descriptor 2 into a temporary file while Pinocchio parses.
 
     urdfdom writes its messages there directly (C++): they belong in the error, not on the
-    user's terminal.
+    user's terminal. One thread at a time captures (:data:`_STDERR_LOCK`), and fd 2 is given
+    back whatever happens inside the block.
     """
 
     def __enter__(self):
-        self._file = tempfile.TemporaryFile(mode="w+b")
-        sys.stderr.flush()
-        self._saved = os.dup(2)
-        os.dup2(self._file.fileno(), 2)
+        _STDERR_LOCK.acquire()
+        try:
+            self._file = tempfile.TemporaryFile(mode="w+b")
+            sys.stderr.flush()
+            self._saved = os.dup(2)
+            os.dup2(self._file.fileno(), 2)
+        except BaseException:
+            _STDERR_LOCK.release()
+            raise
         return self
 
     def __exit__(self, *exc):
-        os.dup2(self._saved, 2)
-        os.close(self._saved)
-        self._file.seek(0)
-        self.said = self._file.read().decode(errors="replace")
-        self._file.close()
+        try:
+            os.dup2(self._saved, 2)
+            os.close(self._saved)
+            self._file.seek(0)
+            self.said = self._file.read().decode(errors="replace")
+            self._file.close()
+        finally:
+            _STDERR_LOCK.release()
         return False
 
     def text(self) -> str:
@@ -212,15 +231,24 @@ def _load_cached(
 ) -> JumperModels:
     """The models of the file at ``path`` as it was at ``stamp`` (its mtime and size)."""
     urdf = Path(path)
-    check_urdf(urdf)
+    data = read_urdf(urdf)  # once: the check, the models and the hash of the same bytes
+    check_urdf(urdf, data)
+    try:
+        xml = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UrdfError(urdf, "file", f"not UTF-8 text ({exc})") from None
     try:
         with _stderr_captured() as captured:
-            stance = pin.buildModelFromUrdf(str(urdf), pin.JointModelRY(), TOE_JOINT)
-            flight = pin.buildModelFromUrdf(str(urdf), _planar_base(), BASE_JOINT)
+            stance = pin.buildModelFromXML(xml, pin.JointModelRY(), TOE_JOINT)
+            flight = pin.buildModelFromXML(xml, _planar_base(), BASE_JOINT)
     except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
         said = captured.text().strip().splitlines()
         detail = f"; urdfdom: {said[0]}" if said else ""
         raise UrdfError(urdf, "model", f"Pinocchio could not build it ({exc}{detail})") from None
+    said = [line.strip() for line in captured.text().strip().splitlines() if line.strip()]
+    if said:  # urdfdom zeroes what it cannot read and says so: never a model of zeros
+        raise UrdfError(urdf, "model", f"urdfdom could not read it as written: {said[0]}")
+    check_model(urdf, stance)
     stance.jointPlacements[1] = pin.SE3(np.eye(3), np.array([toe_x, 0.0, 0.0]))
     if scales is not None:
         for model in (stance, flight):
@@ -244,6 +272,7 @@ def _load_cached(
         lower_limit=np.array(stance.lowerPositionLimit)[vidx].copy(),
         upper_limit=np.array(stance.upperPositionLimit)[vidx].copy(),
         scales=scales,
+        urdf_sha256=hashlib.sha256(data).hexdigest(),
     )
 
 
@@ -277,7 +306,11 @@ def load_models(
         stamp = (st.st_mtime_ns, st.st_size)
     except OSError:
         stamp = (0, 0)  # check_urdf names what is wrong with the path
-    return _load_cached(str(path.resolve()), stamp, float(toe_x), scales)
+    try:
+        resolved = path.resolve()
+    except (OSError, RuntimeError) as exc:  # a symbolic link loop
+        raise UrdfError(path, "file", f"cannot be resolved ({exc})") from None
+    return _load_cached(str(resolved), stamp, float(toe_x), scales)
 
 
 def check_vector(name: str, value: object, size: int) -> np.ndarray:

@@ -1,0 +1,167 @@
+"""Sweeps hardened (issue 31): sizes bounded before work starts (item 7), a ``--scheduler``
+that is not a Dask scheduler a timeout, not a hang (item 6).
+
+``--samples 1000000000`` ran out of memory after 41 s; a 1000 x 1000 grid grew to 2.6 GB with
+no case run; ``--workers 24`` forked 24 processes for 2 cases. Now each is refused at once (one
+line naming the bound, exit 2, nothing written), and a sweep forks no more workers than cases.
+"""
+
+import contextlib
+import http.server
+import json
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+import sim
+from sim.cli import main
+from sim.sweeps import MAX_CASES, WORKERS_PER_CORE, SweepSpec
+
+MOST = WORKERS_PER_CORE * (os.cpu_count() or 1)
+THOUSAND = ",".join(str(0.30 + i * 1e-5) for i in range(1000))
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--random", "kp_x=0:50", "--samples", "1000000000"], f"at most {MAX_CASES}"),
+        (
+            ["--grid", f"jump_height={THOUSAND}", "--grid", f"pushoff_duration={THOUSAND}"],
+            f"1000000 cases (1000 x 1000): a sweep runs at most {MAX_CASES}",
+        ),
+        (
+            ["--grid", "mu=0.5,0.6,0.7", "--random", "kp_x=0:50", "--samples", "50000"],
+            f"150000 cases (3 x 50000): a sweep runs at most {MAX_CASES}",
+        ),
+        (["--grid", "mu=0.5,0.8", "--workers", str(MOST + 1)], f"expected at most {MOST}"),
+    ],
+    ids=["samples", "grid", "grid-times-samples", "workers"],
+)
+def test_a_sweep_too_large_is_refused_before_it_starts(tmp_path, capsys, args, needle):
+    out = tmp_path / "never"
+    start = time.monotonic()
+    try:
+        code = main(["sweep", *args, "--out", str(out), "--quiet"])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and needle in err, err
+    assert time.monotonic() - start < 10 and not out.exists()
+
+
+def test_the_api_refuses_it_too():
+    with pytest.raises(sim.SweepError, match=f"at most {MAX_CASES}"):
+        SweepSpec.build(random={"kp_x": (0, 50)}, samples=MAX_CASES + 1)
+
+
+def test_no_more_workers_than_cases(tmp_path):
+    """Two workers asked for one case: one process is forked (sweep.json says how many)."""
+    out = tmp_path / "s"
+    frame = sim.sweep(grid={"t_max": [0.3]}, workers=min(2, MOST), out=out)
+    assert len(frame) == 1
+    assert json.loads((out / "sweep.json").read_text())["workers"] == 1
+
+
+def silent_listener():
+    """A TCP port that accepts connections and never says a word."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(16)
+    held = []
+
+    def accept():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+
+    threading.Thread(target=accept, daemon=True).start()
+    return server, server.getsockname()[1]
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.mark.parametrize("kind", ["silent-tcp", "http"])
+def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
+    """Issue 31, item 6: Dask's handshake waited without a timeout (an HTTP server: still
+    running at 590 s; a listener that never answers: 120 s)."""
+    if kind == "http":
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        port = server.server_address[1]
+    else:
+        server, port = silent_listener()
+    out = tmp_path / "never"
+    start = time.monotonic()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "mu=0.8", "--quiet"]
+            + ["--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=90,
+        )
+    finally:
+        (server.shutdown if kind == "http" else server.close)()
+    assert time.monotonic() - start < 60
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "no Dask handshake within 10 s" in lines[0] or "not a Dask scheduler" in lines[0]
+    assert not out.exists()
+
+
+def test_local_workers_die_with_a_sigkilled_sweep(tmp_path):
+    """Issue 31, item 8: after SIGKILL of ``jumper sweep`` its local workers (re-parented,
+    ~560 MB each) ran on 78 s later. Now none is alive within 5 s (``ps`` by psutil)."""
+    import psutil
+
+    grid = ["--grid", "jump_height=0.3,0.31,0.32,0.33,0.34,0.35", "--grid", "dt=1e-4"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", "sweep", *grid, "--workers", "2", "--quiet"]
+        + ["--out", str(tmp_path / "s")],
+        stderr=subprocess.PIPE,
+    )
+    workers = []
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(workers) < 2:
+            workers = psutil.Process(proc.pid).children()
+            time.sleep(0.05)
+        assert len(workers) == 2, "the sweep forked no workers"
+        time.sleep(1.0)  # the workers are running cases
+        assert proc.poll() is None, "the sweep ended before the kill"
+        proc.kill()
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 5
+        alive = workers
+        while alive and time.monotonic() < deadline:
+            alive = [w for w in alive if _alive(w)]
+            time.sleep(0.05)
+        assert not alive, f"workers still running 5 s after SIGKILL: {[w.pid for w in alive]}"
+    finally:  # orphans are no longer our children: killed by the pids recorded
+        for worker in [*workers, *psutil.Process().children(recursive=True)]:
+            with contextlib.suppress(psutil.Error):
+                worker.kill()
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+
+
+def _alive(process) -> bool:
+    import psutil
+
+    try:
+        return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
