@@ -205,3 +205,32 @@ def test_built_in_rows_come_from_the_engine_and_equal_the_reference(models, rng)
     com_x = tasks[0]
     expected = 0.3 + 9.0 * (0.05 - state.com[0]) + 3.0 * (-0.1 - state.com_velocity[0])
     assert com_x.desired_acceleration(state) == pytest.approx(expected, abs=1e-12)
+
+
+def test_barrier_limits_use_the_engines_formula_and_equal_the_reference(models, rng):
+    """JointRangeLimit's and CoordinateBarrier's rows are the engine's barrier
+    (wbc._core.joint_range_bounds, the contact stack's); the numpy reference agrees, to 1e-12,
+    and so does the contact stack's own row at the same state."""
+    from .reference.rows import reference_limit_rows
+
+    ranges = wbc.JointRangeLimit(
+        {"ankle": (-0.8, 0.7), "knee": (-2.3, 0.0), "hip": (-0.5, 2.0)}, rate=40.0
+    )
+    heel = wbc.CoordinateBarrier(2, 0.0, 40.0, "heel_up")
+    contact = [wbc.PointContact("foot", "toe", moment=True)]
+    ctrl = wbc.ContactQPController(
+        models.flight, contact, [wbc.ComTask("z")], limits=[ranges], damping=1e-3
+    )
+    state = wbc.ContactState(models.flight, contact)
+    for _ in range(20):
+        q, v = wbc.stance_to_flight(models, *random_stance_state(rng, speed=3.0))
+        state.update(q, v)
+        for limit in (ranges, heel):
+            _, lo, up = limit.rows(state)
+            _, lo_ref, up_ref = reference_limit_rows(limit, state)
+            np.testing.assert_allclose(lo, lo_ref, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(up, up_ref, rtol=1e-12, atol=1e-12)
+        ctrl.solve(q, v)
+        problem = ctrl.problem
+        np.testing.assert_array_equal(problem.l, ranges.rows(state).l)  # one formula, bit for bit
+        np.testing.assert_array_equal(problem.u, ranges.rows(state).u)

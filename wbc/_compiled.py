@@ -14,7 +14,7 @@ import numpy as np
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 11
+API_VERSION = 12
 """The interface of the engine, ``wbc/engine/``, this package expects (its ``API_VERSION``)."""
 
 try:

@@ -7,7 +7,7 @@ import numpy as np
 from wbc.formulation import QPProblem, StackLayout
 from wbc.state import RobotState
 
-from .rows import reference_rows
+from .rows import reference_limit_rows, reference_rows
 
 
 class StackAssembly:
@@ -88,5 +88,5 @@ class StackAssembly:
             self._assembled = True
         for limit, C, lo, up in self._limit_views:
             if first or not limit.constant:
-                limit.write_rows(state, C, lo, up)
+                C[:], lo[:], up[:] = reference_limit_rows(limit, state)
         return h_changed, layout.g_varies

@@ -42,6 +42,7 @@ from wbc.solver import SolveStatus
 from .assembly import StackAssembly
 from .certify import certified_face
 from .hqp_faces import null_split
+from .rows import reference_limit_rows
 from .solver import ProxQPSolver
 
 
@@ -219,7 +220,7 @@ class ContactPythonBackend(Backend):
         first = not self._assembled
         for limit, C, lo, up in self._limit_views:
             if first or not limit.constant:
-                limit.write_rows(state, C, lo, up)
+                C[:], lo[:], up[:] = reference_limit_rows(limit, state)
         self._assembled = True
 
     def _relax(self) -> None:

@@ -59,3 +59,32 @@ def reference_rows(task, state) -> TaskRows:
     """A task's rows: the reference formula for a built-in (exactly its class), else its own."""
     rows = ROWS.get(type(task))
     return rows(task, state) if rows is not None else task.rows(state)
+
+
+def joint_range_rows(limit: wbc.JointRangeLimit, state):
+    """The tighter of the position and velocity barriers, per joint (numpy)."""
+    iq, iv, lo_q, hi_q, vmax = limit.barrier_terms(state)
+    k, q, v = limit.rate, state.q[iq], state.v[iv]
+    up = np.minimum(k * k * (hi_q - q) - 2.0 * k * v, k * (vmax - v))
+    lo = np.maximum(-k * k * (q - lo_q) - 2.0 * k * v, -k * (vmax + v))
+    C = np.zeros((limit.dim, state.model.nv))
+    C[np.arange(limit.dim), iv] = 1.0
+    return wbc.LimitRows(C, lo, up)
+
+
+def coordinate_barrier_rows(limit: wbc.CoordinateBarrier, state):
+    """``q̈_i >= -rate² (q_i - lower) - 2 rate q̇_i`` (numpy)."""
+    C = np.zeros((1, state.model.nv))
+    C[0, limit.index] = 1.0
+    i, r = limit.index, limit.rate
+    low = -r * r * (state.q[i] - limit.lower) - 2.0 * r * state.v[i]
+    return wbc.LimitRows(C, np.array([low]), np.array([np.inf]))
+
+
+LIMIT_ROWS = {wbc.JointRangeLimit: joint_range_rows, wbc.CoordinateBarrier: coordinate_barrier_rows}
+
+
+def reference_limit_rows(limit, state):
+    """A limit's rows: the reference formula where the engine has the class's, else its own."""
+    rows = LIMIT_ROWS.get(type(limit))
+    return rows(limit, state) if rows is not None else limit.rows(state)

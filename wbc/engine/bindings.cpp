@@ -97,7 +97,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 11;
+  m.attr("API_VERSION") = 12;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -379,6 +379,21 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("moment", &ContactSpec::moment);
   m.def("contact_parameter_names", &contact_parameter_names,
         "The per-tick parameters of a contact, in the order the contact stack reads them");
+  m.def(
+      "joint_range_bounds",
+      [](double rate, const InArray &q, const InArray &v, const InArray &lower,
+         const InArray &upper, const InArray &vmax) {
+        const auto n = q.ndim() == 1 ? q.shape(0) : -1;
+        if (n < 0) throw std::invalid_argument("joint_range_bounds: 1-D arrays expected");
+        const auto Q = vector_of(q, n), V = vector_of(v, n), L = vector_of(lower, n),
+                   U = vector_of(upper, n), W = vector_of(vmax, n);
+        Vec lo(n), up(n);
+        for (Eigen::Index i = 0; i < n; ++i) range_bounds(rate, Q[i], V[i], L[i], U[i], W[i], lo[i], up[i]);
+        return py::make_tuple(lo, up);
+      },
+      py::arg("rate"), py::arg("q"), py::arg("v"), py::arg("lower"), py::arg("upper"),
+      py::arg("vmax"),
+      "wbc.JointRangeLimit's bounds (lo, up) on q'' per joint: the contact stack's formula");
   py::class_<TorqueLimitSpec>(m, "TorqueLimitSpec", "wbc.TorqueLimit: a bound per actuated row")
       .def(py::init([](Vec bound) { return TorqueLimitSpec{std::move(bound)}; }), py::kw_only(),
            py::arg("bound"))

@@ -301,11 +301,7 @@ struct ContactStack {
       const double k = s.rate;
       for (int i = 0; i < int(s.qidx.size()); ++i) {
         const double qi = q_now[s.qidx[size_t(i)]], vi = v_now[s.vidx[size_t(i)]];
-        const double up = std::min(k * k * (s.upper[i] - qi) - 2.0 * k * vi, k * (s.vmax[i] - vi));
-        const double lo =
-            std::max(-k * k * (qi - s.lower[i]) - 2.0 * k * vi, -k * (s.vmax[i] + vi));
-        l[rg.row + i] = lo;
-        u[rg.row + i] = up;
+        range_bounds(k, qi, vi, s.lower[i], s.upper[i], s.vmax[i], l[rg.row + i], u[rg.row + i]);
       }
     }
     for (const auto &lim : varying) write_limit_rows(lim.fn, lim.row, lim.k, lim.width, C, l, u);

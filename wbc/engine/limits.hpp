@@ -6,6 +6,7 @@
 #include "common.hpp"
 #include "user_rows.hpp"
 
+#include <algorithm>
 #include <variant>
 #include <vector>
 
@@ -49,6 +50,16 @@ struct JointRangeLimitSpec {
   Vec lower, upper, vmax;
   double rate = 0.0;
 };
+
+// wbc.JointRangeLimit's bounds on one joint's q'' (and wbc.CoordinateBarrier's, one side): the
+// tighter of the position barrier q'' <= k^2 (upper - q) - 2 k v (a critically damped approach
+// that cannot overshoot) and the velocity barrier q'' <= k (vmax - v), the same below. The one
+// formula: the contact stack's rows and the Python classes' rows (joint_range_bounds) use it.
+inline void range_bounds(double k, double q, double v, double lower, double upper, double vmax,
+                         double &lo, double &up) {
+  up = std::min(k * k * (upper - q) - 2.0 * k * v, k * (vmax - v));
+  lo = std::max(-k * k * (q - lower) - 2.0 * k * v, -k * (vmax + v));
+}
 
 // a limit of the contact stack: constant rows (width nv or nv + nf), torques or joint ranges
 using ContactLimitSpec = std::variant<LimitSpec, TorqueLimitSpec, JointRangeLimitSpec>;

@@ -199,11 +199,8 @@ class JointRangeLimit(Limit):
         """The acceleration bounds at the state (the class docstring)."""
         if self._bound != id(state.model):
             self.bind(state)
-        k = self.rate
-        q = state.q[self._iq]
-        v = state.v[self._iv]
-        up = np.minimum(k * k * (self._hi - q) - 2.0 * k * v, k * (self._vmax - v))
-        lo = np.maximum(-k * k * (q - self._lo) - 2.0 * k * v, -k * (self._vmax + v))
+        q, v = state.q[self._iq], state.v[self._iv]
+        lo, up = _engine().joint_range_bounds(self.rate, q, v, self._lo, self._hi, self._vmax)
         return LimitRows(self._C, lo, up)
 
 
@@ -243,6 +240,21 @@ class CoordinateBarrier(Limit):
         if self._C is None or self._C.shape[1] != nv:
             self._C = np.zeros((1, nv))
             self._C[0, self.index] = 1.0
-        i, r = self.index, self.rate
-        low = -r * r * (state.q[i] - self.lower) - 2.0 * r * state.v[i]
-        return LimitRows(self._C, np.array([low]), np.array([math.inf]))
+        i, inf = self.index, np.array([math.inf])
+        q, v, lower = state.q[i : i + 1], state.v[i : i + 1], np.array([self.lower])
+        low, _ = _engine().joint_range_bounds(self.rate, q, v, lower, inf, inf)
+        return LimitRows(self._C, low, inf)
+
+
+def _engine():
+    """``wbc._core``: the barrier's one formula (``joint_range_bounds``, the contact stack's).
+
+    Raises:
+        CompiledBackendError: the engine is not built.
+    """
+    from .. import _compiled
+    from ..exceptions import CompiledBackendError
+
+    if _compiled._core is None:
+        raise CompiledBackendError("build of wbc._core", _compiled.IMPORT_ERROR)
+    return _compiled._core
