@@ -564,6 +564,10 @@ def _handshake(address: str, timeout: float) -> None:
     import asyncio
 
     from distributed.comm import connect
+    from distributed.security import Security
+
+    # the TLS settings of dask's configuration, as the client would use them
+    connection_args = Security().get_connection_args("client")
 
     async def ask():
         deadline = time.monotonic() + timeout
@@ -572,7 +576,9 @@ def _handshake(address: str, timeout: float) -> None:
             return max(deadline - time.monotonic(), 0.001)
 
         try:
-            comm = await asyncio.wait_for(connect(address, timeout=timeout), left())
+            comm = await asyncio.wait_for(
+                connect(address, timeout=timeout, **connection_args), left()
+            )
         except TimeoutError:
             return "no answer"
         except Exception as exc:  # OSError: refused, no route
