@@ -18,7 +18,7 @@ SUMMARY_KEYS = {
     "jump_height", "pushoff_max_abs_com_x", "pushoff_max_abs_tau_alpha",
     "pushoff_max_abs_tau_alpha_required", "pushoff_max_abs_zmp_offset",
     "pushoff_peak_joint_torque", "min_normal_force", "max_friction_ratio", "peak_joint_torque",
-    "effort_limit", "duration", "steps",
+    "effort_limit", "duration", "steps", "urdf", "urdf_sha256",
 }  # fmt: skip
 
 
