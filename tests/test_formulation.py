@@ -168,3 +168,25 @@ def test_a_user_task_and_a_varying_limit_run_in_the_engine_without_a_warning(mod
         assert engine._backend._stack.on_update is not None  # the Python state, for their rows
         np.testing.assert_allclose(a.qdd, b.qdd, rtol=0, atol=1e-9 * max(1, abs(b.qdd).max()))
         assert a.qdd[2] <= 1.0 + 1e-9  # the knee's bound
+
+
+def test_build_qp_takes_its_rows_from_one_engine_call_and_lets_go_of_them(models, rng):
+    """build_qp's rows come from one engine stack per list of tasks (one Pinocchio update), equal
+    to the tasks' own rows; the stack goes when the tasks go (no cache that grows per run)."""
+    import gc
+
+    from wbc.backends import rows as engine
+
+    tasks, reg = mixed_entries()
+    entries = [t if isinstance(t, wbc.TaskEntry) else wbc.TaskEntry(t) for t in tasks]
+    state = wbc.RobotState(models.stance).update(*random_stance_state(rng))
+    grouped = engine.engine_rows_of([e.task for e in entries], state)
+    assert grouped is not None
+    for entry, (A, b) in zip(entries, grouped, strict=True):
+        A1, b1 = entry.task.rows(state)
+        np.testing.assert_array_equal(A, A1)
+        np.testing.assert_array_equal(b, b1)
+    before = len(engine._GROUPS)
+    del entries, grouped, tasks, A, b, entry
+    gc.collect()
+    assert len(engine._GROUPS) < before

@@ -109,21 +109,24 @@ def build_qp(
     damping: float = 0.0,
 ) -> QPProblem:
     """Assemble the QP of the task stack at the state into new arrays (the module docstring)."""
+    from .backends.rows import engine_rows_of
+
     nv = state.model.nv
     H = np.zeros((nv, nv))
     g = np.zeros(nv)
     hard_A = []
     hard_b = []
-    for entry in entries:
-        A, b = entry.task.rows(state)
+    tasks = [entry.task for entry in entries] + list(regularization)
+    # built-ins: every row from one engine call (one Pinocchio update), else task by task
+    rows = engine_rows_of(tasks, state) or [task.rows(state) for task in tasks]
+    for entry, (A, b) in zip(entries, rows, strict=False):
         if entry.hard:
             hard_A.append(A)
             hard_b.append(b)
         else:
             H += entry.weight * (A.T @ A)
             g -= entry.weight * (A.T @ b)
-    for task in regularization:
-        A, b = task.rows(state)
+    for A, b in rows[len(entries) :]:
         H += regularization_weight * (A.T @ A)
         g -= regularization_weight * (A.T @ b)
     if damping > 0.0:

@@ -20,6 +20,65 @@ from ..tasks.base import TaskRows
 _STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """task -> (its model, its one-task stack, its parameters' gather)."""
 
+_GROUPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""first task -> {the list's shape: (its stack, each task's gather, the row ranges)}: nothing in
+an entry refers to a task, so a controller's group goes with its tasks."""
+
+
+def _shape(tasks, model) -> tuple:
+    """What a group's stack is built from: each task's id, class and structure, the model."""
+    return (
+        id(model),
+        *(
+            (id(t), type(t), getattr(t, "axis", None), tuple(getattr(t, "joints", ())))
+            for t in tasks
+        ),
+    )
+
+
+def engine_rows_of(tasks, state) -> list[TaskRows] | None:
+    """Several tasks' rows at ``state`` from one engine call (one Pinocchio update for all).
+
+    For a stack's rows at each tick (``build_qp``): the tasks must be built-ins exactly or
+    constant; None otherwise (the caller then asks each task). The stack is built once per
+    list of tasks and model.
+    """
+    tasks = list(tasks)
+    if not tasks:
+        return None
+    groups = _GROUPS.get(tasks[0])
+    if groups is None:
+        groups = _GROUPS[tasks[0]] = {}
+    key = _shape(tasks, state.model)
+    entry = groups.get(key)
+    if entry is None:
+        entry = _group(tasks, state)
+        if entry is None:
+            return None
+        groups[key] = entry
+    stack, gathers, ranges = entry
+    params: list[float] = []
+    for k, get in gathers:
+        params += get(tasks[k])
+    A, b = stack.task_rows(state.q, state.v, params)
+    return [TaskRows(A[i:j], b[i:j]) for i, j in ranges]
+
+
+def _group(tasks, state):
+    from .compiled import COMPILED_KINDS
+
+    if not all(t.constant or type(t) in COMPILED_KINDS for t in tasks):
+        return None
+    layout = StackLayout([TaskEntry(t) for t in tasks], (), 1.0)
+    stack, getters = _stack(layout, state)
+    index = {id(t): k for k, t in enumerate(tasks)}
+    gathers = [(index[id(task)], get) for get, task in getters]
+    ranges, r = [], 0
+    for t in tasks:
+        ranges.append((r, r + t.dim))
+        r += t.dim
+    return stack, gathers, ranges
+
 
 def engine_rows(task, state) -> TaskRows:
     """The rows ``A q̈ = b`` of the built-in ``task`` at ``state``'s ``(q, v)``, by the engine.
@@ -37,17 +96,25 @@ def engine_rows(task, state) -> TaskRows:
 
 
 def _build(task, state):
-    from .compiled import COMPILED_KINDS, task_specs
+    from .compiled import COMPILED_KINDS
 
     def built_in_kind(t):  # a subclass's super().rows(): the built-in class it derives from
         return next(COMPILED_KINDS[c] for c in type(t).__mro__ if c in COMPILED_KINDS)
 
-    model = state.model
-    spec = _compiled.export_model(model)
     layout = StackLayout([TaskEntry(task)], (), 1.0)
-    specs, getters = task_specs(layout, state, model, built_in_kind)
+    stack, getters = _stack(layout, state, built_in_kind)
+    gather = getters[0][0] if getters else None
+    return stack, gather
+
+
+def _stack(layout: StackLayout, state, kind_of=None):
+    """An engine stack of the layout's tasks (all hard, in order), and their getters."""
+    from .compiled import task_specs
+
+    model = state.model
+    specs, getters = task_specs(layout, state, model, kind_of)
     stack = _compiled._core.Stack(
-        model=spec,
+        model=_compiled.export_model(model),
         tasks=specs,
         n_eq=layout.n_eq,
         n_var=layout.n_var,
@@ -56,5 +123,4 @@ def _build(task, state):
         limits=[],
         statuses={member.name: member for member in SolveStatus},
     )
-    gather = getters[0][0] if getters else None
-    return stack, gather
+    return stack, getters
