@@ -19,8 +19,6 @@ moment about p of gravity and inertial forces has no y component. The row is div
 
 from __future__ import annotations
 
-import threading
-
 from ..checks import real
 from ..exceptions import InvalidInput
 from ..state import RobotState
@@ -98,21 +96,3 @@ class ZmpTask(Task):
     @ground_height.setter
     def ground_height(self, value: float) -> None:
         self._ground_height = real("ground_height", value, "a finite coordinate [m]")
-
-
-_LOCAL = threading.local()
-
-
-def zmp_rows(state: RobotState, point: float, axis: str = "x", ground_height: float = 0.0):
-    """The rows of a :class:`ZmpTask` at ``point`` (no argument checks: the callers' are).
-
-    One task per thread and axis, moved to ``point``: the engine's stack for it is built once.
-    """
-    tasks = getattr(_LOCAL, "tasks", None)
-    if tasks is None:
-        tasks = _LOCAL.tasks = {}
-    task = tasks.get(axis)
-    if task is None:
-        task = tasks[axis] = ZmpTask(point, axis, ground_height)
-    task._point, task._ground_height = float(point), float(ground_height)
-    return task.rows(state)
