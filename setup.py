@@ -23,6 +23,10 @@ try:
     from setuptools.errors import CCompilerError, CompileError
 except ImportError:  # setuptools < 59
     from distutils.errors import CCompilerError, CompileError
+try:
+    from setuptools.modified import newer_group
+except ImportError:  # setuptools < 69
+    from distutils.dep_util import newer_group
 
 # Pinocchio's variant-based joints need Boost.MPL/Fusion above their default limits
 DEFINES = [
@@ -48,8 +52,13 @@ def _include_dirs() -> list[str]:
             dirs.append(str(include))
             if (include / "eigen3").is_dir():
                 dirs.append(str(include / "eigen3"))
-    import pybind11
-
+    try:
+        import pybind11
+    except ImportError:
+        raise RuntimeError(
+            "jumper: pybind11 not found: it is a build requirement (pip install pybind11, or "
+            "build with build isolation)"
+        ) from None
     return [*dirs, pybind11.get_include()]
 
 
@@ -71,7 +80,14 @@ class EngineBuildExt(build_ext):
         super().run()
 
     def build_extension(self, ext):
-        """Compile against the headers found on ``sys.path``."""
+        """Compile against the headers found on ``sys.path`` (nothing where it is up to date)."""
+        if not (
+            self.force or newer_group(ext.sources + ext.depends, self.get_ext_fullpath(ext.name))
+        ):
+            return super().build_extension(ext)  # up to date: setuptools skips it
+        compiler = self.compiler.compiler_cxx[0] if self.compiler.compiler_cxx else "c++"
+        if shutil.which(compiler) is None:
+            raise RuntimeError(NO_COMPILER.format(error=f"no {compiler} on PATH"))
         ext.include_dirs = _include_dirs() + list(ext.include_dirs)
         missing = [h for h in ("pinocchio", "proxsuite", "Eigen") if not _has(ext, h)]
         if missing:
@@ -79,9 +95,6 @@ class EngineBuildExt(build_ext):
                 f"jumper: headers not found: {', '.join(missing)} (they come with the pin, "
                 "proxsuite and cmeel-eigen wheels: pip install pin proxsuite cmeel-eigen)"
             )
-        compiler = self.compiler.compiler_cxx[0] if self.compiler.compiler_cxx else "c++"
-        if shutil.which(compiler) is None:
-            raise RuntimeError(NO_COMPILER.format(error=f"no {compiler} on PATH"))
         try:
             super().build_extension(ext)
         except (CCompilerError, CompileError) as exc:

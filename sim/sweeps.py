@@ -562,9 +562,21 @@ def _handshake(address: str, timeout: float) -> None:
         SweepError: unreachable, no answer in time, or an answer that is not a scheduler's.
     """
     import asyncio
+    import socket
 
     from distributed.comm import connect
+    from distributed.comm.addressing import parse_address, parse_host_port
     from distributed.security import Security
+
+    scheme, location = parse_address(address)
+    if scheme in ("tcp", "tls"):  # refused or no route: unreachable, not "no handshake" (Dask's
+        host, port = parse_host_port(location)  # connect retries a refused port to its timeout)
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+        except TimeoutError:
+            pass  # no answer at all: the handshake below says so
+        except OSError as exc:
+            raise SweepError(f"scheduler {address}: unreachable ({exc})") from None
 
     # the TLS settings of dask's configuration, as the client would use them
     connection_args = Security().get_connection_args("client")
