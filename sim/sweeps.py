@@ -34,6 +34,7 @@ import math
 import multiprocessing
 import os
 import platform
+import re
 import signal
 import sys
 import threading
@@ -636,14 +637,22 @@ def _read_rows(path: Path, columns: list[str]) -> list[list[str]]:
         raise SweepError(f"{path}: not a sweep.csv (not UTF-8 text); cannot --resume") from None
     if text and not text.endswith("\n"):  # the last row was being written: not whole
         text = text[: text.rfind("\n") + 1]
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text))
+    rows = []
+    for row in reader:  # a cell holds no newline (the reasons' are replaced): a row, a line
+        if rows and len(row) != len(columns):  # torn rows are only ever the last (cut above)
+            raise SweepError(
+                f"{path}, line {reader.line_num}: {len(row)} cells for {len(columns)} columns; "
+                "not a row this sweep wrote, cannot --resume"
+            )
+        rows.append(row)
     if not rows or rows[0] != columns:
         found = ",".join(rows[0]) if rows else "nothing"
         raise SweepError(
             f"{path}: its columns ({found}) are not this sweep's ({','.join(columns)}): "
             "another sweep's file (a new --out, or the same command to --resume)"
         )
-    return [row for row in rows[1:] if len(row) == len(columns)]
+    return rows[1:]
 
 
 def _csv_line(row: list[str]) -> str:
@@ -684,8 +693,9 @@ class _Files:
             self._check_json()
             self.done = _read_rows(self.csv, spec.columns)
             cases = spec.cases()
-            for row in self.done:
-                self._check_row(row, cases)
+            seen: dict[str, int] = {}
+            for line, row in enumerate(self.done, start=2):
+                self._check_row(row, cases, line, seen)
 
     def _check_owned(self, kept) -> dict[str, str]:
         """Stop, touching nothing, where the sweep would replace a file jumper did not write.
@@ -721,17 +731,33 @@ class _Files:
                 "grids, random parameters, samples and seed"
             )
 
-    def _check_row(self, row: list[str], cases: list[dict]) -> None:
+    def _check_row(self, row: list[str], cases: list[dict], line: int, seen: dict) -> None:
+        """A row as this sweep writes it: its case once, in range, its parameters, a status.
+
+        ``line`` is the row's line in the file (the header is line 1); ``seen`` maps each case
+        checked to its line. A tampered file was accepted: a duplicated row or a case -1 (read
+        as the last one by Python's indexing) made "41 cases: 41 landed" of a 40-case sweep.
+        """
         names = self.spec.names
-        try:
-            values = cases[int(row[0])]
-        except (ValueError, IndexError):
-            raise SweepError(f"{self.csv}: a row with case {row[0]!r}, not this sweep's") from None
+        where = f"{self.csv}, line {line}"
+        # the index as format_cell writes it: ASCII digits, no sign, no leading zero, in range
+        if not re.fullmatch(r"0|[1-9][0-9]*", row[0]) or int(row[0]) >= len(cases):
+            raise SweepError(
+                f"{where}: case {row[0]!r}, expected a case index 0..{len(cases) - 1} of this "
+                f"sweep's {len(cases)}; cannot --resume"
+            )
+        if row[0] in seen:
+            raise SweepError(
+                f"{where}: case {row[0]} again (first on line {seen[row[0]]}); each case has one "
+                "row, cannot --resume"
+            )
+        seen[row[0]] = line
+        values = cases[int(row[0])]
         if row[1 : 1 + len(names)] != [format_cell(values[n]) for n in names]:
-            raise SweepError(f"{self.csv}: case {row[0]} has other parameters than this sweep's")
+            raise SweepError(f"{where}: case {row[0]} has other parameters than this sweep's")
         if row[1 + len(names)] not in STATUSES:
             raise SweepError(
-                f"{self.csv}: case {row[0]} has status {row[1 + len(names)]!r}, "
+                f"{where}: case {row[0]} has status {row[1 + len(names)]!r}, "
                 f"expected one of {', '.join(STATUSES)}"
             )
 

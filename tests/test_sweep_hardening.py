@@ -1,5 +1,6 @@
 """Sweeps hardened (issue 31): sizes bounded before work starts (item 7), a ``--scheduler``
-that is not a Dask scheduler a timeout, not a hang (item 6).
+that is not a Dask scheduler a timeout, not a hang (item 6), a tampered ``sweep.csv`` refused
+on ``--resume`` (the minor ones).
 
 ``--samples 1000000000`` ran out of memory after 41 s; a 1000 x 1000 grid grew to 2.6 GB with
 no case run; ``--workers 24`` forked 24 processes for 2 cases. Now each is refused at once (one
@@ -20,7 +21,7 @@ import pytest
 
 import sim
 from sim.cli import main
-from sim.sweeps import MAX_CASES, WORKERS_PER_CORE, SweepSpec
+from sim.sweeps import MAX_CASES, SUMMARY_COLUMNS, WORKERS_PER_CORE, SweepSpec
 
 MOST = WORKERS_PER_CORE * (os.cpu_count() or 1)
 THOUSAND = ",".join(str(0.30 + i * 1e-5) for i in range(1000))
@@ -165,3 +166,43 @@ def _alive(process) -> bool:
         return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
     except psutil.NoSuchProcess:
         return False
+
+
+TWO = ["--grid", "mu=0.5,0.6", "--grid", "contact=physical"]
+
+
+def _row(case: str, mu: str) -> str:
+    return ",".join([case, mu, "physical", "landed", "landed", *[""] * len(SUMMARY_COLUMNS)])
+
+
+@pytest.mark.parametrize(
+    "rows, needle",
+    [
+        ([("0", "0.5"), ("1", "0.6"), ("1", "0.6")], "line 4: case 1 again (first on line 3)"),
+        ([("0", "0.5"), ("-1", "0.6")], "line 3: case '-1', expected a case index 0..1"),
+        ([("0", "0.5"), ("2", "0.6")], "line 3: case '2', expected a case index 0..1"),
+        ([("01", "0.6")], "line 2: case '01', expected a case index 0..1"),
+        ([("0", "0.5"), ("1",), ("1", "0.6")], "line 3: 1 cells for"),
+    ],
+    ids=["duplicated", "minus-one", "out-of-range", "leading-zero", "short-row"],
+)
+def test_a_tampered_sweep_csv_is_refused_on_resume(tmp_path, capsys, rows, needle):
+    """A duplicated row or a case -1 was taken on --resume ("3 cases: 3 landed" of 2; -1 read
+    as the last case); now one line naming the row, exit 2, before anything runs or is written."""
+    out = tmp_path / "s"
+    out.mkdir()
+    spec = SweepSpec.build({"mu": [0.5, 0.6], "contact": ["physical"]})
+    columns = ",".join(spec.columns)
+    lines = [columns, *(_row(*r) if len(r) == 2 else r[0] for r in rows)]
+    (out / "sweep.csv").write_text("\n".join(lines) + "\n")
+    info = {"command": [], "sweep": spec.to_json(), "cases": 2, "complete": False}
+    (out / "sweep.json").write_text(json.dumps(info))
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    try:
+        code = main(["sweep", *TWO, "--out", str(out), "--resume", "--quiet", "--workers", "1"])
+    except SystemExit as exc:
+        code = exc.code
+    captured = capsys.readouterr()
+    assert code == 2 and captured.err.count("\n") == 1 and needle in captured.err, captured
+    assert "sweep.csv" in captured.err and not captured.out
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
