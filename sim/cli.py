@@ -24,6 +24,7 @@ from pathlib import Path
 
 from .controllers import CONTACTS, CONTROLLERS, SOLVERS
 from .exceptions import OutputError
+from .viz.viewer import MAX_LOOPS
 
 BENCHMARKS_DIR = Path(__file__).resolve().parent.parent / "benchmarks"
 """The source tree's ``benchmarks`` folder, where ``jumper bench`` finds its package."""
@@ -262,7 +263,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     view.add_argument(
         "--loops",
-        type=_positive_int,
+        type=_whole_number("count", 1, MAX_LOOPS, f"1..{MAX_LOOPS}"),
         metavar="N",
         default=None,
         help="stay up for this many plays of the jump, then stop [default: until Ctrl-C]",

@@ -367,6 +367,50 @@ def test_view_loops_then_exits(case_dir):
         server.wait(timeout=10)
 
 
+def _view(*args, timeout=60):
+    return subprocess.run(
+        [sys.executable, "-m", "sim.cli", "view", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def _one_line(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def test_a_huge_loops_is_refused_before_the_jump_is_simulated(short_result):
+    """``--loops 99999999999999999999999`` simulated the jump, then failed sending the count to
+    the page ("huge unsigned int", a traceback): now refused at once with the bound."""
+    start = time.monotonic()
+    line = _one_line(_view("--loops", "99999999999999999999999", "--port", "0"))
+    assert "--loops" in line and f"1..{viewer.MAX_LOOPS}" in line, line
+    assert time.monotonic() - start < 20  # no simulation, no server
+    with pytest.raises(InvalidParameter, match=f"1..{viewer.MAX_LOOPS}"):
+        viewer.serve(short_result, loops=viewer.MAX_LOOPS + 1, port=0)
+
+
+def test_a_long_trajectory_is_refused_before_any_frame_is_built(tmp_path, short_result):
+    """A two-row trajectory.csv spanning 3599 s (under the loader's 3600 s) built 180k frames;
+    now the frame count is bounded before the robot is loaded, the bound in the one line."""
+    path = write_bad(
+        tmp_path,
+        GOOD_HEADER,
+        ["0,push_off,0,0,0.4,0.5,-2.0,1.4", "3599,flight,0,0,0.4,0.5,-2.0,1.4"],
+    )
+    line = _one_line(_view("--csv", str(path), "--port", "0"))
+    assert f"at most {viewer.MAX_FRAMES} frames" in line and "179951 frames" in line, line
+    with pytest.raises(ViewerError, match=f"at most {viewer.MAX_FRAMES} frames"):
+        viewer.compute_frames(viewer.load_trajectory(path))
+    with pytest.raises(ViewerError, match="at most"):  # a real run at a frame rate too high
+        viewer.static_html(short_result, fps=1e4)
+    assert len(viewer.frame_times(short_result)) == 51  # a 1 s run: 50 frames a second
+
+
 # ---------------------------------------------------------------------------------------------
 # the static page
 

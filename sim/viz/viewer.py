@@ -38,6 +38,13 @@ OVERLAY_PREFIX = "overlays"
 LINKS = ("foot", "shank", "thigh", "trunk")
 DEFAULT_FPS = 50.0
 """Frames per second of the animation and of the live replay [1/s]."""
+MAX_FRAMES = 6000
+"""The most frames an animation has: two minutes at :data:`DEFAULT_FPS` (the longest run,
+``t_max`` = 60 s, is 3001). A two-row ``trajectory.csv`` spanning 3599 s built 180k frames
+(each a forward kinematics and a meshcat message); it is refused before any is computed."""
+MAX_LOOPS = 1_000_000
+"""The most plays :func:`serve` (``jumper view --loops``) is asked for: of a 3 s jump, 35 days.
+A larger count was sent to the page and failed there ("huge unsigned int") after the run."""
 GRF_ARROW_PER_WEIGHT = 0.6
 """Length of the ground-reaction-force arrow for a force equal to the robot's weight [m]."""
 OVERLAY_Y = -0.25
@@ -153,8 +160,7 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
     """
     import pinocchio as pin
 
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise InvalidParameter("fps", fps, "a positive number of frames per second")
+    times = frame_times(result, fps)
     models = models or body_of(result.summary)
     geom = _geometry(models)
     model = models.flight
@@ -164,7 +170,6 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
     col = {name: i for i, name in enumerate(result.columns)}
     q_index = [col[name] for name in Q_COLUMNS]
     t = result.column("t")
-    times = t[0] + np.arange(int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1) / fps
     rows = np.searchsorted(t, times - 1e-12).clip(0, len(t) - 1)
 
     def value(row, name):
@@ -202,6 +207,38 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
             heel = _translation(value(row, "heel_x"), OVERLAY_Y, 0.012) @ _Y_TO_Z
         frames.append(Frame(float(time_), links, com, zmp, grf, length, heel))
     return frames
+
+
+def frame_times(result: JumpResult, fps: float = DEFAULT_FPS) -> np.ndarray:
+    """The times of the frames of ``result`` at ``fps``, checked before any frame is drawn.
+
+    Raises:
+        InvalidParameter: ``fps`` is not a positive number.
+        ViewerError: the trajectory would be more than :data:`MAX_FRAMES` frames at ``fps``.
+    """
+    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
+        raise InvalidParameter("fps", fps, "a positive number of frames per second")
+    t = result.column("t")
+    span = float(t[-1] - t[0])
+    intervals = span * fps + 1e-9
+    if not intervals < MAX_FRAMES:  # NaN and inf too
+        count = f"{math.floor(intervals) + 1}" if math.isfinite(intervals) else "unbounded"
+        raise ViewerError(
+            f"the trajectory spans {span:.6g} s: {count} frames at {fps:g} frames/s; an "
+            f"animation has at most {MAX_FRAMES} frames ({(MAX_FRAMES - 1) / fps:.6g} s at "
+            "that rate)"
+        )
+    return t[0] + np.arange(int(math.floor(intervals)) + 1) / fps
+
+
+def check_loops(loops) -> None:
+    """``loops`` of :func:`serve`: None (forever) or a whole number in 1..:data:`MAX_LOOPS`."""
+    if loops is not None and not (
+        isinstance(loops, int) and not isinstance(loops, bool) and 1 <= loops <= MAX_LOOPS
+    ):
+        raise InvalidParameter(
+            "loops", loops, f"a whole number in 1..{MAX_LOOPS} (or None: forever)"
+        )
 
 
 def _extent(frames: list[Frame], models) -> tuple[np.ndarray, np.ndarray]:
@@ -449,6 +486,7 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     from .meshcat_server import MeshcatServer
 
     result = _as_result(result)
+    frame_times(result, fps)  # bounded before the robot is loaded
     models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
     with MeshcatServer(port=0) as server:
@@ -512,21 +550,22 @@ def serve(
     Args:
         result_or_path: a :class:`~sim.simulate.JumpResult` or the path of a trajectory.csv.
         port: HTTP port of the page (``None``: the first free one from 7000; ``0``: any).
-        loops: plays of the jump, at least 1; ``None`` loops until interrupted.
+        loops: plays of the jump, 1..:data:`MAX_LOOPS`; ``None`` loops until interrupted.
         on_ready: called with the page's URL once the scene is drawn (default: print it).
 
     Raises:
         ViewerError: the server did not start (for instance, the port is in use), or stopped
-            answering (it died) while the page was up.
+            answering (it died) while the page was up; the jump would be more than
+            :data:`MAX_FRAMES` frames (:func:`frame_times`, before the server starts).
         InvalidParameter: ``loops``, ``port`` or ``fps`` out of range.
     """
     from .meshcat_server import MeshcatServer
 
-    if loops is not None and not (isinstance(loops, int) and loops >= 1):
-        raise InvalidParameter("loops", loops, "a whole number >= 1 (or None: forever)")
+    check_loops(loops)
     if port is not None and not (isinstance(port, int) and 0 <= port <= 65535):
         raise InvalidParameter("port", port, "a TCP port number in 0..65535")
     result = _as_result(result_or_path)
+    frame_times(result, fps)  # bounded before the robot is loaded
     models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
     import zmq
