@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import stat
 from pathlib import Path
@@ -19,7 +20,7 @@ import numpy as np
 from .exceptions import TrajectoryFileError
 from .human.foot import SUPPORTS
 from .result import JumpResult
-from .schema import PHASE_NAMES, REQUIRED_COLUMNS, Phase
+from .schema import PHASE_NAMES, Q_COLUMNS, REQUIRED_COLUMNS, Phase
 
 MAX_TRAJECTORY_BYTES = 256 * 2**20
 """The largest ``trajectory.csv`` read [bytes]: a 3 s jump at dt = 0.25 ms is ~6 MB."""
@@ -42,9 +43,10 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
     Raises:
         TrajectoryFileError: the file is missing or unreadable, lacks a required column (``t``,
             ``phase``, ``q_xF ... q_delta``), has a row of the wrong length, a value that is not
-            a number, an unknown phase, no rows, or times that go backwards; or it is not a
-            regular file (a device, a FIFO: refused before it is opened), is larger than
-            :data:`MAX_TRAJECTORY_BYTES` or spans more than :data:`MAX_TRAJECTORY_SPAN`.
+            a number, a time or coordinate ``q_*`` that is not finite (nan or inf), an unknown
+            phase, no rows, or times that go backwards; or it is not a regular file (a device,
+            a FIFO: refused before it is opened), is larger than :data:`MAX_TRAJECTORY_BYTES`
+            or spans more than :data:`MAX_TRAJECTORY_SPAN`.
     """
     path = Path(path)
     if path.is_dir():
@@ -72,6 +74,9 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
     if missing:
         raise TrajectoryFileError(path, f"missing column(s) {', '.join(missing)}", line=1)
     phase_index = columns.index("phase")
+    # the time and the coordinates the viewer places the links from: never nan or inf (a NaN
+    # position ended in numpy's "Eigenvalues did not converge" traceback in view --csv)
+    finite = {columns.index(name) for name in ("t", *Q_COLUMNS)}
     support_index = columns.index("support") if "support" in columns else -1  # --foot human
     rows = []
     for line, raw in enumerate(table[1:], start=2):
@@ -98,11 +103,16 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
                 row.append(text)
                 continue
             try:
-                row.append(float(text))
+                value = float(text)
             except ValueError:
                 raise TrajectoryFileError(
                     path, f"{name} = {text!r} is not a number", line=line
                 ) from None
+            if i in finite and not math.isfinite(value):
+                raise TrajectoryFileError(
+                    path, f"{name} = {text!r}: expected a finite number", line=line
+                )
+            row.append(value)
         rows.append(row)
     if not rows:
         raise TrajectoryFileError(path, "no rows")

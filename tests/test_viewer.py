@@ -411,6 +411,29 @@ def test_a_long_trajectory_is_refused_before_any_frame_is_built(tmp_path, short_
     assert len(viewer.frame_times(short_result)) == 51  # a 1 s run: 50 frames a second
 
 
+@pytest.mark.parametrize("cell, column", [("nan", "q_zF"), ("inf", "q_delta"), ("-inf", "t")])
+def test_a_non_finite_position_is_a_one_line_error(tmp_path, short_result, cell, column):
+    """``view --csv`` with a NaN position ended in numpy's "Eigenvalues did not converge"
+    traceback; now the reader names the line and the column (nan stays allowed elsewhere: the
+    ZMP in flight), and a hand-built JumpResult's is a ViewerError naming the row."""
+    values = dict(
+        zip(GOOD_HEADER.split(","), "0.5,flight,0,0,0.4,0.5,-2.0,1.4".split(","), strict=True)
+    )
+    values[column] = cell
+    path = write_bad(
+        tmp_path, GOOD_HEADER, ["0,push_off,0,0,0.4,0.5,-2.0,1.4", ",".join(values.values())]
+    )
+    needle = f"line 3: {column} = '{cell}': expected a finite number"
+    assert needle in _one_line(_view("--csv", str(path), "--port", "0"))
+    with pytest.raises(TrajectoryFileError, match=re.escape(needle)):
+        viewer.load_trajectory(path)
+    rows = [list(r) for r in short_result.rows]
+    rows[0][short_result.columns.index("q_beta")] = math.nan  # the first frame's row
+    bad = type(short_result)(columns=short_result.columns, rows=rows, summary={})
+    with pytest.raises(ViewerError, match=r"row 0 \(t = 0 s\): q_beta = nan"):
+        viewer.compute_frames(bad)
+
+
 # ---------------------------------------------------------------------------------------------
 # the static page
 

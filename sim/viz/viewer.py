@@ -180,6 +180,12 @@ def compute_frames(result: JumpResult, fps: float = DEFAULT_FPS, models=None) ->
     for time_, k in zip(times, rows, strict=True):
         row = result.rows[k]
         q = np.array([row[i] for i in q_index], dtype=float)
+        if not np.all(np.isfinite(q)):  # a JumpResult built by hand (the reader refuses it)
+            name = Q_COLUMNS[int(np.flatnonzero(~np.isfinite(q))[0])]
+            raise ViewerError(
+                f"row {k} (t = {t[k]:g} s): {name} = {q[Q_COLUMNS.index(name)]}: expected a "
+                "finite coordinate"
+            )
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, geom, gdata)
         links = {link: gdata.oMg[i].homogeneous @ fix for i, (link, fix) in enumerate(fixes)}
