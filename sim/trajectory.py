@@ -138,6 +138,23 @@ def _sibling_summary(csv_path: Path) -> dict:
     if not summary.is_file():
         return {}
     try:
-        return json.loads(summary.read_text(encoding="utf-8"))
+        info = json.loads(summary.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise TrajectoryFileError(summary, f"cannot be read ({exc})") from None
+    # the viewer reads it as an object (a list or a string ended in an AttributeError traceback)
+    if not isinstance(info, dict):
+        raise TrajectoryFileError(
+            summary, f"a JSON {_json_kind(info)}, expected an object (jumper's summary.json)"
+        )
+    parameters = info.get("parameters")
+    if parameters is not None and not isinstance(parameters, dict):
+        raise TrajectoryFileError(
+            summary, f"its parameters are a JSON {_json_kind(parameters)}, expected an object"
+        )
+    return info
+
+
+def _json_kind(value) -> str:
+    """The JSON name of a parsed value's type."""
+    kinds = ((bool, "boolean"), (str, "string"), (list, "array"), (int | float, "number"))
+    return next((name for kind, name in kinds if isinstance(value, kind)), "null")

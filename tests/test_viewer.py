@@ -434,6 +434,28 @@ def test_a_non_finite_position_is_a_one_line_error(tmp_path, short_result, cell,
         viewer.compute_frames(bad)
 
 
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("[1, 2]", "a JSON array, expected an object"),
+        ('"landed"', "a JSON string, expected an object"),
+        ("3", "a JSON number, expected an object"),
+        ('{"parameters": "plant_mass_trunk"}', "its parameters are a JSON string"),
+    ],
+    ids=["list", "string", "number", "parameters-string"],
+)
+def test_a_sibling_summary_that_is_not_an_object_is_named(tmp_path, text, needle):
+    """A summary.json beside the trajectory.csv that is a JSON list or string ended in an
+    AttributeError traceback (``.get`` on it); now a TrajectoryFileError naming the file."""
+    path = write_bad(tmp_path, GOOD_HEADER, ["0,push_off,0,0,0.4,0.5,-2.0,1.4"])
+    (tmp_path / "summary.json").write_text(text)
+    with pytest.raises(TrajectoryFileError, match=re.escape(needle)) as info:
+        viewer.load_trajectory(path)
+    assert "summary.json" in str(info.value)
+    line = _one_line(_view("--csv", str(tmp_path), "--port", "0"))
+    assert needle in line and "summary.json" in line, line
+
+
 # ---------------------------------------------------------------------------------------------
 # the static page
 
