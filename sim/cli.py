@@ -16,6 +16,7 @@ import contextlib
 import importlib
 import json
 import math
+import re
 import signal
 import sys
 import tempfile
@@ -31,6 +32,13 @@ BENCHMARKS_DIR = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # a value that starts as a number is one, not an option: argparse's own test knows only
+        # -1 and -1.5, so "--dt -1e-3" was answered "expected one argument" and the range check
+        # never spoke (also -inf, -nan, "--crouch -0.5,-2,1.4"); jumper has no option "-<digit>"
+        self._negative_number_matcher = re.compile(r"^-(?:\d|\.\d|inf|nan)", re.IGNORECASE)
+
     def error(self, message):  # one line, exit 2
         sys.stderr.write(f"jumper: error: {message}\n")
         raise SystemExit(2)

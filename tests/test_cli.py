@@ -65,3 +65,31 @@ def test_unwritable_out_fails_before_simulation(tmp_path):
     proc = run("simulate", "--out", str(blocker))
     assert proc.returncode == 2
     assert "not a folder" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["simulate", "--dt", "-1e-3"], "dt = -0.001: expected a step in [1e-5, 1e-2] s"),
+        (["simulate", "--dt", "-inf"], "dt = -inf: expected a step"),
+        (["simulate", "--mu", "-2E-1", "--contact", "physical"], "mu = -0.2: expected"),
+        (["simulate", "--jump-height", "-.5"], "jump_height = -0.5: expected"),
+        (["sweep", "--grid", "mu=0.5", "--seed", "-1e3"], "invalid seed '-1e3'"),
+        (["view", "--port", "-1e3"], "invalid port '-1e3'"),
+        (["simulate", "--dt"], "argument --dt: expected one argument"),  # no value: as before
+    ],
+    ids=["dt", "dt-inf", "mu", "height", "seed", "port", "no-value"],
+)
+def test_a_negative_number_is_a_value_for_the_range_check(args, needle, tmp_path, capsys):
+    """``--dt -1e-3`` was answered "expected one argument": argparse took a negative number in
+    scientific notation for an option. Now it is the option's value and its check speaks."""
+    from sim.cli import main
+
+    out = tmp_path / "never"
+    try:
+        code = main([*args[:1], "--out", str(out), *args[1:]] if args[0] != "view" else args)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and needle in err, err
+    assert not out.exists()
