@@ -492,6 +492,7 @@ class DaskExecutor:
                 f"scheduler {address!r}: not an address ({exc}; expected tcp://host:8786)"
             ) from None
         self.address = address
+        self.timeout = timeout
         self.name = f"dask {address}"
         with _quiet_dask():
             _handshake(address, timeout)  # Client's own handshake has no timeout: it hung
@@ -522,7 +523,12 @@ class DaskExecutor:
         self._futures = []
 
     def run(self, jobs):
-        """Yield each job's row as it finishes (a lost worker's case is an error row)."""
+        """Yield each job's row as it finishes (a lost worker's case is an error row).
+
+        Raises:
+            SweepError: the cluster has had no worker for :attr:`timeout` seconds with cases
+                still to run (its only worker died: the scheduler would hold them forever).
+        """
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:12]  # keys unique to this sweep on a shared scheduler
@@ -530,15 +536,49 @@ class DaskExecutor:
             self.client.submit(run_case, *job, key=f"jumper-case-{job[0]}-{token}") for job in jobs
         ]
         index = {f.key: job for f, job in zip(self._futures, jobs, strict=True)}
-        for future in as_completed(self._futures, loop=self.client.loop):
-            try:
-                yield future.result()
-            except Exception as exc:  # the worker died under the case (KilledWorker)
-                i, values, names, _ = index[future.key]
-                cells = [str(i), *(format_cell(values[n]) for n in names)]
-                # the type only: the message holds the sweep's own task key
-                reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
-                yield [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
+        finished = as_completed(self._futures, loop=self.client.loop)
+        alone_since = None  # when the cluster was first seen without a worker
+        checked = time.monotonic()
+        while not finished.is_empty():
+            batch = finished.next_batch(block=False)
+            for future in batch:
+                yield self._row(future, index)
+            if batch:
+                alone_since = None
+                continue
+            time.sleep(DASK_POLL)
+            if time.monotonic() - checked < WORKER_CHECK:
+                continue
+            checked = time.monotonic()
+            if self._has_workers():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = checked
+            elif checked - alone_since >= self.timeout:
+                left = finished.count()
+                raise SweepError(
+                    f"scheduler {self.address}: no worker for {self.timeout:g} s with {left} "
+                    "cases to run (its last worker died or left); the finished cases are kept: "
+                    "start workers, then the same command with --resume runs the others"
+                )
+
+    def _has_workers(self) -> bool:
+        try:
+            with _quiet_dask():
+                return bool(self.client.nthreads())
+        except Exception:  # the scheduler is gone too: no worker either
+            return False
+
+    @staticmethod
+    def _row(future, index) -> list[str]:
+        try:
+            return future.result()
+        except Exception as exc:  # the worker died under the case (KilledWorker)
+            i, values, names, _ = index[future.key]
+            cells = [str(i), *(format_cell(values[n]) for n in names)]
+            # the type only: the message holds the sweep's own task key
+            reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
+            return [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
 
     def start(self) -> None:
         """Nothing to start: the cluster runs already."""
@@ -550,6 +590,14 @@ class DaskExecutor:
                 self.client.cancel(self._futures)
             with contextlib.suppress(Exception):
                 self.client.close()
+
+
+DASK_POLL = 0.05
+"""Seconds between two looks at a Dask sweep's finished cases."""
+WORKER_CHECK = 1.0
+"""Seconds between two checks that a Dask sweep's cluster still has a worker: a case queued on
+a cluster without one waits forever (its only worker died and the sweep waited silently), so
+after the executor's ``timeout`` without a worker the sweep stops, its finished cases kept."""
 
 
 def _handshake(address: str, timeout: float) -> None:

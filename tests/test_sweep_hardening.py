@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -206,3 +207,63 @@ def test_a_tampered_sweep_csv_is_refused_on_resume(tmp_path, capsys, rows, needl
     assert code == 2 and captured.err.count("\n") == 1 and needle in captured.err, captured
     assert "sweep.csv" in captured.err and not captured.out
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
+    """Its cases were queued on a cluster left without a worker and the sweep waited silently,
+    for ever; now it stops once there has been no worker for the executor's timeout (10 s), the
+    finished cases kept for --resume."""
+    dask = str(Path(sys.executable).parent / "dask")
+    file = tmp_path / "scheduler.json"
+    log = open(tmp_path / "dask.log", "w")
+    common = ["--no-dashboard"]
+    scheduler = subprocess.Popen(
+        [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", *common],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
+    procs = [scheduler]
+    try:
+        deadline = time.monotonic() + 60
+        while not file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(file.read_text())["address"]
+        # no nanny: the worker's process is the worker (a nanny would start another)
+        worker = subprocess.Popen(
+            [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1", "--no-nanny"]
+            + common,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        procs.append(worker)
+        out = tmp_path / "s"
+        sweep = subprocess.Popen(
+            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "jump_height=0.3,0.31,0.32"]
+            + ["--grid", "mu=0.5,0.6,0.7,0.8", "--grid", "dt=1e-4", "--scheduler", address]
+            + ["--out", str(out), "--quiet"],
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        procs.append(sweep)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (
+            (out / "sweep.csv").exists() and (out / "sweep.csv").read_text().count("\n") >= 2
+        ):
+            time.sleep(0.05)
+        assert sweep.poll() is None, "the sweep ended before the worker died"
+        worker.kill()
+        killed = time.monotonic()
+        _, err = sweep.communicate(timeout=90)
+        assert time.monotonic() - killed < 40
+        assert sweep.returncode == 2 and "Traceback" not in err, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "no worker for 10 s" in lines[0] and "--resume" in lines[0]
+        table = (out / "sweep.csv").read_text().splitlines()
+        assert 2 <= len(table) < 13
+        assert not json.loads((out / "sweep.json").read_text())["complete"]
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=30)
+        log.close()
