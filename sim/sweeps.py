@@ -34,6 +34,7 @@ import math
 import multiprocessing
 import os
 import platform
+import re
 import signal
 import sys
 import threading
@@ -491,6 +492,7 @@ class DaskExecutor:
                 f"scheduler {address!r}: not an address ({exc}; expected tcp://host:8786)"
             ) from None
         self.address = address
+        self.timeout = timeout
         self.name = f"dask {address}"
         with _quiet_dask():
             _handshake(address, timeout)  # Client's own handshake has no timeout: it hung
@@ -521,7 +523,12 @@ class DaskExecutor:
         self._futures = []
 
     def run(self, jobs):
-        """Yield each job's row as it finishes (a lost worker's case is an error row)."""
+        """Yield each job's row as it finishes (a lost worker's case is an error row).
+
+        Raises:
+            SweepError: the cluster has had no worker for :attr:`timeout` seconds with cases
+                still to run (its only worker died: the scheduler would hold them forever).
+        """
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:12]  # keys unique to this sweep on a shared scheduler
@@ -529,15 +536,49 @@ class DaskExecutor:
             self.client.submit(run_case, *job, key=f"jumper-case-{job[0]}-{token}") for job in jobs
         ]
         index = {f.key: job for f, job in zip(self._futures, jobs, strict=True)}
-        for future in as_completed(self._futures, loop=self.client.loop):
-            try:
-                yield future.result()
-            except Exception as exc:  # the worker died under the case (KilledWorker)
-                i, values, names, _ = index[future.key]
-                cells = [str(i), *(format_cell(values[n]) for n in names)]
-                # the type only: the message holds the sweep's own task key
-                reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
-                yield [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
+        finished = as_completed(self._futures, loop=self.client.loop)
+        alone_since = None  # when the cluster was first seen without a worker
+        checked = time.monotonic()
+        while not finished.is_empty():
+            batch = finished.next_batch(block=False)
+            for future in batch:
+                yield self._row(future, index)
+            if batch:
+                alone_since = None
+                continue
+            time.sleep(DASK_POLL)
+            if time.monotonic() - checked < WORKER_CHECK:
+                continue
+            checked = time.monotonic()
+            if self._has_workers():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = checked
+            elif checked - alone_since >= self.timeout:
+                left = finished.count()
+                raise SweepError(
+                    f"scheduler {self.address}: no worker for {self.timeout:g} s with {left} "
+                    "cases to run (its last worker died or left); the finished cases are kept: "
+                    "start workers, then the same command with --resume runs the others"
+                )
+
+    def _has_workers(self) -> bool:
+        try:
+            with _quiet_dask():
+                return bool(self.client.nthreads())
+        except Exception:  # the scheduler is gone too: no worker either
+            return False
+
+    @staticmethod
+    def _row(future, index) -> list[str]:
+        try:
+            return future.result()
+        except Exception as exc:  # the worker died under the case (KilledWorker)
+            i, values, names, _ = index[future.key]
+            cells = [str(i), *(format_cell(values[n]) for n in names)]
+            # the type only: the message holds the sweep's own task key
+            reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
+            return [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
 
     def start(self) -> None:
         """Nothing to start: the cluster runs already."""
@@ -549,6 +590,14 @@ class DaskExecutor:
                 self.client.cancel(self._futures)
             with contextlib.suppress(Exception):
                 self.client.close()
+
+
+DASK_POLL = 0.05
+"""Seconds between two looks at a Dask sweep's finished cases."""
+WORKER_CHECK = 1.0
+"""Seconds between two checks that a Dask sweep's cluster still has a worker: a case queued on
+a cluster without one waits forever (its only worker died and the sweep waited silently), so
+after the executor's ``timeout`` without a worker the sweep stops, its finished cases kept."""
 
 
 def _handshake(address: str, timeout: float) -> None:
@@ -648,14 +697,22 @@ def _read_rows(path: Path, columns: list[str]) -> list[list[str]]:
         raise SweepError(f"{path}: not a sweep.csv (not UTF-8 text); cannot --resume") from None
     if text and not text.endswith("\n"):  # the last row was being written: not whole
         text = text[: text.rfind("\n") + 1]
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text))
+    rows = []
+    for row in reader:  # a cell holds no newline (the reasons' are replaced): a row, a line
+        if rows and len(row) != len(columns):  # torn rows are only ever the last (cut above)
+            raise SweepError(
+                f"{path}, line {reader.line_num}: {len(row)} cells for {len(columns)} columns; "
+                "not a row this sweep wrote, cannot --resume"
+            )
+        rows.append(row)
     if not rows or rows[0] != columns:
         found = ",".join(rows[0]) if rows else "nothing"
         raise SweepError(
             f"{path}: its columns ({found}) are not this sweep's ({','.join(columns)}): "
             "another sweep's file (a new --out, or the same command to --resume)"
         )
-    return [row for row in rows[1:] if len(row) == len(columns)]
+    return rows[1:]
 
 
 def _csv_line(row: list[str]) -> str:
@@ -696,8 +753,9 @@ class _Files:
             self._check_json()
             self.done = _read_rows(self.csv, spec.columns)
             cases = spec.cases()
-            for row in self.done:
-                self._check_row(row, cases)
+            seen: dict[str, int] = {}
+            for line, row in enumerate(self.done, start=2):
+                self._check_row(row, cases, line, seen)
 
     def _check_owned(self, kept) -> dict[str, str]:
         """Stop, touching nothing, where the sweep would replace a file jumper did not write.
@@ -733,17 +791,33 @@ class _Files:
                 "grids, random parameters, samples and seed"
             )
 
-    def _check_row(self, row: list[str], cases: list[dict]) -> None:
+    def _check_row(self, row: list[str], cases: list[dict], line: int, seen: dict) -> None:
+        """A row as this sweep writes it: its case once, in range, its parameters, a status.
+
+        ``line`` is the row's line in the file (the header is line 1); ``seen`` maps each case
+        checked to its line. A tampered file was accepted: a duplicated row or a case -1 (read
+        as the last one by Python's indexing) made "41 cases: 41 landed" of a 40-case sweep.
+        """
         names = self.spec.names
-        try:
-            values = cases[int(row[0])]
-        except (ValueError, IndexError):
-            raise SweepError(f"{self.csv}: a row with case {row[0]!r}, not this sweep's") from None
+        where = f"{self.csv}, line {line}"
+        # the index as format_cell writes it: ASCII digits, no sign, no leading zero, in range
+        if not re.fullmatch(r"0|[1-9][0-9]*", row[0]) or int(row[0]) >= len(cases):
+            raise SweepError(
+                f"{where}: case {row[0]!r}, expected a case index 0..{len(cases) - 1} of this "
+                f"sweep's {len(cases)}; cannot --resume"
+            )
+        if row[0] in seen:
+            raise SweepError(
+                f"{where}: case {row[0]} again (first on line {seen[row[0]]}); each case has one "
+                "row, cannot --resume"
+            )
+        seen[row[0]] = line
+        values = cases[int(row[0])]
         if row[1 : 1 + len(names)] != [format_cell(values[n]) for n in names]:
-            raise SweepError(f"{self.csv}: case {row[0]} has other parameters than this sweep's")
+            raise SweepError(f"{where}: case {row[0]} has other parameters than this sweep's")
         if row[1 + len(names)] not in STATUSES:
             raise SweepError(
-                f"{self.csv}: case {row[0]} has status {row[1 + len(names)]!r}, "
+                f"{where}: case {row[0]} has status {row[1 + len(names)]!r}, "
                 f"expected one of {', '.join(STATUSES)}"
             )
 

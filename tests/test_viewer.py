@@ -367,6 +367,95 @@ def test_view_loops_then_exits(case_dir):
         server.wait(timeout=10)
 
 
+def _view(*args, timeout=60):
+    return subprocess.run(
+        [sys.executable, "-m", "sim.cli", "view", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def _one_line(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def test_a_huge_loops_is_refused_before_the_jump_is_simulated(short_result):
+    """``--loops 99999999999999999999999`` simulated the jump, then failed sending the count to
+    the page ("huge unsigned int", a traceback): now refused at once with the bound."""
+    start = time.monotonic()
+    line = _one_line(_view("--loops", "99999999999999999999999", "--port", "0"))
+    assert "--loops" in line and f"1..{viewer.MAX_LOOPS}" in line, line
+    assert time.monotonic() - start < 20  # no simulation, no server
+    with pytest.raises(InvalidParameter, match=f"1..{viewer.MAX_LOOPS}"):
+        viewer.serve(short_result, loops=viewer.MAX_LOOPS + 1, port=0)
+
+
+def test_a_long_trajectory_is_refused_before_any_frame_is_built(tmp_path, short_result):
+    """A two-row trajectory.csv spanning 3599 s (under the loader's 3600 s) built 180k frames;
+    now the frame count is bounded before the robot is loaded, the bound in the one line."""
+    path = write_bad(
+        tmp_path,
+        GOOD_HEADER,
+        ["0,push_off,0,0,0.4,0.5,-2.0,1.4", "3599,flight,0,0,0.4,0.5,-2.0,1.4"],
+    )
+    line = _one_line(_view("--csv", str(path), "--port", "0"))
+    assert f"at most {viewer.MAX_FRAMES} frames" in line and "179951 frames" in line, line
+    with pytest.raises(ViewerError, match=f"at most {viewer.MAX_FRAMES} frames"):
+        viewer.compute_frames(viewer.load_trajectory(path))
+    with pytest.raises(ViewerError, match="at most"):  # a real run at a frame rate too high
+        viewer.static_html(short_result, fps=1e4)
+    assert len(viewer.frame_times(short_result)) == 51  # a 1 s run: 50 frames a second
+
+
+@pytest.mark.parametrize("cell, column", [("nan", "q_zF"), ("inf", "q_delta"), ("-inf", "t")])
+def test_a_non_finite_position_is_a_one_line_error(tmp_path, short_result, cell, column):
+    """``view --csv`` with a NaN position ended in numpy's "Eigenvalues did not converge"
+    traceback; now the reader names the line and the column (nan stays allowed elsewhere: the
+    ZMP in flight), and a hand-built JumpResult's is a ViewerError naming the row."""
+    values = dict(
+        zip(GOOD_HEADER.split(","), "0.5,flight,0,0,0.4,0.5,-2.0,1.4".split(","), strict=True)
+    )
+    values[column] = cell
+    path = write_bad(
+        tmp_path, GOOD_HEADER, ["0,push_off,0,0,0.4,0.5,-2.0,1.4", ",".join(values.values())]
+    )
+    needle = f"line 3: {column} = '{cell}': expected a finite number"
+    assert needle in _one_line(_view("--csv", str(path), "--port", "0"))
+    with pytest.raises(TrajectoryFileError, match=re.escape(needle)):
+        viewer.load_trajectory(path)
+    rows = [list(r) for r in short_result.rows]
+    rows[0][short_result.columns.index("q_beta")] = math.nan  # the first frame's row
+    bad = type(short_result)(columns=short_result.columns, rows=rows, summary={})
+    with pytest.raises(ViewerError, match=r"row 0 \(t = 0 s\): q_beta = nan"):
+        viewer.compute_frames(bad)
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("[1, 2]", "a JSON array, expected an object"),
+        ('"landed"', "a JSON string, expected an object"),
+        ("3", "a JSON number, expected an object"),
+        ('{"parameters": "plant_mass_trunk"}', "its parameters are a JSON string"),
+    ],
+    ids=["list", "string", "number", "parameters-string"],
+)
+def test_a_sibling_summary_that_is_not_an_object_is_named(tmp_path, text, needle):
+    """A summary.json beside the trajectory.csv that is a JSON list or string ended in an
+    AttributeError traceback (``.get`` on it); now a TrajectoryFileError naming the file."""
+    path = write_bad(tmp_path, GOOD_HEADER, ["0,push_off,0,0,0.4,0.5,-2.0,1.4"])
+    (tmp_path / "summary.json").write_text(text)
+    with pytest.raises(TrajectoryFileError, match=re.escape(needle)) as info:
+        viewer.load_trajectory(path)
+    assert "summary.json" in str(info.value)
+    line = _one_line(_view("--csv", str(tmp_path), "--port", "0"))
+    assert needle in line and "summary.json" in line, line
+
+
 # ---------------------------------------------------------------------------------------------
 # the static page
 
