@@ -18,6 +18,7 @@ using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
 constexpr double kRank = 1e-9;         // wbc.hqp_faces.RANK_TOLERANCE
+constexpr double kFirm = 1e-3;  // a multiplier this share of the largest: its row stays active
 constexpr double kActive = 1e-7;       // wbc.hqp_faces.POLISH_ACTIVE, wbc.certify.TIGHT
 constexpr double kStationarity = 1e-9; // wbc.certify.STATIONARITY
 
@@ -153,10 +154,13 @@ struct FaceProblem {
 enum class Face { CERTIFIED, EMPTY, RELEASE };
 
 // a face's optimum and its certificate (wbc.certify._face_kkt); RELEASE: the row to release
-// in `release` (index into C, and whether its upper bound)
+// in `release` (index into C, and whether its upper bound). Where CERTIFIED and `firm` is
+// given, firm[i] says row i (of C) has a clearly positive multiplier (kFirm of the largest)
+// at one of its bounds: releasing it cannot leave a certified face of no larger objective.
 inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
                      const std::vector<char> &at_up, Vec &w,
-                     std::pair<Eigen::Index, bool> &release) {
+                     std::pair<Eigen::Index, bool> &release,
+                     std::vector<char> *firm = nullptr) {
   std::vector<Eigen::Index> lo_rows, up_rows;
   for (Eigen::Index i = 0; i < p.C.rows(); ++i) {
     if (at_lo[i]) lo_rows.push_back(i);
@@ -193,7 +197,16 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
   if (k == 0) return rhs_max <= tol ? Face::CERTIFIED : Face::EMPTY;
   const Vec nu = B.rows() ? nnls(B, rhs) : Vec(Vec::Zero(k));
   const Vec res = B * nu - rhs;
-  if ((res.size() ? res.cwiseAbs().maxCoeff() : 0.0) <= tol) return Face::CERTIFIED;
+  if ((res.size() ? res.cwiseAbs().maxCoeff() : 0.0) <= tol) {
+    if (firm) {
+      firm->assign(size_t(p.C.rows()), 0);
+      const double th = kFirm * std::max(1.0, nu.maxCoeff());
+      Eigen::Index c2 = 0;
+      for (Eigen::Index i : lo_rows) (*firm)[size_t(i)] |= nu[c2++] > th;
+      for (Eigen::Index i : up_rows) (*firm)[size_t(i)] |= nu[c2++] > th;
+    }
+    return Face::CERTIFIED;
+  }
   const Vec signed_nu = B.completeOrthogonalDecomposition().solve(rhs);
   Eigen::Index j = 0;
   if (!(signed_nu.minCoeff(&j) < 0.0)) return Face::EMPTY;
@@ -221,22 +234,24 @@ inline void tight(const Vec &y, const Vec &l, const Vec &u, std::vector<char> &a
 // the certified point moved to the minimum-norm optimum on a face named by the point
 // (wbc.certify._canonical)
 inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char> &face_lo,
-                     const std::vector<char> &face_up) {
-  std::vector<char> lo, up;
+                     const std::vector<char> &face_up, std::vector<char> firm) {
+  std::vector<char> lo, up, firm2;
   tight(p.C * w, p.l, p.u, lo, up);
   Vec best = w, w2;
   std::pair<Eigen::Index, bool> rel;
   if (lo != face_lo || up != face_up) {
-    if (face_kkt(p, lo, up, w2, rel) == Face::CERTIFIED)
-      best = w2;
+    if (face_kkt(p, lo, up, w2, rel, &firm2) == Face::CERTIFIED)
+      best = w2, firm = firm2;
     else
       lo = face_lo, up = face_up;
   }
   const double best_f = objective(p.H, p.g, best);
   const double slack = 1e-12 * std::max(1.0, std::abs(best_f));
+  // each row in turn released where the smaller face still certifies; not a row whose
+  // multiplier is clearly positive (releasing it would leave its bound: a face solve spared)
   for (std::vector<char> *mask : {&lo, &up})
     for (size_t i = 0; i < mask->size(); ++i) {
-      if (!(*mask)[i]) continue;
+      if (!(*mask)[i] || firm[i]) continue;
       (*mask)[i] = 0;
       if (face_kkt(p, lo, up, w2, rel) == Face::CERTIFIED &&
           objective(p.H, p.g, w2) <= best_f + slack)
@@ -276,9 +291,10 @@ inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
     for (long t = 0; t < tries; ++t) {
       Vec w;
       std::pair<Eigen::Index, bool> rel;
-      const Face f = face_kkt(p, lo, up, w, rel);
+      std::vector<char> firm;
+      const Face f = face_kkt(p, lo, up, w, rel, &firm);
       if (f == Face::CERTIFIED) {
-        x = canonical(p, w, lo, up);
+        x = canonical(p, w, lo, up, std::move(firm));
         return true;
       }
       if (f == Face::EMPTY) break;
