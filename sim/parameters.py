@@ -29,8 +29,13 @@ def _require(ok: bool, name: str, value, expected: str) -> None:
 
 
 def _finite(value) -> bool:
-    """A real number (not a bool, a string or None) that is finite."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and np.isfinite(value)
+    """A real, finite number: not a bool, a string or None, nor an int beyond float's range."""
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        return False
+    try:
+        return bool(np.isfinite(float(value)))
+    except OverflowError:
+        return False
 
 
 def _in_range(name: str, value, lo: float, hi: float, expected: str) -> None:

@@ -16,6 +16,7 @@ force turns negative there and take-off is found inside the step. Jump height is
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,11 +69,11 @@ class VerticalProfile:
     z0: float = 0.0
 
     def __post_init__(self):
-        if not (np.isfinite(self.jump_height) and 0.0 < self.jump_height <= 2.0):
+        if not (_finite(self.jump_height) and 0.0 < self.jump_height <= 2.0):
             raise InvalidParameter("jump_height", self.jump_height, "a height in (0, 2] m")
-        if not (np.isfinite(self.duration) and 0.05 <= self.duration <= 2.0):
+        if not (_finite(self.duration) and 0.05 <= self.duration <= 2.0):
             raise InvalidParameter("pushoff_duration", self.duration, "a duration in [0.05, 2] s")
-        if not (np.isfinite(self.stroke) and 0.02 <= self.stroke <= 1.0):
+        if not (_finite(self.stroke) and 0.02 <= self.stroke <= 1.0):
             raise InvalidParameter("stroke", self.stroke, "a COM rise in [0.02, 1] m")
         T = self.duration
         coeffs = _coefficients(self.jump_height, T, self.stroke)
@@ -141,3 +142,13 @@ class VerticalProfile:
     ) -> VerticalProfile:
         """The inverse problem: the profile that gives ``jump_height`` [m] (ballistic flight)."""
         return cls(jump_height=jump_height, duration=duration, stroke=stroke, z0=z0)
+
+
+def _finite(value) -> bool:
+    """A real, finite number (not a bool; an int beyond float's range, 10**400, is not)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False

@@ -126,3 +126,31 @@ def test_a_posture_value_assigned_into_its_dict_is_checked_at_the_solve():
         qp.solve(Q, V)
     task.reference["knee"] = -1.0
     assert qp.solve(Q, V).status == "solved"
+
+
+@pytest.mark.parametrize(
+    "call, error, field",
+    [
+        (lambda: wbc.load_models("a\x00b.urdf"), wbc.UrdfError, "NUL byte"),
+        (lambda: wbc.load_models(3), wbc.InvalidInput, "urdf_path"),
+        (lambda: sim.simulate(urdf="robot\x00.urdf"), wbc.UrdfError, "NUL byte"),
+        (lambda: wbc.RobotState(None), wbc.InvalidInput, "model"),
+        (lambda: wbc.QPController(None, [wbc.ComTask("z")]), wbc.InvalidInput, "model"),
+        (
+            lambda: wbc.ContactQPController(
+                None, [wbc.PointContact("foot", "toe")], [wbc.ComTask("z")]
+            ),
+            wbc.InvalidInput,
+            "model",
+        ),
+        (lambda: wbc.ComTask("z", kp=10**400), wbc.InvalidInput, "kp"),
+        (lambda: sim.JumpParameters(dt=10**400), sim.InvalidParameter, "dt"),
+        (lambda: sim.JumpParameters(jump_height=10**400), sim.InvalidParameter, "jump_height"),
+    ],
+)
+def test_a_nul_byte_a_none_model_or_a_huge_int_is_the_projects_error(call, error, field):
+    """Issue 31, minor ones: ValueError (embedded null byte), AttributeError ('NoneType' has no
+    createData / existFrame), OverflowError and TypeError (an int beyond float's range) were
+    raised instead of the project's errors naming the argument."""
+    with pytest.raises(error, match=field):
+        call()

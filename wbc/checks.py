@@ -19,7 +19,10 @@ def real(name: str, value, expected: str = "a finite number") -> float:
         return float(value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidInput(name, value, expected)
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond float's range (10**400)
+        raise InvalidInput(name, value, expected) from None
     if not math.isfinite(value):
         raise InvalidInput(name, value, expected)
     return value

@@ -127,6 +127,8 @@ class ContactState(RobotState):
         contacts: Sequence[PointContact],
         unactuated: Sequence[str] | None = None,
     ):
+        if not isinstance(model, pin.Model):
+            raise InvalidInput("model", type(model).__name__, "a pinocchio.Model")
         contacts = tuple(contacts)
         if not contacts:
             raise InvalidInput("contacts", contacts, "at least one PointContact")

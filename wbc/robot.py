@@ -298,7 +298,11 @@ def load_models(
         raise InvalidInput("scales", scales, "a wbc.robot.BodyScales (or None)")
     if scales is not None and scales.nominal:
         scales = None
+    if urdf_path is not None and not isinstance(urdf_path, str | os.PathLike):
+        raise InvalidInput("urdf_path", urdf_path, "a path (str or os.PathLike) or None")
     path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
+    if "\x00" in str(path):  # the OS refuses it with a bare ValueError
+        raise UrdfError(path, "file", "its path holds a NUL byte")
     # the file's modification time and size in the cache key: an edited URDF is read again
     # (a notebook that edits the trunk's mass and reloads gets the new model)
     try:

@@ -54,6 +54,8 @@ class RobotState:
     """
 
     def __init__(self, model: pin.Model):
+        if not isinstance(model, pin.Model):
+            raise InvalidInput("model", type(model).__name__, "a pinocchio.Model")
         self.model = model
         self.data = model.createData()
         self.mass = float(pin.computeTotalMass(model))
