@@ -452,17 +452,21 @@ class LocalExecutor:
             yield row
 
     def close(self) -> None:
-        """Cancel what has not started and end the workers (a case still running with them)."""
-        if self._pool is not None:
-            for future in self._futures:
-                future.cancel()
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+        """End the workers (a case still running with them), then the pool.
+
+        The workers first: the pool's manager thread then fails the futures still pending
+        (BrokenProcessPool, which nobody reads any more) before ``shutdown`` returns. Cancelling
+        them first raced with it: on an interrupted sweep the manager thread set an exception on
+        a cancelled future and printed an ``InvalidStateError`` traceback.
+        """
         if self._lifeline is not None:  # the workers end with it (those running a case too)
             for fd in self._lifeline:
                 with contextlib.suppress(OSError):
                     os.close(fd)
             self._lifeline = None
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
 
 class DaskExecutor:
