@@ -10,8 +10,9 @@
 // description can name (revolute and prismatic about x, y, z, and a composite of those), which
 // keeps the compile at a fraction of the default collection's time and memory.
 //
-// The task stack mirrors the Python backend exactly (wbc/formulation.py's layout and assembly,
-// wbc/solver.py's warm start, least-squares fallback and hard-residual check, Eq. 18 torques).
+// The task stack is QPController's one implementation (wbc/formulation.py's layout; ProxSuite
+// warm-started, the least-squares fallback, the hard-residual check, Eq. 18 torques); its
+// unoptimized Python reference, for the tests only, is tests/reference/python.py.
 // The seam is typed: Python hands over a ModelSpec (JointSpec per joint), one TaskSpec per task
 // (a TaskKind and its named fields), the SolverSettings defined once in wbc/solver.py and the
 // layout of wbc/formulation.py; a solve returns a Solution with a SolveStatus. The per-tick task
@@ -25,7 +26,8 @@
 // rows, the limits' rows (torques and joint ranges computed here, constant rows given once),
 // a KKT solve of the equality rows (the answer where no limit is active), else its two
 // ProxSuite QPs (hard tasks as equalities; then, when that fails, weighted in the objective),
-// mirroring wbc/backends/contact_python.py. Its answer is a ContactSolution.
+// (its Python reference, for the tests only: tests/reference/contact_python.py). Its answer is
+// a ContactSolution.
 //
 // The engine's files (wbc/engine/), by concept; this file, the one translation unit, includes
 // them all and holds the Python face (the PYBIND11_MODULE block):

@@ -1,6 +1,6 @@
-// struct ContactStack: the inverse-dynamics QP x = (q'', f), the compiled backend of
-// wbc.ContactQPController (wbc/backends/contact_compiled.py; the Python one:
-// wbc/backends/contact_python.py). Here: the contacts, the stack's members and construction,
+// struct ContactStack: the inverse-dynamics QP x = (q'', f), the engine of
+// wbc.ContactQPController (its face: wbc/backends/contact_compiled.py; its Python reference, for
+// the tests: tests/reference/contact_python.py). Here: the contacts, the stack's members and construction,
 // update, the rows' assembly, one ProxSuite stage's run and the answer (a ContactSolution).
 // Its solve is split by concept, as members defined in their own files:
 //   contact_stages.hpp  stage 0 (one KKT solve), stage 1 on independent rows and its
@@ -39,8 +39,8 @@ using faces::Split;
 // wbc.ContactQPController on a floating model, one tick per call: the robot terms (Core), each
 // contact's world-aligned Jacobian rows, drift, position and velocity, the task rows
 // (TaskBlock), the dynamics' unactuated rows, the contact rows, the limits' rows, then two
-// ProxSuite QPs built once and warm-started (wbc/backends/contact_python.py, operation for
-// operation): the first with the hard tasks as equalities, the second (when the first fails)
+// ProxSuite QPs built once and warm-started (tests/reference/contact_python.py is the
+// reference it is tested against): the first with the hard tasks as equalities, the second (when the first fails)
 // with them in the objective, weighted by hard_weight, at the relaxed settings.
 
 // A point contact (wbc.PointContact) at a frame: its parent joint and its placement in that
@@ -309,10 +309,10 @@ struct ContactStack {
   }
 
   // one stage: build (cold) or update and warm-start, solve; the answer into x. A failed
-  // stage's object is rebuilt cold at its next solve (wbc.solver.ProxQPSolver.reset). Returns
+  // stage's object is rebuilt cold at its next solve (tests/reference/solver.py's ProxQPSolver.reset). Returns
   // whether it solved (ProxSuite solved, finite answer), with its raw status and iterations.
   // Without Ruiz equilibration; tuned: the settings' rho and mu, else ProxSuite's defaults
-  // (wbc/backends/contact_python.py says what was measured).
+  // (tests/reference/contact_python.py says what was measured).
   bool run(QP &p, bool &ready, const SolverSettings &s, int n_eq_rows, const QPMat &Hs,
            const Vec &gs, pqp::QPSolverOutput &raw, int &iterations, bool tuned) {
     return run_rows(p, ready, s, A.bottomRows(n_eq_rows), b.tail(n_eq_rows), Hs, gs, raw,

@@ -1,5 +1,5 @@
-// The contact stack's solve (wbc/backends/contact_python.py, operation for operation; stage 0
-// as wbc/backends/contact_base.py's EqualityStage): stage 0, the equality-constrained optimum
+// The contact stack's solve (tested against tests/reference/contact_python.py, stage 0 against
+// its EqualityStage): stage 0, the equality-constrained optimum
 // by one KKT solve (direct); else stage 1, ProxSuite with the hard tasks as equalities, on
 // independent equality rows, its answer certified on its active face (faces.hpp,
 // wbc/certify.py); else stage 2, the hard tasks relaxed into the objective. Members of
@@ -55,7 +55,7 @@ inline void ContactStack::certify(const QPMat &Hs, const Vec &gs, int n_eq_rows)
 }
 
 // stage 2's objective: the hard tasks' rows weighted by hard_weight, all of it divided by
-// hard_weight (the same minimizer): wbc/backends/contact_python.py says why
+// hard_weight (the same minimizer): tests/reference/contact_python.py says why
 inline void ContactStack::relax() {
   const auto At = A.topLeftCorner(n_task, nv);
   const double inv_w = 1.0 / hard_weight;
@@ -65,7 +65,7 @@ inline void ContactStack::relax() {
   gr.head(nv).noalias() -= At.transpose() * b.head(n_task);
 }
 
-// whether every equality row is met to the tolerance (wbc.solver.ProxQPSolver.hard_rows_met)
+// whether every equality row is met to the tolerance (tests/reference/solver.py's ProxQPSolver.hard_rows_met)
 inline bool ContactStack::hard_rows_met() {
   if (n_eqs == 0) return true;
   eq_res.noalias() = A * x;
@@ -126,7 +126,7 @@ inline py::object ContactStack::solve_current(const double *params) {
             .count();
     return answer(SolveStatus::LEAST_SQUARES, raw, iterations, us);
   }
-  // stage 1 with the settings, then with ProxSuite's defaults (wbc/backends/contact_python.py)
+  // stage 1 with the settings, then with ProxSuite's defaults (tests/reference/contact_python.py)
   // on independent equality rows (ContactPythonBackend._independent); none: inconsistent
   status = SolveStatus::LEAST_SQUARES;
   const int rank = independent_rows();
@@ -152,7 +152,7 @@ inline py::object ContactStack::solve_current(const double *params) {
   }
   if (status != SolveStatus::SOLVED) {
     relax();
-    // infeasible only when both settings fail (wbc/backends/contact_python.py)
+    // infeasible only when both settings fail (tests/reference/contact_python.py)
     if (!run(qp_r, qp_r_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, true) &&
         !run(qp_r2, qp_r2_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, false))
       status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED

@@ -17,10 +17,10 @@ namespace faces {
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
-constexpr double kRank = 1e-9;         // wbc.hqp_faces.RANK_TOLERANCE
+constexpr double kRank = 1e-9;         // tests/reference/hqp_faces.py: RANK_TOLERANCE
 constexpr double kFirm = 1e-3;  // a multiplier this share of the largest: its row stays active
-constexpr double kActive = 1e-7;       // wbc.hqp_faces.POLISH_ACTIVE, wbc.certify.TIGHT
-constexpr double kStationarity = 1e-9; // wbc.certify.STATIONARITY
+constexpr double kActive = 1e-7;       // tests/reference/hqp_faces.py: POLISH_ACTIVE, tests/reference/certify.py: TIGHT
+constexpr double kStationarity = 1e-9; // tests/reference/certify.py: STATIONARITY
 
 // M = Ur diag(s) Vr^T with the rank decided by kRank (the null space Vn beside it)
 struct Split {
@@ -31,7 +31,7 @@ struct Split {
 
 // the rank counts singular values above kRank * max(s_max, scale); scale: the size of the
 // rows before a null-space projection (|A|_F of M = A Z), where rows the levels above fix
-// project to rounding (wbc/hqp_faces.py's null_split)
+// project to rounding (tests/reference/hqp_faces.py's null_split)
 inline Split split(const Mat &M, double scale = 0.0) {
   Split out;
   const int cols = int(M.cols());
@@ -101,7 +101,7 @@ inline Vec nnls(const Mat &B, const Vec &c) {
 
 
 // the minimum-norm minimizer of 1/2 x'Hx + g'x on E x = e; false: no such point (an empty face,
-// an objective unbounded along a free direction) -- wbc.certify.face_optimum
+// an objective unbounded along a free direction) -- tests/reference/certify.py: face_optimum
 inline bool face_optimum(const Mat &H, const Vec &g, const Mat &E, const Vec &e, Vec &x) {
   const Eigen::Index n = H.rows();
   Vec x0 = Vec::Zero(n);
@@ -153,7 +153,7 @@ struct FaceProblem {
 
 enum class Face { CERTIFIED, EMPTY, RELEASE };
 
-// a face's optimum and its certificate (wbc.certify._face_kkt); RELEASE: the row to release
+// a face's optimum and its certificate (tests/reference/certify.py: _face_kkt); RELEASE: the row to release
 // in `release` (index into C, and whether its upper bound). Where CERTIFIED and `firm` is
 // given, firm[i] says row i (of C) has a clearly positive multiplier (kFirm of the largest)
 // at one of its bounds: releasing it cannot leave a certified face of no larger objective.
@@ -232,7 +232,7 @@ inline void tight(const Vec &y, const Vec &l, const Vec &u, std::vector<char> &a
 }
 
 // the certified point moved to the minimum-norm optimum on a face named by the point
-// (wbc.certify._canonical)
+// (tests/reference/certify.py: _canonical)
 inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char> &face_lo,
                      const std::vector<char> &face_up, std::vector<char> firm) {
   std::vector<char> lo, up, firm2;
@@ -263,7 +263,7 @@ inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char>
 }
 
 // ProxSuite's answer x (multipliers z) solved again on its face where KKT certifies it
-// (wbc.certify.certified_face); false: x is left as it is
+// (tests/reference/certify.py: certified_face); false: x is left as it is
 inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
   if (p.C.rows() == 0) return false;
   p.ZA = p.A.rows() > 0 ? split(p.A).Vn : Mat(Mat::Identity(p.H.rows(), p.H.rows()));

@@ -32,7 +32,7 @@ struct Integrator {
                                 pinocchio::Convention::WORLD);
   }
 
-  // _Phase._rk4, operation for operation
+  // classical RK4, torque held (tested against tests/reference/integrator.py)
   void rk4(const CRef &tau, double h, const double *a) {
     if (a) {
       k1.head(nq) = x.tail(nv);

@@ -1,5 +1,6 @@
-// struct Stack: a task stack solved as one ProxSuite dense QP over q'', the compiled backend
-// of wbc.QPController (wbc/backends/compiled.py; the Python one: wbc/backends/python.py).
+// struct Stack: a task stack solved as one ProxSuite dense QP over q'', the engine
+// of wbc.QPController (its face: wbc/backends/compiled.py; its Python reference, for the tests:
+// tests/reference/python.py).
 #pragma once
 
 #include "common.hpp"
@@ -68,14 +69,14 @@ struct Stack {
   }
 
   // after a failed solve: new ProxSuite objects, built (cold) at the next solve, so that a
-  // failed answer is never the next one's warm start (wbc.solver.ProxQPSolver.reset)
+  // failed answer is never the next one's warm start (tests/reference/solver.py's ProxQPSolver.reset)
   void reset() {
     qp_ls = pqp::dense::QP<double>(nv, n_eq, n_in);
     qp_ls_ready = false;
     reset_main();
   }
 
-  // the main QP alone, when the fallback answered (wbc.solver.ProxQPSolver.solve)
+  // the main QP alone, when the fallback answered (tests/reference/solver.py's ProxQPSolver.solve)
   void reset_main() {
     qp = pqp::dense::QP<double>(nv, n_eq, n_in);
     qp_ready = false;
