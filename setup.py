@@ -97,7 +97,12 @@ class EngineBuildExt(build_ext):
             )
         try:
             super().build_extension(ext)
-        except (CCompilerError, CompileError) as exc:
+        except CompileError as exc:  # the compiler ran and refused the source: not a missing one
+            raise RuntimeError(
+                f"jumper: the engine (wbc/engine/) failed to compile with {compiler}: {exc} "
+                "(its error is printed above; a C++17 compiler is needed)"
+            ) from exc
+        except CCompilerError as exc:
             raise RuntimeError(NO_COMPILER.format(error=exc)) from exc
 
 

@@ -502,7 +502,7 @@ def test_parameter_gathering_follows_the_declared_names(monkeypatch):
 
     from wbc.backends import compiled
 
-    task = SimpleNamespace(a=1.0, b=2.0, c=3.0, rows=(4.0, 5.0))
+    task = SimpleNamespace(a=1.0, b=2.0, c=3.0, rows=(4.0, 5.0), pose=(6.0, 7.0, 8.0))
     cases = {
         ("rows",): (4.0, 5.0),
         ("a", "rows"): (1.0, 4.0, 5.0),
@@ -510,8 +510,13 @@ def test_parameter_gathering_follows_the_declared_names(monkeypatch):
         ("a", "b"): (1.0, 2.0),
         ("a",): (1.0,),
         ("rows", "a"): (4.0, 5.0, 1.0),
+        ("a", "pose"): (1.0, 6.0, 7.0, 8.0),  # a vector of a fixed count (a frame's reference)
+        ("a", "rows", "pose"): (1.0, 4.0, 5.0, 6.0, 7.0, 8.0),
     }
     for names, expected in cases.items():
-        declared = [SimpleNamespace(name=n, per_row=n == "rows") for n in names]
+        declared = [
+            SimpleNamespace(name=n, per_row=n == "rows", count=3 if n == "pose" else 1)
+            for n in names
+        ]
         monkeypatch.setattr(compiled._core, "parameter_names", lambda kind, d=declared: d)
         assert tuple(compiled._gather(None, task)(task)) == expected, names

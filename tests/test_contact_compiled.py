@@ -541,7 +541,8 @@ def test_contact_solution_is_typed_and_frames_exported(models, rng):
     assert len(sol.active) == len(cc.limits) and all(isinstance(k, int) for k in sol.active)
     spec = _compiled.export_contact(models.flight, cc.contacts[0])
     frame = models.flight.frames[models.toe_frame_flight]
-    assert spec.joint == frame.parentJoint and spec.moment
+    assert spec.joint == frame.parentJoint  # the moment contact: force (x, z, m_y), held (x, z)
+    assert spec.force_rows == [0, 2, 4] and spec.motion_rows == [0, 2] and not spec.local
     np.testing.assert_array_equal(spec.placement, frame.placement.homogeneous)
     names = tuple(_compiled._core.contact_parameter_names())
     assert names[:2] == ("kp", "kd") and all(hasattr(cc.contacts[0], n) for n in names[:2])

@@ -9,7 +9,7 @@ from .closed_form import (
     zmp_control,
 )
 from .contact_qp import ContactQPController, ContactQPResult
-from .contacts import ContactState, PointContact
+from .contacts import Contact, ContactState, PointContact, SurfaceContact
 from .dynamics import (
     GroundReaction,
     ground_reaction,
@@ -43,6 +43,7 @@ from .limits import (
     Limit,
     LimitRows,
     NormalForceLimit,
+    SurfaceWrenchLimit,
     TorqueLimit,
 )
 from .qp import QPController, QPResult
@@ -56,7 +57,17 @@ from .robot import (
 )
 from .solver import SolverSettings, SolveStatus
 from .state import RobotState
-from .tasks import ComTask, CoordinateTask, CouplingTask, PostureTask, Task, TaskRows, ZmpTask
+from .tasks import (
+    AngularMomentumTask,
+    ComTask,
+    CoordinateTask,
+    CouplingTask,
+    FrameTask,
+    PostureTask,
+    Task,
+    TaskRows,
+    ZmpTask,
+)
 
 __version__ = "0.1.0"
 
@@ -70,6 +81,11 @@ __all__ = [
     "CopLimit",
     "LimitsInfeasible",
     "PointContact",
+    "SurfaceContact",
+    "SurfaceWrenchLimit",
+    "Contact",
+    "FrameTask",
+    "AngularMomentumTask",
     "ContactState",
     "ContactQPResult",
     "ContactQPController",

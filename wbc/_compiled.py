@@ -14,7 +14,7 @@ import numpy as np
 
 from .exceptions import CompiledBackendError, UnsupportedJoint
 
-API_VERSION = 12
+API_VERSION = 13
 """The interface of the engine, ``wbc/engine/``, this package expects (its ``API_VERSION``)."""
 
 try:
@@ -115,20 +115,30 @@ def export_contact(model, contact):
 
     The model description has no frames: the frame goes over as its parent joint's id (the
     same in the rebuilt model, whose joints are the exported ones in order) and its placement
-    in that joint's frame, with the contact's ``moment``.
+    in that joint's frame, with the contact's ``force_rows``, ``motion_rows`` and ``local``.
 
     Raises:
         CompiledBackendError: the extension is not built.
     """
     if _core is None:
         raise CompiledBackendError("build of wbc._core", IMPORT_ERROR)
-    frame = model.frames[model.getFrameId(contact.frame)]
-    joint = getattr(frame, "parentJoint", None)
-    if joint is None:  # Pinocchio 2's name
-        joint = frame.parent
+    joint, placement = export_frame(model, contact.frame)
     return _core.ContactSpec(
-        joint=int(joint), placement=frame.placement.homogeneous, moment=bool(contact.moment)
+        joint=joint,
+        placement=placement,
+        force_rows=list(contact.force_rows),
+        motion_rows=list(contact.motion_rows),
+        local=bool(contact.local),
     )
+
+
+def export_frame(model, frame: str) -> tuple[int, np.ndarray]:
+    """A frame as the C++ side takes it: its parent joint's id and its placement there (4x4)."""
+    f = model.frames[model.getFrameId(frame)]
+    joint = getattr(f, "parentJoint", None)
+    if joint is None:  # Pinocchio 2's name
+        joint = f.parent
+    return int(joint), f.placement.homogeneous.copy()
 
 
 def integrator(model):

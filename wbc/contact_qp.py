@@ -39,7 +39,7 @@ from .backends.contact_base import (
     contact_settings,
 )
 from .backends.contact_strict import StrictStack, shortcut_entries
-from .contacts import ContactState, PointContact
+from .contacts import Contact, ContactState
 from .exceptions import InvalidInput
 from .formulation import QPProblem, StackLayout, TaskEntry
 from .limits.base import Limit
@@ -60,8 +60,8 @@ class ContactQPController:
 
     Args:
         model: a floating-base Pinocchio model (the jumper's flight model).
-        contacts: :class:`~wbc.contacts.PointContact` objects (the active contact set; another
-            set is another controller).
+        contacts: :class:`~wbc.PointContact` or :class:`~wbc.SurfaceContact` objects (the
+            active set; another set is another controller).
         tasks: Tasks (hard) or :class:`~wbc.TaskEntry` (hard or soft), rows over q̈.
         regularization: tasks with weight ``regularization_weight`` (the couplings).
         limits: :class:`~wbc.limits.Limit` objects: over q̈ (:class:`JointRangeLimit`,
@@ -96,7 +96,7 @@ class ContactQPController:
     def __init__(
         self,
         model,
-        contacts: Sequence[PointContact],
+        contacts: Sequence[Contact],
         tasks: Sequence[Task | TaskEntry],
         regularization: Sequence[Task] = (),
         regularization_weight: float = 1e-2,

@@ -339,7 +339,14 @@ class ContactPythonBackend(Backend):
         asm = self._tasks
         residuals = TaskResiduals(asm.rows_A @ qdd - asm.rows_b, self.layout.ranges)
         forces = {c.name: x[state.force_slices[c.name]] for c in self.contacts}
-        toe_torque = next((float(forces[c.name][2]) for c in self.contacts if c.moment), 0.0)
+        toe_torque = next(  # the first force through the angular y row (the engine's rule)
+            (
+                float(forces[c.name][c.force_rows.index(4)])
+                for c in self.contacts
+                if 4 in c.force_rows
+            ),
+            0.0,
+        )
         active, violation = {}, 0.0
         if self.n_in:
             p = self._problem

@@ -34,6 +34,8 @@ from ..formulation import QPProblem, StackLayout, TaskResiduals
 from ..solver import SolveStatus
 from ..state import RobotState
 from ..tasks.com import ComTask
+from ..tasks.frame import FrameTask
+from ..tasks.momentum import AngularMomentumTask
 from ..tasks.posture import PostureTask
 from ..tasks.zmp import ZmpTask
 from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
@@ -45,7 +47,13 @@ def _kinds() -> dict:
     if _core is None:
         return {}
     kind = _core.TaskKind
-    return {ComTask: kind.COM, ZmpTask: kind.ZMP, PostureTask: kind.POSTURE}
+    return {
+        ComTask: kind.COM,
+        ZmpTask: kind.ZMP,
+        PostureTask: kind.POSTURE,
+        FrameTask: kind.FRAME,
+        AngularMomentumTask: kind.MOMENTUM,
+    }
 
 
 COMPILED_KINDS = _kinds()
@@ -89,7 +97,7 @@ def _gather(kind, task):
     """A function of the task that returns its per-tick parameters as one flat tuple."""
     params = _core.parameter_names(kind)
     names = [p.name for p in params]
-    per_row = [p.per_row for p in params]
+    per_row = [p.per_row or p.count != 1 for p in params]  # the vectors
     if not names:
         return None
     get = operator.attrgetter(*names) if len(names) > 1 else (lambda t: (getattr(t, names[0]),))
@@ -118,19 +126,30 @@ FAST_FIELDS = {
     ComTask: ("_acceleration", "_position", "_velocity", "_kp", "_kd"),
     ZmpTask: ("_point", "_ground_height"),
     PostureTask: ("_kp", "_kd"),
+    FrameTask: ("_kp", "_kd"),
+    AngularMomentumTask: ("_kp",),
 }
 """Task class -> the instance fields that hold its ``parameter_names`` in order (the floats its
 checked setters store), which the C++ reader takes directly; a posture's reference values follow,
-read from its ``reference`` dict by joint name."""
+read from its ``reference`` dict by joint name, a frame's and a momentum task's from their float64
+array (:data:`FAST_ARRAYS`)."""
+
+FAST_ARRAYS = {FrameTask: "_reference_values", AngularMomentumTask: "_values"}
+"""Task class -> the float64 array field that holds the rest of its parameters, in order."""
 
 
 def parameter_source(task, gather):
     """A ``wbc._core.ParameterSource`` for the task: its :data:`FAST_FIELDS`, else ``gather``."""
     fields = FAST_FIELDS[type(task)]
     extra = {}
+    count = len(fields)
     if type(task) is PostureTask:
         extra = {"mapping": "reference", "keys": list(task.joints)}
-    count = len(fields) + len(extra.get("keys", ()))
+        count += len(task.joints)
+    elif type(task) in FAST_ARRAYS:
+        array = getattr(task, FAST_ARRAYS[type(task)])
+        extra = {"array": FAST_ARRAYS[type(task)], "array_dim": len(array)}
+        count += len(array)
     return _core.ParameterSource(obj=task, fields=list(fields), gather=gather, count=count, **extra)
 
 
@@ -165,6 +184,17 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
         elif kind == _core.TaskKind.POSTURE:
             extra["vidx"] = [state.velocity_index(j) for j in task.joints]
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
+        elif kind == _core.TaskKind.FRAME:
+            if not model.existFrame(task.frame):
+                frames = [f.name for f in model.frames]
+                raise InvalidInput(f"task {task.name!r} frame", task.frame, f"one of {frames}")
+            joint, placement = _compiled.export_frame(model, task.frame)
+            modes = {"pose": 0, "position": 1, "orientation": 2}
+            extra.update(
+                joint=joint, placement=placement, mode=modes[task.mode], axes=list(task.axes)
+            )
+        elif kind == _core.TaskKind.MOMENTUM:
+            extra["axes"] = list(task.axes)
         elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
             extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
         if kind == _core.TaskKind.POSTURE:  # its constant matrix: the joints' selection rows

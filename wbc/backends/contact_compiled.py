@@ -59,23 +59,30 @@ COMPILED_LIMITS = (TorqueLimit, JointRangeLimit)
 """The limit classes (exactly) whose varying rows the contact stack computes; any limit with
 ``constant = True`` goes over as its rows."""
 
-CONTACT_PARAMETERS = ("kp", "kd", "has_reference", "reference_x", "reference_z")
+CONTACT_PARAMETERS = ("kp", "kd", "has_reference", "reference")
 """The per-tick parameters of a contact as :func:`contact_gather` gathers them (checked against
-``wbc._core.contact_parameter_names()`` at build)."""
+``wbc._core.contact_parameter_names()`` at build): "reference" stands for one value per axis
+of the contact's ``reference_axes``."""
 
 
 def contact_gather(c) -> tuple:
     """A contact's :data:`CONTACT_PARAMETERS` (its reference may be None: where it is now)."""
     ref = c.reference
     if ref is None:
-        return (c.kp, c.kd, 0.0, 0.0, 0.0)
-    return (c.kp, c.kd, 1.0, ref[0], ref[1])
+        return (c.kp, c.kd, 0.0, *(0.0 for _ in c.reference_axes))
+    return (c.kp, c.kd, 1.0, *(float(r) for r in ref))
 
 
 def contact_source(c):
-    """The C++ reader's source of a contact: its gains' fields, its reference (None or (x, z))."""
+    """The C++ reader's source of a contact: its gains' fields, its reference (None or a point)."""
+    n = len(c.reference_axes)
     return _core.ParameterSource(
-        obj=c, fields=["_kp", "_kd"], point="reference", point_dim=2, gather=contact_gather, count=5
+        obj=c,
+        fields=["_kp", "_kd"],
+        point="reference",
+        point_dim=n,
+        gather=contact_gather,
+        count=3 + n,
     )
 
 

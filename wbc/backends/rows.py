@@ -30,7 +30,14 @@ def _shape(tasks, model) -> tuple:
     return (
         id(model),
         *(
-            (id(t), type(t), getattr(t, "axis", None), tuple(getattr(t, "joints", ())))
+            (
+                id(t),
+                type(t),
+                getattr(t, "axis", None),
+                tuple(getattr(t, "joints", ())),
+                getattr(t, "frame", None),
+                getattr(t, "axes", None),
+            )
             for t in tasks
         ),
     )

@@ -99,7 +99,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 12;
+  m.attr("API_VERSION") = 13;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -139,27 +139,34 @@ PYBIND11_MODULE(_core, m) {
       .value("ZMP", TaskKind::ZMP)
       .value("POSTURE", TaskKind::POSTURE)
       .value("CONSTANT", TaskKind::CONSTANT)
-      .value("PYTHON", TaskKind::PYTHON);
+      .value("PYTHON", TaskKind::PYTHON)
+      .value("FRAME", TaskKind::FRAME)
+      .value("MOMENTUM", TaskKind::MOMENTUM);
   py::class_<Parameter>(m, "Parameter", "A per-tick task parameter: its attribute name")
       .def_readonly("name", &Parameter::name)
-      .def_readonly("per_row", &Parameter::per_row);
+      .def_readonly("per_row", &Parameter::per_row)
+      .def_readonly("count", &Parameter::count);
   m.def("parameter_names", &parameter_names, py::arg("kind"),
         "The per-tick parameters of a kind, in the order the stack reads them");
   py::class_<TaskSpec>(m, "TaskSpec", "One task of a compiled stack")
       .def(py::init([](TaskKind kind, int dim, double weight, bool constant_matrix,
                        bool constant, int axis, std::vector<int> qidx, std::vector<int> vidx,
-                       std::optional<Mat> A, std::optional<Vec> b, py::object fn) {
+                       std::optional<Mat> A, std::optional<Vec> b, py::object fn,
+                       std::vector<int> axes, int joint, int mode, Eigen::Matrix4d placement) {
              TaskSpec s;
              s.kind = kind, s.dim = dim, s.weight = weight;
              s.constant_matrix = constant_matrix, s.constant = constant, s.axis = axis;
              s.qidx = std::move(qidx), s.vidx = std::move(vidx);
              s.A = std::move(A), s.b = std::move(b), s.fn = std::move(fn);
+             s.axes = std::move(axes), s.joint = joint, s.mode = mode, s.placement = placement;
              return s;
            }),
            py::kw_only(), py::arg("kind"), py::arg("dim"), py::arg("weight"),
            py::arg("constant_matrix"), py::arg("constant"), py::arg("axis") = 0,
            py::arg("qidx") = std::vector<int>{}, py::arg("vidx") = std::vector<int>{},
-           py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("fn") = py::none())
+           py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("fn") = py::none(),
+           py::arg("axes") = std::vector<int>{}, py::arg("joint") = 0, py::arg("mode") = 0,
+           py::arg("placement") = Eigen::Matrix4d::Identity().eval())
       .def_readonly("kind", &TaskSpec::kind)
       .def_readonly("dim", &TaskSpec::dim)
       .def_readonly("weight", &TaskSpec::weight)
@@ -285,14 +292,16 @@ PYBIND11_MODULE(_core, m) {
                               "Where one task's or contact's per-tick parameters are read")
       .def(py::init([](py::object obj, std::vector<py::object> fields, py::object mapping,
                        std::vector<py::object> keys, py::object point, int point_dim,
-                       py::object gather, int count) {
+                       py::object array, int array_dim, py::object gather, int count) {
              return ParameterSource{std::move(obj),   std::move(fields), std::move(mapping),
                                     std::move(keys),  std::move(point),  point_dim,
-                                    std::move(gather), count};
+                                    std::move(array), array_dim,         std::move(gather),
+                                    count};
            }),
            py::kw_only(), py::arg("obj"), py::arg("fields"), py::arg("mapping") = py::none(),
            py::arg("keys") = std::vector<py::object>(), py::arg("point") = py::none(),
-           py::arg("point_dim") = 0, py::arg("gather"), py::arg("count"));
+           py::arg("point_dim") = 0, py::arg("array") = py::none(), py::arg("array_dim") = 0,
+           py::arg("gather"), py::arg("count"));
   py::class_<ParameterReader>(m, "ParameterReader",
                               "A stack's per-tick parameters, read from the objects that hold them")
       .def(py::init<std::vector<ParameterSource>>(), py::arg("sources"))
@@ -371,14 +380,20 @@ PYBIND11_MODULE(_core, m) {
 
   // the contact stack (wbc.ContactQPController's compiled backend)
   py::class_<ContactSpec>(m, "ContactSpec",
-                          "A point contact: its frame's parent joint and placement, moment")
-      .def(py::init([](int joint, Eigen::Matrix4d placement, bool moment) {
-             return ContactSpec{joint, placement, moment};
+                          "A contact: its frame's parent joint and placement, the rows of the "
+                          "frame's 6-D world-aligned Jacobian its force acts through and holds")
+      .def(py::init([](int joint, Eigen::Matrix4d placement, std::vector<int> force_rows,
+                       std::vector<int> motion_rows, bool local) {
+             return ContactSpec{joint, placement, std::move(force_rows), std::move(motion_rows),
+                                local};
            }),
-           py::kw_only(), py::arg("joint"), py::arg("placement"), py::arg("moment"))
+           py::kw_only(), py::arg("joint"), py::arg("placement"), py::arg("force_rows"),
+           py::arg("motion_rows"), py::arg("local") = false)
+      .def_readonly("local", &ContactSpec::local)
       .def_readonly("joint", &ContactSpec::joint)
       .def_readonly("placement", &ContactSpec::placement)
-      .def_readonly("moment", &ContactSpec::moment);
+      .def_readonly("force_rows", &ContactSpec::force_rows)
+      .def_readonly("motion_rows", &ContactSpec::motion_rows);
   m.def("contact_parameter_names", &contact_parameter_names,
         "The per-tick parameters of a contact, in the order the contact stack reads them");
   m.def(
@@ -474,10 +489,13 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "contact_position",
           [](const ContactStack &s, int k) {
-            if (k < 0 || 2 * k >= s.n_c) throw std::invalid_argument("contact index");
-            return py::make_tuple(s.c_pos[2 * k], s.c_pos[2 * k + 1]);
+            if (k < 0 || k >= int(s.contacts.size())) throw std::invalid_argument("contact index");
+            py::list out;
+            for (int r : s.contacts[size_t(k)].motion_rows)
+              if (r < 3) out.append(s.c_pos[size_t(k)][r]);
+            return py::tuple(out);
           },
-          py::arg("k"), "contact k's (x, z) at the last update [m]")
+          py::arg("k"), "contact k's coordinates along its linear motion rows at the last update [m]")
       .def("problem", [](const ContactStack &s) {
         py::dict out;  // wbc.formulation.QPProblem's fields, the first stage's
         out["H"] = Mat(s.H);

@@ -19,6 +19,7 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -43,30 +44,64 @@ using faces::Split;
 // reference it is tested against): the first with the hard tasks as equalities, the second (when the first fails)
 // with them in the objective, weighted by hard_weight, at the relaxed settings.
 
-// A point contact (wbc.PointContact) at a frame: its parent joint and its placement in that
-// joint's frame (the model description has no frames), and whether it also gives a moment
-// about +y. Its gains and reference are per-tick parameters (contact_parameter_names).
+// A contact (wbc.PointContact, wbc.SurfaceContact) at a frame: its parent joint and its
+// placement in that joint's frame (the model description has no frames), the rows of the
+// frame's 6-D LOCAL_WORLD_ALIGNED Jacobian (0-2 linear x, y, z; 3-5 angular) its force
+// variables act through, and the rows its acceleration holds. The planar toe: force (0, 2) or
+// (0, 2, 4) with the moment, motion (0, 2); a 3-D point: (0, 1, 2) both; a sole: all six. Its
+// gains and reference are per-tick parameters (contact_parameter_names): the reference has one
+// coordinate per linear motion row. With local, the rows are the LOCAL Jacobian's (the force is
+// the wrench in the frame's axes, the held acceleration its spatial one), the position error
+// R^T (p - p_ref) in those axes.
 struct ContactSpec {
   int joint = 0;
   Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();
-  bool moment = false;
+  std::vector<int> force_rows, motion_rows;
+  bool local = false;  // the rows of the LOCAL Jacobian instead (a sole: its wrench, its axes)
+
+  int linear_rows() const {
+    return int(std::count_if(motion_rows.begin(), motion_rows.end(), [](int r) { return r < 3; }));
+  }
+  int parameter_count() const { return 3 + linear_rows(); }
 };
 
 // the per-tick parameters of a contact, in the order the stack reads them (has_reference 0:
-// the reference is where the contact is now, as ContactState sets it at its first update)
+// the reference is where the contact is now, as ContactState sets it at its first update);
+// "reference" stands for one value per linear motion row
 std::vector<std::string> contact_parameter_names() {
-  return {"kp", "kd", "has_reference", "reference_x", "reference_z"};
+  return {"kp", "kd", "has_reference", "reference"};
 }
-constexpr int CONTACT_PARAMS = 5;
+
+void check_rows(const std::vector<int> &rows, const char *what) {
+  std::vector<bool> seen(6, false);
+  for (int r : rows) {
+    if (r < 0 || r > 5 || seen[size_t(r)])
+      throw std::invalid_argument(std::string("contact ") + what + ": distinct rows in 0..5");
+    seen[size_t(r)] = true;
+  }
+}
 
 int force_dim(const std::vector<ContactSpec> &contacts) {
   int n = 0;
-  for (const auto &c : contacts) n += c.moment ? 3 : 2;
+  for (const auto &c : contacts) n += int(c.force_rows.size());
+  return n;
+}
+
+int motion_dim(const std::vector<ContactSpec> &contacts) {
+  int n = 0;
+  for (const auto &c : contacts) n += int(c.motion_rows.size());
+  return n;
+}
+
+int contact_parameters(const std::vector<ContactSpec> &contacts) {
+  int n = 0;
+  for (const auto &c : contacts) n += c.parameter_count();
   return n;
 }
 
 struct ContactStack {
   using J6Mat = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
   using QP = pqp::dense::QP<double>;
   struct TorqueRows {
     int row;
@@ -94,7 +129,10 @@ struct ContactStack {
   std::vector<SE3> placements;
   std::vector<J6Mat> J6;    // each contact's LOCAL_WORLD_ALIGNED Jacobian
   Mat Jf;                   // (nf, nv) the rows each force acts through
-  Vec c_pos, c_vel, c_acc;  // (2 nc) each contact's (x, z): position, velocity, drift
+  std::vector<Eigen::Vector3d> c_pos;   // each contact's position (world) [m]
+  std::vector<Vector6> c_vel, c_acc;    // its LWA velocity and classical drift (q'' = 0), or
+                                        // LOCAL velocity and spatial drift (a local contact)
+  std::vector<Eigen::Matrix3d> c_rot;   // a local contact's R^T (world to its axes)
   QPMat H, Hr, A, C;        // both stages' matrices (stage 2: Hr, gr, the physics rows of A)
   Vec g, gr, b, l, u;
   std::vector<TorqueRows> torque;
@@ -108,7 +146,7 @@ struct ContactStack {
   std::vector<int> limit_start, limit_dim_;
   std::vector<py::object> limit_keys, contact_keys;  // the result's dict keys (names)
   std::vector<int> force_start;                       // each contact's first force row in x
-  int moment_row = -1;                                // x's row of the first moment, or -1
+  int moment_row = -1;  // x's row of the first force acting through the angular y row, or -1
   Vec q_now, v_now;
   Vec x, tau, r, eq_res, y, dyn;  // the last solve's answer and scratch
   // stage 0 (wbc/backends/contact_base.py's EqualityStage): the KKT system of the equality-
@@ -131,8 +169,8 @@ struct ContactStack {
       : core(model), tb(core.model, std::move(task_list), n_eq_, n_var_, damping),
         contacts(std::move(contacts_)), unactuated(std::move(unactuated_)), nv(core.model.nv),
         nf(force_dim(contacts)), n(nv + nf), n_task(n_eq_), n_u(int(unactuated.size())),
-        n_c(2 * int(contacts.size())), n_phys(n_u + n_c), n_eqs(n_task + n_phys),
-        n_in(limit_rows(limits)), n_params(tb.n_params + CONTACT_PARAMS * int(contacts.size())),
+        n_c(motion_dim(contacts)), n_phys(n_u + n_c), n_eqs(n_task + n_phys),
+        n_in(limit_rows(limits)), n_params(tb.n_params + contact_parameters(contacts)),
         force_reg(force_regularization), hard_weight(hard_weight_),
         active_tol(active_tolerance), settings(settings_), retry_settings(retry_),
         relaxed_settings(relaxed_),
@@ -146,9 +184,13 @@ struct ContactStack {
     for (const auto &name : limit_names) limit_keys.push_back(py::str(name));
     for (const auto &name : contact_names) contact_keys.push_back(py::str(name));
     for (int k = 0, row = nv; k < int(contacts.size()); ++k) {
+      const auto &c = contacts[size_t(k)];
+      check_rows(c.force_rows, "force rows");
+      check_rows(c.motion_rows, "motion rows");
       force_start.push_back(row);
-      if (contacts[size_t(k)].moment && moment_row < 0) moment_row = row + 2;
-      row += contacts[size_t(k)].moment ? 3 : 2;
+      for (size_t i = 0; i < c.force_rows.size(); ++i)
+        if (c.force_rows[i] == 4 && moment_row < 0) moment_row = row + int(i);
+      row += int(c.force_rows.size());
     }
     if (!(force_reg >= 0.0) || !(hard_weight > 0.0) || !(active_tol >= 0.0))
       throw std::invalid_argument("force_regularization >= 0, hard_weight > 0, tolerance >= 0");
@@ -157,6 +199,10 @@ struct ContactStack {
         throw std::invalid_argument("contact: parent joint out of range");
       placements.push_back(se3_from(c.placement));
       J6.push_back(J6Mat::Zero(6, nv));
+      c_pos.push_back(Eigen::Vector3d::Zero());
+      c_vel.push_back(Vector6::Zero());
+      c_acc.push_back(Vector6::Zero());
+      c_rot.push_back(Eigen::Matrix3d::Identity());
     }
     std::vector<bool> is_unactuated(size_t(nv), false);
     for (int i : unactuated) {
@@ -167,7 +213,6 @@ struct ContactStack {
     for (int i = 0; i < nv; ++i)
       if (!is_unactuated[size_t(i)]) actuated.push_back(i);
     Jf = Mat::Zero(nf, nv);
-    c_pos = c_vel = c_acc = Vec::Zero(n_c);
     H = Hr = QPMat::Zero(n, n);
     for (int i = nv; i < n; ++i) H(i, i) = force_reg;
     g = gr = Vec::Zero(n);
@@ -230,23 +275,26 @@ struct ContactStack {
     q_now = q;
     v_now = v;
     constexpr auto LWA = pinocchio::LOCAL_WORLD_ALIGNED;
+    constexpr auto LOCAL = pinocchio::LOCAL;
     int fr = 0;
     for (size_t k = 0; k < contacts.size(); ++k) {
       const auto joint = pinocchio::JointIndex(contacts[k].joint);
       const SE3 &placement = placements[k];
-      pinocchio::getFrameJacobian(core.model, core.data, joint, placement, LWA, J6[k]);
-      const auto vel = pinocchio::getFrameVelocity(core.model, core.data, joint, placement, LWA);
-      const auto acc =
-          pinocchio::getFrameClassicalAcceleration(core.model, core.data, joint, placement, LWA);
-      const Eigen::Vector3d pos = core.data.oMi[joint].act(placement.translation());
-      const int i = 2 * int(k);
-      c_pos[i] = pos[0], c_pos[i + 1] = pos[2];
-      c_vel[i] = vel.linear()[0], c_vel[i + 1] = vel.linear()[2];
-      c_acc[i] = acc.linear()[0], c_acc[i + 1] = acc.linear()[2];
-      Jf.row(fr) = J6[k].row(0);
-      Jf.row(fr + 1) = J6[k].row(2);
-      if (contacts[k].moment) Jf.row(fr + 2) = J6[k].row(4);
-      fr += contacts[k].moment ? 3 : 2;
+      const Model &mo = core.model;
+      const Data &da = core.data;
+      if (contacts[k].local) {
+        pinocchio::getFrameJacobian(mo, core.data, joint, placement, LOCAL, J6[k]);
+        c_vel[k] = pinocchio::getFrameVelocity(mo, da, joint, placement, LOCAL).toVector();
+        c_acc[k] = pinocchio::getFrameAcceleration(mo, da, joint, placement, LOCAL).toVector();
+        c_rot[k] = (da.oMi[joint].rotation() * placement.rotation()).transpose();
+      } else {
+        pinocchio::getFrameJacobian(mo, core.data, joint, placement, LWA, J6[k]);
+        c_vel[k] = pinocchio::getFrameVelocity(mo, da, joint, placement, LWA).toVector();
+        c_acc[k] =
+            pinocchio::getFrameClassicalAcceleration(mo, da, joint, placement, LWA).toVector();
+      }
+      c_pos[k] = da.oMi[joint].act(placement.translation());
+      for (int row : contacts[k].force_rows) Jf.row(fr++) = J6[k].row(row);
     }
     if (!on_update.is_none()) on_update(to_array(q_now), to_array(v_now));
   }
@@ -267,23 +315,27 @@ struct ContactStack {
       A.row(n_task + i).tail(nf) = -Jf.col(j).transpose();
       b[n_task + i] = -d.nle[j];
     }
-    // J_c q'' = a_des - J_c' v, a_des = -kp (p - p_ref) - kd p'
-    const int rc = n_task + n_u;
+    // J_c q'' = a_des - J_c' v, a_des = -kp (p - p_ref) - kd p' on a linear row, -kd w on an
+    // angular one (0 with the default gains)
     const double *cp = p + tb.n_params;
-    for (size_t k = 0; k < contacts.size(); ++k, cp += CONTACT_PARAMS) {
-      const int i = 2 * int(k);
-      A.row(rc + i).head(nv) = J6[k].row(0);
-      A.row(rc + i + 1).head(nv) = J6[k].row(2);
-      double dx = 0.0, dz = 0.0;
+    for (size_t k = 0, row = size_t(n_task + n_u); k < contacts.size(); ++k) {
+      const auto &c = contacts[k];
       const double kp = cp[0], kd = cp[1];
-      if (kp != 0.0 || kd != 0.0) {
-        const bool has_ref = cp[2] != 0.0;
-        const double rx = has_ref ? cp[3] : c_pos[i], rz = has_ref ? cp[4] : c_pos[i + 1];
-        dx = -kp * (c_pos[i] - rx) - kd * c_vel[i];
-        dz = -kp * (c_pos[i + 1] - rz) - kd * c_vel[i + 1];
+      Eigen::Vector3d err = Eigen::Vector3d::Zero();  // p - p_ref, in the rows' axes
+      if (kp != 0.0 && cp[2] != 0.0) {
+        Eigen::Vector3d ref = c_pos[k];
+        int li = 0;
+        for (int m : c.motion_rows)
+          if (m < 3) ref[m] = cp[3 + li++];
+        err = c_pos[k] - ref;
+        if (c.local) err = c_rot[k] * err;
       }
-      b[rc + i] = dx - c_acc[i];
-      b[rc + i + 1] = dz - c_acc[i + 1];
+      for (int m : c.motion_rows) {
+        A.row(Eigen::Index(row)).head(nv) = J6[k].row(m);
+        const double des = (m < 3 ? -kp * err[m] : 0.0) - kd * c_vel[k][m];
+        b[Eigen::Index(row++)] = des - c_acc[k][m];
+      }
+      cp += c.parameter_count();
     }
     // torques: -bound - S h <= S [M, -J_f^T] x <= bound - S h
     for (const auto &t : torque) {
@@ -454,7 +506,8 @@ struct ContactStack {
     PyStructSequence_SetItem(out, 10, to_array(Vec(qdd)).release().ptr());
     py::dict forces, by_name;
     for (size_t k = 0; k < contacts.size(); ++k)
-      forces[contact_keys[k]] = to_array(Vec(x.segment(force_start[k], contacts[k].moment ? 3 : 2)));
+      forces[contact_keys[k]] =
+          to_array(Vec(x.segment(force_start[k], Eigen::Index(contacts[k].force_rows.size()))));
     for (size_t k = 0; k < limit_keys.size(); ++k)
       by_name[limit_keys[k]] = py::reinterpret_borrow<py::object>(PyTuple_GET_ITEM(active, Py_ssize_t(k)));
     PyStructSequence_SetItem(out, 11, forces.release().ptr());

@@ -60,6 +60,8 @@ struct ParameterSource {
   std::vector<py::object> keys;    // its keys, in order
   py::object point;                // attribute name of the point, or None
   int point_dim = 0;
+  py::object array;  // attribute name of a float64 array of array_dim values (no flag), or None
+  int array_dim = 0;
   py::object gather;  // callable(obj) -> a sequence of `count` numbers: the checked path
   int count = 0;
 };
@@ -73,12 +75,14 @@ struct ParameterReader {
   explicit ParameterReader(std::vector<ParameterSource> list) : sources(std::move(list)) {
     for (auto &s : sources) {
       const int fast = int(s.fields.size()) + int(s.keys.size()) +
-                       (s.point.is_none() ? 0 : 1 + s.point_dim);
-      if (fast != s.count || s.point_dim < 0)
-        throw std::invalid_argument("parameter source: count != fields + keys + point");
+                       (s.point.is_none() ? 0 : 1 + s.point_dim) +
+                       (s.array.is_none() ? 0 : s.array_dim);
+      if (fast != s.count || s.point_dim < 0 || s.array_dim < 0)
+        throw std::invalid_argument("parameter source: count != fields + keys + point + array");
       for (auto &f : s.fields) f = intern(f);
       if (!s.mapping.is_none()) s.mapping = intern(s.mapping);
       if (!s.point.is_none()) s.point = intern(s.point);
+      if (!s.array.is_none()) s.array = intern(s.array);
       n += s.count;
     }
   }
@@ -146,6 +150,20 @@ struct ParameterReader {
         for (int i = 0; i < s.point_dim; ++i)
           if (!std::isfinite(out[k++] = a.data()[i])) return false;
       }
+    }
+    if (!s.array.is_none()) {
+      PyObject *p = PyObject_GetAttr(o, s.array.ptr());
+      if (!p) {
+        PyErr_Clear();
+        return false;
+      }
+      auto values = py::reinterpret_steal<py::object>(p);
+      using Exact = py::array_t<double, py::array::c_style>;
+      if (!Exact::check_(values)) return false;
+      const auto a = py::reinterpret_borrow<Exact>(values);
+      if (a.ndim() != 1 || a.shape(0) != s.array_dim) return false;
+      for (int i = 0; i < s.array_dim; ++i)
+        if (!std::isfinite(out[k++] = a.data()[i])) return false;
     }
     return true;
   }

@@ -3,6 +3,9 @@
 // and gradient they give, which Stack and ContactStack share.
 #pragma once
 
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/spatial.hpp>
+
 #include "common.hpp"
 #include "core.hpp"
 #include "user_rows.hpp"
@@ -18,13 +21,26 @@ namespace {
 // The kinds of task whose rows are computed here; any task whose rows are constant (couplings)
 // is CONSTANT, its rows given once by Python; any other task (a user's wbc.Task subclass) is
 // PYTHON: its rows come from its callable at each tick, inside this stack (the extension point).
-enum class TaskKind { COM = 0, ZMP = 1, POSTURE = 2, CONSTANT = 3, PYTHON = 4 };
+enum class TaskKind {
+  COM = 0,
+  ZMP = 1,
+  POSTURE = 2,
+  CONSTANT = 3,
+  PYTHON = 4,
+  FRAME = 5,     // wbc.FrameTask: a frame's pose (LOCAL, log6), position or orientation (world)
+  MOMENTUM = 6,  // wbc.AngularMomentumTask: the centroidal angular momentum's rate
+};
+
+// FRAME's modes (TaskSpec.mode)
+enum FrameMode { FRAME_POSE = 0, FRAME_POSITION = 1, FRAME_ORIENTATION = 2 };
+constexpr int FRAME_REFERENCE = 24;  // position 3, rotation 9 (row-major), velocity 6, acc. 6
 
 // The per-tick parameters of a kind, in the order assemble() reads them. A name with
-// per_row = true stands for `dim` values (one per row of the task).
+// per_row = true stands for `dim` values (one per row of the task), else for `count` values.
 struct Parameter {
   std::string name;
   bool per_row = false;
+  int count = 1;
 };
 
 std::vector<Parameter> parameter_names(TaskKind kind) {
@@ -35,6 +51,10 @@ std::vector<Parameter> parameter_names(TaskKind kind) {
       return {{"point"}, {"ground_height"}};
     case TaskKind::POSTURE:
       return {{"kp"}, {"kd"}, {"reference_values", true}};
+    case TaskKind::FRAME:
+      return {{"kp"}, {"kd"}, {"reference_values", false, FRAME_REFERENCE}};
+    case TaskKind::MOMENTUM:
+      return {{"kp"}, {"reference_values", true}, {"rate_values", true}};
     case TaskKind::CONSTANT:
     case TaskKind::PYTHON:
       return {};
@@ -44,7 +64,7 @@ std::vector<Parameter> parameter_names(TaskKind kind) {
 
 int parameter_count(TaskKind kind, int dim) {
   int n = 0;
-  for (const auto &p : parameter_names(kind)) n += p.per_row ? dim : 1;
+  for (const auto &p : parameter_names(kind)) n += p.per_row ? dim : p.count;
   return n;
 }
 
@@ -57,6 +77,9 @@ struct TaskSpec {
   bool constant_matrix = false, constant = false;
   int axis = 0;                 // COM: 0, 1, 2; ZMP: 0 (x) or 1 (y)
   std::vector<int> qidx, vidx;  // POSTURE: the joints' indices in q and v
+  std::vector<int> axes;        // FRAME, MOMENTUM: the rows kept (of the mode's 6 or 3)
+  int joint = 0, mode = 0;      // FRAME: the frame's parent joint, a FrameMode
+  Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();  // FRAME: in the joint's frame
   std::optional<Mat> A;         // the rows' matrix where it is constant
   std::optional<Vec> b;         // and their right-hand side where the task is constant
   py::object fn = py::none();   // PYTHON: callable() -> (A, b) at the stack's current state
@@ -77,6 +100,7 @@ struct TaskBlock {
   bool g_varies = false, assembled_once = false;
   Vec w_var, wb;  // assemble's weights of the varying soft rows and its scratch (sized once)
   RowMat WS;      // assemble's scratch: those rows times their weights
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J6;  // a frame task's Jacobian (scratch)
 
   // n_eq: rows of the hard tasks; n_var: n_eq + the rows of the soft tasks whose matrix varies
   // (wbc.formulation.StackLayout)
@@ -102,6 +126,23 @@ struct TaskBlock {
             if (s.qidx[k] < 0 || s.qidx[k] >= model.nq || s.vidx[k] < 0 || s.vidx[k] >= nv)
               throw std::invalid_argument("posture task: joint index out of range");
           break;
+        case TaskKind::FRAME:
+        case TaskKind::MOMENTUM: {
+          const int width = (s.kind == TaskKind::FRAME && s.mode == FRAME_POSE) ? 6 : 3;
+          if (s.kind == TaskKind::FRAME && (s.mode < 0 || s.mode > 2))
+            throw std::invalid_argument("frame task: mode 0 (pose), 1 or 2 expected");
+          if (s.kind == TaskKind::FRAME && (s.joint < 0 || s.joint >= int(model.njoints)))
+            throw std::invalid_argument("frame task: parent joint out of range");
+          if (int(s.axes.size()) != s.dim)
+            throw std::invalid_argument("frame or momentum task: one axis per row");
+          std::vector<bool> seen(size_t(width), false);
+          for (int a : s.axes) {
+            if (a < 0 || a >= width || seen[size_t(a)])
+              throw std::invalid_argument("frame or momentum task: distinct axes of its mode");
+            seen[size_t(a)] = true;
+          }
+          break;
+        }
         case TaskKind::CONSTANT:
           if (!s.constant || !s.A || !s.b)
             throw std::invalid_argument("constant task: rows A and b expected");
@@ -145,6 +186,51 @@ struct TaskBlock {
     H_fixed.noalias() += Af.transpose() * (wf.asDiagonal() * Af);
     H = H_fixed;
     g = Vec::Zero(nv);
+    J6 = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, nv);
+  }
+
+  // a frame task's rows: J q'' = a_des - drift (frame_rows' docstring in wbc/tasks/frame.py)
+  void frame_rows(const Core &core, const TaskSpec &s, const double *tp) {
+    const Data &d = core.data;
+    Data &work = const_cast<Data &>(d);  // getFrameJacobian's workspace (iMf) only
+    const auto joint = pinocchio::JointIndex(s.joint);
+    const SE3 placement = se3_from(s.placement);
+    const SE3 M = d.oMi[joint] * placement;
+    const double kp = tp[0], kd = tp[1];
+    const double *ref = tp + 2;
+    const Eigen::Vector3d p_ref(ref[0], ref[1], ref[2]);
+    Eigen::Matrix3d R_ref;
+    R_ref << ref[3], ref[4], ref[5], ref[6], ref[7], ref[8], ref[9], ref[10], ref[11];
+    const Eigen::Map<const Eigen::Matrix<double, 6, 1>> v_ref(ref + 12), a_ref(ref + 18);
+    Eigen::Matrix<double, 6, 1> des, drift;
+    if (s.mode == FRAME_POSE) {  // LOCAL: e = log6(M_ref^-1 M), references rotated into M
+      constexpr auto LOCAL = pinocchio::LOCAL;
+      pinocchio::getFrameJacobian(core.model, work, joint, placement, LOCAL, J6);
+      const auto vel = pinocchio::getFrameVelocity(core.model, d, joint, placement, LOCAL);
+      drift = pinocchio::getFrameAcceleration(core.model, d, joint, placement, LOCAL).toVector();
+      const Eigen::Matrix<double, 6, 1> err = pinocchio::log6(SE3(R_ref, p_ref).actInv(M)).toVector();
+      const Eigen::Matrix3d Rt = M.rotation().transpose();
+      Eigen::Matrix<double, 6, 1> vr, ar;
+      vr << Rt * v_ref.head<3>(), Rt * v_ref.tail<3>();
+      ar << Rt * a_ref.head<3>(), Rt * a_ref.tail<3>();
+      des = ar - kp * err - kd * (vel.toVector() - vr);
+    } else {  // LOCAL_WORLD_ALIGNED, the classical acceleration of the point
+      constexpr auto LWA = pinocchio::LOCAL_WORLD_ALIGNED;
+      pinocchio::getFrameJacobian(core.model, work, joint, placement, LWA, J6);
+      const auto vel = pinocchio::getFrameVelocity(core.model, d, joint, placement, LWA);
+      drift = pinocchio::getFrameClassicalAcceleration(core.model, d, joint, placement, LWA)
+                  .toVector();
+      des.head<3>() = a_ref.head<3>() + kp * (p_ref - M.translation()) +
+                      kd * (v_ref.head<3>() - vel.linear());
+      const Eigen::Vector3d e = pinocchio::log3(Eigen::Matrix3d(M.rotation() * R_ref.transpose()));
+      des.tail<3>() = a_ref.tail<3>() - kp * e + kd * (v_ref.tail<3>() - vel.angular());
+    }
+    const int offset = s.mode == FRAME_ORIENTATION ? 3 : 0;
+    for (int k = 0; k < s.dim; ++k) {
+      const int a = s.axes[size_t(k)] + offset;
+      rows_A.row(s.row + k) = J6.row(a);
+      rows_b[s.row + k] = des[a] - drift[a];
+    }
   }
 
   // fill the varying rows from the state (core at q, v) and the task parameters p; returns
@@ -195,6 +281,19 @@ struct TaskBlock {
           const double kp = tp[0], kd = tp[1];
           for (int k = 0; k < s.dim; ++k)
             rows_b[s.row + k] = kp * (tp[2 + k] - q[s.qidx[k]]) - kd * v[s.vidx[k]];
+          break;
+        }
+        case TaskKind::FRAME:
+          frame_rows(core, s, tp);
+          break;
+        case TaskKind::MOMENTUM: {  // Ag_ang q'' = rate + kp (reference - L) - dAg_ang v
+          const double kp = tp[0];
+          const auto L = d.hg.angular();
+          for (int k = 0; k < s.dim; ++k) {
+            const int a = s.axes[size_t(k)];
+            rows_A.row(s.row + k) = d.Ag.row(3 + a);
+            rows_b[s.row + k] = tp[1 + s.dim + k] + kp * (tp[1 + k] - L[a]) - drift[3 + a];
+          }
           break;
         }
         case TaskKind::PYTHON: {

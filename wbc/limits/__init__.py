@@ -2,12 +2,13 @@
 
 Over the accelerations (:class:`JointAccelerationLimit`, :class:`JointRangeLimit`) on any
 state; over ``x = (q̈, f)`` of the inverse-dynamics QP (:class:`TorqueLimit`,
-:class:`NormalForceLimit`, :class:`FrictionLimit`, :class:`CopLimit`) on a
+:class:`NormalForceLimit`, :class:`FrictionLimit`, :class:`CopLimit`,
+:class:`SurfaceWrenchLimit`) on a
 :class:`~wbc.contacts.ContactState`.
 """
 
 from .base import Limit, LimitRows
-from .contact import CopLimit, FrictionLimit, NormalForceLimit
+from .contact import CopLimit, FrictionLimit, NormalForceLimit, SurfaceWrenchLimit
 from .dynamics import CoordinateBarrier, JointRangeLimit, TorqueLimit
 from .joint_acceleration import JointAccelerationLimit
 
@@ -20,5 +21,6 @@ __all__ = [
     "Limit",
     "LimitRows",
     "NormalForceLimit",
+    "SurfaceWrenchLimit",
     "TorqueLimit",
 ]

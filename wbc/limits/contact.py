@@ -1,8 +1,10 @@
-"""Limits on a contact's force: a minimum normal force, Coulomb friction, the CoP in a segment.
+"""Limits on a contact's force: a minimum normal force, Coulomb friction, the CoP, a sole's wrench.
 
 Each reads its contact's force variables in ``x = (q̈, f)`` (a
 :class:`~wbc.contacts.ContactState`): ``f_x``, ``f_z`` (world) and, for a moment contact,
-``m_y``. The rows depend on the layout only, never on the state (``constant``).
+``m_y``; ``f_x, f_y, f_z`` for a 3-D point; a sole's wrench ``(f, τ)`` in its own axes. The
+normal is the contact's z (world z, or the sole's normal). The rows depend on the layout only,
+never on the state (``constant``).
 """
 
 from __future__ import annotations
@@ -22,6 +24,13 @@ def _columns(state, contact: str) -> slice:
     if contact not in slices:
         raise InvalidInput("contact", contact, f"one of the state's contacts {sorted(slices)}")
     return slices[contact]
+
+
+def _force_columns(state, contact: str) -> dict[int, int]:
+    """The contact's force variables' columns in ``x``, by the Jacobian row they act through."""
+    cols = _columns(state, contact)
+    found = next(c for c in state.contacts if c.name == contact)
+    return {r: cols.start + i for i, r in enumerate(found.force_rows)}
 
 
 class _ContactLimit(Limit):
@@ -54,14 +63,25 @@ class NormalForceLimit(_ContactLimit):
         super().__init__(contact, name or f"normal_{contact}")
         self.minimum = float(minimum)
 
-    def _build(self, n: int, cols: slice) -> LimitRows:
-        C = np.zeros((1, n))
-        C[0, cols.start + 1] = 1.0
-        return LimitRows(C, np.array([self.minimum]), np.array([math.inf]))
+    def rows(self, state) -> LimitRows:
+        """The constant row over ``x`` (built once per state layout)."""
+        key = id(state)
+        if self._rows is None or self._rows[0] != key:
+            cols = _force_columns(state, self.contact)
+            C = np.zeros((1, state.n_x))
+            C[0, cols[2]] = 1.0
+            self._rows = (key, LimitRows(C, np.array([self.minimum]), np.array([math.inf])))
+        return self._rows[1]
 
 
 class FrictionLimit(_ContactLimit):
-    """Coulomb friction in the plane: ``|f_x| <= mu f_z`` (two rows: ``f_x ∓ mu f_z <= 0``)."""
+    """Coulomb friction: ``|f_x| <= mu f_z`` in the plane, a four-facet pyramid in 3-D.
+
+    Planar contact (f_x, f_z): two rows ``f_x ∓ mu f_z <= 0``, the cone itself. A 3-D point or a
+    sole: the pyramid inscribed in the cone, ``|f_x| <= mu' f_z`` and ``|f_y| <= mu' f_z`` with
+    ``mu' = mu / sqrt(2)`` (four rows; every force it admits is inside the cone, TSID's choice).
+    :attr:`dim` is known once the rows are built (2 before).
+    """
 
     dim = 2
 
@@ -71,12 +91,21 @@ class FrictionLimit(_ContactLimit):
         super().__init__(contact, name or f"friction_{contact}")
         self.mu = float(mu)
 
-    def _build(self, n: int, cols: slice) -> LimitRows:
-        C = np.zeros((2, n))
-        fx, fz = cols.start, cols.start + 1
-        C[0, fx], C[0, fz] = 1.0, -self.mu
-        C[1, fx], C[1, fz] = -1.0, -self.mu
-        return LimitRows(C, np.full(2, -math.inf), np.zeros(2))
+    def rows(self, state) -> LimitRows:
+        """The constant rows over ``x`` (built once per state layout)."""
+        key = id(state)
+        if self._rows is None or self._rows[0] != key:
+            cols = _force_columns(state, self.contact)
+            n, fz = state.n_x, cols[2]
+            tangents = [cols[0], cols[1]] if 1 in cols else [cols[0]]
+            mu = self.mu if len(tangents) == 1 else self.mu / math.sqrt(2.0)
+            C = np.zeros((2 * len(tangents), n))
+            for i, ft in enumerate(tangents):
+                C[2 * i, ft], C[2 * i, fz] = 1.0, -mu
+                C[2 * i + 1, ft], C[2 * i + 1, fz] = -1.0, -mu
+            self.dim = len(C)
+            self._rows = (key, LimitRows(C, np.full(len(C), -math.inf), np.zeros(len(C))))
+        return self._rows[1]
 
 
 class CopLimit(_ContactLimit):
@@ -111,3 +140,80 @@ class CopLimit(_ContactLimit):
         C[0, fz], C[0, my] = -self.lower, -1.0
         C[1, fz], C[1, my] = self.upper, 1.0
         return LimitRows(C, np.zeros(2), np.full(2, math.inf))
+
+
+class SurfaceWrenchLimit(_ContactLimit):
+    """A sole's contact wrench cone: the ground only pushes, friction, CoP in the sole, yaw.
+
+    On a :class:`~wbc.SurfaceContact`'s wrench ``(f_x, f_y, f_z, τ_x, τ_y, τ_z)`` (the sole's
+    axes, at its centre; half-sides ``X = length / 2``, ``Y = width / 2``), 17 rows:
+
+    - ``f_z >= minimum`` (1);
+    - friction, the pyramid inscribed in the cone: ``|f_x|, |f_y| <= mu' f_z``,
+      ``mu' = mu / sqrt(2)`` (4);
+    - the CoP inside the rectangle: ``|τ_x| <= Y f_z``, ``|τ_y| <= X f_z`` (4; the CoP is
+      ``(-τ_y / f_z, τ_x / f_z)``);
+    - the yaw torque bound of Caron, Pham and Nakamura (ICRA 2015, "Stability of surface
+      contacts for humanoid robots"), with ``mu'``:
+      ``τ_min <= τ_z <= τ_max``,
+      ``τ_min = -mu'(X + Y) f_z + |Y f_x - mu' τ_x| + |X f_y - mu' τ_y|``,
+      ``τ_max = mu'(X + Y) f_z - |Y f_x + mu' τ_x| - |X f_y + mu' τ_y|`` (8: each absolute value
+      opened both ways).
+
+    Every wrench inside is one that four corner forces inside the pyramid can give.
+
+    Args:
+        contact: a :class:`~wbc.SurfaceContact` (its name and its sides are read from it).
+        mu: the friction coefficient, > 0.
+        minimum: the least normal force [N], >= 0.
+    """
+
+    dim = 17
+
+    def __init__(self, contact, mu: float, minimum: float = 0.0, name: str | None = None):
+        from ..contacts import SurfaceContact
+
+        if not isinstance(contact, SurfaceContact):
+            raise InvalidInput("contact", contact, "a wbc.SurfaceContact")
+        if (
+            isinstance(mu, bool)
+            or not isinstance(mu, int | float)
+            or not math.isfinite(mu)
+            or mu <= 0.0
+        ):
+            raise InvalidInput("friction coefficient mu", mu, "a finite number > 0")
+        if not isinstance(minimum, int | float) or not math.isfinite(minimum) or minimum < 0.0:
+            raise InvalidInput("minimum normal force", minimum, "a finite force >= 0 [N]")
+        super().__init__(contact.name, name or f"wrench_{contact.name}")
+        self.mu, self.minimum = float(mu), float(minimum)
+        self.half_length, self.half_width = contact.length / 2.0, contact.width / 2.0
+
+    def matrix(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows over the wrench alone: ``(W, lower)`` with ``W w >= lower`` (17 x 6)."""
+        m, X, Y = self.mu / math.sqrt(2.0), self.half_length, self.half_width
+        rows = [[0, 0, 1, 0, 0, 0]]  # f_z >= minimum
+        rows += [[-1, 0, m, 0, 0, 0], [1, 0, m, 0, 0, 0], [0, -1, m, 0, 0, 0], [0, 1, m, 0, 0, 0]]
+        rows += [[0, 0, Y, -1, 0, 0], [0, 0, Y, 1, 0, 0], [0, 0, X, 0, -1, 0], [0, 0, X, 0, 1, 0]]
+        for s1 in (1.0, -1.0):
+            for s2 in (1.0, -1.0):
+                # τ_z - τ_min >= 0: τ_z + m(X+Y) f_z - s1 (Y f_x - m τ_x) - s2 (X f_y - m τ_y)
+                rows.append([-s1 * Y, -s2 * X, m * (X + Y), s1 * m, s2 * m, 1.0])
+                # τ_max - τ_z >= 0: m(X+Y) f_z - s1 (Y f_x + m τ_x) - s2 (X f_y + m τ_y) - τ_z
+                rows.append([-s1 * Y, -s2 * X, m * (X + Y), -s1 * m, -s2 * m, -1.0])
+        lower = np.zeros(len(rows))
+        lower[0] = self.minimum
+        return np.array(rows, dtype=float), lower
+
+    def rows(self, state) -> LimitRows:
+        """The constant rows over ``x`` (built once per state layout)."""
+        key = id(state)
+        if self._rows is None or self._rows[0] != key:
+            cols = _force_columns(state, self.contact)
+            if sorted(cols) != [0, 1, 2, 3, 4, 5]:
+                raise InvalidInput("wrench limit contact", self.contact, "a SurfaceContact")
+            W, lower = self.matrix()
+            C = np.zeros((len(W), state.n_x))
+            for r in range(6):
+                C[:, cols[r]] = W[:, r]
+            self._rows = (key, LimitRows(C, lower, np.full(len(W), math.inf)))
+        return self._rows[1]

@@ -3,13 +3,17 @@
 from .base import Task, TaskRows
 from .com import ComTask
 from .coupling import CouplingTask
+from .frame import FrameTask
+from .momentum import AngularMomentumTask
 from .posture import CoordinateTask, PostureTask
 from .zmp import ZmpTask
 
 __all__ = [
+    "AngularMomentumTask",
     "ComTask",
     "CoordinateTask",
     "CouplingTask",
+    "FrameTask",
     "PostureTask",
     "Task",
     "TaskRows",
