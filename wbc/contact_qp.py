@@ -134,8 +134,9 @@ class ContactQPController:
         self.state = state = ContactState(model, contacts, unactuated)
         self.contacts = state.contacts
         self.limits = list(limits)
-        for limit in self.limits:
-            bind = getattr(limit, "bind", None)
+        tasks = [e.task for e in self.entries] + list(regularization)
+        for item in [*tasks, *self.limits]:  # rows that depend on the model (joints, frames)
+            bind = getattr(item, "bind", None)
             if bind is not None:
                 bind(state)
         self.hard_weight = float(hard_weight)

@@ -247,8 +247,9 @@ class ContactState(RobotState):
             if not isinstance(c, Contact):
                 raise InvalidInput("contacts", c, "wbc.PointContact or wbc.SurfaceContact objects")
             if not model.existFrame(c.frame):
-                frames = [f.name for f in model.frames]
-                raise InvalidInput("contact frame", c.frame, f"a frame of the model {frames}")
+                from .tasks.frame import frame_hint
+
+                raise InvalidInput("contact frame", c.frame, frame_hint(model))
         names = [c.name for c in contacts]
         if len(set(names)) != len(names):
             raise InvalidInput("contact names", names, "unique names")

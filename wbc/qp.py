@@ -115,8 +115,9 @@ class QPController:
         self.settings = SolverSettings(**{k: v for k, v in given.items() if v is not None})
         self.state = RobotState(model)
         self.model = model
-        for limit in self.limits:  # limits whose rows depend on the model (their joints)
-            bind = getattr(limit, "bind", None)
+        tasks = [e.task for e in self.entries] + self.regularization
+        for item in [*tasks, *self.limits]:  # rows that depend on the model (joints, frames)
+            bind = getattr(item, "bind", None)
             if bind is not None:
                 bind(self.state)
         self.layout = StackLayout(

@@ -185,9 +185,7 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
             extra["vidx"] = [state.velocity_index(j) for j in task.joints]
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
         elif kind == _core.TaskKind.FRAME:
-            if not model.existFrame(task.frame):
-                frames = [f.name for f in model.frames]
-                raise InvalidInput(f"task {task.name!r} frame", task.frame, f"one of {frames}")
+            task.bind(state)
             joint, placement = _compiled.export_frame(model, task.frame)
             modes = {"pose": 0, "position": 1, "orientation": 2}
             extra.update(

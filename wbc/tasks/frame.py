@@ -91,7 +91,7 @@ class FrameTask(Task):
 
     @property
     def mode(self) -> str:
-        """ "pose", "position" or "orientation" (read-only)."""
+        """The mode: "pose", "position" or "orientation" (read-only)."""
         return self._mode
 
     @property
@@ -161,12 +161,19 @@ class FrameTask(Task):
             target, velocity, acceleration = self._trajectory(t)
             self.set_reference(target, velocity, acceleration)
 
+    def bind(self, state: RobotState) -> None:
+        """Check the frame is the model's (a controller calls this when it is built).
+
+        Raises:
+            InvalidInput: the model has no such frame (a few of its frames are named).
+        """
+        if not state.model.existFrame(self._frame):
+            raise InvalidInput(f"task {self.name!r} frame", self._frame, frame_hint(state.model))
+
     def hold(self, state: RobotState) -> None:
         """Set the reference to where the frame is at ``state``, at rest."""
-        model = state.model
-        if not model.existFrame(self._frame):
-            raise InvalidInput("frame", self._frame, "a frame of the model")
-        data = state.data
+        self.bind(state)
+        model, data = state.model, state.data
         fid = model.getFrameId(self._frame)
         pin.updateFramePlacement(model, data, fid)
         self.set_reference(data.oMf[fid])
@@ -188,6 +195,13 @@ class FrameTask(Task):
         if self._mode == "position":
             return (M.translation - ref.translation)[list(self._rows)]
         return pin.log3(M.rotation @ ref.rotation.T)[list(self._rows)]
+
+
+def frame_hint(model) -> str:
+    """What a frame name should be: a frame of the model (its count, a few names)."""
+    names = [f.name for f in model.frames][1:]
+    shown = ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")
+    return f"a frame of the model ({len(names)} frames: {shown})"
 
 
 def _numeric(value) -> bool:
