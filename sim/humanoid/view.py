@@ -1,0 +1,82 @@
+"""A balance run in meshcat with the robot's own meshes: a self-contained HTML animation.
+
+The robot's visual geometry is the URDF's (example-robot-data's meshes, read through
+Pinocchio's geometry model and pinocchio's ``MeshcatVisualizer``); each frame places it from the
+run's recorded ``q`` (never re-simulated). Drawn with it: the ground, the COM (a black sphere)
+and each sole's CoP (a red sphere on the ground).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.robots import EXAMPLE_ROBOTS, example_robots_dir
+
+from .balance import BalanceRun
+
+FPS = 25.0
+"""Frames per second of the animation [1/s] (it plays in real time)."""
+
+
+def visual_model(run: BalanceRun) -> pin.GeometryModel:
+    """The URDF's visual geometry of the run's robot (meshes from example-robot-data)."""
+    relative, _ = EXAMPLE_ROBOTS[run.humanoid.name]
+    robots = example_robots_dir()
+    return pin.buildGeomFromUrdf(
+        run.humanoid.model,
+        str(robots / relative),
+        pin.GeometryType.VISUAL,
+        package_dirs=[str(robots.parent.parent)],
+    )
+
+
+def balance_html(run: BalanceRun, fps: float = FPS) -> str:
+    """The run as one self-contained page (three.js and the meshes inlined), looping."""
+    import meshcat.animation
+    import meshcat.geometry as g
+    from pinocchio.visualize import MeshcatVisualizer
+    from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
+
+    from sim.viz.meshcat_server import MeshcatServer
+
+    model = run.humanoid.model
+    visual = visual_model(run)
+    data, vdata = model.createData(), visual.createData()
+    step = max(1, int(round(1.0 / (fps * run.dt))))
+    rows = range(0, len(run.t), step)
+    with MeshcatServer(port=0) as server:
+        vis = server.visualizer()
+        viz = MeshcatVisualizer(model, visual, visual)
+        viz.initViewer(viewer=vis)
+        viz.loadViewerModel(rootNodeName=run.humanoid.name)
+        vis["ground"].set_object(
+            g.Box([3.0, 3.0, 0.01]), g.MeshLambertMaterial(color=0x9A9A9A, opacity=0.6)
+        )
+        vis["ground"].set_transform(_translation(0.0, 0.0, -0.005))
+        vis["com"].set_object(g.Sphere(0.03), g.MeshLambertMaterial(color=0x111111))
+        for side in ("left", "right"):
+            vis[f"cop_{side}"].set_object(g.Sphere(0.015), g.MeshLambertMaterial(color=0xD01010))
+        names = [viz.getViewerNodeName(o, pin.GeometryType.VISUAL) for o in visual.geometryObjects]
+        anim = meshcat.animation.Animation(default_framerate=fps)
+        sole_ids = [model.getFrameId(s.frame) for s in run.humanoid.soles]
+        for i, k in enumerate(rows):
+            q = run.q[k]
+            pin.framesForwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, visual, vdata)
+            with anim.at_frame(vis, i) as frame:
+                for name, obj, M in zip(names, visual.geometryObjects, vdata.oMg, strict=True):
+                    T = applyScalingOnHomegeneousTransform(M.homogeneous, obj.meshScale)
+                    frame[name].set_transform(T)
+                frame["com"].set_transform(_translation(*run.com[k]))
+                for side, fid in zip(("left", "right"), sole_ids, strict=True):
+                    cop = data.oMf[fid].act(np.array([*run.cop[side][k], 0.0]))
+                    frame[f"cop_{side}"].set_transform(_translation(*cop))
+        vis.set_animation(anim, play=True, repetitions=1000)
+        return vis.static_html()
+
+
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
