@@ -101,6 +101,8 @@ def compare_case(old: Path, new: Path, tol: float, worst: dict) -> str | None:
                 return f"line {line}: {name} {x} != {y}"
     sa = json.loads((old / "summary.json").read_text())
     sb = json.loads((new / "summary.json").read_text())
+    for where in (sa, sb):  # the URDF's path is each tree's own (its urdf_sha256 is compared)
+        where.pop("urdf", None)
     return compare_values("summary", sa, sb, tol, worst)
 
 

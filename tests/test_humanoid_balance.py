@@ -3,6 +3,9 @@ soles, cones, efforts and ranges on every tick (sim.humanoid)."""
 
 from __future__ import annotations
 
+import shutil
+import time
+
 import numpy as np
 import pytest
 
@@ -65,3 +68,96 @@ def test_the_push_is_recovered_within_two_seconds(runs):
     assert dev[k:].max() > 0.01  # it moved the COM by more than a centimetre
     back = run.t >= PUSH_TIME + 2.0
     assert dev[back].max() < 0.01
+
+
+SCENE = """
+const robot = viewer.scene_tree.children['meshcat'].children[arguments[0]];
+const com = viewer.scene_tree.children['meshcat'].children['com'];
+let meshes = 0;
+robot.object.traverse(o => { if (o.isMesh) meshes += 1; });
+com.object.updateMatrixWorld(true);
+return {meshes: meshes,
+        com: Array.from(com.object.matrixWorld.elements)};
+"""
+
+
+def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
+    """The self-contained page of a squat: every visual geometry of talos is a mesh loaded,
+    drawn on the screen (the picture changes when the robot is hidden), the COM
+    mark moves as the animation plays, and the page logs no error."""
+    from sim.humanoid.view import balance_html, visual_model
+
+    from .test_viewer import js_errors
+
+    run = simulate_balance("talos", "squat", duration=0.6)
+    page = tmp_path / "talos.html"
+    page.write_text(balance_html(run))
+    driver, profile = _chromium()
+    try:
+        driver.get(page.as_uri())
+        deadline, scene = time.monotonic() + 60.0, None
+        n = len(visual_model(run).geometryObjects)
+        while time.monotonic() < deadline:
+            try:
+                scene = driver.execute_script(SCENE, "talos")
+            except Exception:  # the scene tree is not built yet
+                scene = None
+            if scene and scene["meshes"] == n:
+                break
+            time.sleep(0.5)
+        assert scene and scene["meshes"] == n, (scene, n)
+        shown = driver.get_screenshot_as_png()
+        driver.execute_script(
+            "viewer.scene_tree.children['meshcat'].children['talos'].object.visible = false;"
+        )
+        time.sleep(0.5)
+        hidden = driver.get_screenshot_as_png()
+        assert changed_pixels(shown, hidden) > 2000
+        later = driver.execute_script(SCENE, "talos")
+        moved = False
+        for _ in range(20):
+            time.sleep(0.2)
+            later = driver.execute_script(SCENE, "talos")
+            moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
+        assert moved, "the animation does not advance"
+        assert not js_errors(driver), js_errors(driver)
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def changed_pixels(a: bytes, b: bytes) -> int:
+    import io
+
+    from PIL import Image
+
+    pa = np.asarray(Image.open(io.BytesIO(a)).convert("RGB")).astype(int)
+    pb = np.asarray(Image.open(io.BytesIO(b)).convert("RGB")).astype(int)
+    return int((np.abs(pa - pb).max(axis=2) > 30).sum())
+
+
+def _chromium():
+    """Headless Chromium as the viewer tests start it (skips without it, unless CI is set)."""
+    import os
+    import tempfile
+
+    from .test_viewer import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS
+
+    missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not os.access(p, os.X_OK)]
+    if missing:
+        reason = f"{' and '.join(missing)} not installed (apt-get install chromium chromium-driver)"
+        if os.environ.get("CI"):
+            pytest.fail(f"CI is set and the browser tests cannot run: {reason}")
+        pytest.skip(reason)
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="jumper-chromium-")
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in CHROMIUM_FLAGS + [f"--user-data-dir={profile}"]:
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    driver.set_page_load_timeout(120)
+    return driver, profile

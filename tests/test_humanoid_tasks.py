@@ -319,6 +319,7 @@ def test_three_d_point_contacts_hold_their_points_and_balance_the_weight(talos):
         (lambda: wbc.PointContact("left_sole_link", axes="xy"), "axes"),
         (lambda: wbc.PointContact("left_sole_link", axes="xyz", moment=True), "moment"),
         (lambda: load_humanoid("atlas"), "humanoid"),
+        (lambda: wbc.PostureTask(np.zeros(3)), "from_configuration"),
     ],
 )
 def test_bad_humanoid_arguments_are_named_errors(make, label):
@@ -338,3 +339,15 @@ def test_a_frame_or_contact_the_robot_lacks_is_a_named_error(talos):
         wbc.FrameTask("base_link").set_reference(np.eye(4))
     with pytest.raises(wbc.InvalidInput, match="rotation"):
         wbc.FrameTask("base_link", mode="orientation").set_reference(2.0 * np.eye(3))
+
+
+def test_posture_from_a_configuration_array_holds_every_one_dof_joint(talos):
+    model = talos.model
+    task = wbc.PostureTask.from_configuration(model, talos.q0, kp=4.0)
+    assert task.joints == tuple(talos.actuated_joints())  # the free-flyer left out
+    knee = model.joints[model.getJointId("leg_left_4_joint")].idx_q
+    assert task.reference["leg_left_4_joint"] == talos.q0[knee]
+    with pytest.raises(wbc.InvalidInput, match="nq = 39"):
+        wbc.PostureTask.from_configuration(model, talos.q0[:10])
+    with pytest.raises(wbc.InvalidInput, match="1-DoF joint"):
+        wbc.PostureTask.from_configuration(model, talos.q0, joints=["root_joint"])

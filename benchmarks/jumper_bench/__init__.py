@@ -20,7 +20,9 @@ Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
 4. scaling: the same QP (COM task, posture regularization, torques) on example robots, on the
    engine and on the Python reference;
 5. QP backends on the same QPs: ProxSuite dense (warm-started object) against qpsolvers'
-   backends that are installed (daqp, quadprog, osqp), answers checked equal.
+   backends that are installed (daqp, quadprog, osqp), answers checked equal;
+6. talos balancing (:mod:`~jumper_bench.humanoid`): ours against TSID on the same problem and
+   states (``talos_step_us``, ``peers.tsid.talos_step_us``).
 
 Every number is a median over repeats of an inner loop over states; the spread is the
 interquartile range of the repeats. Comparisons are interleaved: each repeat times every
@@ -36,6 +38,7 @@ from __future__ import annotations
 import wbc
 
 from .control import control_step, pushoff_states, whole_jump
+from .humanoid import talos
 from .peers import parse_peer_pythons, peers
 from .priorities import hqp
 from .qp import backends, scaling
@@ -70,6 +73,11 @@ def run(
     log("peers ...")
     out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
     out["limits_qp_step_us"] = out["peers"]["jumper"]["limits_step_us"]
+    log("talos balance, ours and TSID ...")
+    out["talos"] = talos(20 if quick else 40, 5 if quick else 15, peer_pythons or {})
+    out["talos_step_us"] = out["talos"]["jumper"]["talos_step_us"]
+    if "talos_step_us" in out["talos"]["tsid"] and out["peers"]["tsid"].get("available", True):
+        out["peers"]["tsid"]["talos_step_us"] = out["talos"]["tsid"]["talos_step_us"]
     log("strict priorities ...")
     out.update(hqp(models, states[: 8 if quick else 40], 1 if quick else 3))
     log("scaling ...")

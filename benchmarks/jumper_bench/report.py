@@ -61,6 +61,21 @@ def table(r: dict) -> str:
         f"{j['limits_binding_step_us']:.1f}   "
         f"({j['limits_binding_stage0_states']} of {j['limits_states']} by stage 0)"
     )
+    if "talos" in r:
+        t = r["talos"]
+        for label, what in (("", "seeded states"), ("run_", "the balance runs' states")):
+            line = (
+                f"   talos balance, {what}: talos_{label}step_us "
+                f"{t['jumper'][f'talos_{label}step_us']:.1f}"
+            )
+            if f"talos_{label}step_us" in t["tsid"]:
+                line += (
+                    f", TSID {t['tsid'][f'talos_{label}step_us']:.1f} "
+                    f"(x{t['tsid'][f'talos_{label}ratio_to_ours']:.2f} ours)"
+                )
+            else:
+                line += ", TSID not available"
+            lines.append(line)
     if "hqp_step_us" in r:
         lines.append(
             f"   strict priorities (four levels, engine), efforts x "

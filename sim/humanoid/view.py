@@ -47,7 +47,7 @@ def balance_html(run: BalanceRun, fps: float = FPS) -> str:
     rows = range(0, len(run.t), step)
     with MeshcatServer(port=0) as server:
         vis = server.visualizer()
-        viz = MeshcatVisualizer(model, visual, visual)
+        viz = MeshcatVisualizer(model, pin.GeometryModel(), visual)
         viz.initViewer(viewer=vis)
         viz.loadViewerModel(rootNodeName=run.humanoid.name)
         vis["ground"].set_object(

@@ -261,11 +261,16 @@ struct ContactStack {
     eq_res = Vec::Zero(n_eqs);
     y = Vec::Zero(n_in);
     dyn = Vec::Zero(nv);
-    configure_qp(qp, settings, false);
+    configure_qp(qp, settings, false, tuned());
     configure_qp(qp2, retry_settings, false, /*tuned=*/false);
-    configure_qp(qp_r, relaxed_settings, false);
+    configure_qp(qp_r, relaxed_settings, false, tuned());
     configure_qp(qp_r2, relaxed_settings, false, /*tuned=*/false);
   }
+
+  // the settings' rho and mu (tuned on the planar jumper's QPs) for a QP of fewer than
+  // faces::kWide variables; ProxSuite's defaults above (a humanoid's: measured on talos's
+  // balance, about half the iterations)
+  bool tuned() const { return n < faces::kWide; }
 
   // the robot terms, then each contact's Jacobian rows, drift, position and velocity
   // (wbc.ContactState.update), all from computeAllTerms' data: its joint Jacobians, placements,

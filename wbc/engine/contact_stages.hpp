@@ -36,7 +36,7 @@ inline ContactStack::ReducedQP &ContactStack::reduced_qp(int rank) {
   if (!red.qp) {
     red.qp = std::make_unique<QP>(n, rank, n_in);
     red.qp2 = std::make_unique<QP>(n, rank, n_in);
-    configure_qp(*red.qp, settings, false, true);
+    configure_qp(*red.qp, settings, false, tuned());
     configure_qp(*red.qp2, retry_settings, false, false);
   }
   return red;
@@ -131,7 +131,7 @@ inline py::object ContactStack::solve_current(const double *params) {
   status = SolveStatus::LEAST_SQUARES;
   const int rank = independent_rows();
   for (int attempt = 0; rank >= 0 && attempt < 2; ++attempt) {
-    const bool tuned = attempt == 0;
+    const bool tuned = attempt == 0 && this->tuned();
     status = SolveStatus::LEAST_SQUARES;
     bool ok;
     if (rank == n_eqs) {
@@ -153,7 +153,7 @@ inline py::object ContactStack::solve_current(const double *params) {
   if (status != SolveStatus::SOLVED) {
     relax();
     // infeasible only when both settings fail (tests/reference/contact_python.py)
-    if (!run(qp_r, qp_r_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, true) &&
+    if (!run(qp_r, qp_r_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, tuned()) &&
         !run(qp_r2, qp_r2_ready, relaxed_settings, n_phys, Hr, gr, raw, iterations, false))
       status = raw == pqp::QPSolverOutput::PROXQP_MAX_ITER_REACHED ? SolveStatus::NOT_CONVERGED
                                                                    : SolveStatus::INFEASIBLE;

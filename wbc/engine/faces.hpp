@@ -29,6 +29,24 @@ struct Split {
   Mat Vr, Vn;
 };
 
+constexpr int kWide = 16;
+constexpr unsigned kFull = Eigen::ComputeFullU | Eigen::ComputeFullV;
+
+template <class SVD>
+Split split_with(const SVD &svd, int cols, double scale) {
+  Split out;
+  const Vec &s = svd.singularValues();
+  int rank = 0;
+  const double top = s.size() ? std::max(s[0], scale) : 0.0;
+  if (top > 0.0)
+    for (int i = 0; i < s.size(); ++i) rank += s[i] > kRank * top ? 1 : 0;
+  out.Ur = svd.matrixU().leftCols(rank);
+  out.s = s.head(rank);
+  out.Vr = svd.matrixV().leftCols(rank);
+  out.Vn = svd.matrixV().rightCols(cols - rank);
+  return out;
+}
+
 // the rank counts singular values above kRank * max(s_max, scale); scale: the size of the
 // rows before a null-space projection (|A|_F of M = A Z), where rows the levels above fix
 // project to rounding (tests/reference/hqp_faces.py's null_split)
@@ -42,17 +60,10 @@ inline Split split(const Mat &M, double scale = 0.0) {
     out.Vn = Mat::Identity(cols, cols);
     return out;
   }
-  Eigen::JacobiSVD<Mat> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vec &s = svd.singularValues();
-  int rank = 0;
-  const double top = s.size() ? std::max(s[0], scale) : 0.0;
-  if (top > 0.0)
-    for (int i = 0; i < s.size(); ++i) rank += s[i] > kRank * top ? 1 : 0;
-  out.Ur = svd.matrixU().leftCols(rank);
-  out.s = s.head(rank);
-  out.Vr = svd.matrixV().leftCols(rank);
-  out.Vn = svd.matrixV().rightCols(cols - rank);
-  return out;
+  // Jacobi below kWide columns (the planar jumper's QPs: their results as before), the
+  // divide-and-conquer SVD above (a humanoid's 50 and more: several times faster)
+  if (cols < kWide) return split_with(Eigen::JacobiSVD<Mat>(M, kFull), cols, scale);
+  return split_with(Eigen::BDCSVD<Mat>(M, kFull), cols, scale);
 }
 
 inline Vec solve_split(const Split &sp, const Vec &rhs) {  // the minimum-norm M w = rhs
@@ -149,6 +160,10 @@ struct FaceProblem {
   double eps;
   double g_max;
   Mat ZA;  // the null space of A (set by certified_face, once)
+  // H positive definite (set by certified_face): the optimum is unique, so the first certified
+  // face is the answer (no canonical step) and its multipliers, where a least-squares solve
+  // gives them >= 0, need no NNLS
+  bool unique = false;
 };
 
 enum class Face { CERTIFIED, EMPTY, RELEASE };
@@ -195,7 +210,12 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
   const double tol = kStationarity * std::max({1.0, p.g_max, Hw});
   const double rhs_max = rhs.size() ? rhs.cwiseAbs().maxCoeff() : 0.0;
   if (k == 0) return rhs_max <= tol ? Face::CERTIFIED : Face::EMPTY;
-  const Vec nu = B.rows() ? nnls(B, rhs) : Vec(Vec::Zero(k));
+  Vec nu;
+  if (p.unique && B.rows()) {  // the multipliers of a unique optimum: one least-squares solve
+    nu = B.completeOrthogonalDecomposition().solve(rhs);
+    if (!(nu.minCoeff() >= 0.0) || !((B * nu - rhs).cwiseAbs().maxCoeff() <= tol)) nu.resize(0);
+  }
+  if (nu.size() == 0) nu = B.rows() ? nnls(B, rhs) : Vec(Vec::Zero(k));
   const Vec res = B * nu - rhs;
   if ((res.size() ? res.cwiseAbs().maxCoeff() : 0.0) <= tol) {
     if (firm) {
@@ -267,6 +287,12 @@ inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char>
 inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
   if (p.C.rows() == 0) return false;
   p.ZA = p.A.rows() > 0 ? split(p.A).Vn : Mat(Mat::Identity(p.H.rows(), p.H.rows()));
+  {  // H >= a small share of its largest diagonal: positive definite, the optimum unique
+    const Eigen::LLT<Mat> llt(p.H);
+    const double top = p.H.rows() ? p.H.diagonal().cwiseAbs().maxCoeff() : 0.0;
+    p.unique = llt.info() == Eigen::Success && top > 0.0 &&
+               llt.matrixLLT().diagonal().minCoeff() > std::sqrt(1e-12 * top);
+  }
   const Eigen::Index m = p.C.rows();
   std::vector<std::pair<std::vector<char>, std::vector<char>>> candidates;
   if (z.size() == m) {
@@ -294,7 +320,7 @@ inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
       std::vector<char> firm;
       const Face f = face_kkt(p, lo, up, w, rel, &firm);
       if (f == Face::CERTIFIED) {
-        x = canonical(p, w, lo, up, std::move(firm));
+        x = p.unique ? w : canonical(p, w, lo, up, std::move(firm));
         return true;
       }
       if (f == Face::EMPTY) break;

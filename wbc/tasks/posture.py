@@ -38,6 +38,13 @@ class PostureTask(Task):
         kd: float = 0.0,
         name: str = "posture",
     ):
+        if not isinstance(reference, Mapping):
+            raise InvalidInput(
+                "reference",
+                type(reference).__name__,
+                "a dict joint name -> angle [rad] (for an array: "
+                "PostureTask.from_configuration(model, q))",
+            )
         if not reference:
             raise InvalidInput("reference", reference, "at least one joint name -> angle")
         self.reference = {
@@ -49,6 +56,40 @@ class PostureTask(Task):
         self.name = name
         self.dim = len(self.reference)
         self._checked: tuple = tuple(self.reference.values())
+
+    @classmethod
+    def from_configuration(
+        cls,
+        model,
+        q,
+        joints=None,
+        kp: float = 0.0,
+        kd: float = 0.0,
+        name: str = "posture",
+    ) -> PostureTask:
+        """The posture at a configuration array ``q`` (nq,) of ``model``.
+
+        Args:
+            joints: the joints held (default: every 1-DoF joint of the model, in model order;
+                a free-flyer or any joint of more than one coordinate is left out).
+            kp [1/s^2], kd [1/s]: gains, >= 0.
+
+        Raises:
+            InvalidInput: ``q`` of another size or not finite, an unknown joint or one of more
+                than one degree of freedom.
+        """
+        arr = np.asarray(q, dtype=float) if not isinstance(q, str) else None
+        if arr is None or arr.shape != (model.nq,) or not np.isfinite(arr).all():
+            raise InvalidInput("q", q, f"a finite configuration of size nq = {model.nq}")
+        names = list(model.names)
+        if joints is None:
+            joints = [names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1]
+        reference = {}
+        for joint in joints:
+            if joint not in names[1:] or model.joints[model.getJointId(joint)].nq != 1:
+                raise InvalidInput("posture joint", joint, "a 1-DoF joint of the model")
+            reference[joint] = float(arr[model.joints[model.getJointId(joint)].idx_q])
+        return cls(reference, kp=kp, kd=kd, name=name)
 
     @property
     def reference_values(self) -> tuple[float, ...]:
