@@ -3,7 +3,6 @@ soles, cones, efforts and ranges on every tick (sim.humanoid)."""
 
 from __future__ import annotations
 
-import shutil
 import time
 
 import numpy as np
@@ -87,13 +86,12 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
     mark moves as the animation plays, and the page logs no error."""
     from sim.humanoid.view import balance_html, visual_model
 
-    from .test_viewer import js_errors
+    from .test_viewer import chromium, js_errors
 
     run = simulate_balance("talos", "squat", duration=0.6)
     page = tmp_path / "talos.html"
     page.write_text(balance_html(run))
-    driver, profile = _chromium()
-    try:
+    with chromium(page_load_timeout=120) as driver:
         driver.get(page.as_uri())
         deadline, scene = time.monotonic() + 60.0, None
         n = len(visual_model(run).geometryObjects)
@@ -121,9 +119,6 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
             moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
         assert moved, "the animation does not advance"
         assert not js_errors(driver), js_errors(driver)
-    finally:
-        driver.quit()
-        shutil.rmtree(profile, ignore_errors=True)
 
 
 def changed_pixels(a: bytes, b: bytes) -> int:
@@ -134,30 +129,3 @@ def changed_pixels(a: bytes, b: bytes) -> int:
     pa = np.asarray(Image.open(io.BytesIO(a)).convert("RGB")).astype(int)
     pb = np.asarray(Image.open(io.BytesIO(b)).convert("RGB")).astype(int)
     return int((np.abs(pa - pb).max(axis=2) > 30).sum())
-
-
-def _chromium():
-    """Headless Chromium as the viewer tests start it (skips without it, unless CI is set)."""
-    import os
-    import tempfile
-
-    from .test_viewer import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS
-
-    missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not os.access(p, os.X_OK)]
-    if missing:
-        reason = f"{' and '.join(missing)} not installed (apt-get install chromium chromium-driver)"
-        if os.environ.get("CI"):
-            pytest.fail(f"CI is set and the browser tests cannot run: {reason}")
-        pytest.skip(reason)
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    profile = tempfile.mkdtemp(prefix="jumper-chromium-")
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in CHROMIUM_FLAGS + [f"--user-data-dir={profile}"]:
-        options.add_argument(flag)
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-    driver.set_page_load_timeout(120)
-    return driver, profile

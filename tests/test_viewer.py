@@ -73,8 +73,9 @@ def frames(short_result, models):
     return viewer.compute_frames(short_result, models=models)
 
 
-@pytest.fixture(scope="module")
-def browser():
+@contextlib.contextmanager
+def chromium(page_load_timeout: float = 30):
+    """A headless Chromium driver (skips without it, fails when CI is set), then quit."""
     missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not os.access(p, os.X_OK)]
     if missing:
         reason = f"{' and '.join(missing)} not installed (apt-get install chromium chromium-driver)"
@@ -91,12 +92,18 @@ def browser():
         options.add_argument(flag)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-    driver.set_page_load_timeout(30)
+    driver.set_page_load_timeout(page_load_timeout)
     try:
         yield driver
     finally:
         driver.quit()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with chromium() as driver:
+        yield driver
 
 
 def start_view(*args):
