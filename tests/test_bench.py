@@ -29,8 +29,10 @@ def test_bench_quick_writes_json(tmp_path):
         "scaling",
         "qp_backends",
         "machine",
+        "talos_step_us",
     ):
         assert key in data, key
+    assert data["talos"]["jumper"]["talos_run_step_us"] > 0  # the balance runs' states too
     for name in ("placo", "tsid"):
         peer = data["peers"][name]
         assert ("step_us" in peer and "ratio_to_ours" in peer) or (
