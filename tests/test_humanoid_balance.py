@@ -129,3 +129,24 @@ def changed_pixels(a: bytes, b: bytes) -> int:
     pa = np.asarray(Image.open(io.BytesIO(a)).convert("RGB")).astype(int)
     pb = np.asarray(Image.open(io.BytesIO(b)).convert("RGB")).astype(int)
     return int((np.abs(pa - pb).max(axis=2) > 30).sum())
+
+
+def test_a_face_answer_is_the_answer_of_a_controller_without_one(robot, runs):
+    """Along the push, the wide QP answers some binding ticks on the last tick's face (no
+    ProxSuite): each such answer equals a fresh controller's at that state (ProxSuite, then the
+    certificate), to 1e-8 of the weight."""
+    from sim.humanoid import balance_controller
+
+    run = runs["push"]
+    ctrl, _ = balance_controller(robot)
+    faces = []
+    for k in range(len(run.t)):
+        r = ctrl.solve(run.q[k], run.v[k])
+        if r.answered_by == "FACE":
+            faces.append((k, r.x.copy()))
+    assert len(faces) > 10, len(faces)
+    for k, x in faces[:: max(1, len(faces) // 8)]:
+        fresh, _ = balance_controller(robot)
+        r = fresh.solve(run.q[k], run.v[k])
+        assert r.answered_by not in ("FACE", "KKT")  # a binding tick, ProxSuite's
+        np.testing.assert_allclose(r.x, x, atol=1e-8 * robot.weight)

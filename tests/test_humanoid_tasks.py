@@ -351,3 +351,99 @@ def test_posture_from_a_configuration_array_holds_every_one_dof_joint(talos):
         wbc.PostureTask.from_configuration(model, talos.q0[:10])
     with pytest.raises(wbc.InvalidInput, match="1-DoF joint"):
         wbc.PostureTask.from_configuration(model, talos.q0, joints=["root_joint"])
+
+
+def test_line_wrench_cone_is_the_wrenches_of_its_two_end_forces():
+    """A line (width 0, no τ_x): the limit's 11 rows are exactly the wrenches (f, τ_y, τ_z) of
+    two end-point forces inside their pyramids (an LP decides, as for the sole)."""
+    line = wbc.LineContact("s", 0.2)
+    W, lower = wbc.SurfaceWrenchLimit(line, mu=0.7).matrix()
+    assert W.shape == (11, 5)
+    m = 0.7 / math.sqrt(2.0)
+    ends = line.corners()
+    A_eq = np.zeros((5, 6))  # the wrench's (f, τ_y, τ_z) of the two forces
+    for i, p in enumerate(ends):
+        A_eq[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        A_eq[3:, 3 * i : 3 * i + 3] = pin.skew(p)[[1, 2]]
+    A_ub = np.zeros((8, 6))
+    for i in range(2):
+        for k, (row, sign) in enumerate(((0, 1), (0, -1), (1, 1), (1, -1))):
+            A_ub[4 * i + k, 3 * i + row] = sign
+            A_ub[4 * i + k, 3 * i + 2] = -m
+    rng = np.random.default_rng(8)
+    inside = outside = 0
+    for _ in range(300):
+        fz = rng.uniform(1.0, 100.0)
+        w = rng.uniform(-1.0, 1.0, 5) * fz * np.array([0.6, 0.6, 0.0, 0.12, 0.05])
+        w[2] = fz
+        admitted = bool((W @ w >= lower - 1e-12).all())
+        if abs((W @ w - lower).min() / fz) < 1e-6:
+            continue
+        lp = linprog(
+            np.zeros(6), A_ub=A_ub, b_ub=np.zeros(8), A_eq=A_eq, b_eq=w, bounds=(None, None)
+        )
+        assert lp.status == (0 if admitted else 2), w
+        inside += admitted
+        outside += not admitted
+    assert inside > 20 and outside > 20
+
+
+def test_line_contacts_carry_talos_on_its_soles_edges(talos):
+    """A line contact along each sole's centre line: the QP's answer satisfies RNEA with fext
+    (no moment about the line), and each line's held rows have zero acceleration."""
+    model = talos.model
+    contacts = [wbc.LineContact(f"{s}_sole_link", 0.2, name=s) for s in ("left", "right")]
+    data = model.createData()
+    com = pin.centerOfMass(model, data, talos.q0)
+    tasks = [wbc.ComTask(a, position=float(com[i]), kp=10.0, kd=5.0) for i, a in enumerate("xyz")]
+    posture = wbc.PostureTask.from_configuration(model, talos.q0, kp=10.0, kd=6.0)
+    limits = [wbc.SurfaceWrenchLimit(c, mu=0.7) for c in contacts]
+    ctrl = wbc.ContactQPController(
+        model, contacts, tasks, [posture], limits=limits, force_regularization=1e-6
+    )
+    r = ctrl.solve(talos.q0, np.zeros(model.nv))
+    assert all(r.forces[c.name].shape == (5,) for c in contacts)
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    for c in contacts:
+        f = model.frames[model.getFrameId(c.frame)]
+        fx, fy, fz, ty, tz = r.forces[c.name]
+        wrench = pin.Force(np.array([fx, fy, fz]), np.array([0.0, ty, tz]))
+        fext[f.parentJoint] += f.placement.act(wrench)
+    tau = pin.rnea(model, data, talos.q0, np.zeros(model.nv), r.qdd, fext)
+    np.testing.assert_allclose(tau[:6], 0.0, atol=1e-9 * talos.weight)
+    np.testing.assert_allclose(tau[6:], r.tau[6:], atol=1e-9 * talos.weight)
+    pin.forwardKinematics(model, data, talos.q0, np.zeros(model.nv), r.qdd)
+    for c in contacts:
+        acc = pin.getFrameAcceleration(model, data, model.getFrameId(c.frame), pin.LOCAL)
+        np.testing.assert_allclose(acc.vector[[0, 1, 2, 4, 5]], 0.0, atol=1e-9)
+
+
+def test_joint_task_tracks_its_trajectory_law(talos):
+    """b = q̈_ref + kp (q_ref - q) + kd (q̇_ref - q̇) per joint; A selects the joints; a time
+    function sets the reference."""
+    model = talos.model
+    rng = np.random.default_rng(9)
+    q, v, _ = random_state(talos, rng)
+    state = wbc.RobotState(model).update(q, v)
+    joints = ["leg_left_4_joint", "arm_right_2_joint"]
+    task = wbc.JointTask(dict.fromkeys(joints, 0.3), kp=40.0, kd=9.0)
+    task.follow(
+        lambda t: (
+            {j: 0.3 + t for j in joints},
+            {j: 1.0 for j in joints},
+            {j: -2.0 * t for j in joints},
+        )
+    )
+    task.at_time(0.5)
+    A, b = task.rows(state)
+    for k, j in enumerate(joints):
+        joint = model.joints[model.getJointId(j)]
+        expected = -1.0 + 40.0 * (0.8 - q[joint.idx_q]) + 9.0 * (1.0 - v[joint.idx_v])
+        assert b[k] == pytest.approx(expected, abs=1e-12)
+        assert A[k, joint.idx_v] == 1.0 and np.abs(A[k]).sum() == 1.0
+    with pytest.raises(wbc.InvalidInput, match="1-DoF joint"):
+        wbc.QPController(model, [wbc.JointTask({"root_joint": 0.0})])
+    with pytest.raises(wbc.InvalidInput, match="reference"):
+        task.set_reference({"leg_left_4_joint": 0.1})  # a joint missing

@@ -9,7 +9,7 @@ from .closed_form import (
     zmp_control,
 )
 from .contact_qp import ContactQPController, ContactQPResult
-from .contacts import Contact, ContactState, PointContact, SurfaceContact
+from .contacts import Contact, ContactState, LineContact, PointContact, SurfaceContact
 from .dynamics import (
     GroundReaction,
     ground_reaction,
@@ -63,6 +63,7 @@ from .tasks import (
     CoordinateTask,
     CouplingTask,
     FrameTask,
+    JointTask,
     PostureTask,
     Task,
     TaskRows,
@@ -82,9 +83,11 @@ __all__ = [
     "LimitsInfeasible",
     "PointContact",
     "SurfaceContact",
+    "LineContact",
     "SurfaceWrenchLimit",
     "Contact",
     "FrameTask",
+    "JointTask",
     "AngularMomentumTask",
     "ContactState",
     "ContactQPResult",

@@ -204,6 +204,54 @@ class SurfaceContact(Contact):
         )
 
 
+class LineContact(Contact):
+    """A segment of ``length`` along ``frame``'s x axis, centred at its origin (a foot's edge).
+
+    The force variables are the wrench at the frame's origin in its own axes without the
+    moment about the line, ``(f_x, f_y, f_z, τ_y, τ_z)``: a line cannot resist rolling about
+    itself, and its acceleration rows hold everything but that rotation (LOCAL rows 0, 1, 2, 4,
+    5). :class:`~wbc.limits.SurfaceWrenchLimit` bounds it as a sole of width 0: the CoP on the
+    segment, friction and yaw; the wrenches it admits are those of two end-point forces inside
+    their pyramids. The planar foot's toe and heel are such a segment's ends.
+
+    Args:
+        frame: the frame at the segment's centre, x along it and z the ground's normal.
+        length: the segment's length [m], > 0.
+        name, kp, kd, reference: as :class:`SurfaceContact`'s.
+    """
+
+    force_rows = (0, 1, 2, 4, 5)
+    motion_rows = (0, 1, 2, 4, 5)
+    local = True
+
+    def __init__(
+        self,
+        frame: str,
+        length: float,
+        name: str | None = None,
+        kp: float = 0.0,
+        kd: float = 0.0,
+        reference: Sequence[float] | None = None,
+    ):
+        if (
+            isinstance(length, bool)
+            or not isinstance(length, int | float | np.floating)
+            or not math.isfinite(length)
+            or length <= 0.0
+        ):
+            raise InvalidInput("line length", length, "a finite size > 0 [m]")
+        self.length, self.width = float(length), 0.0
+        super().__init__(frame, name, kp, kd, reference)
+
+    def corners(self) -> np.ndarray:
+        """The segment's two ends in its frame, (2, 3) [m]."""
+        x = self.length / 2.0
+        return np.array([[x, 0.0, 0.0], [-x, 0.0, 0.0]])
+
+    def __repr__(self) -> str:
+        return f"LineContact({self.frame!r}, length={self.length}, name={self.name!r})"
+
+
 class ContactState(RobotState):
     """A robot state with point contacts: the terms of the inverse-dynamics QP at ``(q, v)``.
 

@@ -35,6 +35,7 @@ from ..solver import SolveStatus
 from ..state import RobotState
 from ..tasks.com import ComTask
 from ..tasks.frame import FrameTask
+from ..tasks.joint import JointTask
 from ..tasks.momentum import AngularMomentumTask
 from ..tasks.posture import PostureTask
 from ..tasks.zmp import ZmpTask
@@ -53,6 +54,7 @@ def _kinds() -> dict:
         PostureTask: kind.POSTURE,
         FrameTask: kind.FRAME,
         AngularMomentumTask: kind.MOMENTUM,
+        JointTask: kind.JOINT,
     }
 
 
@@ -128,13 +130,18 @@ FAST_FIELDS = {
     PostureTask: ("_kp", "_kd"),
     FrameTask: ("_kp", "_kd"),
     AngularMomentumTask: ("_kp",),
+    JointTask: ("_kp", "_kd"),
 }
 """Task class -> the instance fields that hold its ``parameter_names`` in order (the floats its
 checked setters store), which the C++ reader takes directly; a posture's reference values follow,
 read from its ``reference`` dict by joint name, a frame's and a momentum task's from their float64
 array (:data:`FAST_ARRAYS`)."""
 
-FAST_ARRAYS = {FrameTask: "_reference_values", AngularMomentumTask: "_values"}
+FAST_ARRAYS = {
+    FrameTask: "_reference_values",
+    AngularMomentumTask: "_values",
+    JointTask: "_values",
+}
 """Task class -> the float64 array field that holds the rest of its parameters, in order."""
 
 
@@ -181,7 +188,7 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
             extra["axis"] = "xyz".index(task.axis)
         elif kind == _core.TaskKind.ZMP:
             extra["axis"] = "xy".index(task.axis)
-        elif kind == _core.TaskKind.POSTURE:
+        elif kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):
             extra["vidx"] = [state.velocity_index(j) for j in task.joints]
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
         elif kind == _core.TaskKind.FRAME:
@@ -195,7 +202,7 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
             extra["axes"] = list(task.axes)
         elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
             extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
-        if kind == _core.TaskKind.POSTURE:  # its constant matrix: the joints' selection rows
+        if kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):  # the joints' selection rows
             A = np.zeros((task.dim, model.nv))
             A[np.arange(task.dim), extra["vidx"]] = 1.0
             extra["A"] = A

@@ -100,6 +100,9 @@ class ContactQPResult(QPResult):
         levels: with strict priorities (two or more levels below the hard one), one
             :class:`~wbc.hqp.LevelSolution` per priority, in order: its residual, whether it is
             met, its status; empty otherwise.
+        answered_by: the step that gave the answer: "KKT" (stage 0, one KKT solve), "FACE" (a
+            QP of 16 variables or more: the last tick's active face, certified), else
+            ProxSuite's status of the stage that answered ("" where not known).
     """
 
     x: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -110,6 +113,7 @@ class ContactQPResult(QPResult):
     com: tuple = ()
     com_velocity: tuple = ()
     levels: tuple = ()
+    answered_by: str = ""
 
 
 @dataclass(frozen=True)

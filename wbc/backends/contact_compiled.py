@@ -227,6 +227,7 @@ class ContactCompiledBackend(Backend):
             dyn,
             com,
             vcom,
+            answered_by=solver_status,
         )
 
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:

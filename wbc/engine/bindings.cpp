@@ -141,7 +141,8 @@ PYBIND11_MODULE(_core, m) {
       .value("CONSTANT", TaskKind::CONSTANT)
       .value("PYTHON", TaskKind::PYTHON)
       .value("FRAME", TaskKind::FRAME)
-      .value("MOMENTUM", TaskKind::MOMENTUM);
+      .value("MOMENTUM", TaskKind::MOMENTUM)
+      .value("JOINT", TaskKind::JOINT);
   py::class_<Parameter>(m, "Parameter", "A per-tick task parameter: its attribute name")
       .def_readonly("name", &Parameter::name)
       .def_readonly("per_row", &Parameter::per_row)

@@ -156,6 +156,10 @@ struct ContactStack {
   Eigen::PartialPivLU<Mat> kkt_lu;
   double pivot_ratio_min = 0.0;
   bool direct_answer = false;  // the last answer is stage 0's
+  // a wide QP (n >= faces::kWide): the face of the last certified stage-1 answer, tried first
+  // at the next tick where stage 0 does not answer (consecutive ticks share their active rows)
+  std::vector<char> face_lo, face_up;
+  bool face_known = false, face_answered = false;
   Vec z_last;                  // the inequality multipliers of the stage that answered last
 
   ContactStack(const ModelSpec &model, std::vector<TaskSpec> task_list, int n_eq_, int n_var_,
@@ -388,8 +392,12 @@ struct ContactStack {
     if (!ready) {
       p.init(Hs, gs, As, bs, Cs, ls, us, /*compute_preconditioner=*/false);
       p.solve();
-      // warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise)
-      p.settings.initial_guess = pqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
+      // warm start only once a previous result exists (ProxSuite 0.8 crashes otherwise); a
+      // wide QP starts from its equality-constrained point instead: between two of its
+      // ProxSuite solves, ticks answered by stage 0 or the last face leave that result stale
+      // (talos's push: 10017 iterations warm, 26 cold on the same tick)
+      if (this->tuned())
+        p.settings.initial_guess = pqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
       ready = true;
     } else {
       p.update(Hs, gs, As, bs, Cs, ls, us);
@@ -424,7 +432,8 @@ struct ContactStack {
 
   int independent_rows();
   ReducedQP &reduced_qp(int rank);
-  void certify(const QPMat &Hs, const Vec &gs, int n_eq_rows);
+  void certify(const QPMat &Hs, const Vec &gs, int n_eq_rows, bool keep_face = false);
+  bool warm_face();
   void relax();
   bool hard_rows_met();
 
@@ -502,7 +511,10 @@ struct ContactStack {
     PyStructSequence_SetItem(out, 1, to_array(tau).release().ptr());
     PyStructSequence_SetItem(out, 2, to_array(r).release().ptr());
     PyStructSequence_SetItem(out, 3, statuses[int(status)].inc_ref().ptr());
-    PyStructSequence_SetItem(out, 4, direct_answer ? kkt_status() : status_str(int(raw)));
+    PyStructSequence_SetItem(out, 4,
+                             direct_answer   ? kkt_status()
+                             : face_answered ? face_status()
+                                             : status_str(int(raw)));
     PyStructSequence_SetItem(out, 5, PyLong_FromLong(iterations));
     PyStructSequence_SetItem(out, 6, PyFloat_FromDouble(us));
     PyStructSequence_SetItem(out, 7, active);

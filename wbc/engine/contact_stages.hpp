@@ -44,14 +44,32 @@ inline ContactStack::ReducedQP &ContactStack::reduced_qp(int rank) {
 
 // ProxSuite's answer solved again on its active face where KKT certifies it (faces.hpp,
 // wbc/certify.py): exact and canonical instead of a point within ProxSuite's tolerance
-inline void ContactStack::certify(const QPMat &Hs, const Vec &gs, int n_eq_rows) {
+inline void ContactStack::certify(const QPMat &Hs, const Vec &gs, int n_eq_rows,
+                                  bool keep_face) {
+  face_known = false;
   if (n_in == 0) return;
   const Mat As = A.bottomRows(n_eq_rows);
   const Vec bs = b.tail(n_eq_rows);
   const Mat Hm = Hs, Cm = C;
   const double g_max = gs.size() ? gs.cwiseAbs().maxCoeff() : 0.0;
   const faces::FaceProblem p{Hm, gs, As, bs, Cm, l, u, settings.eps_abs, g_max};
-  faces::certified_face(p, z_last, x);
+  if (faces::certified_face(p, z_last, x) && keep_face && !tuned()) {
+    faces::face_of(p, x, face_lo, face_up);
+    face_known = true;
+  }
+}
+
+// a wide QP: stage 1's answer on the last certified face, where it certifies (faces.hpp)
+inline bool ContactStack::warm_face() {
+  if (!face_known || tuned() || n_in == 0) return false;
+  const Mat As = A, Hm = H, Cm = C;
+  const double g_max = g.size() ? g.cwiseAbs().maxCoeff() : 0.0;
+  const faces::FaceProblem p{Hm, g, As, b, Cm, l, u, settings.eps_abs, g_max};
+  Vec w = x;
+  if (!faces::face_answer(p, face_lo, face_up, w)) return false;
+  x = w;
+  faces::face_of(p, x, face_lo, face_up);  // the face it is on now (rows may have left it)
+  return true;
 }
 
 // stage 2's objective: the hard tasks' rows weighted by hard_weight, all of it divided by
@@ -113,6 +131,15 @@ inline py::object ContactStack::solve_current(const double *params) {
   int iterations = 0;
   SolveStatus status = SolveStatus::SOLVED;
   direct_answer = direct();
+  face_answered = false;
+  if (direct_answer) face_known = false;
+  if (!direct_answer && !direct_only && warm_face()) {
+    face_answered = true;
+    const double us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+            .count();
+    return answer(status, raw, iterations, us);
+  }
   if (direct_answer) {
     const double us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
@@ -146,7 +173,7 @@ inline py::object ContactStack::solve_current(const double *params) {
     if (!ok) continue;
     if (hard_rows_met()) {
       status = SolveStatus::SOLVED;
-      certify(H, g, n_eqs);
+      certify(H, g, n_eqs, /*keep_face=*/true);
       break;
     }
   }

@@ -212,8 +212,21 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
   if (k == 0) return rhs_max <= tol ? Face::CERTIFIED : Face::EMPTY;
   Vec nu;
   if (p.unique && B.rows()) {  // the multipliers of a unique optimum: one least-squares solve
-    nu = B.completeOrthogonalDecomposition().solve(rhs);
-    if (!(nu.minCoeff() >= 0.0) || !((B * nu - rhs).cwiseAbs().maxCoeff() <= tol)) nu.resize(0);
+    const Eigen::CompleteOrthogonalDecomposition<Mat> cod(B);
+    Vec ls = cod.solve(rhs);
+    const bool met = (B * ls - rhs).cwiseAbs().maxCoeff() <= tol;
+    if (met && ls.minCoeff() >= 0.0) {
+      nu = std::move(ls);
+    } else if (cod.rank() == k) {
+      // independent bounds: the multipliers are ls or none at all, so no NNLS can certify
+      // this face; release the most negative one, as below (the same decisions)
+      Eigen::Index j = 0;
+      if (!(ls.minCoeff(&j) < 0.0)) return Face::EMPTY;
+      release = j < Eigen::Index(lo_rows.size())
+                    ? std::make_pair(lo_rows[j], false)
+                    : std::make_pair(up_rows[j - Eigen::Index(lo_rows.size())], true);
+      return Face::RELEASE;
+    }
   }
   if (nu.size() == 0) nu = B.rows() ? nnls(B, rhs) : Vec(Vec::Zero(k));
   const Vec res = B * nu - rhs;
@@ -284,15 +297,38 @@ inline Vec canonical(const FaceProblem &p, const Vec &w, const std::vector<char>
 
 // ProxSuite's answer x (multipliers z) solved again on its face where KKT certifies it
 // (tests/reference/certify.py: certified_face); false: x is left as it is
+// what every face solve of p needs once: the null space of A, and whether H is definite
+inline void prepare(FaceProblem &p) {
+  p.ZA = p.A.rows() > 0 ? split(p.A).Vn : Mat(Mat::Identity(p.H.rows(), p.H.rows()));
+  // H >= a small share of its largest diagonal: positive definite, the optimum unique
+  const Eigen::LLT<Mat> llt(p.H);
+  const double top = p.H.rows() ? p.H.diagonal().cwiseAbs().maxCoeff() : 0.0;
+  p.unique = llt.info() == Eigen::Success && top > 0.0 &&
+             llt.matrixLLT().diagonal().minCoeff() > std::sqrt(1e-12 * top);
+}
+
+// the rows at a bound at x (the face an answer is on), into lo and up
+inline void face_of(const FaceProblem &p, const Vec &x, std::vector<char> &lo,
+                    std::vector<char> &up) {
+  tight(p.C * x, p.l, p.u, lo, up);
+}
+
+// the optimum on a face guessed beforehand (the last tick's), where the KKT conditions certify
+// it: the QP's answer without ProxSuite; false: that face is not this QP's (x left as it is)
+inline bool face_answer(FaceProblem p, const std::vector<char> &lo, const std::vector<char> &up,
+                        Vec &x) {
+  if (p.C.rows() == 0 || Eigen::Index(lo.size()) != p.C.rows()) return false;
+  prepare(p);
+  Vec w;
+  std::pair<Eigen::Index, bool> rel;
+  if (face_kkt(p, lo, up, w, rel) != Face::CERTIFIED) return false;
+  x = w;
+  return true;
+}
+
 inline bool certified_face(FaceProblem p, const Vec &z, Vec &x) {
   if (p.C.rows() == 0) return false;
-  p.ZA = p.A.rows() > 0 ? split(p.A).Vn : Mat(Mat::Identity(p.H.rows(), p.H.rows()));
-  {  // H >= a small share of its largest diagonal: positive definite, the optimum unique
-    const Eigen::LLT<Mat> llt(p.H);
-    const double top = p.H.rows() ? p.H.diagonal().cwiseAbs().maxCoeff() : 0.0;
-    p.unique = llt.info() == Eigen::Success && top > 0.0 &&
-               llt.matrixLLT().diagonal().minCoeff() > std::sqrt(1e-12 * top);
-  }
+  prepare(p);
   const Eigen::Index m = p.C.rows();
   std::vector<std::pair<std::vector<char>, std::vector<char>>> candidates;
   if (z.size() == m) {

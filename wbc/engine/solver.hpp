@@ -52,6 +52,12 @@ PyObject *kkt_status() {
   return name;
 }
 
+PyObject *face_status() {  // a wide QP answered on the last tick's face (contact_stages.hpp)
+  static PyObject *name = PyUnicode_InternFromString("FACE");
+  Py_INCREF(name);
+  return name;
+}
+
 PyObject *status_str(int s) {
   static PyObject *cache[8] = {};
   const int k = (s >= 0 && s < 7) ? s : 7;

@@ -29,6 +29,7 @@ enum class TaskKind {
   PYTHON = 4,
   FRAME = 5,     // wbc.FrameTask: a frame's pose (LOCAL, log6), position or orientation (world)
   MOMENTUM = 6,  // wbc.AngularMomentumTask: the centroidal angular momentum's rate
+  JOINT = 7,     // wbc.JointTask: 1-DoF joints tracking a trajectory (position, velocity, acc.)
 };
 
 // FRAME's modes (TaskSpec.mode)
@@ -55,6 +56,12 @@ std::vector<Parameter> parameter_names(TaskKind kind) {
       return {{"kp"}, {"kd"}, {"reference_values", false, FRAME_REFERENCE}};
     case TaskKind::MOMENTUM:
       return {{"kp"}, {"reference_values", true}, {"rate_values", true}};
+    case TaskKind::JOINT:
+      return {{"kp"},
+              {"kd"},
+              {"reference_values", true},
+              {"velocity_values", true},
+              {"acceleration_values", true}};
     case TaskKind::CONSTANT:
     case TaskKind::PYTHON:
       return {};
@@ -120,6 +127,7 @@ struct TaskBlock {
             throw std::invalid_argument("task axis out of range");
           break;
         case TaskKind::POSTURE:
+        case TaskKind::JOINT:
           if (int(s.qidx.size()) != s.dim || int(s.vidx.size()) != s.dim)
             throw std::invalid_argument("posture task: one q and v index per row");
           for (int k = 0; k < s.dim; ++k)
@@ -286,6 +294,14 @@ struct TaskBlock {
         case TaskKind::FRAME:
           frame_rows(core, s, tp);
           break;
+        case TaskKind::JOINT: {  // q''_ref + kp (q_ref - q) + kd (v_ref - v)
+          const double kp = tp[0], kd = tp[1];
+          const double *ref = tp + 2, *vel = ref + s.dim, *acc = vel + s.dim;
+          for (int k = 0; k < s.dim; ++k)
+            rows_b[s.row + k] =
+                acc[k] + kp * (ref[k] - q[s.qidx[k]]) + kd * (vel[k] - v[s.vidx[k]]);
+          break;
+        }
         case TaskKind::MOMENTUM: {  // Ag_ang q'' = rate + kp (reference - L) - dAg_ang v
           const double kp = tp[0];
           const auto L = d.hg.angular();

@@ -171,10 +171,10 @@ class SurfaceWrenchLimit(_ContactLimit):
     dim = 17
 
     def __init__(self, contact, mu: float, minimum: float = 0.0, name: str | None = None):
-        from ..contacts import SurfaceContact
+        from ..contacts import LineContact, SurfaceContact
 
-        if not isinstance(contact, SurfaceContact):
-            raise InvalidInput("contact", contact, "a wbc.SurfaceContact")
+        if not isinstance(contact, SurfaceContact | LineContact):
+            raise InvalidInput("contact", contact, "a wbc.SurfaceContact or wbc.LineContact")
         if (
             isinstance(mu, bool)
             or not isinstance(mu, int | float)
@@ -187,9 +187,27 @@ class SurfaceWrenchLimit(_ContactLimit):
         super().__init__(contact.name, name or f"wrench_{contact.name}")
         self.mu, self.minimum = float(mu), float(minimum)
         self.half_length, self.half_width = contact.length / 2.0, contact.width / 2.0
+        self.columns = tuple(contact.force_rows)  # the wrench's components it has
+        self.dim = len(self.matrix()[0])
 
     def matrix(self) -> tuple[np.ndarray, np.ndarray]:
-        """The rows over the wrench alone: ``(W, lower)`` with ``W w >= lower`` (17 x 6)."""
+        """The rows over the contact's wrench: ``(W, lower)`` with ``W w >= lower``.
+
+        17 x 6 for a sole; for a line (width 0, no ``τ_x``) the rows that remain, 11 x 5.
+        """
+        W, lower = self._sole_rows()
+        if self.columns == (0, 1, 2, 3, 4, 5):
+            return W, lower
+        W = W[:, list(self.columns)]
+        keep, seen = [], set()
+        for i, row in enumerate(W):  # the τ_x rows vanish, the yaw rows pair up
+            key = tuple(np.round(row, 15))
+            if np.any(row) and key not in seen:
+                seen.add(key)
+                keep.append(i)
+        return W[keep], lower[keep]
+
+    def _sole_rows(self) -> tuple[np.ndarray, np.ndarray]:
         m, X, Y = self.mu / math.sqrt(2.0), self.half_length, self.half_width
         rows = [[0, 0, 1, 0, 0, 0]]  # f_z >= minimum
         rows += [[-1, 0, m, 0, 0, 0], [1, 0, m, 0, 0, 0], [0, -1, m, 0, 0, 0], [0, 1, m, 0, 0, 0]]
@@ -209,11 +227,13 @@ class SurfaceWrenchLimit(_ContactLimit):
         key = id(state)
         if self._rows is None or self._rows[0] != key:
             cols = _force_columns(state, self.contact)
-            if sorted(cols) != [0, 1, 2, 3, 4, 5]:
-                raise InvalidInput("wrench limit contact", self.contact, "a SurfaceContact")
+            if tuple(sorted(cols)) != self.columns:
+                raise InvalidInput(
+                    "wrench limit contact", self.contact, "the SurfaceContact or LineContact given"
+                )
             W, lower = self.matrix()
             C = np.zeros((len(W), state.n_x))
-            for r in range(6):
-                C[:, cols[r]] = W[:, r]
+            for j, r in enumerate(self.columns):
+                C[:, cols[r]] = W[:, j]
             self._rows = (key, LimitRows(C, lower, np.full(len(W), math.inf)))
         return self._rows[1]

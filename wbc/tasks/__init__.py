@@ -4,6 +4,7 @@ from .base import Task, TaskRows
 from .com import ComTask
 from .coupling import CouplingTask
 from .frame import FrameTask
+from .joint import JointTask
 from .momentum import AngularMomentumTask
 from .posture import CoordinateTask, PostureTask
 from .zmp import ZmpTask
@@ -14,6 +15,7 @@ __all__ = [
     "CoordinateTask",
     "CouplingTask",
     "FrameTask",
+    "JointTask",
     "PostureTask",
     "Task",
     "TaskRows",
