@@ -6,8 +6,8 @@ about +y: the paper's "required toe torque" of an ideal contact. With ``axes="xy
 point contact, ``f = (f_x, f_y, f_z)``. A :class:`SurfaceContact` is a rectangular sole at a
 frame: its force is the wrench ``(f, τ)`` at the frame's origin in the frame's own axes, and its
 six acceleration rows hold the sole flat on the ground. A :class:`LineContact` is a segment: the
-same without the moment about the line (five variables, five held rows). The acceleration rows hold the point on
-the ground::
+same without the moment about the line (five variables, five held rows). The acceleration rows
+hold the point on the ground::
 
     J_c q̈ + J̇_c q̇ = a_des,   a_des = -kp (p - p_ref) - kd ṗ   (0 with the default gains)
 
