@@ -447,3 +447,34 @@ def test_joint_task_tracks_its_trajectory_law(talos):
         wbc.QPController(model, [wbc.JointTask({"root_joint": 0.0})])
     with pytest.raises(wbc.InvalidInput, match="reference"):
         task.set_reference({"leg_left_4_joint": 0.1})  # a joint missing
+
+
+@pytest.mark.parametrize("direction", ["out", "in"])
+def test_a_ramped_contact_changes_its_force_without_a_jump(talos, direction):
+    """The right sole's normal force ramped out (or in) over 0.5 s: at each time it is within
+    s(t) times the weight, it never moves by more than the ramp's slope allows between two
+    ticks, it ends at 0 (out) or free (in); the ramp's rows read no state (the engine does not
+    update the Python state for them)."""
+    ramp = wbc.ForceRampLimit("right", 0.5, talos.weight, direction=direction, start=0.1)
+    ctrl, _ = balance_controller(talos, min_normal=0.0, limits=(ramp,))
+    assert ctrl._backend._stack.on_update is None
+    dt = 0.01
+    q, v = talos.q0, np.zeros(talos.model.nv)
+    previous = None
+    for t in np.arange(0.0, 0.7, dt):
+        ramp.at_time(float(t))
+        r = ctrl.solve(q, v)
+        fz = r.forces["right"][2]
+        assert fz <= ramp.scale(t) * talos.weight + 1e-9 * talos.weight
+        if previous is not None:  # a ramp, not a jump: the slope's share of a tick at most
+            assert abs(fz - previous) <= talos.weight * dt / 0.5 * (1 + 1e-6) + 1e-9
+        previous = fz
+    if direction == "out":
+        assert previous <= 1e-9 * talos.weight
+        assert r.forces["left"][2] == pytest.approx(talos.weight, rel=0.05)
+    else:
+        assert previous == pytest.approx(talos.weight / 2, rel=0.05)  # back to its share
+    with pytest.raises(wbc.InvalidInput, match="ramp direction"):
+        wbc.ForceRampLimit("right", 0.5, 100.0, direction="sideways")
+    with pytest.raises(wbc.InvalidInput, match="ramp duration"):
+        wbc.ForceRampLimit("right", 0.0, 100.0)

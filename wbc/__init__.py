@@ -37,6 +37,7 @@ from .formulation import QPProblem, StackLayout, TaskEntry, build_qp
 from .limits import (
     CoordinateBarrier,
     CopLimit,
+    ForceRampLimit,
     FrictionLimit,
     JointAccelerationLimit,
     JointRangeLimit,
@@ -85,6 +86,7 @@ __all__ = [
     "SurfaceContact",
     "LineContact",
     "SurfaceWrenchLimit",
+    "ForceRampLimit",
     "Contact",
     "FrameTask",
     "JointTask",

@@ -37,13 +37,15 @@ def balance_controller(
     mu: float = 0.7,
     effort_scale: float = 1.0,
     min_normal: float = 10.0,
+    limits: tuple = (),
 ) -> tuple[wbc.ContactQPController, dict]:
     """The balance QP of ``h`` at its standing posture; returns (controller, its tasks by name).
 
     Tasks (soft, weights): COM x, y, z (kp 100, kd 20; 100), the base orientation (kp 100, kd
     20; 10); regularization: the posture at ``h.q0`` (kp 10, kd 2 sqrt(10); weight 1e-2).
     Limits: each sole's wrench cone (``mu``, ``min_normal`` [N]), the efforts times
-    ``effort_scale``, the joint ranges.
+    ``effort_scale``, the joint ranges; then ``limits`` (more of them, e.g. a
+    :class:`wbc.ForceRampLimit` on "left" or "right").
     """
     model, q0 = h.model, h.q0
     data = model.createData()
@@ -60,8 +62,9 @@ def balance_controller(
     posture = wbc.PostureTask(reference, kp=10.0, kd=2.0 * math.sqrt(10.0))
     tasks = [wbc.TaskEntry(t, hard=False, weight=100.0) for t in com]
     tasks.append(wbc.TaskEntry(base, hard=False, weight=10.0))
+    extra = list(limits)
     limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
-    limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit()]
+    limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit(), *extra]
     ctrl = wbc.ContactQPController(
         model,
         contacts,

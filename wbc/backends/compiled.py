@@ -73,7 +73,7 @@ def python_items(layout: StackLayout, limits=None) -> bool:
     """
     limits = layout.limits if limits is None else limits
     return any(task_kind(item.task) == _core.TaskKind.PYTHON for item in layout.items) or any(
-        not limit.constant for limit in limits
+        not limit.constant and limit.reads_state for limit in limits
     )
 
 

@@ -8,13 +8,20 @@ state; over ``x = (q̈, f)`` of the inverse-dynamics QP (:class:`TorqueLimit`,
 """
 
 from .base import Limit, LimitRows
-from .contact import CopLimit, FrictionLimit, NormalForceLimit, SurfaceWrenchLimit
+from .contact import (
+    CopLimit,
+    ForceRampLimit,
+    FrictionLimit,
+    NormalForceLimit,
+    SurfaceWrenchLimit,
+)
 from .dynamics import CoordinateBarrier, JointRangeLimit, TorqueLimit
 from .joint_acceleration import JointAccelerationLimit
 
 __all__ = [
     "CoordinateBarrier",
     "CopLimit",
+    "ForceRampLimit",
     "FrictionLimit",
     "JointAccelerationLimit",
     "JointRangeLimit",

@@ -30,11 +30,15 @@ class Limit(ABC):
         dim: number of rows.
         constant: True when ``C``, ``l`` and ``u`` depend on the model only, never on the
             state: the QP takes them once (and the compiled backend can run them).
+        reads_state: False for a varying limit whose rows do not read the state (a bound that
+            follows time): the engine then calls its rows at each tick without updating the
+            controller's Python state first.
     """
 
     name: str
     dim: int
     constant: bool = False
+    reads_state: bool = True
 
     @abstractmethod
     def rows(self, state: RobotState) -> LimitRows:

@@ -237,3 +237,79 @@ class SurfaceWrenchLimit(_ContactLimit):
                 C[:, cols[r]] = W[:, j]
             self._rows = (key, LimitRows(C, lower, np.full(len(W), math.inf)))
         return self._rows[1]
+
+
+class ForceRampLimit(Limit):
+    """A contact's normal force ramped in or out over time: ``f_z <= s(t) maximum``.
+
+    ``s`` goes linearly from 0 to 1 (``"in"``: a contact being added takes its load
+    gradually) or from 1 to 0 (``"out"``: a contact about to be removed gives its load away)
+    between ``start`` and ``start + duration``, and stays there; the commanded forces then
+    change at most ``maximum / duration`` per second through the limit, never by a jump
+    (TSID's contact transitions, here as a bound). The time is set by :meth:`at_time` before
+    each solve (a simulation's tick); the rows read no state (``reads_state = False``). One
+    row over the contact's normal force variable.
+
+    Args:
+        contact: a contact's name (its normal force: the f_z of its force variables).
+        duration: the ramp's length [s], > 0; start: its start [s].
+        direction: "in" or "out".
+        maximum: the bound at s = 1 [N], > 0 (e.g. the robot's weight).
+    """
+
+    dim = 1
+    reads_state = False
+
+    def __init__(
+        self,
+        contact: str,
+        duration: float,
+        maximum: float,
+        direction: str = "out",
+        start: float = 0.0,
+        name: str | None = None,
+    ):
+        if not isinstance(contact, str):
+            raise InvalidInput("contact", contact, "a contact name")
+        for label, value in (("ramp duration", duration), ("ramp maximum force", maximum)):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+                or value <= 0.0
+            ):
+                raise InvalidInput(label, value, "a finite number > 0")
+        if direction not in ("in", "out"):
+            raise InvalidInput("ramp direction", direction, '"in" or "out"')
+        finite = isinstance(start, int | float) and not isinstance(start, bool)
+        if not finite or not math.isfinite(start):
+            raise InvalidInput("ramp start", start, "a finite time [s]")
+        self.contact, self.name = contact, name or f"ramp_{contact}"
+        self.duration, self.maximum = float(duration), float(maximum)
+        self.direction, self.start = direction, float(start)
+        self.t = self.start
+        self._C: tuple[int, np.ndarray] | None = None
+
+    def scale(self, t: float | None = None) -> float:
+        """The ramp's s at time t (default: the time last set), in [0, 1]."""
+        t = self.t if t is None else t
+        s = min(1.0, max(0.0, (t - self.start) / self.duration))
+        return s if self.direction == "in" else 1.0 - s
+
+    def at_time(self, t: float) -> None:
+        """Set the time the next solves' bound is taken at [s]."""
+        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+            raise InvalidInput("ramp time", t, "a finite time [s]")
+        self.t = float(t)
+
+    def rows(self, state) -> LimitRows:
+        """``-inf <= f_z <= s(t) maximum`` (the matrix built once per state layout)."""
+        key = id(state)
+        if self._C is None or self._C[0] != key:
+            cols = _force_columns(state, self.contact)
+            if 2 not in cols:
+                raise InvalidInput("ramp contact", self.contact, "a contact with a normal force")
+            C = np.zeros((1, state.n_x))
+            C[0, cols[2]] = 1.0
+            self._C = (key, C)
+        return LimitRows(self._C[1], np.array([-math.inf]), np.array([self.scale() * self.maximum]))
