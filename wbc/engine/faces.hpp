@@ -195,6 +195,15 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
     if (y[i] < p.l[i] - p.eps * std::max(1.0, std::abs(p.l[i]))) return Face::EMPTY;
     if (y[i] > p.u[i] + p.eps * std::max(1.0, std::abs(p.u[i]))) return Face::EMPTY;
   }
+  // the bound whose multiplier is the most negative is released (none negative: no face)
+  const auto release_most_negative = [&](const Vec &signed_nu) {
+    Eigen::Index j = 0;
+    if (!(signed_nu.minCoeff(&j) < 0.0)) return Face::EMPTY;
+    release = j < Eigen::Index(lo_rows.size())
+                  ? std::make_pair(lo_rows[j], false)
+                  : std::make_pair(up_rows[j - Eigen::Index(lo_rows.size())], true);
+    return Face::RELEASE;
+  };
   const Vec grad = p.H * w + p.g;
   Mat push(p.H.cols(), k);  // multipliers >= 0 push off each bound
   Eigen::Index c = 0;
@@ -220,12 +229,7 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
     } else if (cod.rank() == k) {
       // independent bounds: the multipliers are ls or none at all, so no NNLS can certify
       // this face; release the most negative one, as below (the same decisions)
-      Eigen::Index j = 0;
-      if (!(ls.minCoeff(&j) < 0.0)) return Face::EMPTY;
-      release = j < Eigen::Index(lo_rows.size())
-                    ? std::make_pair(lo_rows[j], false)
-                    : std::make_pair(up_rows[j - Eigen::Index(lo_rows.size())], true);
-      return Face::RELEASE;
+      return release_most_negative(ls);
     }
   }
   if (nu.size() == 0) nu = B.rows() ? nnls(B, rhs) : Vec(Vec::Zero(k));
@@ -240,13 +244,7 @@ inline Face face_kkt(const FaceProblem &p, const std::vector<char> &at_lo,
     }
     return Face::CERTIFIED;
   }
-  const Vec signed_nu = B.completeOrthogonalDecomposition().solve(rhs);
-  Eigen::Index j = 0;
-  if (!(signed_nu.minCoeff(&j) < 0.0)) return Face::EMPTY;
-  release = j < Eigen::Index(lo_rows.size())
-                ? std::make_pair(lo_rows[j], false)
-                : std::make_pair(up_rows[j - Eigen::Index(lo_rows.size())], true);
-  return Face::RELEASE;
+  return release_most_negative(B.completeOrthogonalDecomposition().solve(rhs));
 }
 
 inline double objective(const Mat &H, const Vec &g, const Vec &x) {
