@@ -38,6 +38,7 @@ def balance_controller(
     effort_scale: float = 1.0,
     min_normal: float = 10.0,
     limits: tuple = (),
+    tasks: tuple = (),
 ) -> tuple[wbc.ContactQPController, dict]:
     """The balance QP of ``h`` at its standing posture; returns (controller, its tasks by name).
 
@@ -45,9 +46,11 @@ def balance_controller(
     20; 10); regularization: the posture at ``h.q0`` (kp 10, kd 2 sqrt(10); weight 1e-2).
     Limits: each sole's wrench cone (``mu``, ``min_normal`` [N]), the efforts times
     ``effort_scale``, the joint ranges; then ``limits`` (more of them, e.g. a
-    :class:`wbc.ForceRampLimit` on "left" or "right").
+    :class:`wbc.ForceRampLimit` on "left" or "right"); ``tasks``: more
+    :class:`wbc.TaskEntry` objects.
     """
     model, q0 = h.model, h.q0
+    extra_tasks = tasks
     data = model.createData()
     com0 = pin.centerOfMass(model, data, q0)
     contacts = [
@@ -62,6 +65,7 @@ def balance_controller(
     posture = wbc.PostureTask(reference, kp=10.0, kd=2.0 * math.sqrt(10.0))
     tasks = [wbc.TaskEntry(t, hard=False, weight=100.0) for t in com]
     tasks.append(wbc.TaskEntry(base, hard=False, weight=10.0))
+    tasks += list(extra_tasks)
     extra = list(limits)
     limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
     limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit(), *extra]
