@@ -23,15 +23,17 @@ Accel = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 class LieRK4:
-    """One RK4 step of ``(q, v)`` on ``model``'s configuration manifold, the torque held.
+    """``substeps`` RK4 steps of ``(q, v)`` on ``model``'s configuration manifold, torque held.
 
     Args:
         model: a Pinocchio model (any joints: ``pin.integrate`` and ``pin.dIntegrate`` carry
             its Lie groups).
+        substeps: RK4 steps per :meth:`step`, >= 1.
     """
 
-    def __init__(self, model: pin.Model):
+    def __init__(self, model: pin.Model, substeps: int = 1):
         self.model = model
+        self.substeps = int(substeps)
 
     def _delta_rate(self, q0: np.ndarray, delta: np.ndarray, v: np.ndarray) -> np.ndarray:
         J = pin.dIntegrate(self.model, q0, delta, pin.ArgumentPosition.ARG1)
@@ -41,6 +43,13 @@ class LieRK4:
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, accel: Accel, a=None
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(q, v)`` after ``h`` [s] under ``tau`` held; ``a``: ``accel(q, v, tau)`` if known."""
+        h = h / self.substeps
+        for _ in range(self.substeps):
+            q, v = self._step(q, v, tau, h, accel, a)
+            a = None
+        return q, v
+
+    def _step(self, q, v, tau, h: float, accel: Accel, a) -> tuple[np.ndarray, np.ndarray]:
         model = self.model
         k1v = accel(q, v, tau) if a is None else a
         k1d = v

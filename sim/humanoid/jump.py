@@ -45,6 +45,9 @@ from .integrator import LieRK4
 from .robots import Humanoid, load_humanoid
 
 SIDES = ("left", "right")
+SUBSTEPS = 4
+"""RK4 steps per control step: flight's momenta to 1e-9 per step through take-off's
+transient (one RK4 step of 1 ms leaves 5e-8 N s there)."""
 BISECTION_STEPS = 40
 """Bisection steps that locate an event inside a step (dt / 2^40)."""
 RAMP = 0.01
@@ -282,7 +285,7 @@ class _Jump:
             limits=tuple(self.ramps.values()),
         )
         self.effort = h.model.effortLimit[6:] * effort_scale
-        self.rk4 = LieRK4(h.model)
+        self.rk4 = LieRK4(h.model, SUBSTEPS)
         self.prox = pin.ProximalSettings(1e-12, 1e-12, 10)
         self.sole_ids = [h.model.getFrameId(s.frame) for s in h.soles]
         self.rows: dict = {k: [] for k in ("t", "phase", "q", "v", "tau", "com_ref")}

@@ -1,0 +1,189 @@
+"""The humanoid's jump (sim.humanoid.jump): talos crouches, pushes off, flies and lands.
+
+Each physical claim is checked against an identity of the dynamics: flight's momenta (m g and
+a constant angular momentum), the impacts' impulse balance and zero closing velocities, the
+stance wrenches inside their cones as the simulator's own contact solver computes them, and
+the manifold RK4 against its order on a free-spinning body.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from sim.exceptions import InvalidParameter
+from sim.humanoid.integrator import LieRK4
+from sim.humanoid.jump import SCENARIO, SIDES, simulate_jump
+from wbc.exceptions import InvalidInput
+
+
+@pytest.fixture(scope="module")
+def run():
+    return simulate_jump("talos", 0.05)
+
+
+def _stance_rows(run, side):
+    return np.array([i for i in range(len(run.t)) if run.closed[side][i]], dtype=int)
+
+
+def test_talos_lands_through_the_declared_phases(run):
+    assert run.status == "landed", run.reason
+    seen = list(dict.fromkeys(run.phase))
+    assert seen == [phase for phase, _, _ in SCENARIO]
+    e = run.events
+    assert e["crouch_end"] < e["take_off"] < min(e["touchdown_left"], e["touchdown_right"])
+    assert max(e["touchdown_left"], e["touchdown_right"]) < e["rest"]
+    # a real flight: the COM rose (what the push-off reached, below what it asked: the knees'
+    # 7 rad/s velocity limit binds before the end of the push-off)
+    assert 0.03 < run.achieved_height <= 0.05 + 1e-9
+    assert np.all(np.diff(run.t) > 0.0)
+
+
+def test_every_row_within_efforts_and_ranges(run):
+    m = run.humanoid.model
+    assert np.all(np.abs(run.tau[:, 6:]) <= m.effortLimit[6:] + 1e-9)
+    assert np.all(run.tau[:, :6] == 0.0)
+    assert np.all(run.q[:, 7:] >= m.lowerPositionLimit[7:] - 1e-12)
+    assert np.all(run.q[:, 7:] <= m.upperPositionLimit[7:] + 1e-12)
+
+
+def test_stance_wrenches_inside_each_sole_cone(run):
+    """On every row with a sole held: the simulator's wrench (pin.constraintDynamics) has
+    f_z >= 0, the friction pyramid, the CoP in the sole; and equals the QP's in the QP's phases."""
+    mu = run.mu / math.sqrt(2.0)
+    for side, sole in zip(SIDES, run.humanoid.soles, strict=True):
+        rows = _stance_rows(run, side)
+        assert len(rows) > 1000
+        f = run.sim_forces[side][rows]
+        scale = max(1.0, float(f[:, 2].max()))
+        assert f[:, 2].min() >= -1e-9 * scale
+        assert np.all(np.abs(f[:, 0]) <= mu * f[:, 2] + 1e-9 * scale)
+        assert np.all(np.abs(f[:, 1]) <= mu * f[:, 2] + 1e-9 * scale)
+        assert np.all(np.abs(f[:, 4]) <= sole.length / 2 * f[:, 2] + 1e-9 * scale)
+        assert np.all(np.abs(f[:, 3]) <= sole.width / 2 * f[:, 2] + 1e-9 * scale)
+        qp = [i for i in rows if run.phase[i] != "flight"]
+        np.testing.assert_allclose(
+            run.forces[side][qp], run.sim_forces[side][qp], atol=1e-9 * scale, rtol=0
+        )
+
+
+def test_take_off_with_both_forces_zero_and_the_soles_at_rest(run):
+    flight = run.rows("flight")
+    push = run.rows("push-off")
+    k = flight[0]
+    assert run.t[k] == run.events["take_off"]
+    data = run.humanoid.model.createData()
+    m = run.humanoid.model
+    for side, sole in zip(SIDES, run.humanoid.soles, strict=True):
+        assert not run.closed[side][k]
+        assert run.closed[side][push[-1]]
+        pin.forwardKinematics(m, data, run.q[k], run.v[k])
+        pin.updateFramePlacements(m, data)
+        vel = pin.getFrameVelocity(m, data, m.getFrameId(sole.frame), pin.LOCAL).vector
+        assert np.abs(vel).max() < 1e-9  # held until the instant it leaves
+    # the forces ramped to zero: the last push-off row carries little, none is negative
+    last = push[-1]
+    assert all(run.forces[s][last, 2] < 0.1 * run.humanoid.weight for s in SIDES)
+
+
+def test_flight_momenta(run):
+    """Airborne, the linear momentum changes by m g dt per step and the angular momentum about
+    the COM is constant: Pinocchio's centroidal momentum at each recorded state."""
+    m = run.humanoid.model
+    mass = sum(i.mass for i in m.inertias)
+    rows = [i for i in run.rows("flight") if not any(run.closed[s][i] for s in SIDES)]
+    assert len(rows) > 100
+    h = run.momentum[rows]
+    dt = np.diff(run.t[rows])
+    dlin = np.diff(h[:, :3], axis=0)
+    expected = mass * m.gravity.linear[None, :] * dt[:, None]
+    assert np.abs(dlin - expected).max() < 1e-9
+    assert np.abs(h[:, 3:] - h[0, 3:]).max() < 1e-9
+    # the COM's height is a parabola of g = 9.81 (a fit over the flight's rows)
+    t, z = run.t[rows] - run.t[rows[0]], run.com[rows, 2]
+    a2 = np.polyfit(t, z, 2)[0]
+    assert abs(-2.0 * a2 - 9.81) < 1e-6
+
+
+def test_impacts(run):
+    """Each touchdown: the closing soles' velocities vanish, the kinetic energy does not grow,
+    and the centroidal momentum changes by the sum of the contact impulses."""
+    m = run.humanoid.model
+    data = m.createData()
+    assert {side for imp in run.impacts for side in imp.closing} == set(SIDES)
+    for imp in run.impacts:
+        ke = []
+        for v in (imp.v_minus, imp.v_plus):
+            M = pin.crba(m, data, imp.q)
+            ke.append(0.5 * v @ M @ v)
+        assert ke[1] <= ke[0] + 1e-9
+        pin.forwardKinematics(m, data, imp.q, imp.v_plus)
+        pin.updateFramePlacements(m, data)
+        for side in imp.impulses:
+            fid = m.getFrameId(run.humanoid.soles[SIDES.index(side)].frame)
+            vel = pin.getFrameVelocity(m, data, fid, pin.LOCAL).vector
+            assert np.abs(vel).max() < 1e-9
+        h = []
+        for v in (imp.v_minus, imp.v_plus):
+            pin.computeCentroidalMomentum(m, data, imp.q, v)
+            h.append(data.hg.vector.copy())
+        com = data.com[0].copy()
+        total = np.zeros(6)
+        for side, impulse in imp.impulses.items():
+            M = data.oMf[m.getFrameId(run.humanoid.soles[SIDES.index(side)].frame)]
+            f, tau = M.rotation @ impulse[:3], M.rotation @ impulse[3:]
+            total[:3] += f
+            total[3:] += tau + np.cross(M.translation - com, f)
+        np.testing.assert_allclose(h[1] - h[0], total, atol=1e-9 * max(1.0, np.abs(total).max()))
+
+
+def test_runs_repeat_byte_for_byte(run):
+    again = simulate_jump("talos", 0.05)
+    assert again.q.tobytes() == run.q.tobytes()
+    assert again.tau.tobytes() == run.tau.tobytes()
+    assert again.events == run.events
+
+
+def test_lie_rk4_is_fourth_order_on_a_spinning_body():
+    """A free rigid body (one free-flyer) spinning about all three axes: RK4 on SE(3) conserves
+    its angular momentum in world axes, and its error falls 16x when the step halves."""
+    model = pin.Model()
+    inertia = pin.Inertia(2.0, np.zeros(3), np.diag([0.1, 0.2, 0.3]))
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    model.gravity = pin.Motion.Zero()
+    data = model.createData()
+    rk4 = LieRK4(model)
+    q0 = pin.neutral(model)
+    v0 = np.array([0.1, 0.0, 0.0, 1.0, 2.0, 0.5])
+
+    def accel(q, v, tau):
+        return pin.aba(model, data, q, v, tau).copy()
+
+    def run(steps, T=1.0):
+        q, v = q0.copy(), v0.copy()
+        for _ in range(steps):
+            q, v = rk4.step(q, v, np.zeros(6), T / steps, accel)
+        return q, v
+
+    def world_momentum(q, v):
+        R = pin.Quaternion(q[3:7]).toRotationMatrix()
+        return R @ (np.diag([0.1, 0.2, 0.3]) @ v[3:])
+
+    reference = run(4096)
+    errors = [np.linalg.norm(pin.difference(model, run(n)[0], reference[0])) for n in (32, 64)]
+    assert 12.0 < errors[0] / errors[1] < 20.0
+    q, v = run(256)
+    np.testing.assert_allclose(world_momentum(q, v), world_momentum(q0, v0), atol=1e-9)
+
+
+def test_bad_input():
+    with pytest.raises(InvalidInput, match="atlas"):
+        simulate_jump("atlas", 0.05)
+    with pytest.raises(InvalidInput, match="dt"):
+        simulate_jump("talos", 0.05, dt=0.0)
+    with pytest.raises(InvalidParameter, match="jump_height"):
+        simulate_jump("talos", 5.0)
