@@ -81,6 +81,14 @@ def _parser() -> argparse.ArgumentParser:
         "hinge, unilateral contact with Coulomb friction [default: ideal]",
     )
     sim.add_argument(
+        "--robot",
+        default="jumper",
+        choices=("jumper", "talos", "g1"),
+        help="jumper: the paper's four-segment robot; talos, g1: a humanoid of "
+        "example-robot-data (its jump: crouch, push-off, flight, landing, on the balance QP "
+        "with its limits; sim/humanoid/jump.py) [default: jumper]",
+    )
+    sim.add_argument(
         "--foot",
         default="toe",
         choices=("toe", "human"),
@@ -350,9 +358,55 @@ class _UsageError(Exception):
     """A command that cannot run as asked: options that cannot go together, no source tree."""
 
 
+def _simulate_humanoid(args) -> int:
+    """``jumper simulate --robot talos|g1``: the humanoid's jump (sim.humanoid.jump)."""
+    given = [
+        flag
+        for flag, value in (
+            ("--foot human", args.foot != "toe"),
+            ("--controller", args.controller is not None),
+            ("--controller-from", args.controller_from is not None),
+            ("--contact physical", args.contact != "ideal"),
+            ("--crouch", args.crouch is not None),
+            ("--urdf", args.urdf is not None),
+            ("--priorities", args.priorities is not None),
+            ("--impact-joints", args.impact_joints is not None),
+        )
+        if value
+    ]
+    if given:
+        raise _UsageError(
+            f"{given[0]} is an option of the paper's jumper; --robot {args.robot} runs the "
+            "humanoid's jump (its own soles, controller and limits)"
+        )
+    from .humanoid.jump import simulate_jump
+    from .humanoid.outputs import write_jump
+    from .outputs import check_case_folder
+
+    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
+    run = simulate_jump(
+        args.robot,
+        0.05 if args.jump_height is None else args.jump_height,
+        dt=args.dt,
+        mu=0.7 if args.mu is None else args.mu,
+        effort_scale=1.0 if args.effort_scale is None else args.effort_scale,
+        t_max=5.0 if args.t_max is None else args.t_max,
+    )
+    write_jump(run, args.out, animation=not args.no_animation)
+    print(
+        f"{args.robot} jump: {run.status} ({run.reason}); COM rise {run.achieved_height:.4f} m "
+        f"of {run.jump_height} m asked"
+    )
+    print(f"files in {args.out.resolve()}")
+    return 0
+
+
 def _simulate(args) -> int:
     from .outputs import check_case_folder, prepare_out_dir, write_case
     from .simulate import simulate
+
+    if args.robot != "jumper":
+        return _simulate_humanoid(args)
 
     if args.effort_scale is not None and not args.limits:
         raise _UsageError("--effort-scale scales the limits of --limits: give --limits too")

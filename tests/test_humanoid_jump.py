@@ -187,3 +187,47 @@ def test_bad_input():
         simulate_jump("talos", 0.05, dt=0.0)
     with pytest.raises(InvalidParameter, match="jump_height"):
         simulate_jump("talos", 5.0)
+
+
+def test_cli_writes_the_humanoid_jump(tmp_path):
+    import csv
+    import json
+
+    from sim.cli import main
+
+    out = tmp_path / "talos"
+    code = main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "landed"
+    assert summary["robot"] == "talos"
+    assert 0.03 < summary["jump_height"] <= 0.05 + 1e-9
+    assert summary["peak_torque_over_effort"] <= 1.0 + 1e-12
+    with open(out / "trajectory.csv") as f:
+        rows = list(csv.reader(f))
+    assert "q_leg_left_4_joint" in rows[0] and "fz_left" in rows[0] and "cop_right_x" in rows[0]
+    assert len(rows) == summary["rows"] + 1
+    assert {r[1] for r in rows[1:]} == {"crouch", "push-off", "flight", "landing"}
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--robot", "atlas"],
+        ["--robot", "talos", "--foot", "human"],
+        ["--robot", "g1", "--jump-height", "3"],
+        ["--robot", "talos", "--controller", "com"],
+    ],
+)
+def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, argv):
+    from sim.cli import main
+
+    out = tmp_path / "run"
+    try:
+        code = main(["simulate", *argv, "--out", str(out)])
+    except SystemExit as exc:  # argparse's own refusal (an unknown choice)
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "error" in err
+    assert not out.exists()

@@ -32,7 +32,11 @@ def visual_model(run: BalanceRun) -> pin.GeometryModel:
 
 
 def balance_html(run: BalanceRun, fps: float = FPS) -> str:
-    """The run as one self-contained page (three.js and the meshes inlined), looping."""
+    """The run as one self-contained page (three.js and the meshes inlined), looping.
+
+    ``run``: a :class:`BalanceRun` or a :class:`~sim.humanoid.jump.JumpRun` (its open soles'
+    CoPs NaN: drawn under the ground).
+    """
     import meshcat.animation
     import meshcat.geometry as g
     from pinocchio.visualize import MeshcatVisualizer
@@ -60,6 +64,7 @@ def balance_html(run: BalanceRun, fps: float = FPS) -> str:
         names = [viz.getViewerNodeName(o, pin.GeometryType.VISUAL) for o in visual.geometryObjects]
         anim = meshcat.animation.Animation(default_framerate=fps)
         sole_ids = [model.getFrameId(s.frame) for s in run.humanoid.soles]
+        cops = run.cop
         for i, k in enumerate(rows):
             q = run.q[k]
             pin.framesForwardKinematics(model, data, q)
@@ -70,7 +75,10 @@ def balance_html(run: BalanceRun, fps: float = FPS) -> str:
                     frame[name].set_transform(T)
                 frame["com"].set_transform(_translation(*run.com[k]))
                 for side, fid in zip(("left", "right"), sole_ids, strict=True):
-                    cop = data.oMf[fid].act(np.array([*run.cop[side][k], 0.0]))
+                    local = np.array([*cops[side][k], 0.0])
+                    if not np.all(np.isfinite(local)):  # an open sole: its CoP under the ground
+                        local = np.array([0.0, 0.0, -1.0])
+                    cop = data.oMf[fid].act(local)
                     frame[f"cop_{side}"].set_transform(_translation(*cop))
         vis.set_animation(anim, play=True, repetitions=1000)
         return vis.static_html()
