@@ -39,6 +39,7 @@ def balance_controller(
     min_normal: float = 10.0,
     limits: tuple = (),
     tasks: tuple = (),
+    sides: tuple = ("left", "right"),
 ) -> tuple[wbc.ContactQPController, dict]:
     """The balance QP of ``h`` at its standing posture; returns (controller, its tasks by name).
 
@@ -47,7 +48,7 @@ def balance_controller(
     Limits: each sole's wrench cone (``mu``, ``min_normal`` [N]), the efforts times
     ``effort_scale``, the joint ranges; then ``limits`` (more of them, e.g. a
     :class:`wbc.ForceRampLimit` on "left" or "right"); ``tasks``: more
-    :class:`wbc.TaskEntry` objects.
+    :class:`wbc.TaskEntry` objects; ``sides``: the soles in contact ("left", "right" or both).
     """
     model, q0 = h.model, h.q0
     extra_tasks = tasks
@@ -56,6 +57,7 @@ def balance_controller(
     contacts = [
         wbc.SurfaceContact(sole.frame, sole.length, sole.width, name=side)
         for side, sole in zip(("left", "right"), h.soles, strict=True)
+        if side in sides
     ]
     com = [wbc.ComTask(a, position=float(com0[i]), kp=100.0, kd=20.0) for i, a in enumerate("xyz")]
     base = wbc.FrameTask(h.base_frame, mode="orientation", kp=100.0, kd=20.0, name="base")

@@ -46,8 +46,11 @@ from .robots import Humanoid, load_humanoid
 
 SIDES = ("left", "right")
 SUBSTEPS = 4
-"""RK4 steps per control step: flight's momenta to 1e-9 per step through take-off's
-transient (one RK4 step of 1 ms leaves 5e-8 N s there)."""
+"""RK4 steps per control step on the ground."""
+FLIGHT_SUBSTEPS = 16
+"""RK4 steps per control step in flight, where the momenta must hold to 1e-9 per step: one
+1 ms step leaves 5e-8 N s in talos's take-off transient; g1's flight leaves 1e-9 at 8 steps
+and 7e-11 at 16 (the error falls 16x: the method's fourth order)."""
 BISECTION_STEPS = 40
 """Bisection steps that locate an event inside a step (dt / 2^40)."""
 RAMP = 0.01
@@ -268,6 +271,7 @@ class _Jump:
 
     def __init__(self, h: Humanoid, dt: float, mu: float, effort_scale: float, t_max: float):
         self.h, self.model, self.dt, self.t_max = h, h.model, dt, t_max
+        self.mu, self.effort_scale = mu, effort_scale
         self.data = h.model.createData()
         # the soles' take-off ramps, idle (no bound) until the push-off arms them
         self.ramps = {side: wbc.ForceRampLimit(side, RAMP, 1.0, start=IDLE) for side in SIDES}
@@ -364,6 +368,16 @@ class _Jump:
             self.forces[side].append(forces.get(side, np.zeros(6)))
             self.sim_forces[side].append(sim[side])
             self.closed[side].append(side in self.constraints)
+
+    def support_centre(self, q) -> np.ndarray:
+        """The mid-point of the soles' centres, (x, y) [m]."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.mean([self.data.oMf[f].translation[:2] for f in self.sole_ids], axis=0)
+
+    def support_offset(self, q) -> np.ndarray:
+        """The COM's (x, y) from the soles' mid-point at ``q`` [m]."""
+        centre = self.support_centre(q)
+        return pin.centerOfMass(self.model, self.data, q)[:2] - centre
 
     def corners_height(self, q, side: str) -> float:
         """The lowest corner of ``side``'s sole above the ground [m]."""
@@ -563,7 +577,11 @@ class _PushOff(_Stance):
 
 
 class _Flight:
-    """No contact (then the soles closed by their touchdowns): PD to the take-off posture."""
+    """No contact (then the soles closed by their touchdowns): PD to the take-off posture.
+
+    Each free leg's joints are corrected so that its sole stays under the COM where it was at
+    take-off (horizontally, least squares), and its ankle so that the sole is level.
+    """
 
     name = "flight"
     OMEGA = 20.0
@@ -575,38 +593,92 @@ class _Flight:
         M = pin.crba(model, model.createData(), h.q0)
         self.kp = np.diag(M)[6:] * self.OMEGA**2
         self.kd = np.diag(M)[6:] * 2.0 * self.OMEGA
-        self.ankles = []  # per sole: the v indices of the two joints nearest it
+        self.ankles, self.legs = [], []  # per sole: the v indices of its ankle, of the rest
         for fid in jump.sole_ids:
-            chain = list(model.supports[model.frames[fid].parentJoint])
+            chain = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
             self.ankles.append([model.joints[j].idx_v for j in chain[-2:]])
+            self.legs.append([model.joints[j].idx_v for j in chain[:-2]])
+        # each sole's horizontal place under the COM at take-off, kept through the flight
+        data = jump.data
+        com = pin.centerOfMass(model, data, q_land)[:2].copy()
+        pin.framesForwardKinematics(model, data, q_land)
+        self.placement = [data.oMf[f].translation[:2] - com for f in jump.sole_ids]
         self.lo = model.lowerPositionLimit[7:]
         self.up = model.upperPositionLimit[7:]
+        self.single: dict = {}  # side -> the single-support QP, built at its touchdown
 
     def torques(self, jump: _Jump, q, v) -> np.ndarray:
         model, data = jump.model, jump.data
         target = self.q_land[7:].copy()
+        com = pin.centerOfMass(model, data, q)[:2]
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        for side, fid, cols in zip(SIDES, jump.sole_ids, self.ankles, strict=True):
+        for i, (side, fid) in enumerate(zip(SIDES, jump.sole_ids, strict=True)):
             if side in jump.constraints:
                 continue
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            # the leg's joints place the sole under the COM as at take-off (least squares)
+            legs = self.legs[i]
+            miss = com + self.placement[i] - data.oMf[fid].translation[:2]
+            for c, dq in zip(legs, np.linalg.pinv(J[0:2, legs]) @ miss, strict=True):
+                target[c - 6] = q[c + 1] + dq
+            # the ankle levels it
             tilt = pin.log3(data.oMf[fid].rotation)[:2]  # roll and pitch (world axes)
-            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[3:5, cols]
-            for c, dq in zip(cols, np.linalg.solve(J, -tilt), strict=True):
+            cols = self.ankles[i]
+            for c, dq in zip(cols, np.linalg.solve(J[3:5, cols], -tilt), strict=True):
                 target[c - 6] = q[c + 1] + dq
         target = np.clip(target, self.lo + 0.02, self.up - 0.02)
         tau = np.zeros(model.nv)
         tau[6:] = np.clip(self.kp * (target - q[7:]) - self.kd * v[6:], -jump.effort, jump.effort)
         return tau
 
+    def single_support(self, jump: _Jump, q, v, t: float):
+        """The stance QP on the one sole down between the two touchdowns.
+
+        Its cone, the efforts, the ranges; its COM task asks the COM to stop (no feedback on
+        position).
+        """
+        (side,) = jump.constraints
+        if side not in self.single:
+            ctrl, tasks = balance_controller(
+                jump.h,
+                mu=jump.mu,
+                effort_scale=jump.effort_scale,
+                min_normal=0.0,
+                tasks=(_upper_body(jump.h),),
+                sides=(side,),
+            )
+            self.single[side] = (ctrl, tasks)
+        ctrl, tasks = self.single[side]
+        pin.centerOfMass(jump.model, jump.data, q, v)
+        for i, axis in enumerate(("com_x", "com_y", "com_z")):
+            com, vcom = float(jump.data.com[0][i]), float(jump.data.vcom[0][i])
+            tasks[axis].set_reference(0.0, com, vcom)
+        try:
+            result = ctrl.solve(q, v)
+        except LimitsInfeasible as exc:
+            raise End("fallen", f"the limits cannot be met at t = {t:.4f} s ({exc.what})") from None
+        return np.array(result.tau), {side: np.array(result.forces[side])}
+
     def run(self, jump: _Jump, q, v, t: float):
+        jump.rk4.substeps = FLIGHT_SUBSTEPS
+        try:
+            return self._run(jump, q, v, t)
+        finally:
+            jump.rk4.substeps = SUBSTEPS
+
+    def _run(self, jump: _Jump, q, v, t: float):
         dt = jump.dt
         armed = dict.fromkeys(SIDES, False)
         start = {s: jump.corners_height(q, s) for s in SIDES}  # a sole may be tilted by a hair
         while True:
-            tau = self.torques(jump, q, v)
+            forces: dict = {}
+            if jump.constraints:  # one sole down, the other still flying: its own QP
+                tau, forces = self.single_support(jump, q, v, t)
+            else:
+                tau = self.torques(jump, q, v)
             a = jump.accel(q, v, tau)
-            jump.record(t, self.name, q, v, tau, {}, (math.nan,) * 3)
+            jump.record(t, self.name, q, v, tau, forces, (math.nan,) * 3)
             if t > jump.t_max:
                 raise End("timed out", f"still in flight at t_max = {jump.t_max} s")
             q_next, v_next = jump.step(q, v, tau, dt, a)
@@ -724,7 +796,13 @@ def simulate_jump(
         jump.close(side, q)
     landing = z_stand - (LANDING.get(h.name, depth) if landing_depth is None else landing_depth)
 
+    standing_offset = jump.support_offset(h.q0)
+
     def landing_phase(q, v, t):
+        # the COM's x, y over where the soles landed, as it stood over them
+        xy = jump.support_centre(q) + standing_offset
+        for axis, value in zip(("com_x", "com_y"), xy, strict=True):
+            jump.tasks[axis].set_reference(0.0, float(value), 0.0)
         pin.centerOfMass(h.model, jump.data, q, v)
         z_td, v0 = float(jump.data.com[0][2]), min(float(jump.data.vcom[0][2]), -1e-3)
         z_rest = min(landing, z_td - 0.02)
