@@ -381,21 +381,31 @@ def _simulate_humanoid(args) -> int:
         )
     from .humanoid.jump import simulate_jump
     from .humanoid.outputs import write_jump
+    from .humanoid.reach import aim
     from .outputs import check_case_folder
 
+    fixed = [
+        flag
+        for flag, given in (
+            ("--dt", args.dt != 1e-3),
+            ("--mu", args.mu is not None),
+            ("--effort-scale", args.effort_scale is not None),
+        )
+        if given
+    ]
+    if fixed:
+        raise _UsageError(
+            f"{fixed[0]} is not an option of --robot {args.robot} yet (its jump is aimed at the "
+            "rise asked with dt 1 ms, mu 0.7 and the URDF's efforts)"
+        )
     check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
-    run = simulate_jump(
-        args.robot,
-        0.05 if args.jump_height is None else args.jump_height,
-        dt=args.dt,
-        mu=0.7 if args.mu is None else args.mu,
-        effort_scale=1.0 if args.effort_scale is None else args.effort_scale,
-        t_max=5.0 if args.t_max is None else args.t_max,
-    )
-    write_jump(run, args.out, animation=not args.no_animation)
+    rise = 0.05 if args.jump_height is None else args.jump_height
+    asked = aim(args.robot, rise)  # above what the robot reaches: an error, nothing written
+    run = simulate_jump(args.robot, asked, t_max=5.0 if args.t_max is None else args.t_max)
+    write_jump(run, args.out, animation=not args.no_animation, requested=rise)
     print(
         f"{args.robot} jump: {run.status} ({run.reason}); COM rise {run.achieved_height:.4f} m "
-        f"of {run.jump_height} m asked"
+        f"for {rise} m asked (the push-off profile aimed at {asked:.4f} m)"
     )
     print(f"files in {args.out.resolve()}")
     return 0

@@ -205,7 +205,10 @@ def test_cli_writes_the_humanoid_jump(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "landed"
     assert summary["robot"] == "talos"
-    assert 0.03 < summary["jump_height"] <= 0.05 + 1e-9
+    # --jump-height is the COM rise: the profile is aimed until the flight's rise is it
+    assert summary["com_rise_requested"] == 0.05
+    assert abs(summary["com_rise"] - 0.05) <= 2e-4
+    assert summary["profile_height"] > 0.05  # the limits take their share
     assert summary["peak_torque_over_effort"] <= 1.0 + 1e-12
     with open(out / "trajectory.csv") as f:
         rows = list(csv.reader(f))
@@ -220,6 +223,8 @@ def test_cli_writes_the_humanoid_jump(tmp_path):
         ["--robot", "atlas"],
         ["--robot", "talos", "--foot", "human"],
         ["--robot", "g1", "--jump-height", "3"],
+        ["--robot", "talos", "--jump-height", "0.15"],  # above the largest reachable, 0.084
+        ["--robot", "talos", "--mu", "0.5"],
         ["--robot", "talos", "--controller", "com"],
     ],
 )
@@ -235,3 +240,15 @@ def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, argv):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "error" in err
     assert not out.exists()
+
+
+def test_take_off_rise_is_the_ballistic_height_of_the_flight(run):
+    """The flight's COM rise (apex minus take-off, from the rows) is ż²/2g at take-off: what
+    reach.take_off_rise computes from a push-off alone, for the same height asked."""
+    from sim.humanoid.reach import take_off_rise
+
+    rise = take_off_rise(run.humanoid.name, run.jump_height)
+    k = run.rows("flight")[0]
+    assert rise == pytest.approx(run.vcom[k, 2] ** 2 / (2 * 9.81), abs=1e-12)
+    # the apex of the rows lies within a step's motion of the ballistic one
+    assert abs(run.achieved_height - rise) < 1e-5

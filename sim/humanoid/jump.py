@@ -144,7 +144,7 @@ def _landing_time(v0: float, depth: float) -> float:
 
 
 class End(Exception):
-    """The run ended: its status ("landed", "fallen", "timed out") and why."""
+    """The run ended: its status ("landed", "fallen", "timed out", "stopped") and why."""
 
     def __init__(self, status: str, reason: str):
         super().__init__(reason)
@@ -203,6 +203,8 @@ class JumpRun:
     events: dict = field(default_factory=dict)
     impacts: list = field(default_factory=list)
     com_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    end_state: tuple = ()
+    """``(q, v, t)`` where the run ended (an event's state, not a row)."""
 
     @property
     def cop(self) -> dict:
@@ -753,12 +755,17 @@ def simulate_jump(
     mu: float = 0.7,
     effort_scale: float = 1.0,
     t_max: float = 5.0,
+    until: str | None = None,
 ) -> JumpRun:
-    """Simulate ``robot``'s vertical jump of ``jump_height`` (the flight's COM rise) [m].
+    """Simulate ``robot``'s vertical jump, its push-off profile asked for ``jump_height`` [m].
+
+    ``jump_height`` is the profile's ballistic height; where the limits bind the COM rises
+    less (``JumpRun.achieved_height``): :func:`sim.humanoid.reach.aim` finds the height to
+    ask for a given rise, as ``jumper simulate --robot`` does.
 
     Args:
         robot: "talos", "g1" or a :class:`~sim.humanoid.Humanoid`.
-        jump_height: the COM's rise from take-off to apex the push-off aims for [m].
+        jump_height: the push-off profile's height (``ż(T)² / 2g``) [m].
         depth: the crouch below standing [m] (default :data:`CROUCH`).
         takeoff_below: the take-off's COM below standing [m] (default :data:`CROUCH`); the
             push-off's stroke is ``depth - takeoff_below``.
@@ -769,6 +776,8 @@ def simulate_jump(
         mu: the ground's friction coefficient.
         effort_scale: the efforts the QP and the flight's PD may use, times the URDF's.
         t_max: the longest run [s].
+        until: a phase of :data:`SCENARIO` to stop before (status "stopped"; the state
+            there is the run's ``end_state``), e.g. "flight": the push-off alone.
 
     Raises:
         InvalidInput: an unknown robot; a non-positive time; a height the push-off profile
@@ -821,11 +830,16 @@ def simulate_jump(
     status, reason, name = "timed out", "", SCENARIO[0][0]
     try:
         while name is not None:
+            if name == until:
+                raise End("stopped", f"stopped before the {until} at t = {t:.4f} s")
             q, v, t = builders[name](q, v, t).run(jump, q, v, t)
             name = graph[name]
     except End as end:
         status, reason = end.status, end.reason
-    return _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason)
+    jump.end_state = (q, v, t)
+    run = _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason)
+    run.end_state = jump.end_state
+    return run
 
 
 def _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason) -> JumpRun:

@@ -70,8 +70,14 @@ def trajectory_csv(run: JumpRun) -> str:
     return buf.getvalue()
 
 
-def summary(run: JumpRun, files: dict | None = None) -> dict:
-    """The run's summary: status, heights, events, peaks in N and body weights, checks."""
+def summary(run: JumpRun, files: dict | None = None, requested: float | None = None) -> dict:
+    """The run's summary: status, heights, events, peaks in N and body weights, checks.
+
+    Heights [m]: ``profile_height`` the push-off profile's (its ballistic height),
+    ``com_rise`` the flight's (apex minus the take-off's COM), ``com_rise_requested`` the
+    rise the profile was aimed at (:func:`sim.humanoid.reach.aim`; None: not aimed),
+    ``apex_over_standing`` the apex above the standing COM.
+    """
     m, w = run.humanoid.model, run.humanoid.weight
     effort = m.effortLimit[6:]
     peaks = {s: float(np.max(run.sim_forces[s][:, 2], initial=0.0)) for s in SIDES}
@@ -90,8 +96,10 @@ def summary(run: JumpRun, files: dict | None = None) -> dict:
             "mu": run.mu,
             "effort_scale": run.effort_scale,
         },
-        "jump_height_asked": run.jump_height,
-        "jump_height": run.achieved_height,
+        "profile_height": run.jump_height,
+        "com_rise_requested": requested,
+        "com_rise": run.achieved_height,
+        "apex_over_standing": float(run.apex - run.com[0, 2]) if math.isfinite(run.apex) else None,
         "apex_com_z": run.apex if math.isfinite(run.apex) else None,
         "take_off_time": run.events.get("take_off"),
         "events": run.events,
@@ -105,7 +113,9 @@ def summary(run: JumpRun, files: dict | None = None) -> dict:
     }
 
 
-def write_jump(run: JumpRun, out: Path, animation: bool = True) -> list[Path]:
+def write_jump(
+    run: JumpRun, out: Path, animation: bool = True, requested: float | None = None
+) -> list[Path]:
     """Write the run's files into ``out`` (staged, then moved in together).
 
     Raises:
@@ -121,7 +131,7 @@ def write_jump(run: JumpRun, out: Path, animation: bool = True) -> list[Path]:
 
             staged.append(write_text(balance_html(run), staging / "animation.html"))
         files = {path.name: sha256_of(path) for path in staged}
-        text = json.dumps(summary(run, files), indent=2, sort_keys=True) + "\n"
+        text = json.dumps(summary(run, files, requested), indent=2, sort_keys=True) + "\n"
         staged.append(write_text(text, staging / "summary.json"))
         _move_in(out, staged, ())
         return [out / path.name for path in staged]

@@ -1,0 +1,129 @@
+"""How high a humanoid can jump: the take-off's COM rise, the largest reachable, the aim.
+
+The COM's rise in flight is ballistic: apex minus the take-off's COM height is ``ż² / 2g``, ż
+the COM's vertical velocity at take-off. A push-off alone (:func:`simulate_jump` ``until =
+"flight"``) gives it, so these functions never simulate a flight. The profile's height asked
+and the rise reached differ where the limits bind (talos: its knees' velocity limit, 7 rad/s).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pinocchio as pin
+
+from sim.exceptions import InvalidParameter
+from sim.profiles import max_jump_height
+from wbc.robot import GRAVITY
+
+from .jump import CROUCH, simulate_jump
+from .robots import load_humanoid
+
+TOLERANCE = 2e-4
+"""The aim's tolerance on the rise [m]."""
+
+
+def take_off_rise(robot: str, asked: float, **options) -> float:
+    """The COM rise [m] the push-off asked for ``asked`` gives (0 if it does not take off)."""
+    run = simulate_jump(robot, asked, until="flight", **options)
+    if run.status != "stopped":
+        return 0.0
+    q, v, _ = run.end_state
+    model = run.humanoid.model
+    data = model.createData()
+    pin.centerOfMass(model, data, q, v)
+    vz = float(data.vcom[0][2])
+    return vz * vz / (2.0 * GRAVITY) if vz > 0.0 else 0.0
+
+
+def _profile_limit(robot: str) -> float:
+    """The largest height the push-off profile can ask with the robot's crouch [m]."""
+    depth, below = CROUCH.get(robot, (0.12, 0.0))
+    # the longest push-off reaching h is _pushoff_time's; shorter ones reach higher: the
+    # profile's own bound is at its shortest, 0.05 s
+    return max_jump_height(0.05, depth - below) * 0.99
+
+
+def largest_reachable_jump(robot: str, samples: int = 6) -> tuple[float, float]:
+    """``(rise, asked)``: the largest COM rise [m] found, and the height asked for it.
+
+    ``samples`` push-offs asked for heights spread up to 0.5 m (or the profile's own bound).
+    """
+    top = min(0.5, _profile_limit(robot))
+    best = (0.0, 0.0)
+    for i in range(1, samples + 1):
+        asked = top * i / samples
+        try:
+            rise = take_off_rise(robot, asked)
+        except InvalidParameter:
+            continue
+        best = max(best, (rise, asked))
+    return best
+
+
+def aim(robot: str, rise: float, iterations: int = 10) -> float:
+    """The height to ask the push-off for so that the COM rises ``rise`` [m].
+
+    The height asked grows until the rise passes ``rise`` (a bracket), then regula falsi
+    (Illinois) within it, to :data:`TOLERANCE`.
+
+    Raises:
+        InvalidParameter: ``rise`` is not a positive height, or is above what the push-off
+            reaches (the largest found is named).
+    """
+    load_humanoid(robot)  # an unknown robot: its own error first
+    if isinstance(rise, bool) or not isinstance(rise, int | float) or not rise > 0.0:
+        raise InvalidParameter("jump_height", rise, "a COM rise > 0 [m]")
+
+    def f(asked: float) -> float:
+        try:
+            return take_off_rise(robot, asked) - rise
+        except InvalidParameter:  # above the profile's own bound
+            return -math.inf
+
+    lo, f_lo = rise, take_off_rise(robot, rise) - rise  # the profile's own bound: its error
+    best = (f_lo, lo)
+    if abs(f_lo) <= TOLERANCE:
+        return lo
+    hi, f_hi = None, None
+    if f_lo > 0.0:  # the push-off overshoots: a lower height asked
+        hi, f_hi = lo, f_lo
+        lo, f_lo = 0.0, -rise
+    else:
+        for _ in range(iterations):
+            step = lo * min(2.0, max(1.1, (rise / (rise + f_lo)) if f_lo > -rise else 2.0))
+            f_step = f(step)
+            if f_step == -math.inf or f_step <= best[0] + TOLERANCE / 10:
+                break  # the rise stops growing with the height asked: the limits bind
+            best = (f_step, step)
+            if f_step >= 0.0:
+                hi, f_hi = step, f_step
+                break
+            lo, f_lo = step, f_step
+    if hi is None:
+        raise InvalidParameter(
+            "jump_height",
+            rise,
+            f"a COM rise {robot} reaches: at most about {rise + best[0]:.3f} m found (asked "
+            f"{best[1]:.3f} m of the push-off profile); its limits bind above",
+        )
+    side = 0
+    for _ in range(iterations):
+        mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f_mid = f(mid)
+        if abs(f_mid) <= TOLERANCE:
+            return mid
+        if f_mid > 0.0:
+            hi, f_hi = mid, f_mid
+            if side == 1:
+                f_lo /= 2.0
+            side = 1
+        else:
+            lo, f_lo = mid, f_mid
+            if side == -1:
+                f_hi /= 2.0
+            side = -1
+    return mid
+
+
+__all__ = ["aim", "largest_reachable_jump", "take_off_rise"]
