@@ -39,6 +39,7 @@ import pinocchio as pin
 import wbc
 from sim.profiles import VerticalProfile, max_jump_height
 from wbc.exceptions import InvalidInput, LimitsInfeasible
+from wbc.robot import GRAVITY
 
 from .balance import balance_controller
 from .integrator import LieRK4
@@ -595,43 +596,56 @@ class _Flight:
         M = pin.crba(model, model.createData(), h.q0)
         self.kp = np.diag(M)[6:] * self.OMEGA**2
         self.kd = np.diag(M)[6:] * 2.0 * self.OMEGA
-        self.ankles, self.legs = [], []  # per sole: the v indices of its ankle, of the rest
+        self.ankles, self.hips = [], []  # per sole: the v indices of its ankle, its hip
         for fid in jump.sole_ids:
             chain = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
             self.ankles.append([model.joints[j].idx_v for j in chain[-2:]])
-            self.legs.append([model.joints[j].idx_v for j in chain[:-2]])
-        # each sole's horizontal place under the COM at take-off, kept through the flight
+            self.hips.append([model.joints[j].idx_v for j in chain[:-3]])  # not the knee
+        # each sole's place from the COM standing: where the landing's COM task holds it
         data = jump.data
-        com = pin.centerOfMass(model, data, q_land)[:2].copy()
-        pin.framesForwardKinematics(model, data, q_land)
-        self.placement = [data.oMf[f].translation[:2] - com for f in jump.sole_ids]
+        com = pin.centerOfMass(model, data, h.q0).copy()
+        self.capture = math.sqrt(com[2] / GRAVITY)  # the COM's time constant [s]
+        pin.framesForwardKinematics(model, data, h.q0)
+        self.placement = [data.oMf[f].translation[:2] - com[:2] for f in jump.sole_ids]
         self.lo = model.lowerPositionLimit[7:]
         self.up = model.upperPositionLimit[7:]
         self.single: dict = {}  # side -> the single-support QP, built at its touchdown
 
     def torques(self, jump: _Jump, q, v) -> np.ndarray:
+        """PD torques toward the take-off posture.
+
+        A free leg's hip joints take their sole's horizontal error from under the COM (as at
+        take-off) and its rate (least squares; the hip motions that do not move the sole keep
+        the posture's), its ankle the sole's tilt and its rate.
+        """
         model, data = jump.model, jump.data
-        target = self.q_land[7:].copy()
-        com = pin.centerOfMass(model, data, q)[:2]
+        error = self.q_land[7:] - q[7:]
+        rate = -v[6:].copy()
+        pin.centerOfMass(model, data, q, v)
+        com, vcom = data.com[0][:2].copy(), data.vcom[0][:2].copy()
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         for i, (side, fid) in enumerate(zip(SIDES, jump.sole_ids, strict=True)):
             if side in jump.constraints:
                 continue
             J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            # the leg's joints place the sole under the COM as at take-off (least squares)
-            legs = self.legs[i]
-            miss = com + self.placement[i] - data.oMf[fid].translation[:2]
-            for c, dq in zip(legs, np.linalg.pinv(J[0:2, legs]) @ miss, strict=True):
-                target[c - 6] = q[c + 1] + dq
-            # the ankle levels it
-            tilt = pin.log3(data.oMf[fid].rotation)[:2]  # roll and pitch (world axes)
-            cols = self.ankles[i]
-            for c, dq in zip(cols, np.linalg.solve(J[3:5, cols], -tilt), strict=True):
-                target[c - 6] = q[c + 1] + dq
-        target = np.clip(target, self.lo + 0.02, self.up - 0.02)
+            hips = np.array(self.hips[i]) - 6
+            Jh = J[0:2, hips + 6]
+            pinv = np.linalg.pinv(Jh)
+            free = np.eye(len(hips)) - pinv @ Jh  # the hip motions that do not move the sole
+            # under the COM's capture point (it moves at vcom), as the sole stood from the COM
+            aim = com + self.capture * vcom + self.placement[i]
+            miss = aim - data.oMf[fid].translation[:2]
+            error[hips] = pinv @ miss + free @ error[hips]
+            rate[hips] = pinv @ (vcom - J[0:2] @ v) + free @ rate[hips]
+            cols = np.array(self.ankles[i])
+            Ja = J[3:5, cols]  # roll and pitch (world axes) to zero
+            error[cols - 6] = np.linalg.solve(Ja, -pin.log3(data.oMf[fid].rotation)[:2])
+            rate[cols - 6] = np.linalg.solve(Ja, -(J[3:5] @ v))
+        # no target past a joint's range (less 0.02 rad)
+        error = np.clip(q[7:] + error, self.lo + 0.02, self.up - 0.02) - q[7:]
         tau = np.zeros(model.nv)
-        tau[6:] = np.clip(self.kp * (target - q[7:]) - self.kd * v[6:], -jump.effort, jump.effort)
+        tau[6:] = np.clip(self.kp * error + self.kd * rate, -jump.effort, jump.effort)
         return tau
 
     def single_support(self, jump: _Jump, q, v, t: float):
