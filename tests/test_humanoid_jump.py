@@ -252,3 +252,32 @@ def test_take_off_rise_is_the_ballistic_height_of_the_flight(run):
     assert rise == pytest.approx(run.vcom[k, 2] ** 2 / (2 * 9.81), abs=1e-12)
     # the apex of the rows lies within a step's motion of the ballistic one
     assert abs(run.achieved_height - rise) < 1e-5
+
+
+def test_a_controller_without_contact_has_the_free_floating_dynamics():
+    """The flight's QP (no contact): its q̈ is Pinocchio's ABA under its own torques, the
+    base unactuated, at a random state of g1; its joints' targets within their ranges."""
+    import wbc
+    from sim.humanoid import load_humanoid
+
+    h = load_humanoid("g1")
+    m = h.model
+    rng = np.random.default_rng(3)
+    q = pin.integrate(m, h.q0, 0.05 * rng.standard_normal(m.nv))
+    v = 0.3 * rng.standard_normal(m.nv)
+    names = h.actuated_joints()
+    task = wbc.JointTask({n: 0.0 for n in names}, kp=400.0, kd=40.0)
+    ctrl = wbc.ContactQPController(
+        m,
+        [],
+        [wbc.TaskEntry(task, hard=False, weight=1.0)],
+        [],
+        limits=[wbc.TorqueLimit(), wbc.JointRangeLimit()],
+        damping=1e-6,
+    )
+    result = ctrl.solve(q, v)
+    tau = np.array(result.tau)
+    assert np.all(tau[:6] == 0.0)
+    assert np.all(np.abs(tau[6:]) <= m.effortLimit[6:] + 1e-9)
+    a = pin.aba(m, m.createData(), q, v, tau)
+    np.testing.assert_allclose(np.array(result.qdd), a, atol=1e-9)

@@ -61,7 +61,8 @@ class ContactQPController:
     Args:
         model: a floating-base Pinocchio model (the jumper's flight model).
         contacts: :class:`~wbc.PointContact` or :class:`~wbc.SurfaceContact` objects (the
-            active set; another set is another controller).
+            active set; another set is another controller). None: a body in flight, whose
+            QP has the free-floating dynamics alone (the humanoid jump's flight).
         tasks: Tasks (hard) or :class:`~wbc.TaskEntry` (hard or soft), rows over q̈.
         regularization: tasks with weight ``regularization_weight`` (the couplings).
         limits: :class:`~wbc.limits.Limit` objects: over q̈ (:class:`JointRangeLimit`,

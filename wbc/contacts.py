@@ -290,8 +290,6 @@ class ContactState(RobotState):
         if not isinstance(model, pin.Model):
             raise InvalidInput("model", type(model).__name__, "a pinocchio.Model")
         contacts = tuple(contacts)
-        if not contacts:
-            raise InvalidInput("contacts", contacts, "at least one contact")
         for c in contacts:
             if not isinstance(c, Contact):
                 raise InvalidInput("contacts", c, "wbc.PointContact or wbc.SurfaceContact objects")

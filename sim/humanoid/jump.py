@@ -39,7 +39,6 @@ import pinocchio as pin
 import wbc
 from sim.profiles import VerticalProfile, max_jump_height
 from wbc.exceptions import InvalidInput, LimitsInfeasible
-from wbc.robot import GRAVITY
 
 from .balance import balance_controller
 from .integrator import LieRK4
@@ -580,73 +579,70 @@ class _PushOff(_Stance):
 
 
 class _Flight:
-    """No contact (then the soles closed by their touchdowns): PD to the take-off posture.
+    """No contact (then the soles closed by their touchdowns): a QP to the take-off posture.
 
-    Each free leg's joints are corrected so that its sole stays under the COM where it was at
-    take-off (horizontally, least squares), and its ankle so that the sole is level.
+    A :class:`wbc.ContactQPController` without contact: a :class:`wbc.JointTask` tracks each
+    joint's target, within the efforts and the joint ranges (position and velocity barriers):
+    the take-off posture, each free ankle's corrected to level its sole (:meth:`torques`).
     """
 
     name = "flight"
     OMEGA = 20.0
-    """The PD's natural frequency [rad/s] (critically damped, on the joint-space inertia)."""
+    """The joints' natural frequency [rad/s] (critically damped, in acceleration)."""
 
     def __init__(self, jump: _Jump, q_land):
         h, model = jump.h, jump.model
         self.q_land = q_land.copy()
-        M = pin.crba(model, model.createData(), h.q0)
-        self.kp = np.diag(M)[6:] * self.OMEGA**2
-        self.kd = np.diag(M)[6:] * 2.0 * self.OMEGA
-        self.ankles, self.hips = [], []  # per sole: the v indices of its ankle, its hip
+        self.ankles = []  # per sole: the v indices of the two joints nearest it
         for fid in jump.sole_ids:
-            chain = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
+            chain = list(model.supports[model.frames[fid].parentJoint])
             self.ankles.append([model.joints[j].idx_v for j in chain[-2:]])
-            self.hips.append([model.joints[j].idx_v for j in chain[:-3]])  # not the knee
-        # each sole's place from the COM standing: where the landing's COM task holds it
-        data = jump.data
-        com = pin.centerOfMass(model, data, h.q0).copy()
-        self.capture = math.sqrt(com[2] / GRAVITY)  # the COM's time constant [s]
-        pin.framesForwardKinematics(model, data, h.q0)
-        self.placement = [data.oMf[f].translation[:2] - com[:2] for f in jump.sole_ids]
         self.lo = model.lowerPositionLimit[7:]
         self.up = model.upperPositionLimit[7:]
         self.single: dict = {}  # side -> the single-support QP, built at its touchdown
+        # the flight's QP: no contact, the joints tracking the targets below, within the
+        # efforts and the ranges (a PD alone let g1's waist leave its range)
+        self.names = h.actuated_joints()
+        start = {n: float(q_land[model.joints[model.getJointId(n)].idx_q]) for n in self.names}
+        self.track = wbc.JointTask(start, kp=self.OMEGA**2, kd=2.0 * self.OMEGA, name="flight")
+        self.qp = wbc.ContactQPController(
+            model,
+            [],
+            [wbc.TaskEntry(self.track, hard=False, weight=1.0)],
+            [],
+            limits=[wbc.TorqueLimit(scale=jump.effort_scale), wbc.JointRangeLimit()],
+            damping=1e-6,
+        )
 
     def torques(self, jump: _Jump, q, v) -> np.ndarray:
-        """PD torques toward the take-off posture.
+        """The flight QP's torques: the joints toward the take-off posture.
 
-        A free leg's hip joints take their sole's horizontal error from under the COM (as at
-        take-off) and its rate (least squares; the hip motions that do not move the sole keep
-        the posture's), its ankle the sole's tilt and its rate.
+        Each free sole's ankle goes toward level (its tilt and tilt rate through the ankle's
+        two joints).
         """
         model, data = jump.model, jump.data
-        error = self.q_land[7:] - q[7:]
-        rate = -v[6:].copy()
-        pin.centerOfMass(model, data, q, v)
-        com, vcom = data.com[0][:2].copy(), data.vcom[0][:2].copy()
+        target, speed = self.q_land[7:].copy(), np.zeros(model.nv - 6)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         for i, (side, fid) in enumerate(zip(SIDES, jump.sole_ids, strict=True)):
             if side in jump.constraints:
                 continue
             J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            hips = np.array(self.hips[i]) - 6
-            Jh = J[0:2, hips + 6]
-            pinv = np.linalg.pinv(Jh)
-            free = np.eye(len(hips)) - pinv @ Jh  # the hip motions that do not move the sole
-            # under the COM's capture point (it moves at vcom), as the sole stood from the COM
-            aim = com + self.capture * vcom + self.placement[i]
-            miss = aim - data.oMf[fid].translation[:2]
-            error[hips] = pinv @ miss + free @ error[hips]
-            rate[hips] = pinv @ (vcom - J[0:2] @ v) + free @ rate[hips]
             cols = np.array(self.ankles[i])
             Ja = J[3:5, cols]  # roll and pitch (world axes) to zero
-            error[cols - 6] = np.linalg.solve(Ja, -pin.log3(data.oMf[fid].rotation)[:2])
-            rate[cols - 6] = np.linalg.solve(Ja, -(J[3:5] @ v))
-        # no target past a joint's range (less 0.02 rad)
-        error = np.clip(q[7:] + error, self.lo + 0.02, self.up - 0.02) - q[7:]
-        tau = np.zeros(model.nv)
-        tau[6:] = np.clip(self.kp * error + self.kd * rate, -jump.effort, jump.effort)
-        return tau
+            target[cols - 6] = q[cols + 1] + np.linalg.solve(
+                Ja, -pin.log3(data.oMf[fid].rotation)[:2]
+            )
+            speed[cols - 6] = v[cols] + np.linalg.solve(Ja, -(J[3:5] @ v))
+        target = np.clip(target, self.lo + 0.02, self.up - 0.02)  # no target past a range
+        self.track.set_reference(
+            dict(zip(self.names, target.tolist(), strict=True)),
+            dict(zip(self.names, speed.tolist(), strict=True)),
+        )
+        try:
+            return np.array(self.qp.solve(q, v).tau)
+        except LimitsInfeasible as exc:
+            raise End("fallen", f"the flight's limits cannot be met ({exc.what})") from None
 
     def single_support(self, jump: _Jump, q, v, t: float):
         """The stance QP on the one sole down between the two touchdowns.

@@ -129,7 +129,6 @@ struct ContactStack {
         qp_r2(n, n_phys, n_in) {
     read_statuses(status_members, statuses);
     core.drift_from_forces = true;
-    if (contacts.empty()) throw std::invalid_argument("contacts: at least one");
     if (limit_names.size() != limits.size() || contact_names.size() != contacts.size())
       throw std::invalid_argument("limit_names, contact_names: one name per limit, per contact");
     for (const auto &name : limit_names) limit_keys.push_back(py::str(name));
