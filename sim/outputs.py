@@ -49,8 +49,13 @@ CASE_FILES = (
     "ground.png",
     "stick.png",
     "animation.html",
+    "forces.png",
+    "cop.png",
+    "torques.png",
+    "momentum.png",
 )
-"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``)."""
+"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``).
+The last four are a humanoid jump's (:mod:`sim.humanoid.outputs`)."""
 
 COMPARE_FILES = ("comparison.md", "controllers.png")
 """The files at the top of a ``compare`` folder: ``comparison.md``'s last line records both."""

@@ -215,6 +215,15 @@ def test_cli_writes_the_humanoid_jump(tmp_path):
     assert "q_leg_left_4_joint" in rows[0] and "fz_left" in rows[0] and "cop_right_x" in rows[0]
     assert len(rows) == summary["rows"] + 1
     assert {r[1] for r in rows[1:]} == {"crouch", "push-off", "flight", "landing"}
+    figures = {"com.png", "forces.png", "cop.png", "torques.png", "momentum.png"}
+    assert figures | {"trajectory.csv", "summary.json"} == {p.name for p in out.iterdir()}
+    assert set(summary["files"]) == figures | {"trajectory.csv"}
+    # a file jumper did not write, at a name a run writes, stops the next run: nothing touched
+    (out / "forces.png").write_bytes(b"mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    code = main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)])
+    assert code == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 @pytest.mark.parametrize(

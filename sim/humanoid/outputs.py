@@ -1,4 +1,4 @@
-"""A humanoid jump's files: ``trajectory.csv``, ``summary.json``, ``animation.html``.
+"""A humanoid jump's files: ``trajectory.csv``, ``summary.json``, figures, ``animation.html``.
 
 The CSV's columns are made from the model's joint names. The files are written whole or not at
 all: a staging folder moved in, as :func:`sim.outputs.write_case` does for the jumper.
@@ -17,11 +17,15 @@ from pathlib import Path
 import numpy as np
 
 from sim.outputs import (
+    CASE_FILES,
     _move_in,
+    _owned_case_files,
     _tag,
     check_case_folder,
+    check_owned,
     prepare_out_dir,
     sha256_of,
+    write_figure,
     write_text,
 )
 
@@ -121,11 +125,20 @@ def write_jump(
     Raises:
         OutputError: a file in the way that jumper did not write (nothing is written).
     """
+    from sim.viz.plots import close
+
+    from .jump_plots import jump_figures
+
     check_case_folder(out)
     out = prepare_out_dir(out)
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
     try:
         staged = [write_text(trajectory_csv(run), staging / "trajectory.csv")]
+        for name, fig in jump_figures(run).items():
+            try:
+                staged.append(write_figure(fig, staging / name))
+            finally:
+                close(fig)
         if animation:
             from .view import balance_html
 
@@ -133,7 +146,10 @@ def write_jump(
         files = {path.name: sha256_of(path) for path in staged}
         text = json.dumps(summary(run, files, requested), indent=2, sort_keys=True) + "\n"
         staged.append(write_text(text, staging / "summary.json"))
-        _move_in(out, staged, ())
-        return [out / path.name for path in staged]
+        owned = _owned_case_files(out)
+        check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
+        names = {path.name for path in staged}
+        _move_in(out, staged, owned - names)  # an earlier run's other files go
+        return [out / name for name in sorted(names)]
     finally:
         shutil.rmtree(staging, ignore_errors=True)
