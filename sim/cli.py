@@ -261,6 +261,18 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--controller", choices=CONTROLLERS, help="push-off controller [default: com-zmp]"
     )
+    view.add_argument(
+        "--robot",
+        default="jumper",
+        choices=("jumper", "talos", "g1"),
+        help="talos, g1: a humanoid's jump (its own meshes) [default: jumper]",
+    )
+    view.add_argument(
+        "--jump-height",
+        type=float,
+        default=None,
+        help="with --robot talos|g1: the COM rise [m] [default: 0.05]",
+    )
     view.add_argument("--solver", choices=SOLVERS, help="[default: qp]")
     view.add_argument("--contact", choices=CONTACTS, help="[default: ideal]")
     view.add_argument(
@@ -340,6 +352,20 @@ def _view(args) -> int:
     from .simulate import simulate
     from .viz import viewer
 
+    if args.robot != "jumper":
+        given = [f"--{n}" for n in ("controller", "solver", "contact", "csv") if getattr(args, n)]
+        if given:
+            raise _UsageError(f"{given[0]} is an option of the paper's jumper, not --robot")
+        from .humanoid.jump import simulate_jump
+        from .humanoid.reach import aim
+        from .humanoid.view import serve_jump
+
+        viewer.check_loops(args.loops)
+        rise = 0.05 if args.jump_height is None else args.jump_height
+        serve_jump(simulate_jump(args.robot, aim(args.robot, rise)), args.port, args.loops)
+        return 0
+    if args.jump_height is not None:
+        raise _UsageError("--jump-height is an option of --robot talos|g1 in jumper view")
     if args.csv is not None:
         given = [f"--{n}" for n in ("controller", "solver", "contact") if getattr(args, n)]
         if given:

@@ -290,3 +290,46 @@ def test_a_controller_without_contact_has_the_free_floating_dynamics():
     assert np.all(np.abs(tau[6:]) <= m.effortLimit[6:] + 1e-9)
     a = pin.aba(m, m.createData(), q, v, tau)
     np.testing.assert_allclose(np.array(result.qdd), a, atol=1e-9)
+
+
+def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
+    """``jumper view --robot talos``: a live meshcat page on 127.0.0.1 with every visual mesh
+    of talos loaded and the COM mark moving; Ctrl-C stops it and its server."""
+    import time
+
+    from sim.humanoid import load_humanoid
+    from sim.humanoid.view import visual_model
+
+    from .test_humanoid_balance import SCENE
+    from .test_viewer import chromium, js_errors, start_view, stop
+
+    proc, url = start_view("--robot", "talos", "--port", "0")
+    try:
+        with chromium(page_load_timeout=120) as driver:
+            driver.get(url)
+
+            class Talos:  # visual_model reads the run's robot only
+                humanoid = load_humanoid("talos")
+
+            n = len(visual_model(Talos()).geometryObjects)
+            deadline, scene = time.monotonic() + 60.0, None
+            while time.monotonic() < deadline:
+                try:
+                    scene = driver.execute_script(SCENE, "talos")
+                except Exception:  # the scene tree is not built yet
+                    scene = None
+                if scene and scene["meshes"] == n:
+                    break
+                time.sleep(0.5)
+            assert scene and scene["meshes"] == n, (scene, n)
+            moved = False
+            for _ in range(25):
+                time.sleep(0.2)
+                later = driver.execute_script(SCENE, "talos")
+                moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
+            assert moved, "the animation does not advance"
+            assert not js_errors(driver, ("/favicon.ico",)), js_errors(driver, ("/favicon.ico",))
+        assert proc.poll() is None  # still serving
+    finally:
+        stop(proc)
+    assert proc.returncode is not None

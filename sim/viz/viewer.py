@@ -565,8 +565,6 @@ def serve(
             :data:`MAX_FRAMES` frames (:func:`frame_times`, before the server starts).
         InvalidParameter: ``loops``, ``port`` or ``fps`` out of range.
     """
-    from .meshcat_server import MeshcatServer
-
     check_loops(loops)
     if port is not None and not (isinstance(port, int) and 0 <= port <= 65535):
         raise InvalidParameter("port", port, "a TCP port number in 0..65535")
@@ -574,18 +572,37 @@ def serve(
     frame_times(result, fps)  # bounded before the robot is loaded
     models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
+    overlay = overlay_html(result, frames, fps)
+
+    def draw(vis):
+        build_scene(vis, models, frames)
+        return animation(vis, frames, fps), len(frames) / fps
+
+    play_live(draw, port=port, loops=loops, overlay=overlay, on_ready=on_ready)
+
+
+def play_live(draw, port: int | None, loops: int | None, overlay=None, on_ready=None) -> None:
+    """Serve ``draw(vis) -> (animation, length [s])`` live on 127.0.0.1 for ``loops`` plays.
+
+    The page plays the animation on its own; the server stays up for the plays asked for
+    (``None``: until interrupted), answering a heartbeat every :data:`HEARTBEAT` seconds, and
+    is always stopped on return, on Ctrl-C and on error (the jumper's :func:`serve` and a
+    humanoid's, :func:`sim.humanoid.view.serve_jump`).
+
+    Raises:
+        ViewerError: the server did not start, or stopped answering while the page was up.
+    """
     import zmq
 
-    overlay = overlay_html(result, frames, fps)
+    from .meshcat_server import MeshcatServer
+
     with MeshcatServer(port=port, overlay=overlay) as server:
         try:
             vis = server.visualizer(REPLY_TIMEOUT)
-            build_scene(vis, models, frames)
+            anim, length = draw(vis)
             plays = LIVE_REPETITIONS if loops is None else loops
-            vis.set_animation(animation(vis, frames, fps), play=True, repetitions=plays)
+            vis.set_animation(anim, play=True, repetitions=plays)
             (on_ready or _print_url)(server.web_url)
-            # the page plays on its own: stay up for the plays asked for, checking the server
-            length = len(frames) / fps
             until = None if loops is None else time.monotonic() + loops * length
             while until is None or time.monotonic() < until:
                 wait = HEARTBEAT if until is None else min(HEARTBEAT, until - time.monotonic())
