@@ -386,44 +386,41 @@ class _UsageError(Exception):
 
 def _simulate_humanoid(args) -> int:
     """``jumper simulate --robot talos|g1``: the humanoid's jump (sim.humanoid.jump)."""
-    given = [
-        flag
-        for flag, value in (
-            ("--foot human", args.foot != "toe"),
-            ("--controller", args.controller is not None),
-            ("--controller-from", args.controller_from is not None),
-            ("--contact physical", args.contact != "ideal"),
-            ("--crouch", args.crouch is not None),
-            ("--urdf", args.urdf is not None),
-            ("--priorities", args.priorities is not None),
-            ("--impact-joints", args.impact_joints is not None),
-        )
-        if value
-    ]
-    if given:
-        raise _UsageError(
-            f"{given[0]} is an option of the paper's jumper; --robot {args.robot} runs the "
-            "humanoid's jump (its own soles, controller and limits)"
-        )
+    jumper_only = (
+        ("--foot human", args.foot != "toe"),
+        ("--controller", args.controller is not None),
+        ("--controller-from", args.controller_from is not None),
+        ("--contact physical", args.contact != "ideal"),
+        ("--crouch", args.crouch is not None),
+        ("--urdf", args.urdf is not None),
+        ("--priorities", args.priorities is not None),
+        ("--impact-joints", args.impact_joints is not None),
+    )
+    not_yet = (
+        ("--dt", args.dt != 1e-3),
+        ("--mu", args.mu is not None),
+        ("--effort-scale", args.effort_scale is not None),
+    )
+    for options, why in (
+        (
+            jumper_only,
+            "an option of the paper's jumper; --robot {robot} runs the humanoid's "
+            "jump (its own soles, controller and limits)",
+        ),
+        (
+            not_yet,
+            "not an option of --robot {robot} yet (its jump is aimed at the rise asked "
+            "with dt 1 ms, mu 0.7 and the URDF's efforts)",
+        ),
+    ):
+        given = [flag for flag, value in options if value]
+        if given:
+            raise _UsageError(f"{given[0]} is {why.format(robot=args.robot)}")
     from .humanoid.jump import simulate_jump
     from .humanoid.outputs import write_jump
     from .humanoid.reach import aim
     from .outputs import check_case_folder
 
-    fixed = [
-        flag
-        for flag, given in (
-            ("--dt", args.dt != 1e-3),
-            ("--mu", args.mu is not None),
-            ("--effort-scale", args.effort_scale is not None),
-        )
-        if given
-    ]
-    if fixed:
-        raise _UsageError(
-            f"{fixed[0]} is not an option of --robot {args.robot} yet (its jump is aimed at the "
-            "rise asked with dt 1 ms, mu 0.7 and the URDF's efforts)"
-        )
     check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
     rise = 0.05 if args.jump_height is None else args.jump_height
     asked = aim(args.robot, rise)  # above what the robot reaches: an error, nothing written

@@ -93,17 +93,7 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
     page.write_text(balance_html(run))
     with chromium(page_load_timeout=120) as driver:
         driver.get(page.as_uri())
-        deadline, scene = time.monotonic() + 60.0, None
-        n = len(visual_model(run).geometryObjects)
-        while time.monotonic() < deadline:
-            try:
-                scene = driver.execute_script(SCENE, "talos")
-            except Exception:  # the scene tree is not built yet
-                scene = None
-            if scene and scene["meshes"] == n:
-                break
-            time.sleep(0.5)
-        assert scene and scene["meshes"] == n, (scene, n)
+        scene = wait_for_meshes(driver, "talos", len(visual_model(run).geometryObjects))
         shown = driver.get_screenshot_as_png()
         driver.execute_script(
             "viewer.scene_tree.children['meshcat'].children['talos'].object.visible = false;"
@@ -119,6 +109,21 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
             moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
         assert moved, "the animation does not advance"
         assert not js_errors(driver), js_errors(driver)
+
+
+def wait_for_meshes(driver, robot: str, n: int, timeout: float = 60.0) -> dict:
+    """The page's scene once its ``n`` meshes of ``robot`` are loaded (asserts within timeout)."""
+    deadline, scene = time.monotonic() + timeout, None
+    while time.monotonic() < deadline:
+        try:
+            scene = driver.execute_script(SCENE, robot)
+        except Exception:  # the scene tree is not built yet
+            scene = None
+        if scene and scene["meshes"] == n:
+            break
+        time.sleep(0.5)
+    assert scene and scene["meshes"] == n, (scene, n)
+    return scene
 
 
 def changed_pixels(a: bytes, b: bytes) -> int:

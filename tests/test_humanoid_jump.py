@@ -300,7 +300,7 @@ def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
     from sim.humanoid import load_humanoid
     from sim.humanoid.view import visual_model
 
-    from .test_humanoid_balance import SCENE
+    from .test_humanoid_balance import SCENE, wait_for_meshes
     from .test_viewer import chromium, js_errors, start_view, stop
 
     proc, url = start_view("--robot", "talos", "--port", "0")
@@ -311,17 +311,7 @@ def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
             class Talos:  # visual_model reads the run's robot only
                 humanoid = load_humanoid("talos")
 
-            n = len(visual_model(Talos()).geometryObjects)
-            deadline, scene = time.monotonic() + 60.0, None
-            while time.monotonic() < deadline:
-                try:
-                    scene = driver.execute_script(SCENE, "talos")
-                except Exception:  # the scene tree is not built yet
-                    scene = None
-                if scene and scene["meshes"] == n:
-                    break
-                time.sleep(0.5)
-            assert scene and scene["meshes"] == n, (scene, n)
+            scene = wait_for_meshes(driver, "talos", len(visual_model(Talos()).geometryObjects))
             moved = False
             for _ in range(25):
                 time.sleep(0.2)
