@@ -323,3 +323,17 @@ def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
     finally:
         stop(proc)
     assert proc.returncode is not None
+
+
+def test_the_papers_conclusion_on_a_humanoid():
+    """The paper's three push-offs on talos (sim.humanoid.compare): dropping the CoP rows
+    (com) asks the ground for a moment beyond a sole; dropping the COM's horizontal tasks
+    (zmp) keeps every CoP inside but lets the COM drift; both (com-zmp) do neither."""
+    from sim.humanoid.compare import compare_pushoffs
+
+    r = compare_pushoffs("talos", 0.0584)
+    assert all(v["status"] == "took off" for v in r.values())
+    assert r["com-zmp"]["moment_beyond_sole"] <= 1e-9
+    assert r["zmp"]["moment_beyond_sole"] <= 1e-9
+    assert r["com"]["moment_beyond_sole"] > 1.0  # N m the ground cannot give
+    assert r["zmp"]["com_drift"] > 2.0 * r["com-zmp"]["com_drift"]

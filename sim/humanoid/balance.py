@@ -40,6 +40,8 @@ def balance_controller(
     limits: tuple = (),
     tasks: tuple = (),
     sides: tuple = ("left", "right"),
+    com_axes: str = "xyz",
+    cop: bool = True,
 ) -> tuple[wbc.ContactQPController, dict]:
     """The balance QP of ``h`` at its standing posture; returns (controller, its tasks by name).
 
@@ -48,7 +50,10 @@ def balance_controller(
     Limits: each sole's wrench cone (``mu``, ``min_normal`` [N]), the efforts times
     ``effort_scale``, the joint ranges; then ``limits`` (more of them, e.g. a
     :class:`wbc.ForceRampLimit` on "left" or "right"); ``tasks``: more
-    :class:`wbc.TaskEntry` objects; ``sides``: the soles in contact ("left", "right" or both).
+    :class:`wbc.TaskEntry` objects; ``sides``: the soles in contact ("left", "right" or both);
+    ``com_axes``: the COM's axes held ("z": the paper's ZMP-only controller, the COM free to
+    drift); ``cop``: False drops each sole's CoP and yaw rows (friction and a pushing normal
+    force only: the paper's COM-only controller, the CoP free to leave the sole).
     """
     model, q0 = h.model, h.q0
     extra_tasks = tasks
@@ -59,7 +64,11 @@ def balance_controller(
         for side, sole in zip(("left", "right"), h.soles, strict=True)
         if side in sides
     ]
-    com = [wbc.ComTask(a, position=float(com0[i]), kp=100.0, kd=20.0) for i, a in enumerate("xyz")]
+    com = [
+        wbc.ComTask(a, position=float(com0[i]), kp=100.0, kd=20.0)
+        for i, a in enumerate("xyz")
+        if a in com_axes
+    ]
     base = wbc.FrameTask(h.base_frame, mode="orientation", kp=100.0, kd=20.0, name="base")
     state = wbc.RobotState(model).update(q0, np.zeros(model.nv))
     base.hold(state)
@@ -69,7 +78,11 @@ def balance_controller(
     tasks.append(wbc.TaskEntry(base, hard=False, weight=10.0))
     tasks += list(extra_tasks)
     extra = list(limits)
-    limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
+    if cop:
+        limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
+    else:
+        limits = [wbc.NormalForceLimit(c.name, minimum=min_normal) for c in contacts]
+        limits += [wbc.FrictionLimit(c.name, mu=mu) for c in contacts]
     limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit(), *extra]
     ctrl = wbc.ContactQPController(
         model,
@@ -81,7 +94,7 @@ def balance_controller(
         force_regularization=1e-6,
         damping=1e-6,
     )
-    named = {"com_x": com[0], "com_y": com[1], "com_z": com[2], "base": base, "posture": posture}
+    named = {f"com_{t.axis}": t for t in com} | {"base": base, "posture": posture}
     return ctrl, named
 
 

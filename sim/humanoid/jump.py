@@ -45,6 +45,15 @@ from .integrator import LieRK4
 from .robots import Humanoid, load_humanoid
 
 SIDES = ("left", "right")
+CONTROLLERS = {
+    "com-zmp": {},
+    "com": {"cop": False},
+    "zmp": {"com_axes": "z"},
+}
+"""The stance QP's variants, the paper's three controllers on a robot with feet (options of
+:func:`sim.humanoid.balance_controller`): com-zmp holds the COM above the soles and each CoP
+inside its sole; com drops the CoP rows (the CoP free, as Eq. 11 leaves the ZMP); zmp drops
+the COM's x and y tasks (the COM free to drift, as Eq. 14 leaves it)."""
 SUBSTEPS = 4
 """RK4 steps per control step on the ground."""
 FLIGHT_SUBSTEPS = 16
@@ -271,7 +280,15 @@ class JumpRun:
 class _Jump:
     """What the phases of one run share: the model, the controller, the integrator, the rows."""
 
-    def __init__(self, h: Humanoid, dt: float, mu: float, effort_scale: float, t_max: float):
+    def __init__(
+        self,
+        h: Humanoid,
+        dt: float,
+        mu: float,
+        effort_scale: float,
+        t_max: float,
+        controller: str = "com-zmp",
+    ):
         self.h, self.model, self.dt, self.t_max = h, h.model, dt, t_max
         self.mu, self.effort_scale = mu, effort_scale
         self.data = h.model.createData()
@@ -289,6 +306,7 @@ class _Jump:
                 wbc.TaskEntry(wbc.AngularMomentumTask(kp=20.0), hard=False, weight=MOMENTUM_WEIGHT),
             ),
             limits=tuple(self.ramps.values()),
+            **CONTROLLERS[controller],
         )
         self.effort = h.model.effortLimit[6:] * effort_scale
         self.rk4 = LieRK4(h.model, SUBSTEPS)
@@ -766,6 +784,7 @@ def simulate_jump(
     effort_scale: float = 1.0,
     t_max: float = 5.0,
     until: str | None = None,
+    controller: str = "com-zmp",
 ) -> JumpRun:
     """Simulate ``robot``'s vertical jump, its push-off profile asked for ``jump_height`` [m].
 
@@ -788,6 +807,7 @@ def simulate_jump(
         t_max: the longest run [s].
         until: a phase of :data:`SCENARIO` to stop before (status "stopped"; the state
             there is the run's ``end_state``), e.g. "flight": the push-off alone.
+        controller: the stance QP's variant, one of :data:`CONTROLLERS`.
 
     Raises:
         InvalidInput: an unknown robot; a non-positive time; a height the push-off profile
@@ -805,7 +825,9 @@ def simulate_jump(
     for label, value in (("dt", dt), ("crouch_time", crouch_time), ("t_max", t_max)):
         if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
             raise InvalidInput(label, value, "a finite time > 0 [s]")
-    jump = _Jump(h, dt, mu, effort_scale, t_max)
+    if controller not in CONTROLLERS:
+        raise InvalidInput("controller", controller, f"one of {', '.join(CONTROLLERS)}")
+    jump = _Jump(h, dt, mu, effort_scale, t_max, controller)
     z_stand = jump.tasks["com_z"].position
     z_low = z_stand - depth
     profile = VerticalProfile(jump_height, pushoff_time, stroke, z0=z_low)
@@ -821,7 +843,8 @@ def simulate_jump(
         # the COM's x, y over where the soles landed, as it stood over them
         xy = jump.support_centre(q) + standing_offset
         for axis, value in zip(("com_x", "com_y"), xy, strict=True):
-            jump.tasks[axis].set_reference(0.0, float(value), 0.0)
+            if axis in jump.tasks:  # not in the zmp variant
+                jump.tasks[axis].set_reference(0.0, float(value), 0.0)
         pin.centerOfMass(h.model, jump.data, q, v)
         z_td, v0 = float(jump.data.com[0][2]), min(float(jump.data.vcom[0][2]), -1e-3)
         z_rest = min(landing, z_td - 0.02)
