@@ -419,9 +419,9 @@ def _simulate_humanoid(args) -> int:
     from .humanoid.jump import simulate_jump
     from .humanoid.outputs import write_jump
     from .humanoid.reach import aim
-    from .outputs import check_case_folder
+    from .outputs import HUMANOID_FILES, check_case_folder
 
-    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
+    check_case_folder(args.out, HUMANOID_FILES)  # a file not jumper's: before the run
     rise = 0.05 if args.jump_height is None else args.jump_height
     asked = aim(args.robot, rise)  # above what the robot reaches: an error, nothing written
     run = simulate_jump(args.robot, asked, t_max=5.0 if args.t_max is None else args.t_max)

@@ -49,13 +49,21 @@ CASE_FILES = (
     "ground.png",
     "stick.png",
     "animation.html",
+)
+"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``)."""
+
+HUMANOID_FILES = (
+    "trajectory.csv",
+    "summary.json",
+    "com.png",
     "forces.png",
     "cop.png",
     "torques.png",
     "momentum.png",
+    "animation.html",
 )
-"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``).
-The last four are a humanoid jump's (:mod:`sim.humanoid.outputs`)."""
+"""The files of a humanoid jump's case folder (:mod:`sim.humanoid.outputs`): a run of either
+kind proves the other's from its ``summary.json`` and removes them, never a file not jumper's."""
 
 COMPARE_FILES = ("comparison.md", "controllers.png")
 """The files at the top of a ``compare`` folder: ``comparison.md``'s last line records both."""
@@ -312,7 +320,8 @@ def _owned_case_files(out: Path) -> set[str]:
     summary = _read_json(out / "summary.json", SUMMARY_KEYS)
     if summary is None or os.path.islink(out / "summary.json"):
         return set()
-    record = {k: v for k, v in _record(summary).items() if k in CASE_FILES and k != "summary.json"}
+    ours = set(CASE_FILES) | set(HUMANOID_FILES)
+    record = {k: v for k, v in _record(summary).items() if k in ours and k != "summary.json"}
     return {"summary.json", *_proven(out, record)}
 
 
@@ -335,18 +344,18 @@ def check_owned(out: Path, names, owned: set[str]) -> None:
             )
 
 
-def check_case_folder(out: str | os.PathLike) -> None:
+def check_case_folder(out: str | os.PathLike, names=CASE_FILES) -> None:
     """Raise OutputError where a case run into ``out`` would replace a file not jumper's.
 
-    A file that jumper cannot prove it wrote, at a name the run writes or removes, or ``out``
-    not a folder; nothing is touched.
+    A file that jumper cannot prove it wrote, at a name the run writes (``names``), or ``out``
+    not a folder; nothing is touched (the run removes only files it proves are jumper's).
     """
     out = Path(out)
     if not (out.exists() or out.is_symlink()):
         return
     if not out.is_dir():
         raise OutputError(out, "exists and is not a folder")
-    check_owned(out, CASE_FILES, _owned_case_files(out))
+    check_owned(out, names, _owned_case_files(out))
 
 
 def _move_in(out: Path, staged: list[Path], remove) -> None:

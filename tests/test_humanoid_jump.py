@@ -337,3 +337,15 @@ def test_the_papers_conclusion_on_a_humanoid():
     assert r["zmp"]["moment_beyond_sole"] <= 1e-9
     assert r["com"]["moment_beyond_sole"] > 1.0  # N m the ground cannot give
     assert r["zmp"]["com_drift"] > 2.0 * r["com-zmp"]["com_drift"]
+
+
+def test_a_jumper_case_after_a_humanoid_one_in_the_same_folder(tmp_path):
+    """A rerun of the other kind proves the earlier run's files from its summary.json and
+    removes them: the folder holds one run's files, never a mix."""
+    from sim import outputs
+    from sim.cli import main
+
+    out = tmp_path / "case"
+    assert main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)]) == 0
+    assert main(["simulate", "--no-animation", "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == set(outputs.CASE_FILES) - {"animation.html"}

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.outputs import (
-    CASE_FILES,
+    HUMANOID_FILES,
     _move_in,
     _owned_case_files,
     _tag,
@@ -129,7 +129,7 @@ def write_jump(
 
     from .jump_plots import jump_figures
 
-    check_case_folder(out)
+    check_case_folder(out, HUMANOID_FILES)
     out = prepare_out_dir(out)
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
     try:
@@ -147,7 +147,7 @@ def write_jump(
         text = json.dumps(summary(run, files, requested), indent=2, sort_keys=True) + "\n"
         staged.append(write_text(text, staging / "summary.json"))
         owned = _owned_case_files(out)
-        check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
+        check_owned(out, HUMANOID_FILES, owned)  # again: the folder may have changed meanwhile
         names = {path.name for path in staged}
         _move_in(out, staged, owned - names)  # an earlier run's other files go
         return [out / name for name in sorted(names)]
