@@ -154,3 +154,32 @@ def test_a_nul_byte_a_none_model_or_a_huge_int_is_the_projects_error(call, error
     raised instead of the project's errors naming the argument."""
     with pytest.raises(error, match=field):
         call()
+
+
+@pytest.mark.parametrize("dtype", [bool, complex, str])
+def test_every_entry_to_the_engine_refuses_a_state_that_is_not_real_numbers(dtype):
+    """Issue 31 (minor): the engine's controllers cast bool and complex ``q`` to float in
+    silence (a ComplexWarning at most) where the Python state refused complex and took bool;
+    now one check serves both, and a bool is no angle."""
+    models = _models()
+    tasks = [wbc.ComTask("x"), wbc.ComTask("z", acceleration=8.0), wbc.ZmpTask(point=0.0)]
+    qp = wbc.QPController(models.stance, tasks, regularization=[wbc.CouplingTask.eq15(-1.2)])
+    q_f, v_f = wbc.stance_to_flight(models, Q, V)
+    contact = wbc.ContactQPController(models.flight, [wbc.PointContact("foot", "toe")], tasks)
+    q_bad = np.array([1, 1, 0, 1]).astype(dtype)
+    calls = [
+        ("q", lambda: _state().update(q_bad, V)),
+        ("v", lambda: _state().update(Q, q_bad)),
+        ("q", lambda: qp.solve(q_bad, V)),
+        ("v", lambda: qp.prepare(Q, q_bad)),
+        ("q", lambda: contact.solve(q_f.astype(dtype), v_f)),
+        ("v", lambda: contact.prepare(q_f, v_f.astype(dtype))),
+    ]
+    for name, call in calls:
+        with pytest.raises(wbc.InvalidInput, match="expected an array of real numbers") as err:
+            call()
+        assert str(err.value).startswith(f"{name} = 'an array of "), str(err.value)
+    # integers are real numbers: an int configuration is the float one
+    assert np.array_equal(
+        qp.solve(np.array([0, 1, -2, 1]), V).qdd, qp.solve([0.0, 1, -2, 1], V).qdd
+    )

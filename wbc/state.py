@@ -21,8 +21,26 @@ made only of these, ``Ȧ_G q̇`` is the rate of centroidal momentum at zero q̈.
 
 
 _F64 = np.dtype(np.float64)
-_REAL = frozenset("biuf")
-"""numpy dtype kinds of real numbers (bool, int, unsigned, float): not complex, str, object."""
+_REAL = frozenset("iuf")
+"""numpy dtype kinds of real numbers (int, unsigned, float): not bool (True is no angle),
+complex, str or object."""
+
+
+def real_arrays(q, v) -> tuple[np.ndarray, np.ndarray]:
+    """``(q, v)`` as arrays of real numbers, or :class:`InvalidInput` naming the one that is not.
+
+    The one check of a state's element type, for the Python state and the engine alike (the
+    engine's arrays convert anything numpy can cast, complex and bool included, in silence).
+    float64 arrays (every tick of the simulator) pass as they are; anything else (lists, bool,
+    str, object, complex) is checked before it is converted.
+    """
+    if type(q) is np.ndarray and q.dtype is _F64 and type(v) is np.ndarray and v.dtype is _F64:
+        return q, v
+    q, v = np.asarray(q), np.asarray(v)
+    for name, arr in (("q", q), ("v", v)):
+        if arr.dtype.kind not in _REAL:
+            raise InvalidInput(name, f"an array of {arr.dtype}", "an array of real numbers")
+    return q, v
 
 
 class RobotState:
@@ -97,15 +115,7 @@ class RobotState:
             InvalidInput: wrong shapes, or a NaN or infinite entry.
         """
         model, data = self.model, self.data
-        # float64 arrays (every tick of the simulator) need no dtype check: anything else
-        # (lists, str, object, complex arrays) is checked before it is converted
-        if not (
-            type(q) is np.ndarray and q.dtype is _F64 and type(v) is np.ndarray and v.dtype is _F64
-        ):
-            q, v = np.asarray(q), np.asarray(v)
-            if q.dtype.kind not in _REAL or v.dtype.kind not in _REAL:
-                bad, arr = ("q", q) if q.dtype.kind not in _REAL else ("v", v)
-                raise InvalidInput(bad, f"an array of {arr.dtype}", "an array of real numbers")
+        q, v = real_arrays(q, v)
         q = np.array(q, dtype=float)
         v = np.array(v, dtype=float)
         if (q.shape, v.shape) != self._shapes:

@@ -32,7 +32,7 @@ from .. import _compiled
 from ..exceptions import CompiledBackendError, InvalidInput
 from ..formulation import QPProblem, StackLayout, TaskResiduals
 from ..solver import SolveStatus
-from ..state import RobotState
+from ..state import RobotState, real_arrays
 from ..tasks.com import ComTask
 from ..tasks.frame import FrameTask
 from ..tasks.joint import JointTask
@@ -318,7 +318,7 @@ class CompiledBackend(Backend):
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""
         stack = self._stack or self._build()
         try:
-            sol = stack.solve(q, v, self._reader)
+            sol = stack.solve(*real_arrays(q, v), self._reader)
         except (ValueError, TypeError):
             self._refused(q, v)
             raise
@@ -333,7 +333,7 @@ class CompiledBackend(Backend):
         """Update the C++ terms; return (COM, COM velocity, momentum) as tuples of floats."""
         stack = self._stack or self._build()
         try:
-            return stack.update(q, v)
+            return stack.update(*real_arrays(q, v))
         except (ValueError, TypeError):
             self._refused(q, v)
             raise

@@ -35,6 +35,7 @@ from ..exceptions import CompiledBackendError, InvalidInput, LimitsInfeasible
 from ..formulation import QPProblem, TaskResiduals
 from ..limits.dynamics import JointRangeLimit, TorqueLimit
 from ..solver import SolveStatus
+from ..state import real_arrays
 from .base import Backend
 from .compiled import (
     limit_spec,
@@ -233,7 +234,7 @@ class ContactCompiledBackend(Backend):
     def solve(self, q: np.ndarray, v: np.ndarray) -> ContactQPResult:
         """Update the C++ terms at ``(q, v)`` and solve, in one call."""
         try:
-            sol = self._stack.solve(q, v, self._reader)
+            sol = self._stack.solve(*real_arrays(q, v), self._reader)
         except (ValueError, TypeError):
             self._refused(q, v)
             raise
@@ -251,7 +252,7 @@ class ContactCompiledBackend(Backend):
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the C++ terms; return (COM, COM velocity, momentum) as tuples of floats."""
         try:
-            out = self._stack.update(q, v)
+            out = self._stack.update(*real_arrays(q, v))
         except (ValueError, TypeError):
             self._refused(q, v)
             raise
