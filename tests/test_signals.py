@@ -154,3 +154,34 @@ def test_a_signal_swallowed_by_a_callback_still_interrupts(
     assert [d.name for d in cases] == ["com-ideal"]
     assert {p.name for p in cases[0].iterdir()} == set(outputs.CASE_FILES) - {"animation.html"}
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+
+
+def test_ctrl_c_while_the_library_loads_is_one_line(tmp_path):
+    """Issue 31 (minor): a Ctrl-C in the first half second of ``jumper simulate`` (numpy,
+    Pinocchio and matplotlib loading, before the CLI installs its handlers) printed an import's
+    traceback. The command's launcher (``jumper:main``, also ``python -m jumper``) imports only
+    the standard library before it catches the interrupt. The signal is sent while Pinocchio's
+    library is being loaded (seen in the child's memory maps), so the moment is the same on a
+    slow machine; the first ~30 ms, the interpreter's own ``site`` import, are not jumper's."""
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["jumper"] == "jumper:main"
+    for k in range(2):
+        out = tmp_path / f"out{k}"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "jumper", "simulate", "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        )
+        deadline = time.monotonic() + 60
+        while "pinocchio" not in Path(f"/proc/{proc.pid}/maps").read_text():
+            assert time.monotonic() < deadline and proc.poll() is None, "Pinocchio never loaded"
+            time.sleep(0.001)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert (proc.returncode, err) == (130, "jumper: interrupted\n")
+        assert not out.exists()

@@ -1,0 +1,5 @@
+"""``python -m jumper``: the ``jumper`` command."""
+
+from . import main
+
+raise SystemExit(main())
