@@ -646,9 +646,13 @@ def _handshake(address: str, timeout: float) -> None:
             )
         except TimeoutError:
             return "no answer"
-        except Exception as exc:  # OSError: refused, no route
+        except OSError as exc:  # refused, no route, closed (Dask's CommClosedError is one)
             detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
+        except Exception as exc:  # Dask's connect reads a handshake: bytes that are not Dask's
+            # (an HTTP server's reply read as a frame of exabytes: MemoryError) were called
+            # "unreachable (Unable to allocate 3.07 EiB ...)"
+            return f"an answer that is not Dask's ({type(exc).__name__})"
         try:
             await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), left())
             return await asyncio.wait_for(comm.read(), left())

@@ -69,8 +69,8 @@ def test_no_more_workers_than_cases(tmp_path):
     assert json.loads((out / "sweep.json").read_text())["workers"] == 1
 
 
-def silent_listener():
-    """A TCP port that accepts connections and never says a word."""
+def silent_listener(says: bytes = b""):
+    """A TCP port that accepts connections and says ``says`` (nothing by default), then waits."""
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen(16)
@@ -80,6 +80,7 @@ def silent_listener():
         while True:
             try:
                 conn, _ = server.accept()
+                conn.sendall(says)
             except OSError:
                 return
             held.append(conn)
@@ -93,16 +94,20 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
-@pytest.mark.parametrize("kind", ["silent-tcp", "http"])
+@pytest.mark.parametrize("kind", ["silent-tcp", "http", "bytes"])
 def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
     """Issue 31, item 6: Dask's handshake waited without a timeout (an HTTP server: still
-    running at 590 s; a listener that never answers: 120 s)."""
+    running at 590 s; a listener that never answers: 120 s). And a minor one: a listener whose
+    first bytes Dask's connect reads as a frame length of exabytes was called "unreachable
+    (Unable to allocate 4.00 EiB ...)"; it is not a Dask scheduler."""
     if kind == "http":
         server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
         threading.Thread(target=server.serve_forever, daemon=True).start()
         port = server.server_address[1]
     else:
-        server, port = silent_listener()
+        server, port = silent_listener(
+            (2**62).to_bytes(8, "little") * 8 if kind == "bytes" else b""
+        )
     out = tmp_path / "never"
     start = time.monotonic()
     try:
@@ -120,6 +125,8 @@ def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert "no Dask handshake within 10 s" in lines[0] or "not a Dask scheduler" in lines[0]
+    if kind == "bytes":
+        assert "not a Dask scheduler" in lines[0] and "allocate" not in lines[0], lines[0]
     assert not out.exists()
 
 
