@@ -637,6 +637,29 @@ def test_live_page_in_chromium(browser, live, frames, short_result):
     assert proc.poll() is None  # still serving
 
 
+def test_a_live_page_whose_server_stopped_pauses_and_says_so(browser, case_dir):
+    """Issue 31 (minor): after ``jumper view`` ended, its page went on animating in the browser
+    alone. Now, once its WebSocket has closed, the animation pauses and a banner says the
+    server has stopped."""
+    proc, url = start_view("--csv", str(case_dir / "trajectory.csv"), "--port", "0")
+    try:
+        browser.get(url)
+        wait_for_links(browser)
+        banner = browser.find_element("id", "jumper-gone")
+        assert not banner.is_displayed()
+        browser.execute_script(PLAY)
+    finally:
+        stop(proc)
+    assert proc.returncode is not None
+    deadline = time.monotonic() + 10.0
+    while not banner.is_displayed() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert "the viewer's server has stopped" in banner.text
+    still = browser.execute_script(LINK_MATRICES)
+    time.sleep(0.5)
+    assert browser.execute_script(LINK_MATRICES) == still  # it no longer plays
+
+
 def test_show_displays_in_chromium(browser, short_result, tmp_path):
     """What a notebook displays: the iframe, its page inside, the robot in it, no error."""
     notebook_cell = tmp_path / "cell.html"

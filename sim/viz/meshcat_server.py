@@ -54,28 +54,46 @@ def page_with(overlay: str) -> str:
     return head + overlay + body + tail
 
 
+LIVE_WATCH = (
+    '<div id="jumper-gone" style="position:fixed;left:50%;top:40%;transform:translateX(-50%);'
+    "display:none;padding:8px 10px;background:rgba(255,255,255,0.92);border:1px solid #999;"
+    'border-radius:4px;font:16px/1.5 sans-serif;color:#111;z-index:11">'
+    "the viewer's server has stopped: this page is no longer live (run jumper view again)</div>"
+    "<script>(function () {"
+    "const watch = setInterval(function () {"
+    "  const c = (typeof viewer !== 'undefined') ? viewer.connection : null;"
+    "  if (!c || c.readyState !== WebSocket.CLOSED) return;"
+    "  clearInterval(watch);"
+    "  if (viewer.animator) viewer.animator.pause();"
+    "  document.getElementById('jumper-gone').style.display = 'block';"
+    "}, 200);"
+    "})();</script>"
+)
+"""Added to every live page: once its WebSocket to the server has closed (the server stopped),
+the animation pauses and a banner says so. It played on, in the browser alone, after
+``jumper view`` had ended (issue 31, minor). A static page has no connection, so no watch."""
+
+
 def _bridge(sockets: list, overlay: str | None = None):
     """Build meshcat's own bridge serving the given (loopback) sockets, ZMQ on any free port.
 
-    With ``overlay``, the page (``/static/``) is meshcat's own with that HTML added
-    (:func:`page_with`); its scripts and the WebSocket are meshcat's.
+    The page (``/static/``) is meshcat's own with :data:`LIVE_WATCH` and ``overlay`` (HTML)
+    added (:func:`page_with`); its scripts and the WebSocket are meshcat's.
     """
     import tornado.httpserver
     import tornado.web
     import zmq
     from meshcat.servers import zmqserver
 
-    routes = []
-    if overlay is not None:
-        page = page_with(overlay)
+    page = page_with(LIVE_WATCH + (overlay or ""))
 
-        class _Page(tornado.web.RequestHandler):
-            def get(self):
-                self.set_header("Content-Type", "text/html; charset=utf-8")
-                self.set_header("Cache-Control", "no-store")
-                self.write(page)
+    class _Page(tornado.web.RequestHandler):
+        def get(self):
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.write(page)
 
-        routes.append((r"/static/(?:index\.html)?", _Page))
+    routes = [(r"/static/(?:index\.html)?", _Page)]
 
     class _LoopbackApplication(tornado.web.Application):
         """A tornado application whose ``listen`` serves the sockets bound on 127.0.0.1."""
