@@ -28,10 +28,10 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from wbc.exceptions import LimitsInfeasible
+from wbc.exceptions import QPError
 
 from .integrator import RK4
-from .schema import Phase, Status
+from .schema import Phase, Status, failed_solve
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -212,7 +212,7 @@ class HybridPhase(abc.ABC):
         evaluate, check, step, event = self.evaluate, self.check, self.step, self.event
         try:
             controls = evaluate(q, v, t)
-        except LimitsInfeasible as exc:
+        except QPError as exc:
             return _infeasible(t, exc)
         for _ in range(steps):
             tau, a = controls.tau, controls.a
@@ -228,11 +228,11 @@ class HybridPhase(abc.ABC):
             t_next = t + dt
             try:
                 controls_next = evaluate(q_next, v_next, t_next)
-            except LimitsInfeasible as exc:
+            except QPError as exc:
                 return _infeasible(t_next, exc)
             try:  # an event located by bisection evaluates states inside the step
                 outcome = event(q, v, t, tau, q_next, t_next, controls_next)
-            except LimitsInfeasible as exc:
+            except QPError as exc:
                 return _infeasible(t_next, exc)
             if outcome is not None:
                 return outcome
@@ -259,6 +259,6 @@ class HybridPhase(abc.ABC):
         return qe, ve, t + hi * dt
 
 
-def _infeasible(t: float, exc: LimitsInfeasible) -> End:
-    """The end of a run whose controller's limits cannot be met (``--limits``)."""
-    return End(Status.FALLEN, f"the limits cannot be met at t = {t:.4f} s ({exc.what})")
+def _infeasible(t: float, exc: QPError) -> End:
+    """The end of a run whose controller's QP has no answer (limits that cannot be met)."""
+    return End(Status.FALLEN, failed_solve(exc, f"at t = {t:.4f} s"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 from typing import NamedTuple
 
+from wbc.exceptions import LimitsInfeasible, QPError
 from wbc.robot import FLIGHT_COORDINATES
 
 
@@ -39,6 +40,18 @@ class Status(enum.StrEnum):
     SLIPPED = "slipped"
     TIMED_OUT = "timed_out"
     """Not at rest by ``t_max`` (and not fallen or slipped): the run was cut, not failed."""
+
+
+def failed_solve(exc: QPError, when: str) -> str:
+    """The ``reason`` of a run whose controller's QP had no answer ``when`` ("at t = ...").
+
+    Limits that cannot be met (:class:`wbc.LimitsInfeasible`) are said so; any other failure
+    (a QP the solver did not converge on while the limits have a point: a task asking for an
+    extreme value) is the QP's, not the limits'.
+    """
+    if isinstance(exc, LimitsInfeasible):
+        return f"the limits cannot be met {when} ({exc.what})"
+    return f"the controller's QP failed {when} ({exc})"
 
 
 class Column(NamedTuple):

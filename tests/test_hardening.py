@@ -183,3 +183,35 @@ def test_every_entry_to_the_engine_refuses_a_state_that_is_not_real_numbers(dtyp
     assert np.array_equal(
         qp.solve(np.array([0, 1, -2, 1]), V).qdd, qp.solve([0.0, 1, -2, 1], V).qdd
     )
+
+
+def test_an_extreme_reference_is_not_blamed_on_the_limits():
+    """Issue 31 (minor): a hard COM task asking 1e12 m/s^2 beside torque, normal-force and
+    friction limits ended in LimitsInfeasible ("the limits ... cannot all be met"), though
+    the limits are met at 1e6 and do not depend on the task. ProxSuite stops at its iteration
+    limit on such a gradient; an independent LP (HiGHS) then finds the limits' point, so the
+    error is the QP's: QPNotConverged, naming the size asked. Limits that truly cannot be met
+    (five body weights of normal force on 5 % of the efforts) stay LimitsInfeasible."""
+    from sim.schema import failed_solve
+
+    models = _models()
+    q_f, v_f = wbc.stance_to_flight(models, Q, V)
+    toe = [wbc.PointContact("foot", "toe")]
+
+    def solve(acceleration, scale=0.7, minimum=0.0, max_iter=1000):
+        limits = [wbc.TorqueLimit(scale=scale), wbc.NormalForceLimit("toe", minimum)]
+        limits.append(wbc.FrictionLimit("toe", 0.8))
+        hard_z = wbc.TaskEntry(wbc.ComTask("z", acceleration), hard=True)
+        tasks = [wbc.ComTask("x"), wbc.ZmpTask(0.0), hard_z]
+        ctrl = wbc.ContactQPController(models.flight, toe, tasks, limits=limits, max_iter=max_iter)
+        return ctrl.solve(q_f, v_f)
+
+    assert solve(1e6).status == "least_squares"  # the limits hold the answer back
+    with pytest.raises(wbc.QPNotConverged) as err:  # 10 s at ProxSuite's 1000 iterations
+        solve(1e12, max_iter=100)
+    assert not isinstance(err.value, wbc.LimitsInfeasible)
+    assert "not for the limits" in str(err.value) and "1e+12" in str(err.value)
+    assert failed_solve(err.value, "at t = 0.1 s").startswith("the controller's QP failed")
+    with pytest.raises(wbc.LimitsInfeasible) as err:
+        solve(8.0, scale=0.05, minimum=5 * models.mass * 9.81, max_iter=100)
+    assert failed_solve(err.value, "at t = 0.1 s").startswith("the limits cannot be met at t")

@@ -70,7 +70,8 @@ class QPError(WbcError):
         self.status = status
         self.residuals = dict(residuals)
         res = ", ".join(f"{k}={v:.3e}" for k, v in self.residuals.items())
-        super().__init__(f"QP {status}{': ' + detail if detail else ''} (residuals: {res})")
+        res = f" (residuals: {res})" if res else ""
+        super().__init__(f"QP {status}{': ' + detail if detail else ''}{res}")
 
 
 class InfeasibleQP(QPError):

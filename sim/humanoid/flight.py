@@ -8,7 +8,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from wbc.exceptions import LimitsInfeasible
+from sim.schema import failed_solve
+from wbc.exceptions import QPError
 
 from .balance import balance_controller
 from .phases import (
@@ -87,8 +88,8 @@ class _Flight:
         )
         try:
             return np.array(self.qp.solve(q, v).tau)
-        except LimitsInfeasible as exc:
-            raise End("fallen", f"the flight's limits cannot be met ({exc.what})") from None
+        except QPError as exc:
+            raise End("fallen", failed_solve(exc, "in flight")) from None
 
     def single_support(self, jump: _Jump, q, v, t: float):
         """The stance QP on the one sole down between the two touchdowns.
@@ -114,8 +115,8 @@ class _Flight:
             tasks[axis].set_reference(0.0, com, vcom)
         try:
             result = ctrl.solve(q, v)
-        except LimitsInfeasible as exc:
-            raise End("fallen", f"the limits cannot be met at t = {t:.4f} s ({exc.what})") from None
+        except QPError as exc:
+            raise End("fallen", failed_solve(exc, f"at t = {t:.4f} s")) from None
         return np.array(result.tau), {side: np.array(result.forces[side])}
 
     def run(self, jump: _Jump, q, v, t: float):

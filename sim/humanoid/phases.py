@@ -15,7 +15,8 @@ import pinocchio as pin
 
 import wbc
 from sim.profiles import VerticalProfile
-from wbc.exceptions import LimitsInfeasible
+from sim.schema import failed_solve
+from wbc.exceptions import QPError
 
 from .balance import balance_controller
 from .integrator import LieRK4
@@ -308,8 +309,8 @@ class _Stance:
 def _solve(jump: _Jump, q, v, t: float):
     try:
         return jump.ctrl.solve(q, v)
-    except LimitsInfeasible as exc:
-        raise End("fallen", f"the limits cannot be met at t = {t:.4f} s ({exc.what})") from None
+    except QPError as exc:
+        raise End("fallen", failed_solve(exc, f"at t = {t:.4f} s")) from None
 
 
 class _Crouch(_Stance):

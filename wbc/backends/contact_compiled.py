@@ -31,7 +31,7 @@ import dataclasses
 import numpy as np
 
 from .. import _compiled
-from ..exceptions import CompiledBackendError, InvalidInput, LimitsInfeasible
+from ..exceptions import CompiledBackendError, InvalidInput, LimitsInfeasible, QPNotConverged
 from ..formulation import QPProblem, TaskResiduals
 from ..limits.dynamics import JointRangeLimit, TorqueLimit
 from ..solver import SolveStatus
@@ -88,6 +88,7 @@ def contact_source(c):
 
 
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
+_NOT_CONVERGED = SolveStatus.NOT_CONVERGED
 
 
 def _settings(settings):
@@ -198,6 +199,52 @@ class ContactCompiledBackend(Backend):
             if c.reference is None and (c.kp or c.kd):
                 c.set_reference(self._stack.contact_position(k))
 
+    def _raise_if_limits_have_a_point(self, solver_status: str, iterations: int) -> None:
+        """Raise :class:`QPNotConverged` if the limits, dynamics and contacts have a point.
+
+        The last solve's, found by an independent solver (HiGHS's LP, zero objective) and
+        checked row by row. Asked only when ProxSuite stopped at its iteration limit in every
+        stage, where both limits that cannot be met and a QP ProxSuite cannot resolve end: a
+        task asking for an extreme value (a COM acceleration of 1e12 beside torque limits,
+        whose gradient no absolute tolerance resolves) was reported as limits that cannot be
+        met.
+        """
+        from scipy.optimize import linprog
+
+        p = self._stack.problem()
+        A, b = p["A"][self.layout.n_eq :], p["b"][self.layout.n_eq :]  # dynamics, contacts
+        C, lo, up = p["C"], p["l"], p["u"]
+        ub, lb = np.isfinite(up), np.isfinite(lo)
+        rows = np.vstack((C[ub], -C[lb])) if C is not None else None
+        found = linprog(
+            np.zeros(A.shape[1]),
+            A_ub=rows,
+            b_ub=None if rows is None else np.concatenate((up[ub], -lo[lb])),
+            A_eq=A,
+            b_eq=b,
+            bounds=(None, None),
+            method="highs",
+        )
+        if found.status != 0:
+            return
+        x, tol = found.x, 1e-6
+        if np.any(np.abs(A @ x - b) > tol * np.maximum(1.0, np.abs(b))):
+            return
+        if C is not None and (
+            np.any((C @ x < lo - tol * np.maximum(1.0, np.abs(lo))) & lb)
+            or np.any((C @ x > up + tol * np.maximum(1.0, np.abs(up))) & ub)
+        ):
+            return
+        hard = np.abs(p["b"][: self.layout.n_eq])
+        ask = max(hard.max(initial=0.0), np.abs(p["g"]).max(initial=0.0))
+        raise QPNotConverged(
+            solver_status,
+            {},
+            f"after {iterations} iterations, and not for the limits: they, the dynamics and "
+            f"the contacts have a common point (HiGHS found one); the tasks ask for values up "
+            f"to {ask:.3g} (a target or gradient), beyond what the solver resolves",
+        )
+
     def _refused(self, q, v) -> None:
         """The compiled side refused a call: raise the project's error for what it refused."""
         raise_refused(self.model, q, v, self._getters)
@@ -210,6 +257,8 @@ class ContactCompiledBackend(Backend):
     def _result(self, sol) -> ContactQPResult:
         x, tau, residual, status, solver_status, iterations, us, _, violation, dyn, *rest = sol
         if status is not _SOLVED and status is not _LEAST_SQUARES:  # SolveStatus members
+            if status is _NOT_CONVERGED:
+                self._raise_if_limits_have_a_point(solver_status, iterations)
             raise LimitsInfeasible(self._what, solver_status)
         qdd, forces, active, toe_torque, com, vcom = rest
         residuals = TaskResiduals(residual, self._ranges)
