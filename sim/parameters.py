@@ -170,7 +170,10 @@ class IntegrationParameters:
             ("stance_substeps", self.stance_substeps),
         ):
             _require(
-                isinstance(value, int) and 1 <= value <= 64, name, value, "an integer in [1, 64]"
+                isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 64,
+                name,
+                value,
+                "an integer in [1, 64]",
             )
 
 
@@ -421,16 +424,21 @@ class JumpParameters:
         t_max: float = 3.0,
         **flat,
     ):
-        groups = {
-            "push_off": push_off or PushOffParameters(),
-            "flight": flight or FlightParameters(),
-            "landing": landing or LandingParameters(),
-            "integration": integration or IntegrationParameters(),
-            "qp_limits": qp_limits or LimitParameters(),
-            "plant": plant or PlantParameters(),
-            "sensors": sensors or SensorParameters(),
-            "human": human or HumanFootParameters(),
+        given = {
+            "push_off": (push_off, PushOffParameters),
+            "flight": (flight, FlightParameters),
+            "landing": (landing, LandingParameters),
+            "integration": (integration, IntegrationParameters),
+            "qp_limits": (qp_limits, LimitParameters),
+            "plant": (plant, PlantParameters),
+            "sensors": (sensors, SensorParameters),
+            "human": (human, HumanFootParameters),
         }
+        groups = {}
+        for name, (value, kind) in given.items():  # a str or another group failed later
+            if value is not None and type(value) is not kind:
+                raise InvalidParameter(name, value, f"a sim.parameters.{kind.__name__} (or None)")
+            groups[name] = kind() if value is None else value
         changes: dict[str, dict] = {}
         for name, value in flat.items():
             if name not in FLAT:

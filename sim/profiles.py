@@ -75,6 +75,8 @@ class VerticalProfile:
             raise InvalidParameter("pushoff_duration", self.duration, "a duration in [0.05, 2] s")
         if not (_finite(self.stroke) and 0.02 <= self.stroke <= 1.0):
             raise InvalidParameter("stroke", self.stroke, "a COM rise in [0.02, 1] m")
+        if not _finite(self.z0):
+            raise InvalidParameter("z0", self.z0, "a finite crouch COM height [m]")
         T = self.duration
         coeffs = _coefficients(self.jump_height, T, self.stroke)
         object.__setattr__(self, "_c", tuple(coeffs.tolist()))  # Python floats: fast scalar math

@@ -113,8 +113,7 @@ class Simulator:
         self.controller = controller
         self.solver = check_choice("solver", solver, SOLVERS)
         self.contact = check_choice("contact", contact, CONTACTS)
-        if params is not None and not isinstance(params, JumpParameters):
-            raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
+        _check_inputs(params, models)
         self.params = JumpParameters() if params is None else params
         if self.params.qp_limits.enabled and self.solver != "qp":
             raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
@@ -237,8 +236,9 @@ def simulate(
         foot: "toe" or "human" (:class:`Simulator`); with "human" and no ``params``,
             :data:`HUMAN_DEFAULTS` unless asked otherwise.
     """
-    if params is not None and not isinstance(params, JumpParameters):
-        raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
+    _check_inputs(params)
+    if not isinstance(enforce_effort_limits, bool):
+        raise InvalidParameter("enforce_effort_limits", enforce_effort_limits, "True or False")
     if foot == "human" and params is None:
         for name, value in HUMAN_DEFAULTS.items():
             overrides.setdefault(name, value)
@@ -264,6 +264,14 @@ def _over_limit(result: JumpResult):
     return None
 
 
+def _check_inputs(params, models=None) -> None:
+    """``params`` a :class:`JumpParameters` and ``models`` a :class:`JumperModels` (or None)."""
+    if params is not None and not isinstance(params, JumpParameters):
+        raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
+    if models is not None and not isinstance(models, JumperModels):
+        raise InvalidParameter("models", models, "a wbc.JumperModels (wbc.load_models())")
+
+
 def largest_reachable_jump(
     controller: str = "com-zmp",
     solver: str = "qp",
@@ -278,8 +286,21 @@ def largest_reachable_jump(
     downwards, then bisection (other parameters fixed), each trial simulating the push-off
     only. Returns None when no height of the scan is within the limits.
     """
+    from wbc.checks import positive
+
     from .profiles import max_jump_height
 
+    for name, value, choices in (
+        ("controller", controller, CONTROLLERS),
+        ("solver", solver, SOLVERS),
+        ("contact", contact, CONTACTS),
+    ):
+        check_choice(name, value, choices)
+    _check_inputs(params, models)
+    try:  # the bisection below runs while hi - lo > tolerance: 0 or less never ended
+        tolerance = positive("tolerance", tolerance, "a finite height > 0 [m]")
+    except wbc.InvalidInput as exc:
+        raise InvalidParameter("tolerance", tolerance, "a finite height > 0 [m]") from exc
     base = params or JumpParameters()
     duration, stroke = base.push_off.duration, base.push_off.stroke
     base = base.replace(t_max=max(0.1, duration + 0.05))

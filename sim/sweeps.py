@@ -40,7 +40,7 @@ import sys
 import threading
 import time
 import uuid
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as futures_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -230,16 +230,28 @@ class SweepSpec:
             InvalidParameter: a value out of its parameter's range.
         """
         grids = []
-        for name, values in dict(grid or {}).items():
+        for label, given in (("grid", grid), ("random", random)):
+            if given is not None and not isinstance(given, Mapping | list | tuple):
+                raise SweepError(f"{label} {given!r}: expected a mapping parameter -> values")
+        try:
+            grid, random = dict(grid or {}), dict(random or {})
+        except (TypeError, ValueError):
+            raise SweepError(
+                f"grid {grid!r} or random {random!r}: expected a mapping parameter -> values"
+            ) from None
+        for name, bounds in random.items():
+            pair = () if isinstance(bounds, str) or not isinstance(bounds, Iterable) else bounds
+            random[name] = pair = tuple(pair)
+            if len(pair) != 2:
+                raise SweepError(f"random {name}={bounds!r}: expected a pair (LO, HI)")
+        for name, values in grid.items():
             if isinstance(values, str) or not isinstance(values, Iterable):
                 values = (values,)  # one value: a fixed parameter
             values = tuple(values)
             if not values:
                 raise SweepError(f"grid {name}: no values")
             grids.append((name, tuple(parse_value(name, v) for v in values)))
-        randoms = [
-            (name, *_random_range(name, *bounds)) for name, bounds in dict(random or {}).items()
-        ]
+        randoms = [(name, *_random_range(name, *bounds)) for name, bounds in random.items()]
         names = [g[0] for g in grids] + [r[0] for r in randoms]
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
@@ -920,6 +932,15 @@ def sweep(
             many (``--resume`` completes it).
     """
     spec = SweepSpec.build(grid, random, samples, seed)
+    for label, flag in (("resume", resume), ("keep_runs", keep_runs), ("progress", progress)):
+        if not isinstance(flag, bool):
+            raise SweepError(f"{label} {flag!r}: expected True or False")
+    if out is not None and (not isinstance(out, str | os.PathLike) or "\x00" in str(out)):
+        raise SweepError(f"out {out!r}: expected a folder's path (str or os.PathLike)")
+    if command is not None and (
+        not isinstance(command, list | tuple) or not all(isinstance(c, str) for c in command)
+    ):
+        raise SweepError(f"command {command!r}: expected a list of strings")
     if (resume or keep_runs) and out is None:
         raise SweepError("resume and keep_runs need an output folder (out)")
     cases = spec.cases()

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import TrajectoryFileError
+from .exceptions import InvalidParameter, TrajectoryFileError
 from .human.foot import SUPPORTS
 from .result import JumpResult
 from .schema import PHASE_NAMES, Q_COLUMNS, REQUIRED_COLUMNS, Phase
@@ -48,7 +48,11 @@ def load_trajectory(path: str | os.PathLike) -> JumpResult:
             a FIFO: refused before it is opened), is larger than :data:`MAX_TRAJECTORY_BYTES`
             or spans more than :data:`MAX_TRAJECTORY_SPAN`.
     """
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidParameter("path", path, "a path (str or os.PathLike)")
     path = Path(path)
+    if "\x00" in str(path):  # the OS refuses it with a bare ValueError
+        raise TrajectoryFileError(path, "its path holds a NUL byte")
     if path.is_dir():
         path = path / "trajectory.csv"
     try:

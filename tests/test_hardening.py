@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 import sim
+import sim.humanoid
 import wbc
+import wbc.robots
 
 from .reference import on_reference
 
@@ -215,3 +217,147 @@ def test_an_extreme_reference_is_not_blamed_on_the_limits():
     with pytest.raises(wbc.LimitsInfeasible) as err:
         solve(8.0, scale=0.05, minimum=5 * models.mass * 9.81, max_iter=100)
     assert failed_solve(err.value, "at t = 0.1 s").startswith("the limits cannot be met at t")
+
+
+def _flight():
+    models = _models()
+    return models, *wbc.stance_to_flight(models, Q, V)
+
+
+def _nan_scale_solve():
+    models, q_f, v_f = _flight()
+    limit = wbc.TorqueLimit()
+    limit.scale = float("nan")  # it turned the limit off (385 N m, never active)
+    wbc.ContactQPController(
+        models.flight, [wbc.PointContact("foot", "toe")], [wbc.ComTask("x")], limits=[limit]
+    ).solve(q_f, v_f)
+
+
+def _two_named(task_a, task_b):
+    task_a.name = task_b.name = "a"
+    wbc.QPController(_models().stance, [task_a, task_b]).solve(Q, V)
+
+
+def _stance_torques(q):
+    m = _models().stance
+    return wbc.stance_torques(m, m.createData(), q, V, V)
+
+
+# Issue 31 (minor, "every public function's bad argument"): a second probing pass found these;
+# each was a raw Python error, a hang, or a bad value accepted in silence
+PROBED = [
+    ("reach-tolerance-0", lambda: sim.largest_reachable_jump("com", tolerance=0), "tolerance"),
+    ("reach-tolerance-nan", lambda: sim.largest_reachable_jump(tolerance=float("nan")), "tol"),
+    ("reach-models-str", lambda: sim.largest_reachable_jump(models="abc"), "models"),
+    ("simulator-models-str", lambda: sim.Simulator(models="abc"), "models"),
+    ("torque-scale-nan", _nan_scale_solve, "effort scale"),
+    ("torque-effort-str", lambda: wbc.TorqueLimit(effort="abc"), "effort"),
+    ("velocity-unknown-joint", lambda: _range_with_velocity({"elbow": 1e-3}), "elbow"),
+    ("range-bool", lambda: wbc.JointRangeLimit(ranges={"knee": (True, 1.0)}), "knee"),
+    ("qdd-bounds-none", lambda: wbc.JointAccelerationLimit({"knee": (None, 1.0)}), "knee"),
+    (
+        "flight-to-stance-tol-nan",
+        lambda: wbc.flight_to_stance(_models(), *_flight()[1:], tol=float("nan")),
+        "tol",
+    ),
+    ("stance-torques-inf", lambda: _stance_torques(np.array([np.inf, 0, 0, 0])), "q"),
+    ("stance-torques-list-short", lambda: _stance_torques([0.0, 0.0]), "q"),
+    (
+        "zmp-ground-nan",
+        lambda: wbc.zmp_from_centroidal(
+            _models().stance, _models().stance.createData(), Q, V, V, ground_height=float("nan")
+        ),
+        "ground_height",
+    ),
+    (
+        "build-qp-damping-nan",
+        lambda: wbc.build_qp(_state().update(Q, V), [wbc.TaskEntry(wbc.ComTask("x"))], damping=-1),
+        "damping",
+    ),
+    ("build-qp-state-none", lambda: wbc.build_qp(None, []), "state"),
+    (
+        "com-position-none",
+        lambda: wbc.ComTask("z", position=None, kp=10.0),
+        "com_z reference position",
+    ),
+    ("two-tasks-one-name", lambda: _two_named(wbc.ComTask("x"), wbc.ComTask("z")), "task name"),
+    (
+        "two-limits-one-name",
+        lambda: wbc.ContactQPController(
+            _models().flight,
+            [wbc.PointContact("foot", "toe")],
+            [wbc.ComTask("x")],
+            limits=[wbc.TorqueLimit(), wbc.TorqueLimit()],
+        ),
+        "limit name",
+    ),
+    ("task-name-list", lambda: _two_named(wbc.ComTask("x"), wbc.ComTask("z", name=[1.0])), "name"),
+    ("com-control-none", lambda: wbc.com_control(_state().update(Q, V), None, 1.0, 0.0, 8.0), "c1"),
+    ("com-control-bool", lambda: wbc.com_control(_state().update(Q, V), True, 1.0, 0, 8), "c1"),
+    ("com-control-state-none", lambda: wbc.com_control(None, -1.2, 1.0, 0.0, 8.0), "state"),
+    ("normal-huge-int", lambda: wbc.NormalForceLimit("toe", minimum=10**400), "minimum"),
+    ("friction-bool", lambda: wbc.FrictionLimit("toe", True), "mu"),
+    ("friction-set-negative", lambda: _set(wbc.FrictionLimit("toe", 0.8), "mu", -1), "mu"),
+    ("cop-set-huge", lambda: _set(wbc.CopLimit("toe", -0.1, 0.0), "upper", 10**400), "CoP"),
+    (
+        "ramp-duration-zero",
+        lambda: _set(wbc.ForceRampLimit("toe", 0.1, 1.0), "duration", 0),
+        "ramp",
+    ),
+    ("ramp-scale-nan", lambda: wbc.ForceRampLimit("toe", 0.1, 100.0).scale(float("nan")), "ramp"),
+    ("contact-qp-weight-bool", lambda: _contact_qp(regularization_weight=True), "weight"),
+    ("contact-qp-damping-huge", lambda: _contact_qp(damping=10**400), "damping"),
+    ("qp-tasks-none", lambda: wbc.QPController(_models().stance, None), "tasks"),
+    (
+        "qp-limits-none",
+        lambda: wbc.QPController(_models().stance, [wbc.ComTask("x")], limits=None),
+        "limits",
+    ),
+    ("qp-solve-state-none", lambda: _qp().solve_state(None), "state"),
+    ("coupling-none", lambda: wbc.CouplingTask(None), "couplings"),
+    ("coupling-pair", lambda: wbc.CouplingTask([("knee", "ankle")]), "coupling"),
+    ("coupling-self", lambda: wbc.CouplingTask([("knee", "knee", 1.0)]), "coupling"),
+    ("stance-to-flight-none", lambda: wbc.stance_to_flight(None, Q, V), "models"),
+    ("priority-huge", lambda: wbc.TaskEntry(wbc.ComTask("x"), priority=10**400), "priority"),
+    ("com-axis-dict", lambda: wbc.ComTask({}), "axis"),
+    ("frame-mode-dict", lambda: wbc.FrameTask("trunk", mode={}), "mode"),
+    ("frame-at-time-none", lambda: wbc.FrameTask("trunk").at_time(None), "time"),
+    ("joint-at-time-str", lambda: wbc.JointTask({"knee": 0.0}).at_time("abc"), "time"),
+    ("example-robot-list", lambda: wbc.robots.load_example_robot([1]), "robot"),
+    ("humanoid-dict", lambda: sim.humanoid.load_humanoid({}), "humanoid"),
+    ("params-group-str", lambda: sim.JumpParameters(push_off="abc"), "push_off"),
+    ("params-substeps-bool", lambda: sim.JumpParameters(substeps=True), "substeps"),
+    ("profile-z0-str", lambda: sim.VerticalProfile(0.35, 0.28, 0.38, z0="abc"), "z0"),
+    ("trajectory-nul", lambda: sim.load_trajectory("a\x00b.csv"), "NUL"),
+    ("trajectory-none", lambda: sim.load_trajectory(None), "path"),
+    ("enforce-str", lambda: sim.simulate(enforce_effort_limits="abc"), "enforce_effort_limits"),
+    ("sweep-random-none", lambda: sim.sweep(random={"mu": None}, samples=1), "random mu"),
+    ("sweep-grid-str", lambda: sim.sweep(grid="abc"), "grid"),
+    ("sweep-out-bool", lambda: sim.sweep(grid={"mu": [0.8]}, out=True), "out"),
+    ("sweep-resume-str", lambda: sim.sweep(grid={"mu": [0.8]}, resume="yes"), "resume"),
+]
+
+
+def _range_with_velocity(velocity):
+    models, q_f, v_f = _flight()
+    limit = wbc.JointRangeLimit(velocity=velocity)
+    wbc.ContactQPController(
+        models.flight, [wbc.PointContact("foot", "toe")], [wbc.ComTask("x")], limits=[limit]
+    ).solve(q_f, v_f)
+
+
+def _contact_qp(**options):
+    return wbc.ContactQPController(
+        _models().flight, [wbc.PointContact("foot", "toe")], [wbc.ComTask("x")], **options
+    )
+
+
+def _qp():
+    return wbc.QPController(_models().stance, [wbc.ComTask("x")])
+
+
+@pytest.mark.parametrize("case, call, text", PROBED, ids=[c[0] for c in PROBED])
+def test_a_probed_bad_argument_is_the_projects_error(case, call, text):
+    with pytest.raises(wbc.JumperError) as err:
+        call()
+    assert text in str(err.value), str(err.value)

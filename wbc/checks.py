@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import numbers
 
+import numpy as np
+
 from .exceptions import InvalidInput
 
 
@@ -28,12 +30,103 @@ def real(name: str, value, expected: str = "a finite number") -> float:
     return value
 
 
+def vector(name: str, value: object, size: int) -> np.ndarray:
+    """``value`` as a finite float array of shape (size,) (bool, complex, str refused)."""
+    arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    if arr.dtype.kind not in "iuf":
+        raise InvalidInput(name, value, f"an array of {size} real numbers")
+    arr = np.asarray(arr, dtype=float)
+    if arr.shape != (size,):
+        raise InvalidInput(name, f"array of shape {arr.shape}", f"shape ({size},)")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInput(name, arr.tolist(), "finite values (no NaN or inf)")
+    return arr
+
+
 def gain(name: str, value) -> float:
     """A finite gain >= 0."""
     value = real(name, value, "a finite gain >= 0")
     if value < 0.0:
         raise InvalidInput(name, value, "a finite gain >= 0")
     return value
+
+
+def at_least(name: str, value, lower: float = 0.0, expected: str | None = None) -> float:
+    """A finite number >= ``lower``."""
+    expected = expected or f"a finite number >= {lower:g}"
+    value = real(name, value, expected)
+    if value < lower:
+        raise InvalidInput(name, value, expected)
+    return value
+
+
+def positive(name: str, value, expected: str = "a finite number > 0") -> float:
+    """A finite number > 0."""
+    value = real(name, value, expected)
+    if value <= 0.0:
+        raise InvalidInput(name, value, expected)
+    return value
+
+
+def interval(name: str, value, expected: str = "(lower, upper), lower <= upper") -> tuple:
+    """``(lower, upper)``: two finite numbers (or infinite ones, for no bound), lower <= upper."""
+    try:
+        lower, upper = value
+    except (TypeError, ValueError):
+        raise InvalidInput(name, value, expected) from None
+    bounds = []
+    for x in (lower, upper):
+        if isinstance(x, bool) or not isinstance(x, numbers.Real):
+            raise InvalidInput(name, value, expected)
+        try:
+            x = float(x)
+        except OverflowError:
+            raise InvalidInput(name, value, expected) from None
+        if math.isnan(x):
+            raise InvalidInput(name, value, expected)
+        bounds.append(x)
+    if bounds[0] > bounds[1]:
+        raise InvalidInput(name, value, expected)
+    return tuple(bounds)
+
+
+def mapping(name: str, value) -> dict:
+    """``value`` as a dict of its items (a joint name -> value map); anything else is refused."""
+    if not hasattr(value, "items") or not callable(value.items):
+        raise InvalidInput(name, value, "a mapping (joint name -> value)")
+    return dict(value.items())
+
+
+def unique_names(what: str, names) -> None:
+    """Refuse two items of one stack with one name (their residuals or activity would merge)."""
+    seen: set = set()
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise InvalidInput(f"{what} name", name, "a non-empty string")
+        if name in seen:
+            raise InvalidInput(f"{what} name", name, f"a name no other {what} of the stack has")
+        seen.add(name)
+
+
+class Checked:
+    """An attribute checked where it is set: ``scale = Checked(positive)`` in a class body.
+
+    Reading gives the checked value (stored in ``_<name>``); setting calls
+    ``check(label, value)``, which raises :class:`InvalidInput` naming the attribute.
+    """
+
+    def __init__(self, check, label: str | None = None, doc: str = ""):
+        self.check, self.label, self.__doc__ = check, label, doc
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name, self.field = name, "_" + name
+        self.label = self.label or name
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else getattr(obj, self.field)
+
+    def __set__(self, obj, value) -> None:
+        setattr(obj, self.field, self.check(self.label, value))
 
 
 class Gain:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import real
 from .exceptions import InvalidInput, SingularTaskMatrix
 from .state import RobotState
 
@@ -60,9 +61,7 @@ class ClosedFormResult:
 
 
 def _check(name: str, value: float) -> float:
-    if not np.isfinite(value):
-        raise InvalidInput(name, value, "a finite number")
-    return float(value)
+    return real(name, value)
 
 
 def task_coefficients(state: RobotState, zmp_point: float) -> tuple[np.ndarray, np.ndarray]:
@@ -73,6 +72,8 @@ def task_coefficients(state: RobotState, zmp_point: float) -> tuple[np.ndarray, 
 
 def _coefficients(state: RobotState, zmp_point: float):
     """Rows k1, k2, k3 and drifts (d1, d2, d3) of Eq. 7 as Python lists."""
+    if not isinstance(state, RobotState):
+        raise InvalidInput("state", type(state).__name__, "a wbc.RobotState (updated)")
     if state.model.nv != 4:
         raise InvalidInput("model.nv", state.model.nv, "4 (the jumper's stance model)")
     k3, d3 = _zmp_coefficients(state, zmp_point)

@@ -26,7 +26,6 @@ engine (:mod:`wbc.backends.contact_compiled`, C++).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,7 +40,7 @@ from .backends.contact_base import (
 from .backends.contact_strict import StrictStack, shortcut_entries
 from .contacts import Contact, ContactState
 from .exceptions import InvalidInput
-from .formulation import QPProblem, StackLayout, TaskEntry
+from .formulation import QPProblem, StackLayout, TaskEntry, stack_arguments
 from .limits.base import Limit
 from .solver import SolverSettings, SolveStatus
 from .tasks.base import Task
@@ -109,24 +108,19 @@ class ContactQPController:
         eps_abs: float | None = None,
         max_iter: int | None = None,
     ):
-        self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
+        self.entries, regularization, limits, w = stack_arguments(
+            tasks,
+            regularization,
+            limits,
+            regularization_weight=(regularization_weight, True),
+            damping=(damping, False),
+            force_regularization=(force_regularization, False),
+            hard_weight=(hard_weight, True),
+        )
+        regularization_weight, damping = w["regularization_weight"], w["damping"]
+        force_regularization, hard_weight = w["force_regularization"], w["hard_weight"]
         if not self.entries and not regularization:
             raise InvalidInput("tasks", tasks, "at least one task")
-        for task in regularization:
-            if not isinstance(task, Task):
-                raise InvalidInput("regularization", task, "wbc.tasks.Task objects")
-        for limit in limits:
-            if not isinstance(limit, Limit):
-                raise InvalidInput("limits", limit, "wbc.limits.Limit objects")
-        for label, value, positive in (
-            ("regularization_weight", regularization_weight, True),
-            ("damping", damping, False),
-            ("force_regularization", force_regularization, False),
-            ("hard_weight", hard_weight, True),
-        ):
-            ok = isinstance(value, int | float) and math.isfinite(value)
-            if not ok or value < 0.0 or (positive and value == 0.0):
-                raise InvalidInput(label, value, "a finite value > 0" if positive else ">= 0")
         given = {"eps_abs": eps_abs, "max_iter": max_iter}
         self.settings = contact_settings(
             SolverSettings(**{k: v for k, v in given.items() if v is not None})

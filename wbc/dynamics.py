@@ -5,6 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .checks import real, vector
+from .exceptions import InvalidInput
+
+
+def _checked(model, data, q, v, qdd):
+    """The arguments of a dynamics helper, checked: a model, its data, finite (q, v, q̈)."""
+    if not isinstance(model, pin.Model):
+        raise InvalidInput("model", type(model).__name__, "a pinocchio.Model")
+    if not isinstance(data, pin.Data) or len(data.oMi) != model.njoints:
+        raise InvalidInput("data", type(data).__name__, "the model's pinocchio.Data")
+    return vector("q", q, model.nq), vector("v", v, model.nv), vector("qdd", qdd, model.nv)
+
 
 def stance_torques(model: pin.Model, data: pin.Data, q, v, qdd) -> np.ndarray:
     """Eq. 18: ``τ = H(q) q̈ + C(q, q̇) + g(q)`` (Pinocchio's RNEA) [N·m].
@@ -12,7 +24,7 @@ def stance_torques(model: pin.Model, data: pin.Data, q, v, qdd) -> np.ndarray:
     On the stance model ``τ[0]`` is the virtual toe torque: the torque the ground would have to
     supply at F (about +y).
     """
-    return pin.rnea(model, data, q, v, qdd).copy()
+    return pin.rnea(model, data, *_checked(model, data, q, v, qdd)).copy()
 
 
 def ground_reaction(model: pin.Model, data: pin.Data, q, v, qdd) -> tuple[np.ndarray, float]:
@@ -22,7 +34,7 @@ def ground_reaction(model: pin.Model, data: pin.Data, q, v, qdd) -> tuple[np.nda
     ``data.f[1]``, moved to the world frame with ``data.liMi[1]``, which RNEA updates), and
     the hinge's torque ``τ_α``.
     """
-    tau = pin.rnea(model, data, q, v, qdd)
+    tau = pin.rnea(model, data, *_checked(model, data, q, v, qdd))
     force = data.liMi[1].act(data.f[1])  # joint 1 hangs from the world: liMi = oMi (RNEA sets it)
     return np.array([force.linear[0], force.linear[2]]), float(tau[0])
 
@@ -54,6 +66,8 @@ def zmp_from_segments(
     Each body's COM acceleration is the classical acceleration of that point; Eq. 3's torque
     term is ``I_i ω̇_i + ω_i × I_i ω_i`` (y component; about +y its sign in Eq. 2 is minus).
     """
+    q, v, qdd = _checked(model, data, q, v, qdd)
+    ground_height = real("ground_height", ground_height)
     pin.forwardKinematics(model, data, q, v, qdd)
     g = float(np.linalg.norm(model.gravity.linear))
     num = 0.0
@@ -89,6 +103,8 @@ def zmp_from_centroidal(
     model: pin.Model, data: pin.Data, q, v, qdd, ground_height: float = 0.0
 ) -> float:
     """ZMP x from the centroidal dynamics: ``(m g c_x - L̇_O,y) / (ṗ_z + m g)`` [m]."""
+    q, v, qdd = _checked(model, data, q, v, qdd)
+    ground_height = real("ground_height", ground_height)
     pin.computeCentroidalMomentumTimeVariation(model, data, q, v, qdd)
     m = pin.computeTotalMass(model)
     g = float(np.linalg.norm(model.gravity.linear))

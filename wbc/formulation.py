@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import real
+from .checks import at_least, positive, real, unique_names
 from .exceptions import InvalidInput
 from .limits.base import Limit
 from .state import RobotState
@@ -68,8 +68,10 @@ class TaskEntry:
             raise InvalidInput(f"hard of {name!r}", hard, "True or False (or None: from priority)")
         if priority is not None:
             integer = isinstance(priority, int | np.integer) and not isinstance(priority, bool)
-            if not integer or priority < 0:
-                raise InvalidInput(f"priority of {name!r}", priority, "an integer >= 0")
+            if not integer or not 0 <= priority <= _PRIORITY_LIMIT:
+                raise InvalidInput(
+                    f"priority of {name!r}", priority, f"an integer in [0, {_PRIORITY_LIMIT}]"
+                )
             priority = int(priority)
             if hard is not None and bool(hard) != (priority == 0):
                 raise InvalidInput(
@@ -101,6 +103,49 @@ class QPProblem:
     u: np.ndarray | None = None
 
 
+_PRIORITY_LIMIT = 2**31 - 1
+
+
+def _sequence(name: str, value) -> list:
+    """A list of the items of ``value`` (a list or tuple; None, a str or a mapping refused)."""
+    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence):
+        raise InvalidInput(name, value, "a list of them")
+    return list(value)
+
+
+def stack_arguments(
+    tasks, regularization=(), limits=(), **weights
+) -> tuple[list[TaskEntry], list[Task], list[Limit], dict[str, float]]:
+    """The arguments of a task stack, checked once for every controller and :func:`build_qp`.
+
+    ``tasks`` (wbc tasks or :class:`TaskEntry`), ``regularization`` (tasks) and ``limits``:
+    lists; no two tasks (or two limits) of one stack with one name (their residuals, or the
+    steps each limit was active, would merge into one entry); ``weights``: name ->
+    ``(value, strictly_positive)``, each a finite number (> 0, or >= 0).
+
+    Raises:
+        InvalidInput: naming the bad argument.
+    """
+    entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in _sequence("tasks", tasks)]
+    regularization = _sequence("regularization", regularization)
+    for task in regularization:
+        if not isinstance(task, Task):
+            raise InvalidInput("regularization", task, "wbc.tasks.Task objects")
+    limits = _sequence("limits", limits)
+    for limit in limits:
+        if not isinstance(limit, Limit):
+            raise InvalidInput("limits", limit, "wbc.limits.Limit objects")
+    unique_names("task", [e.task.name for e in entries] + [t.name for t in regularization])
+    unique_names("limit", [limit.name for limit in limits])
+    checked = {}
+    for label, (value, strict) in weights.items():
+        expected = "a finite value > 0" if strict else "a finite value >= 0"
+        checked[label] = (
+            positive(label, value, expected) if strict else at_least(label, value, 0.0, expected)
+        )
+    return entries, regularization, limits, checked
+
+
 def build_qp(
     state: RobotState,
     entries: Sequence[TaskEntry],
@@ -111,6 +156,17 @@ def build_qp(
     """Assemble the QP of the task stack at the state into new arrays (the module docstring)."""
     from .backends.rows import engine_rows_of
 
+    if not isinstance(state, RobotState):
+        raise InvalidInput("state", type(state).__name__, "a wbc.RobotState")
+    if not isinstance(entries, Sequence) or not all(isinstance(e, TaskEntry) for e in entries):
+        raise InvalidInput("entries", entries, "a list of wbc.TaskEntry")
+    entries, regularization, _, w = stack_arguments(
+        list(entries),
+        regularization,
+        regularization_weight=(regularization_weight, False),
+        damping=(damping, False),
+    )
+    regularization_weight, damping = w["regularization_weight"], w["damping"]
     nv = state.model.nv
     H = np.zeros((nv, nv))
     g = np.zeros(nv)

@@ -22,7 +22,14 @@ import numpy as np
 from . import backends
 from .backends.base import QPResult, StackConfig
 from .exceptions import InvalidInput, OverdeterminedStack
-from .formulation import QPProblem, StackLayout, TaskEntry, TaskResiduals, build_qp
+from .formulation import (
+    QPProblem,
+    StackLayout,
+    TaskEntry,
+    TaskResiduals,
+    build_qp,
+    stack_arguments,
+)
 from .limits.base import Limit
 from .solver import SolverSettings
 from .state import RobotState
@@ -84,7 +91,14 @@ class QPController:
         max_iter: int | None = None,
         limits: Sequence[Limit] = (),
     ):
-        self.entries = [t if isinstance(t, TaskEntry) else TaskEntry(t) for t in tasks]
+        self.entries, regularization, limits, w = stack_arguments(
+            tasks,
+            regularization,
+            limits,
+            regularization_weight=(regularization_weight, True),
+            damping=(damping, False),
+        )
+        regularization_weight, damping = w["regularization_weight"], w["damping"]
         if not self.entries and not regularization:
             raise InvalidInput("tasks", tasks, "at least one task")
         soft_levels = sorted({e.priority for e in self.entries if e.priority > 0})
@@ -95,16 +109,6 @@ class QPController:
                 "at most one level below the hard one in QPController "
                 "(strict levels: wbc.ContactQPController)",
             )
-        for task in regularization:
-            if not isinstance(task, Task):
-                raise InvalidInput("regularization", task, "wbc.tasks.Task objects")
-        for limit in limits:
-            if not isinstance(limit, Limit):
-                raise InvalidInput("limits", limit, "wbc.limits.Limit objects")
-        if not np.isfinite(regularization_weight) or regularization_weight <= 0.0:
-            raise InvalidInput("regularization_weight", regularization_weight, "a weight > 0")
-        if not np.isfinite(damping) or damping < 0.0:
-            raise InvalidInput("damping", damping, "a finite value >= 0")
         self.regularization = list(regularization)
         self.limits = list(limits)
         # fixed at construction (read-only properties below): the engine builds its

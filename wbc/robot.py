@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .checks import real
+from .checks import at_least, real
+from .checks import vector as check_vector
 from .exceptions import InvalidInput, UrdfError
 from .urdf_check import check_model, check_urdf, read_urdf
 
@@ -317,19 +318,6 @@ def load_models(
     return _load_cached(str(resolved), stamp, float(toe_x), scales)
 
 
-def check_vector(name: str, value: object, size: int) -> np.ndarray:
-    """Return ``value`` as a float array of shape (size,), or raise :class:`InvalidInput`."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInput(name, value, f"an array of {size} numbers") from None
-    if arr.shape != (size,):
-        raise InvalidInput(name, f"array of shape {arr.shape}", f"shape ({size},)")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInput(name, arr.tolist(), "finite values (no NaN or inf)")
-    return arr
-
-
 def stance_to_flight(
     models: JumperModels, q: np.ndarray, v: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -338,6 +326,8 @@ def stance_to_flight(
     The toe is at F = (toe_x, 0) and at rest, so every body keeps its pose and velocity:
     ``q_flight = (toe_x, 0, α, β, γ, δ)``, ``v_flight = (0, 0, α̇, β̇, γ̇, δ̇)``.
     """
+    if not isinstance(models, JumperModels):
+        raise InvalidInput("models", models, "a wbc.JumperModels (wbc.load_models())")
     q = check_vector("q (stance)", q, 4)
     v = check_vector("v (stance)", v, 4)
     return np.concatenate(([models.toe_x, 0.0], q)), np.concatenate(([0.0, 0.0], v))
@@ -353,8 +343,11 @@ def flight_to_stance(
     Raises:
         InvalidInput: the toe is not on the ground (|z_F| > tol) or still moving.
     """
+    if not isinstance(models, JumperModels):
+        raise InvalidInput("models", models, "a wbc.JumperModels (wbc.load_models())")
     q = check_vector("q (flight)", q, 6)
     v = check_vector("v (flight)", v, 6)
+    tol = at_least("tol", tol, 0.0, "a finite tolerance >= 0")  # NaN let any state in
     if abs(q[1]) > tol:
         raise InvalidInput("q[zF]", float(q[1]), f"toe on the ground (|z_F| <= {tol} m)")
     if np.hypot(v[0], v[1]) > tol:

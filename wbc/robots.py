@@ -37,7 +37,7 @@ def load_example_robot(name: str) -> pin.Model:
     Raises:
         InvalidInput: unknown name (the valid names are listed).
     """
-    if name not in EXAMPLE_ROBOTS:
+    if not isinstance(name, str) or name not in EXAMPLE_ROBOTS:
         raise InvalidInput("robot", name, f"one of {', '.join(sorted(EXAMPLE_ROBOTS))}")
     relative, floating = EXAMPLE_ROBOTS[name]
     path = example_robots_dir() / relative

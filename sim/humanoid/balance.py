@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
+from wbc.checks import positive
 from wbc.exceptions import InvalidInput
 
 from .robots import Humanoid, load_humanoid
@@ -217,8 +218,7 @@ def simulate_balance(
     if duration is None:
         duration = {"stand": 1.0, "squat": period + 0.5, "push": push_time + 2.0}[scenario]
     for label, value in (("dt", dt), ("duration", duration), ("period", period)):
-        if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
-            raise InvalidInput(label, value, "a finite time > 0 [s]")
+        positive(label, value, "a finite time > 0 [s]")
     model = h.model
     data = model.createData()
     ctrl, tasks = balance_controller(h, mu=mu, effort_scale=effort_scale)

@@ -42,6 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from sim.profiles import VerticalProfile, max_jump_height
+from wbc.checks import positive
 from wbc.exceptions import InvalidInput
 
 from .flight import _Flight
@@ -285,8 +286,7 @@ def simulate_jump(
     if pushoff_time is None:
         pushoff_time = _pushoff_time(jump_height, stroke)
     for label, value in (("dt", dt), ("crouch_time", crouch_time), ("t_max", t_max)):
-        if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
-            raise InvalidInput(label, value, "a finite time > 0 [s]")
+        positive(label, value, "a finite time > 0 [s]")
     if controller not in CONTROLLERS:
         raise InvalidInput("controller", controller, f"one of {', '.join(CONTROLLERS)}")
     jump = _Jump(h, dt, mu, effort_scale, t_max, controller)

@@ -122,6 +122,6 @@ def load_humanoid(name: str) -> Humanoid:
     Raises:
         InvalidInput: another name (the valid ones are listed).
     """
-    if name not in HUMANOIDS:
+    if not isinstance(name, str) or name not in HUMANOIDS:
         raise InvalidInput("humanoid", name, f"one of {', '.join(sorted(HUMANOIDS))}")
     return HUMANOIDS[name]()

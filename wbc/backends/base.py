@@ -70,6 +70,8 @@ def raise_for_status(status: SolveStatus, solver_status: str, iterations: int, r
 
 def check_model(state: RobotState, model: pin.Model) -> None:
     """Raise :class:`InvalidInput` when the state is of another model than the controller's."""
+    if not isinstance(state, RobotState):
+        raise InvalidInput("state", type(state).__name__, "a wbc.RobotState")
     if state.model is not model:
         raise InvalidInput("state.model", state.model.name, "the controller's model")
 

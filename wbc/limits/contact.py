@@ -13,8 +13,25 @@ import math
 
 import numpy as np
 
+from ..checks import Checked, at_least, positive, real
 from ..exceptions import InvalidInput
 from .base import Limit, LimitRows
+
+
+def _force(label: str, value) -> float:
+    return at_least(label, value, 0.0, "a finite force >= 0 [N]")
+
+
+def _mu(label: str, value) -> float:
+    return at_least(label, value, 0.0, "a finite number >= 0")
+
+
+def _offset(label: str, value) -> float:
+    return real(label, value, "a finite offset [m]")
+
+
+def _time(label: str, value) -> float:
+    return real(label, value, "a finite time [s]")
 
 
 def _columns(state, contact: str) -> slice:
@@ -57,11 +74,11 @@ class NormalForceLimit(_ContactLimit):
 
     dim = 1
 
+    minimum = Checked(_force, "minimum normal force")
+
     def __init__(self, contact: str, minimum: float = 0.0, name: str | None = None):
-        if not isinstance(minimum, int | float) or not math.isfinite(minimum) or minimum < 0.0:
-            raise InvalidInput("minimum normal force", minimum, "a finite force >= 0 [N]")
+        self.minimum = minimum
         super().__init__(contact, name or f"normal_{contact}")
-        self.minimum = float(minimum)
 
     def rows(self, state) -> LimitRows:
         """The constant row over ``x`` (built once per state layout)."""
@@ -85,11 +102,11 @@ class FrictionLimit(_ContactLimit):
 
     dim = 2
 
+    mu = Checked(_mu, "friction coefficient mu")
+
     def __init__(self, contact: str, mu: float, name: str | None = None):
-        if not isinstance(mu, int | float) or not math.isfinite(mu) or mu < 0.0:
-            raise InvalidInput("friction coefficient mu", mu, "a finite number >= 0")
+        self.mu = mu
         super().__init__(contact, name or f"friction_{contact}")
-        self.mu = float(mu)
 
     def rows(self, state) -> LimitRows:
         """The constant rows over ``x`` (built once per state layout)."""
@@ -123,16 +140,20 @@ class CopLimit(_ContactLimit):
 
     dim = 2
 
+    lower = Checked(_offset, "CoP lower")
+    upper = Checked(_offset, "CoP upper")
+
     def __init__(self, contact: str, lower: float, upper: float, name: str | None = None):
-        for label, value in (("lower", lower), ("upper", upper)):
-            if not isinstance(value, int | float) or not math.isfinite(value):
-                raise InvalidInput(f"CoP {label}", value, "a finite offset [m]")
-        if lower > upper:
-            raise InvalidInput("CoP segment", (lower, upper), "lower <= upper")
+        self.lower, self.upper = lower, upper
+        self._check_segment()
         super().__init__(contact, name or f"cop_{contact}")
-        self.lower, self.upper = float(lower), float(upper)
+
+    def _check_segment(self) -> None:
+        if self.lower > self.upper:
+            raise InvalidInput("CoP segment", (self.lower, self.upper), "lower <= upper")
 
     def _build(self, n: int, cols: slice) -> LimitRows:
+        self._check_segment()  # the two ends may have been set one by one since
         if cols.stop - cols.start != 3:
             raise InvalidInput("CoP contact", self.contact, "a contact with moment=True")
         C = np.zeros((2, n))
@@ -175,17 +196,9 @@ class SurfaceWrenchLimit(_ContactLimit):
 
         if not isinstance(contact, SurfaceContact | LineContact):
             raise InvalidInput("contact", contact, "a wbc.SurfaceContact or wbc.LineContact")
-        if (
-            isinstance(mu, bool)
-            or not isinstance(mu, int | float)
-            or not math.isfinite(mu)
-            or mu <= 0.0
-        ):
-            raise InvalidInput("friction coefficient mu", mu, "a finite number > 0")
-        if not isinstance(minimum, int | float) or not math.isfinite(minimum) or minimum < 0.0:
-            raise InvalidInput("minimum normal force", minimum, "a finite force >= 0 [N]")
+        self.mu = positive("friction coefficient mu", mu)
+        self.minimum = _force("minimum normal force", minimum)
         super().__init__(contact.name, name or f"wrench_{contact.name}")
-        self.mu, self.minimum = float(mu), float(minimum)
         self.half_length, self.half_width = contact.length / 2.0, contact.width / 2.0
         self.columns = tuple(contact.force_rows)  # the wrench's components it has
         self.dim = len(self.matrix()[0])
@@ -271,36 +284,28 @@ class ForceRampLimit(Limit):
     ):
         if not isinstance(contact, str):
             raise InvalidInput("contact", contact, "a contact name")
-        for label, value in (("ramp duration", duration), ("ramp maximum force", maximum)):
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not math.isfinite(value)
-                or value <= 0.0
-            ):
-                raise InvalidInput(label, value, "a finite number > 0")
+        self.duration, self.maximum = duration, maximum
         if direction not in ("in", "out"):
             raise InvalidInput("ramp direction", direction, '"in" or "out"')
-        finite = isinstance(start, int | float) and not isinstance(start, bool)
-        if not finite or not math.isfinite(start):
-            raise InvalidInput("ramp start", start, "a finite time [s]")
+        self.start = start
         self.contact, self.name = contact, name or f"ramp_{contact}"
-        self.duration, self.maximum = float(duration), float(maximum)
-        self.direction, self.start = direction, float(start)
+        self.direction = direction
         self.t = self.start
         self._C: tuple[int, np.ndarray] | None = None
 
+    duration = Checked(positive, "ramp duration")
+    maximum = Checked(positive, "ramp maximum force")
+    start = Checked(_time, "ramp start")
+
     def scale(self, t: float | None = None) -> float:
         """The ramp's s at time t (default: the time last set), in [0, 1]."""
-        t = self.t if t is None else t
+        t = self.t if t is None else _time("ramp time", t)
         s = min(1.0, max(0.0, (t - self.start) / self.duration))
         return s if self.direction == "in" else 1.0 - s
 
     def at_time(self, t: float) -> None:
         """Set the time the next solves' bound is taken at [s]."""
-        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-            raise InvalidInput("ramp time", t, "a finite time [s]")
-        self.t = float(t)
+        self.t = _time("ramp time", t)
 
     def rows(self, state) -> LimitRows:
         """``-inf <= f_z <= s(t) maximum`` (the matrix built once per state layout)."""

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..checks import Checked, interval, mapping, positive, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Limit, LimitRows
@@ -19,11 +20,7 @@ from .base import Limit, LimitRows
 
 def check_scale(name: str, value) -> float:
     """Return ``value`` as a float if it is a finite number > 0, else raise InvalidInput."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InvalidInput(name, value, "a finite number > 0")
-    if not math.isfinite(value) or value <= 0.0:
-        raise InvalidInput(name, value, "a finite number > 0")
-    return float(value)
+    return positive(name, value)
 
 
 class TorqueLimit(Limit):
@@ -35,16 +32,17 @@ class TorqueLimit(Limit):
         scale: a factor > 0 on every effort limit (0.7: 70 % of the URDF's efforts).
     """
 
+    scale = Checked(check_scale, "effort scale")
+
     def __init__(
         self, effort: Mapping[str, float] | None = None, scale: float = 1.0, name: str = "torque"
     ):
-        self.scale = check_scale("effort scale", scale)
+        self.scale = scale
         if effort is not None:
+            effort = mapping("effort", effort)
             if not effort:
                 raise InvalidInput("effort", effort, "joint name -> effort limit [N·m]")
-            for joint, value in effort.items():
-                check_scale(f"effort[{joint!r}]", value)
-            effort = {k: float(v) for k, v in effort.items()}
+            effort = {k: check_scale(f"effort[{k!r}]", v) for k, v in effort.items()}
         self.effort = effort
         self.name = name
         self.dim = 0  # known at the first rows(): the actuated joints of the state
@@ -128,21 +126,16 @@ class JointRangeLimit(Limit):
     ):
         self.rate = check_scale("joint range rate", rate)
         if ranges is not None:
+            ranges = mapping("ranges", ranges)
             if not ranges:
                 raise InvalidInput("ranges", ranges, "joint name -> (lower, upper) [rad]")
-            for joint, pair in ranges.items():
-                try:
-                    lo, up = (float(x) for x in pair)
-                except (TypeError, ValueError):
-                    raise InvalidInput(f"range of {joint!r}", pair, "(lower, upper)") from None
-                if math.isnan(lo) or math.isnan(up) or lo > up:
-                    raise InvalidInput(
-                        f"range of {joint!r}", pair, "(lower, upper), lower <= upper"
-                    )
+            ranges = {j: interval(f"range of {j!r}", pair) for j, pair in ranges.items()}
         if velocity is not None:
-            for joint, value in velocity.items():
-                if value != math.inf:
-                    check_scale(f"velocity limit of {joint!r}", value)
+            velocity = mapping("velocity", velocity)
+            velocity = {
+                j: math.inf if value == math.inf else check_scale(f"velocity limit of {j!r}", value)
+                for j, value in velocity.items()
+            }
         self.ranges, self.velocity = ranges, velocity
         self.name = name
         self.dim = 0 if ranges is None else len(ranges)
@@ -174,6 +167,11 @@ class JointRangeLimit(Limit):
         if self.velocity is None:
             vmax = [float(model.velocityLimit[i]) for i in iv]
         else:
+            unknown = sorted(set(self.velocity) - set(self.joints))
+            if unknown:  # it was ignored: a velocity limit on no joint limited nothing
+                raise InvalidInput(
+                    "velocity limit joint", unknown[0], f"one of the limit's joints {self.joints}"
+                )
             vmax = [float(self.velocity.get(n, math.inf)) for n in self.joints]
         self.dim = len(self.joints)
         C = np.zeros((self.dim, model.nv))
@@ -225,9 +223,7 @@ class CoordinateBarrier(Limit):
     def __init__(self, index: int, lower: float = 0.0, rate: float = 100.0, name: str = ""):
         if not isinstance(index, int) or isinstance(index, bool) or index < 0:
             raise InvalidInput("index", index, "a coordinate index >= 0")
-        if not isinstance(lower, int | float) or not math.isfinite(lower):
-            raise InvalidInput("lower", lower, "a finite bound")
-        self.index, self.lower = index, float(lower)
+        self.index, self.lower = index, real("lower", lower, "a finite bound")
         self.rate = check_scale("barrier rate", rate)
         self.name = name or f"coordinate_{index}_lower"
         self._C: np.ndarray | None = None

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
 
+from ..checks import interval, mapping
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Limit, LimitRows
@@ -22,12 +22,13 @@ class JointAccelerationLimit(Limit):
     constant = True
 
     def __init__(self, bounds: Mapping[str, tuple[float, float]], name: str = "qdd_bounds"):
+        bounds = mapping("bounds", bounds)
         if not bounds:
             raise InvalidInput("bounds", bounds, "at least one joint name -> (lower, upper)")
-        for joint, pair in bounds.items():
-            lo, up = (float(x) for x in pair)
-            if math.isnan(lo) or math.isnan(up) or lo > up:
-                raise InvalidInput(f"bounds[{joint!r}]", pair, "(lower, upper) with lower <= upper")
+        bounds = {
+            j: interval(f"bounds[{j!r}]", pair, "(lower, upper) with lower <= upper")
+            for j, pair in bounds.items()
+        }
         self.joints = tuple(bounds)
         self.lower = np.array([float(bounds[j][0]) for j in self.joints])
         self.upper = np.array([float(bounds[j][1]) for j in self.joints])

@@ -41,13 +41,15 @@ class ComTask(Task):
         kd: float = 0.0,
         name: str | None = None,
     ):
-        if axis not in _AXES:
+        if not isinstance(axis, str) or axis not in _AXES:
             raise InvalidInput("axis", axis, f"one of {sorted(_AXES)}")
         self._axis = axis
         self._i = _AXES[axis]
         self.kp = kp
         self.kd = kd
-        self.set_reference(acceleration, position, velocity)
+        self._position = real(f"com_{axis} reference position", position)  # None: no value
+        self._velocity = real(f"com_{axis} reference velocity", velocity)
+        self.set_reference(acceleration)
         self.name = name or f"com_{axis}"
         self.dim = 1
 

@@ -24,9 +24,19 @@ class CouplingTask(Task):
     constant = True
 
     def __init__(self, couplings: Sequence[tuple[str, str, float]], name: str = "coupling"):
+        expected = "a list of (follower, leader, ratio), at least one"
+        if isinstance(couplings, str | bytes) or not isinstance(couplings, Sequence):
+            raise InvalidInput("couplings", couplings, expected)
         if len(couplings) == 0:
-            raise InvalidInput("couplings", couplings, "at least one (follower, leader, ratio)")
-        self.couplings = [(f, lead, real(f"ratio {f}/{lead}", r)) for f, lead, r in couplings]
+            raise InvalidInput("couplings", couplings, expected)
+        self.couplings = []
+        for item in couplings:
+            if isinstance(item, str) or not isinstance(item, Sequence) or len(item) != 3:
+                raise InvalidInput("coupling", item, "(follower, leader, ratio)")
+            f, lead, r = item
+            if not isinstance(f, str) or not isinstance(lead, str) or f == lead:
+                raise InvalidInput("coupling", item, "two different joint names and a ratio")
+            self.couplings.append((f, lead, real(f"ratio {f}/{lead}", r)))
         self.name = name
         self.dim = len(self.couplings)
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None

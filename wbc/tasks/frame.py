@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..checks import Gain
+from ..checks import Gain, real
 from ..exceptions import InvalidInput
 from ..state import RobotState
 from .base import Task, TaskRows
@@ -59,7 +59,7 @@ class FrameTask(Task):
     ):
         if not isinstance(frame, str) or not frame:
             raise InvalidInput("frame", frame, "a frame name")
-        if mode not in _MODES:
+        if not isinstance(mode, str) or mode not in _MODES:
             raise InvalidInput("frame task mode", mode, f"one of {sorted(_MODES)}")
         if mode == "pose":
             if axes not in (None, "xyz"):
@@ -157,6 +157,7 @@ class FrameTask(Task):
 
     def at_time(self, t: float) -> None:
         """Set the reference to the trajectory's at time ``t`` [s] (nothing without one)."""
+        t = real("time t", t, "a finite time [s]")
         if self._trajectory is not None:
             target, velocity, acceleration = self._trajectory(t)
             self.set_reference(target, velocity, acceleration)

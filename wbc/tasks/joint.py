@@ -99,6 +99,7 @@ class JointTask(Task):
 
     def at_time(self, t: float) -> None:
         """Set the reference to the trajectory's at time ``t`` [s] (nothing without one)."""
+        t = real("time t", t, "a finite time [s]")
         if self._trajectory is not None:
             self.set_reference(*self._trajectory(t))
 
