@@ -334,7 +334,7 @@ PROBED = [
     ("sweep-random-none", lambda: sim.sweep(random={"mu": None}, samples=1), "random mu"),
     ("sweep-grid-str", lambda: sim.sweep(grid="abc"), "grid"),
     ("sweep-out-bool", lambda: sim.sweep(grid={"mu": [0.8]}, out=True), "out"),
-    ("sweep-resume-str", lambda: sim.sweep(grid={"mu": [0.8]}, resume="yes"), "resume"),
+    ("sweep-progress-str", lambda: sim.sweep(grid={"mu": [0.8]}, progress="yes"), "progress"),
 ]
 
 
