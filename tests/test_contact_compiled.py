@@ -80,10 +80,12 @@ answers are the second stage's or one is: they agree to the second stage's accur
 
 
 def outcome(call, *args):
-    """The result of ``call(*args)``, or the LimitsInfeasible it raised."""
+    """The result of ``call(*args)``, or the QP error it raised: LimitsInfeasible, or
+    QPNotConverged where ProxSuite stopped at its iteration limit and the limits have a point
+    (those were called LimitsInfeasible, a wrong verdict, until issue 31's minor items)."""
     try:
         return call(*args)
-    except wbc.LimitsInfeasible as exc:
+    except wbc.QPError as exc:
         return exc
 
 

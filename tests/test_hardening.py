@@ -212,7 +212,7 @@ def test_an_extreme_reference_is_not_blamed_on_the_limits():
     with pytest.raises(wbc.QPNotConverged) as err:  # 10 s at ProxSuite's 1000 iterations
         solve(1e12, max_iter=100)
     assert not isinstance(err.value, wbc.LimitsInfeasible)
-    assert "not for the limits" in str(err.value) and "1e+12" in str(err.value)
+    assert "not for the limits" in str(err.value) and "ask is 1e+12" in str(err.value)
     assert failed_solve(err.value, "at t = 0.1 s").startswith("the controller's QP failed")
     with pytest.raises(wbc.LimitsInfeasible) as err:
         solve(8.0, scale=0.05, minimum=5 * models.mass * 9.81, max_iter=100)
@@ -233,9 +233,8 @@ def _nan_scale_solve():
     ).solve(q_f, v_f)
 
 
-def _two_named(task_a, task_b):
-    task_a.name = task_b.name = "a"
-    wbc.QPController(_models().stance, [task_a, task_b]).solve(Q, V)
+def _stack_of(*tasks):
+    wbc.QPController(_models().stance, list(tasks)).solve(Q, V)
 
 
 def _stance_torques(q):
@@ -280,18 +279,18 @@ PROBED = [
         lambda: wbc.ComTask("z", position=None, kp=10.0),
         "com_z reference position",
     ),
-    ("two-tasks-one-name", lambda: _two_named(wbc.ComTask("x"), wbc.ComTask("z")), "task name"),
+    ("task-name-bool", lambda: _stack_of(wbc.ComTask("x"), wbc.ComTask("z", name=True)), "name"),
     (
-        "two-limits-one-name",
+        "limit-name-bool",
         lambda: wbc.ContactQPController(
             _models().flight,
             [wbc.PointContact("foot", "toe")],
             [wbc.ComTask("x")],
-            limits=[wbc.TorqueLimit(), wbc.TorqueLimit()],
+            limits=[wbc.TorqueLimit(name=True)],
         ),
         "limit name",
     ),
-    ("task-name-list", lambda: _two_named(wbc.ComTask("x"), wbc.ComTask("z", name=[1.0])), "name"),
+    ("task-name-list", lambda: _stack_of(wbc.ComTask("x"), wbc.ComTask("z", name=[1.0])), "name"),
     ("com-control-none", lambda: wbc.com_control(_state().update(Q, V), None, 1.0, 0.0, 8.0), "c1"),
     ("com-control-bool", lambda: wbc.com_control(_state().update(Q, V), True, 1.0, 0, 8), "c1"),
     ("com-control-state-none", lambda: wbc.com_control(None, -1.2, 1.0, 0.0, 8.0), "state"),

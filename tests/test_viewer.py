@@ -658,6 +658,9 @@ def test_a_live_page_whose_server_stopped_pauses_and_says_so(browser, case_dir):
     still = browser.execute_script(LINK_MATRICES)
     time.sleep(0.5)
     assert browser.execute_script(LINK_MATRICES) == still  # it no longer plays
+    # the page's log read (and so emptied) here: no JS error, the live page's favicon apart
+    errors = js_errors(browser, ("/favicon.ico",))
+    assert all("WebSocket" in e["message"] for e in errors), errors  # its closing, at most
 
 
 def test_show_displays_in_chromium(browser, short_result, tmp_path):

@@ -97,15 +97,15 @@ def mapping(name: str, value) -> dict:
     return dict(value.items())
 
 
-def unique_names(what: str, names) -> None:
-    """Refuse two items of one stack with one name (their residuals or activity would merge)."""
-    seen: set = set()
-    for name in names:
+def names(what: str, values) -> None:
+    """Each a non-empty string (a name is a key of the result's residuals or active limits).
+
+    Two items of a stack may share one (the stacks of the human foot and the humanoids do:
+    :class:`~wbc.formulation.StackLayout` keeps the later's rows under it, as documented there).
+    """
+    for name in values:
         if not isinstance(name, str) or not name:
             raise InvalidInput(f"{what} name", name, "a non-empty string")
-        if name in seen:
-            raise InvalidInput(f"{what} name", name, f"a name no other {what} of the stack has")
-        seen.add(name)
 
 
 class Checked:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import at_least, positive, real, unique_names
+from .checks import at_least, names, positive, real
 from .exceptions import InvalidInput
 from .limits.base import Limit
 from .state import RobotState
@@ -119,8 +119,7 @@ def stack_arguments(
     """The arguments of a task stack, checked once for every controller and :func:`build_qp`.
 
     ``tasks`` (wbc tasks or :class:`TaskEntry`), ``regularization`` (tasks) and ``limits``:
-    lists; no two tasks (or two limits) of one stack with one name (their residuals, or the
-    steps each limit was active, would merge into one entry); ``weights``: name ->
+    lists; each task's and limit's name a non-empty string; ``weights``: name ->
     ``(value, strictly_positive)``, each a finite number (> 0, or >= 0).
 
     Raises:
@@ -135,8 +134,8 @@ def stack_arguments(
     for limit in limits:
         if not isinstance(limit, Limit):
             raise InvalidInput("limits", limit, "wbc.limits.Limit objects")
-    unique_names("task", [e.task.name for e in entries] + [t.name for t in regularization])
-    unique_names("limit", [limit.name for limit in limits])
+    names("task", [e.task.name for e in entries] + [t.name for t in regularization])
+    names("limit", [limit.name for limit in limits])
     checked = {}
     for label, (value, strict) in weights.items():
         expected = "a finite value > 0" if strict else "a finite value >= 0"

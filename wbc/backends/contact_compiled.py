@@ -241,8 +241,8 @@ class ContactCompiledBackend(Backend):
             solver_status,
             {},
             f"after {iterations} iterations, and not for the limits: they, the dynamics and "
-            f"the contacts have a common point (HiGHS found one); the tasks ask for values up "
-            f"to {ask:.3g} (a target or gradient), beyond what the solver resolves",
+            f"the contacts have a common point (HiGHS found one); the largest target or "
+            f"gradient the tasks ask is {ask:.3g}",
         )
 
     def _refused(self, q, v) -> None:

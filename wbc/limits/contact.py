@@ -30,6 +30,13 @@ def _offset(label: str, value) -> float:
     return real(label, value, "a finite offset [m]")
 
 
+def _ramp_maximum(label: str, value) -> float:
+    """A force > 0 [N], or inf: no bound (a ramp not yet armed)."""
+    if value == math.inf and not isinstance(value, bool):
+        return math.inf
+    return positive(label, value, "a force > 0 [N] (or inf: no bound)")
+
+
 def _time(label: str, value) -> float:
     return real(label, value, "a finite time [s]")
 
@@ -294,7 +301,7 @@ class ForceRampLimit(Limit):
         self._C: tuple[int, np.ndarray] | None = None
 
     duration = Checked(positive, "ramp duration")
-    maximum = Checked(positive, "ramp maximum force")
+    maximum = Checked(_ramp_maximum, "ramp maximum force")
     start = Checked(_time, "ramp start")
 
     def scale(self, t: float | None = None) -> float:
