@@ -1,4 +1,4 @@
-"""The ``jumper`` command line: ``simulate``, ``compare``, ``sweep``, ``view`` and ``bench``.
+"""The ``jumper`` command line: simulate, compare, sweep, view, bench and optimize.
 
 ``simulate`` runs one jump, ``compare`` the paper's three controllers in both contact modes,
 ``sweep`` many jumps over grids or random samples of their parameters (:mod:`sim.sweeps`),
@@ -296,6 +296,9 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="stay up for this many plays of the jump, then stop [default: until Ctrl-C]",
     )
+    from .optimal.cli import add_parser as add_optimize
+
+    add_optimize(sub)
     bench = sub.add_parser(
         "bench",
         help="time the control step (closed form vs QP), a whole jump, peers, scaling and "
@@ -641,6 +644,12 @@ def _bench_package():
     return importlib.import_module("jumper_bench")
 
 
+def _optimize(args) -> int:
+    from .optimal.cli import run
+
+    return run(args)
+
+
 def _bench(args) -> int:
     from .outputs import check_replaceable, write_text
 
@@ -679,6 +688,7 @@ def main(argv: list[str] | None = None) -> int:
         "sweep": _sweep,
         "view": _view,
         "bench": _bench,
+        "optimize": _optimize,
     }
     previous = _terminate_as_interrupt()
     hook = sys.unraisablehook

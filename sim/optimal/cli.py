@@ -1,0 +1,67 @@
+"""``jumper optimize``: the highest squat jump within the limits, tracked in the simulator."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    """The ``optimize`` command's options."""
+    opt = sub.add_parser(
+        "optimize",
+        help="the push-off that jumps highest within the efforts, ranges, ground and friction "
+        "(an optimal-control problem on Crocoddyl), tracked in the simulator",
+    )
+    opt.add_argument(
+        "--effort-scale", type=float, default=1.0, help="factor on the URDF's efforts [1.0]"
+    )
+    opt.add_argument(
+        "--contact",
+        choices=("physical", "ideal"),
+        default="physical",
+        help="physical: the toe passive (the ground gives no moment) [default]; ideal: any "
+        "toe moment",
+    )
+    opt.add_argument(
+        "--duration", type=float, default=0.3, help="push-off duration [s], in [0.1, 1] [0.3]"
+    )
+    opt.add_argument(
+        "--dt", type=float, default=0.004, help="the OCP's node step [s], in [1e-3, 1e-2] [0.004]"
+    )
+    opt.add_argument("--mu", type=float, default=0.8, help="friction coefficient [0.8]")
+    opt.add_argument("--out", type=Path, required=True, help="folder for the tracked jump's files")
+    opt.add_argument("--no-animation", action="store_true", help="skip animation.html")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve, track the optimum in the simulator, write its case files, print the numbers."""
+    from ..outputs import check_case_folder, prepare_out_dir, write_case
+    from . import optimal_push_off
+
+    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
+    optimum = optimal_push_off(
+        effort_scale=args.effort_scale,
+        contact=args.contact,
+        duration=args.duration,
+        dt=args.dt,
+        mu=args.mu,
+    )
+    result = optimum.simulate()
+    out = prepare_out_dir(args.out)
+    write_case(result, out, animation=not args.no_animation)
+    s = result.summary
+    vx, vz = optimum.takeoff_com_velocity
+    print(
+        f"optimum ({args.contact}, efforts x {args.effort_scale:g}): apex {optimum.apex:.3f} m, "
+        f"take-off at {optimum.duration:.3f} s with the COM at {optimum.takeoff_com[1]:.3f} m, "
+        f"(vx, vz) = ({vx:.2f}, {vz:.2f}) m/s; box-FDDP {optimum.iterations} iterations in "
+        f"{optimum.solve_time:.1f} s ({'converged' if optimum.converged else 'not converged'})"
+    )
+    apex = s.get("apex_com_z")
+    print(
+        f"tracked in the simulator: {s['status']} ({s['reason']}); "
+        + (f"apex {apex:.3f} m" if apex is not None else "no flight")
+    )
+    print(f"files in {out.resolve()}")
+    return 0

@@ -1,0 +1,180 @@
+"""The stance push-off as a Crocoddyl action model whose dynamics are this process's Pinocchio.
+
+Crocoddyl 3.2.1 from PyPI beside pin 4.1 reads a ``pin.Model`` with another layout: its
+``DifferentialActionModelFreeFwdDynamics`` on the jumper's stance model (and on Pinocchio's own
+sample manipulator) sees no gravity (``q̈ = M⁻¹ τ``, where ``pin.aba`` gives
+``M⁻¹ (τ - g)``). So Crocoddyl is used here as the solver only (box-FDDP, on
+``crocoddyl.StateVector``), and every term is computed by :mod:`pinocchio` in Python: ABA and
+its analytical derivatives, the centroidal dynamics and their derivatives, the COM.
+
+The model, with ``x = (q, q̇)`` of the stance model (toe hinge α, ankle β, knee γ, hip δ) and
+the controls ``u`` the actuated joints' torques over their efforts (``τ = B u``, ``|u| <= 1``:
+box-FDDP's bounds; the toe's torque is withheld in physical contact, free in ideal contact):
+
+- dynamics ``q̈ = ABA(q, q̇, B u)``, integrated by Crocoddyl's (symplectic) Euler;
+- constraints, as a quadratic penalty of weight :attr:`StancePushOff.penalty` raised over the
+  solve (:func:`sim.optimal.solve.optimal_push_off`), each with a margin inside the true
+  bound: the joint ranges and velocity limits; the ground force at the toe (``f = ṗ - m g``,
+  from the centroidal dynamics) unilateral, ``f_z >= 0``, and inside the friction cone,
+  ``|f_x| <= μ f_z``; no countermovement, ``ż_c >= 0`` (a squat jump); on the last node the
+  normal force at zero (the take-off);
+- cost: ``½ w_u |u|²`` per node (small), and at the end ``½ (apex - target)²`` with
+  ``apex = z_c + max(ż_c, 0)² / 2 g``, the ballistic apex of the COM after take-off, and a
+  target above any reachable apex: the same minimizer as the highest apex.
+"""
+
+from __future__ import annotations
+
+import crocoddyl
+import numpy as np
+import pinocchio as pin
+
+RANGE_MARGIN = 1e-3
+"""Inside each joint's range [rad] and velocity limit [rad/s] the penalty is measured from."""
+
+FORCE_MARGIN = 0.05
+"""The normal force the penalty asks at least [body weights], and friction at ``μ (1 - margin)``:
+5 % inside the cone, so that the optimum stays trackable where the simulator's steps differ
+from the nodes (at 1e-3 box-FDDP stopped at its iteration limit at 10, 6 and 2 ms nodes and
+the tracked runs fell in the push-off)."""
+
+TAKEOFF_FORCE = FORCE_MARGIN
+"""The last node's normal force at most [body weights]: with the margin, the push-off ends at
+the least normal force it asks (the take-off follows, where the simulator finds it)."""
+
+APEX_TARGET = 4.0
+"""The apex the terminal cost pulls towards [m]: above any the jumper reaches (2.5 m)."""
+
+
+class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
+    """One node of the push-off (or, with ``terminal``, the take-off's apex cost).
+
+    Args:
+        model: the stance model (``wbc.load_models().stance``).
+        effort: torque bound per coordinate [N m] (0: withheld, the physical toe).
+        mu: friction coefficient at the toe.
+        terminal: the take-off node (no control; the apex cost).
+        last: the last running node (its normal force at the take-off's).
+        w_u: weight of ``½ |u|²``.
+    """
+
+    def __init__(self, model, effort, mu, terminal=False, last=False, w_u=1e-4):
+        self.model, self.terminal, self.w_u = model, terminal, w_u
+        nv = model.nv
+        self.act = np.flatnonzero(np.asarray(effort) > 0.0)
+        nu = len(self.act)
+        self.B = np.zeros((nv, nu))
+        self.B[self.act, np.arange(nu)] = np.asarray(effort)[self.act]
+        # rows: x (ranges, velocities), and in a running node the ground force (f_z, two
+        # friction facets, in body weights) and the COM's vertical momentum (no countermovement)
+        ng = 2 * nv + (0 if terminal else 4)
+        crocoddyl.DifferentialActionModelAbstract.__init__(
+            self, crocoddyl.StateVector(2 * nv), nu, 1, ng, 0
+        )
+        self.mass = pin.computeTotalMass(model)
+        self.gravity = float(np.linalg.norm(model.gravity.linear))
+        weight = self.mass * self.gravity
+        mu_in = mu * (1.0 - FORCE_MARGIN)
+        self.S = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, mu_in], [1.0, 0.0, mu_in]]) / weight
+        lo = np.r_[model.lowerPositionLimit, -model.velocityLimit]
+        hi = np.r_[model.upperPositionLimit, model.velocityLimit]
+        free = ~np.isfinite(lo) | (np.abs(lo) > 1e10)
+        lo[free], hi[free] = -np.inf, np.inf
+        lo, hi = lo + RANGE_MARGIN, hi - RANGE_MARGIN
+        lo[nv], hi[nv] = -np.inf, np.inf  # the toe hinge's rate: no limit (no motor)
+        if terminal:
+            self.lower, self.upper = lo, hi
+        else:
+            top = TAKEOFF_FORCE if last else np.inf  # the take-off's: the least force asked
+            self.lower = np.r_[lo, FORCE_MARGIN, 0.0, 0.0, 0.0]
+            self.upper = np.r_[hi, top, np.inf, np.inf, np.inf]
+        self.u_lb, self.u_ub = -np.ones(nu), np.ones(nu)
+        self.penalty = 0.0
+
+    def createData(self):  # noqa: D102 (Crocoddyl's)
+        return _Data(self)
+
+    def apex(self, data, x) -> float:
+        """The COM's ballistic apex after a take-off at ``x`` [m] (and the COM in ``data``)."""
+        nv = self.model.nv
+        pin.centerOfMass(self.model, data.pin, x[:nv], x[nv:])
+        vz = float(data.pin.vcom[0][2])
+        return float(data.pin.com[0][2]) + max(vz, 0.0) ** 2 / (2.0 * self.gravity)
+
+    def calc(self, data, x, u=None):  # noqa: D102 (Crocoddyl's)
+        m, d, nv = self.model, data.pin, self.model.nv
+        q, v = x[:nv], x[nv:]
+        data.g[: 2 * nv] = x
+        if self.terminal or u is None:
+            data.xout[:] = 0.0
+            data.r[0] = self.apex(data, x) - APEX_TARGET
+            data.cost = 0.5 * float(data.r[0]) ** 2 + self._penalty(data)
+            return
+        a = pin.aba(m, d, q, v, self.B @ u)
+        data.xout[:] = a
+        pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
+        force = d.dhg.linear - self.mass * m.gravity.linear
+        data.g[2 * nv : 2 * nv + 3] = self.S @ force
+        data.g[-1] = d.hg.linear[2] / self.mass  # ż_c [m/s]
+        data.cost = 0.5 * self.w_u * float(u @ u) + self._penalty(data)
+
+    def calcDiff(self, data, x, u=None):  # noqa: D102 (Crocoddyl's)
+        m, d, nv = self.model, data.pin, self.model.nv
+        q, v = x[:nv], x[nv:]
+        data.Gx[: 2 * nv, :] = np.eye(2 * nv)
+        if self.terminal or u is None:
+            pin.computeForwardKinematicsDerivatives(m, d, q, v, np.zeros(nv))
+            pin.centerOfMass(m, d, q, v)
+            dvcom_dq = pin.getCenterOfMassVelocityDerivatives(m, d)
+            jz = pin.jacobianCenterOfMass(m, d, q)[2]
+            vz = max(float(d.vcom[0][2]), 0.0)
+            row = np.r_[jz + vz / self.gravity * dvcom_dq[2], vz / self.gravity * jz]
+            r = self.apex(data, x) - APEX_TARGET
+            data.Lx[:] = r * row
+            data.Lxx[:, :] = np.outer(row, row)  # Gauss-Newton
+            self._penalty_diff(data)
+            return
+        pin.computeABADerivatives(m, d, q, v, self.B @ u)
+        minv = np.triu(d.Minv) + np.triu(d.Minv, 1).T
+        data.Fx[:, :nv] = d.ddq_dq
+        data.Fx[:, nv:] = d.ddq_dv
+        data.Fu[:, :] = minv @ self.B
+        dh_dq, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(
+            m, d, q, v, d.ddq.copy()
+        )
+        rows = slice(2 * nv, 2 * nv + 3)
+        data.Gx[rows, :nv] = self.S @ (dhd_dq[:3] + dhd_da[:3] @ d.ddq_dq)
+        data.Gx[rows, nv:] = self.S @ (dhd_dv[:3] + dhd_da[:3] @ d.ddq_dv)
+        data.Gu[rows, :] = self.S @ (dhd_da[:3] @ data.Fu)
+        data.Gx[-1, :nv] = dh_dq[2] / self.mass
+        data.Gx[-1, nv:] = dhd_da[2] / self.mass  # h = A_G q̇: dh/dq̇ = dḣ/dq̈ = A_G
+        data.Lx[:] = 0.0
+        data.Lxx[:, :] = 0.0
+        data.Lxu[:, :] = 0.0
+        data.Lu[:] = self.w_u * u
+        data.Luu[:, :] = self.w_u * np.eye(len(u))
+        self._penalty_diff(data)
+
+    def _penalty(self, data) -> float:
+        data.violation = np.minimum(data.g - self.lower, 0.0) + np.maximum(data.g - self.upper, 0.0)
+        return 0.5 * self.penalty * float(data.violation @ data.violation)
+
+    def _penalty_diff(self, data) -> None:
+        if not self.penalty:
+            return
+        rows = data.violation != 0.0
+        gx, r = data.Gx[rows], data.violation[rows]
+        data.Lx[:] += self.penalty * gx.T @ r
+        data.Lxx[:, :] += self.penalty * gx.T @ gx
+        if not self.terminal:
+            gu = data.Gu[rows]
+            data.Lu[:] += self.penalty * gu.T @ r
+            data.Luu[:, :] += self.penalty * gu.T @ gu
+            data.Lxu[:, :] += self.penalty * gx.T @ gu
+
+
+class _Data(crocoddyl.DifferentialActionDataAbstract):
+    def __init__(self, model: StancePushOff):
+        crocoddyl.DifferentialActionDataAbstract.__init__(self, model)
+        self.pin = model.model.createData()
+        self.violation = np.zeros(model.ng)

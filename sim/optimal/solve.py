@@ -1,0 +1,290 @@
+"""The highest squat jump within the body's limits: the push-off's OCP, solved by box-FDDP.
+
+:func:`optimal_push_off` builds the push-off of :mod:`sim.optimal.model` over a fixed duration,
+warm-starts it from the paper's com-zmp push-off rolled out with the OCP's own integrator (so
+the first guess is dynamically feasible), and solves it with Crocoddyl's box-FDDP while the
+constraints' penalty is raised tenfold from 10 to 1e6 (each solve warm-started by the last).
+:meth:`OptimalPushOff.factory` replays the answer in the hybrid simulator (``sim.simulate``):
+its torques with box-FDDP's own feedback gains about its trajectory, then the simulator's
+take-off, flight and landing.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+import wbc
+from wbc.checks import positive
+
+from ..controllers import CONTACTS, check_choice
+from ..exceptions import InvalidParameter
+from ..profiles import VerticalProfile
+
+PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
+"""The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`)."""
+
+IDEAL_TOE = 1e4
+"""The ideal contact's toe torque bound [N m]: a moment the ground gives whatever it is."""
+
+CROUCH = (0.5, -2.0, 1.4)
+"""The paper's crouch (ankle, knee, hip) [rad]."""
+
+
+@dataclass(frozen=True)
+class OptimalPushOff:
+    """The optimal push-off, node by node, and how it was found.
+
+    Attributes:
+        contact, effort_scale, mu, dt: the problem's (``dt``: the nodes' step [s]).
+        t: node times [s] (N + 1); x: states ``(q, q̇)`` of the stance model (N + 1, 8).
+        u: controls, torques over efforts (N, nu); tau: torques [N m] (N, 4), the toe's 0 in
+            physical contact; gains: box-FDDP's feedback ``K`` (N, nu, 8).
+        grf: the toe's ground force (x, z) [N] at each node (N, 2), from Pinocchio's ABA.
+        apex: the COM's ballistic apex after the take-off at the last node [m].
+        takeoff_com, takeoff_com_velocity: the COM and its velocity there (x, z) [m], [m/s].
+        iterations: box-FDDP's iterations, all penalties; solve_time: [s]; converged: the last
+            solve's own verdict.
+        violation: constraint -> its largest violation of the true bound (margins aside; 0 is
+            none): ranges [rad], velocity [rad/s], normal force [N], friction [N],
+            countermovement [m/s].
+    """
+
+    models: wbc.JumperModels
+    contact: str
+    effort_scale: float
+    mu: float
+    dt: float
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    gains: np.ndarray
+    grf: np.ndarray
+    apex: float
+    takeoff_com: tuple[float, float]
+    takeoff_com_velocity: tuple[float, float]
+    iterations: int
+    solve_time: float
+    converged: bool
+    violation: dict
+
+    @property
+    def duration(self) -> float:
+        """The push-off's duration [s] (the take-off at the last node)."""
+        return float(self.t[-1])
+
+    def torque(self, q, v, t: float) -> np.ndarray:
+        """The replayed torque [N m] at ``(q, v)``, time ``t``: box-FDDP's control law.
+
+        ``u = u_k - K_k (x - x_k)`` at the node ``k`` the time is in (the last after the
+        horizon), clipped to the bounds, then ``τ = B u``.
+        """
+        k = min(int(t / self.dt), len(self.u) - 1)
+        dx = np.concatenate((q, v)) - self.x[k]
+        u = np.clip(self.u[k] - self.gains[k] @ dx, -1.0, 1.0)
+        return self._B @ u
+
+    @property
+    def _B(self) -> np.ndarray:
+        return _actuation(self.models.stance, self.contact, self.effort_scale)
+
+    def simulate(self):
+        """The push-off tracked in the hybrid simulator, then its flight and landing.
+
+        The whole-body controller's contact QP tracks this control law with the limits as
+        hard rows (:func:`sim.optimal.track.tracking_factory`).
+        """
+        from ..simulate import simulate
+        from .track import tracking_factory
+
+        params = _params(self.duration)
+        return simulate(tracking_factory(self), contact=self.contact, params=params)
+
+
+def _actuation(model, contact: str, effort_scale: float) -> np.ndarray:
+    effort = np.asarray(model.effortLimit, dtype=float).copy() * effort_scale
+    effort[0] = IDEAL_TOE if contact == "ideal" else 0.0
+    act = np.flatnonzero(effort > 0.0)
+    B = np.zeros((model.nv, len(act)))
+    B[act, np.arange(len(act))] = effort[act]
+    return B
+
+
+def _profile(duration: float, z0: float) -> VerticalProfile:
+    """A valid paper profile of this duration (the warm start's and the simulator's)."""
+    for height in (0.35, 0.45, 0.55, 0.3, 0.25, 0.2, 0.7):
+        try:
+            return VerticalProfile(height, duration, 0.38, z0=z0)
+        except InvalidParameter:
+            continue
+    raise InvalidParameter("duration", duration, "a push-off duration of the paper's profiles")
+
+
+def _params(duration: float):
+    from ..parameters import JumpParameters
+
+    profile = _profile(duration, 0.0)
+    return JumpParameters(pushoff_duration=duration, jump_height=profile.jump_height)
+
+
+def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
+    """The paper's com-zmp push-off rolled out with the OCP's integrator: a feasible guess.
+
+    Eq. 17 with PD on the COM, the torques clipped to the bounds, integrated by the OCP's
+    symplectic Euler (no gap between the nodes).
+    """
+    model = models.stance
+    state, data = wbc.RobotState(model), model.createData()
+    pin.centerOfMass(model, data, q0)
+    profile = _profile(n * dt, float(data.com[0][2]))
+    pinv = np.linalg.pinv(B)
+    x = np.concatenate((q0, np.zeros(model.nv)))
+    xs, us = [x.copy()], []
+    for k in range(n):
+        q, v = x[: model.nq], x[model.nq :]
+        state.update(q, v)
+        t = k * dt
+        az = (
+            profile.acceleration(t)
+            + 100.0 * (profile.position(t) - state.com[2])
+            + 20.0 * (profile.velocity(t) - state.com_velocity[2])
+        )
+        ax = -100.0 * (state.com[0] - models.toe_x) - 20.0 * state.com_velocity[0]
+        qdd = wbc.com_zmp_control(state, -1.2, ax, az, models.toe_x).qdd
+        u = np.clip(pinv @ pin.rnea(model, data, q, v, qdd), -1.0, 1.0)
+        a = pin.aba(model, data, q, v, B @ u)
+        v = v + dt * a
+        x = np.concatenate((q + dt * v, v))
+        xs.append(x.copy())
+        us.append(u)
+    return xs, us
+
+
+def optimal_push_off(
+    effort_scale: float = 1.0,
+    contact: str = "physical",
+    duration: float = 0.3,
+    dt: float = 0.004,
+    mu: float = 0.8,
+    crouch=CROUCH,
+    models: wbc.JumperModels | None = None,
+    max_iterations: int = 200,
+) -> OptimalPushOff:
+    """The push-off from the crouch at rest that gives the highest apex, within the limits.
+
+    Args:
+        effort_scale: a factor > 0 on the URDF's efforts.
+        contact: "physical" (the toe's torque withheld) or "ideal" (any toe moment).
+        duration: the push-off's duration [s], in [0.1, 1]; the take-off at its end.
+        dt: the nodes' step [s], in [1e-3, 1e-2].
+        mu: friction coefficient at the toe, > 0.
+        crouch: the start's (ankle, knee, hip) [rad], at rest with the COM above the toe.
+        models: the jumper's (``wbc.load_models()`` by default).
+        max_iterations: box-FDDP's iterations per penalty weight.
+
+    Raises:
+        InvalidParameter: a bad argument, named.
+    """
+    import crocoddyl
+
+    from ..simulate import initial_crouch
+    from .model import StancePushOff
+
+    def number(name, value, lo, hi, expected):
+        try:
+            value = positive(name, value, expected)
+        except wbc.InvalidInput:
+            raise InvalidParameter(name, value, expected) from None
+        if not lo <= value <= hi:
+            raise InvalidParameter(name, value, expected)
+        return value
+
+    effort_scale = number("effort_scale", effort_scale, 0.0, 10.0, "a factor in (0, 10]")
+    check_choice("contact", contact, CONTACTS)
+    duration = number("duration", duration, 0.1, 1.0, "a duration in [0.1, 1] s")
+    dt = number("dt", dt, 1e-3, 1e-2, "a step in [1e-3, 1e-2] s")
+    mu = number("mu", mu, 0.0, 5.0, "a friction coefficient in (0, 5]")
+    if models is None:
+        models = wbc.load_models()
+    model = models.stance
+    q0 = initial_crouch(models, crouch)
+    n = max(int(round(duration / dt)), 2)
+    B = _actuation(model, contact, effort_scale)
+    effort = B.sum(axis=1)
+    running = [StancePushOff(model, effort, mu, last=(k == n - 1)) for k in range(n)]
+    terminal = StancePushOff(model, effort, mu, terminal=True)
+    problem = crocoddyl.ShootingProblem(
+        np.concatenate((q0, np.zeros(model.nv))),
+        [crocoddyl.IntegratedActionModelEuler(m, dt) for m in running],
+        crocoddyl.IntegratedActionModelEuler(terminal, 0.0),
+    )
+    xs, us = _warm_start(models, q0, n, dt, B)
+    solver = crocoddyl.SolverBoxFDDP(problem)
+    solver.th_stop = 1e-6  # (at 1e-9 every penalty ran its 200 iterations)
+    start, iterations, converged = time.perf_counter(), 0, False
+    for weight in PENALTIES:
+        for m in (*running, terminal):
+            m.penalty = weight
+        converged = solver.solve(xs, us, max_iterations, True)
+        iterations += solver.iter
+        xs, us = list(solver.xs), list(solver.us)
+    solve_time = time.perf_counter() - start
+    x, u = np.array(xs), np.array(us)
+    return _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
+                   solve_time, converged)  # fmt: skip
+
+
+def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
+            solve_time, converged) -> OptimalPushOff:  # fmt: skip
+    model = models.stance
+    data = model.createData()
+    nv, mass = model.nv, pin.computeTotalMass(model)
+    tau = u @ B.T
+    grf, vz = [], []
+    for k in range(len(u)):
+        q, v = x[k, :nv], x[k, nv:]
+        a = pin.aba(model, data, q, v, tau[k])
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+        f = data.dhg.linear - mass * model.gravity.linear
+        grf.append((f[0], f[2]))
+        vz.append(data.hg.linear[2] / mass)
+    grf = np.array(grf)
+    lo = np.concatenate((model.lowerPositionLimit, -model.velocityLimit))
+    hi = np.concatenate((model.upperPositionLimit, model.velocityLimit))
+    over = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)
+    over[:, 0] = over[:, nv] = 0.0  # the toe hinge: no range, no motor
+    pdata = terminal.createData()
+    apex = terminal.apex(pdata, x[-1])
+    com, vcom = pdata.pin.com[0], pdata.pin.vcom[0]
+    violation = {
+        "range": float(over[:, 1:nv].max(initial=0.0)),
+        "velocity": float(over[:, nv + 1 :].max(initial=0.0)),
+        "normal_force": float(np.maximum(-grf[:, 1], 0.0).max(initial=0.0)),
+        "friction": float(np.maximum(np.abs(grf[:, 0]) - mu * grf[:, 1], 0.0).max(initial=0.0)),
+        "countermovement": float(np.maximum(-np.array(vz), 0.0).max(initial=0.0)),
+    }
+    gains = np.array([np.asarray(K) for K in solver.K])
+    return OptimalPushOff(
+        models=models,
+        contact=contact,
+        effort_scale=effort_scale,
+        mu=mu,
+        dt=dt,
+        t=np.arange(len(x)) * dt,
+        x=x,
+        u=u,
+        tau=tau,
+        gains=gains,
+        grf=grf,
+        apex=float(apex),
+        takeoff_com=(float(com[0]), float(com[2])),
+        takeoff_com_velocity=(float(vcom[0]), float(vcom[2])),
+        iterations=int(iterations),
+        solve_time=float(solve_time),
+        converged=bool(converged),
+        violation=violation,
+    )

@@ -1,0 +1,185 @@
+"""Issue 28, first part: the push-off's optimal-control problem (sim.optimal) on box-FDDP.
+
+Checked against the physics, not the solver: Pinocchio's ABA reproduces every node from the
+last with the OCP's integrator, the torques are within the efforts, the joints within their
+ranges, and the ground force (from the RNEA's toe hinge, an independent computation) pushes
+and stays in the cone; the model's analytical derivatives are its finite differences; the
+optimum jumps higher than the paper's push-off; the tracked run takes off where the optimum
+does, within the limits.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import sim
+import wbc
+from sim.optimal import model as ocp_model
+from sim.optimal import optimal_push_off
+
+DT = 0.01  # coarse nodes: the solve takes a few seconds (the CLI's default is 4 ms)
+
+
+@pytest.fixture(scope="module")
+def models():
+    return wbc.load_models()
+
+
+@pytest.fixture(scope="module")
+def optimum(models):
+    return optimal_push_off(dt=DT, models=models)
+
+
+def test_pinocchio_reproduces_every_node_with_the_solvers_integrator(optimum, models):
+    model, data = models.stance, models.stance.createData()
+    nv, dt = model.nv, optimum.dt
+    worst = 0.0
+    for k in range(len(optimum.u)):
+        q, v = optimum.x[k, :nv], optimum.x[k, nv:]
+        a = pin.aba(model, data, q, v, optimum.tau[k])
+        v_next = v + dt * a  # Crocoddyl's Euler: symplectic
+        x_next = np.concatenate((q + dt * v_next, v_next))
+        worst = max(worst, float(np.abs(x_next - optimum.x[k + 1]).max()))
+    assert worst < 1e-8, worst
+    assert np.array_equal(optimum.x[0][nv:], np.zeros(nv))  # from rest
+    np.testing.assert_allclose(optimum.x[0][:nv], sim.simulate(t_max=0.1).rows[0][4:8])
+
+
+def test_torques_ranges_ground_force_and_friction_hold_at_every_node(optimum, models):
+    model, data = models.stance, models.stance.createData()
+    nv = model.nv
+    effort = model.effortLimit[1:]
+    assert np.all(optimum.tau[:, 0] == 0.0)  # the physical toe gives no moment
+    assert np.all(np.abs(optimum.tau[:, 1:]) <= effort + 1e-9)
+    assert np.abs(optimum.tau[:, 1:]).max(axis=0).min() > 0.99 * effort.min()  # they bind
+    q, v = optimum.x[:, :nv], optimum.x[:, nv:]
+    assert np.all(q[:, 1:] >= model.lowerPositionLimit[1:] - 1e-9)
+    assert np.all(q[:, 1:] <= model.upperPositionLimit[1:] + 1e-9)
+    assert np.all(np.abs(v[:, 1:]) <= model.velocityLimit[1:] + 1e-9)
+    weight = pin.computeTotalMass(model) * 9.81
+    for k in range(len(optimum.u)):
+        a = pin.aba(model, data, q[k], v[k], optimum.tau[k])
+        (fx, fz), toe = wbc.ground_reaction(model, data, q[k], v[k], a)  # the RNEA's hinge
+        np.testing.assert_allclose((fx, fz), optimum.grf[k], atol=1e-6 * weight)
+        assert abs(toe) < 1e-6
+        assert fz >= -1e-9 * weight and abs(fx) <= optimum.mu * fz + 1e-9 * weight, (k, fx, fz)
+    # the last node: the least normal force the push-off asks, 0.05 body weights (the take-off
+    # follows, where the simulator finds it)
+    assert optimum.grf[-1, 1] <= 0.0501 * weight < 0.01 * optimum.grf[:, 1].max()
+    assert all(value < 1e-4 for value in optimum.violation.values()), optimum.violation
+
+
+def test_the_apex_is_the_ballistic_height_of_the_take_off_state(optimum, models):
+    model, data = models.stance, models.stance.createData()
+    nv = model.nv
+    pin.centerOfMass(model, data, optimum.x[-1, :nv], optimum.x[-1, nv:])
+    vz = data.vcom[0][2]
+    assert vz > 0
+    assert optimum.apex == pytest.approx(data.com[0][2] + vz**2 / (2 * 9.81), abs=1e-12)
+    assert optimum.takeoff_com_velocity[1] == pytest.approx(vz, abs=1e-12)
+
+
+def test_the_optimum_jumps_higher_than_the_papers_push_off(optimum):
+    paper = sim.simulate(contact="physical").summary["apex_com_z"]
+    assert optimum.apex > paper + 0.2, (optimum.apex, paper)
+    assert optimum.converged
+
+
+def _fd(f, x, eps=1e-6):
+    cols = []
+    for i in range(len(x)):
+        dx = np.zeros_like(x)
+        dx[i] = eps
+        cols.append((f(x + dx) - f(x - dx)) / (2 * eps))
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("terminal", [False, True], ids=["node", "take-off"])
+def test_the_models_derivatives_are_its_finite_differences(models, terminal):
+    model = models.stance
+    effort = model.effortLimit.copy()
+    effort[0] = 0.0
+    node = ocp_model.StancePushOff(model, effort, 0.8, terminal=terminal)
+    node.penalty = 10.0
+    data = node.createData()
+    rng = np.random.default_rng(3)
+    x = np.concatenate(([0.45, 0.3, -1.5, 1.0], rng.normal(0.0, 2.0, 4)))
+    x[4] = abs(x[4]) + 1.0  # moving up (the apex's max(ż, 0) away from its kink)
+    u = rng.uniform(-0.6, 0.6, node.nu)
+    if terminal:
+        u = None
+
+    def out(x_, u_, what):
+        node.calc(data, x_, u_)
+        return np.array(getattr(data, what), dtype=float).copy()
+
+    node.calc(data, x, u)
+    node.calcDiff(data, x, u)
+    if terminal:
+        grad = _fd(lambda y: np.array([out(y, None, "cost")]), x)[0]
+        np.testing.assert_allclose(data.Lx, grad, rtol=1e-5, atol=1e-6)
+        return
+    Fx, Fu = np.array(data.Fx), np.array(data.Fu)
+    Gx, Gu = np.array(data.Gx), np.array(data.Gu)
+    np.testing.assert_allclose(Fx, _fd(lambda y: out(y, u, "xout"), x), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(Fu, _fd(lambda w: out(x, w, "xout"), u), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(Gx, _fd(lambda y: out(y, u, "g"), x), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(Gu, _fd(lambda w: out(x, w, "g"), u), rtol=1e-5, atol=1e-6)
+
+
+def test_the_tracked_push_off_takes_off_where_the_optimum_does_within_the_limits(optimum, models):
+    result = optimum.simulate()
+    s = result.summary
+    assert s["controller"] == "optimal"
+    assert abs(s["takeoff_time"] - optimum.duration) < 2 * optimum.dt, s["takeoff_time"]
+    # the tracked (RK4, 1 ms) rises at least as high as the OCP's coarse nodes say
+    assert s["takeoff_com_velocity"][1] >= 0.95 * optimum.takeoff_com_velocity[1]
+    effort = models.stance.effortLimit[1:]
+    peak = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
+    assert np.all(peak <= effort * (1 + 1e-9)), peak
+    assert s["max_friction_ratio"] <= 0.8 and s["min_normal_force"] >= 0.0
+
+
+def test_bad_input_is_a_named_error():
+    for kwargs, name in (
+        ({"effort_scale": 0.0}, "effort_scale"),
+        ({"duration": 5.0}, "duration"),
+        ({"contact": "sticky"}, "contact"),
+        ({"dt": float("nan")}, "dt"),
+        ({"crouch": (0.5, -3.0, 1.4)}, "crouch"),
+    ):
+        with pytest.raises(wbc.JumperError, match=name):
+            optimal_push_off(**kwargs)
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "jumper", "optimize", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_writes_the_tracked_jumps_files_and_refuses_bad_input(tmp_path):
+    out = tmp_path / "opt"
+    proc = _cli("--dt", str(DT), "--no-animation", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "optimum (physical, efforts x 1): apex" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["controller"] == "optimal" and summary["contact"] == "physical"
+    assert (out / "trajectory.csv").is_file() and (out / "joints.png").is_file()
+    for args, text in (
+        (["--effort-scale", "0"], "effort_scale = 0.0"),
+        (["--duration", "5"], "duration = 5.0"),
+        (["--contact", "sticky"], "invalid choice"),
+    ):
+        bad = tmp_path / "bad"
+        proc = _cli(*args, "--out", str(bad))
+        assert proc.returncode == 2 and text in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+        assert not bad.exists()
