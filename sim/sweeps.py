@@ -552,13 +552,16 @@ class DaskExecutor:
             self.client.submit(run_case, *job, key=f"jumper-case-{job[0]}-{token}") for job in jobs
         ]
         index = {f.key: job for f, job in zip(self._futures, jobs, strict=True)}
-        finished = as_completed(self._futures, loop=self.client.loop)
+        # with results: fetched in the client's thread, so a result lost with its worker (killed
+        # between the case's end and the fetch: Dask then waits for it to be run again, on no
+        # worker) leaves this loop polling, not blocked in future.result() for ever
+        finished = as_completed(self._futures, loop=self.client.loop, with_results=True)
         alone_since = None  # when the cluster was first seen without a worker
         checked = time.monotonic()
         while not finished.is_empty():
             batch = finished.next_batch(block=False)
-            for future in batch:
-                yield self._row(future, index)
+            for future, result in batch:
+                yield self._row(future, result, index)
             if batch:
                 alone_since = None
                 continue
@@ -586,15 +589,20 @@ class DaskExecutor:
             return False
 
     @staticmethod
-    def _row(future, index) -> list[str]:
-        try:
-            return future.result()
-        except Exception as exc:  # the worker died under the case (KilledWorker)
-            i, values, names, _ = index[future.key]
-            cells = [str(i), *(format_cell(values[n]) for n in names)]
-            # the type only: the message holds the sweep's own task key
-            reason = f"{type(exc).__name__}: the Dask worker running this case was lost"
-            return [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
+    def _row(future, result, index) -> list[str]:
+        """The case's row, from :func:`run_case`'s list or Dask's failure.
+
+        A failed task gives ``(type, exception, traceback)`` (the worker died under the case:
+        KilledWorker), a cancelled one an exception.
+        """
+        if isinstance(result, list):
+            return result
+        failure = result[0] if isinstance(result, tuple) else type(result)
+        i, values, names, _ = index[future.key]
+        cells = [str(i), *(format_cell(values[n]) for n in names)]
+        # the type only: the message holds the sweep's own task key
+        reason = f"{failure.__name__}: the Dask worker running this case was lost"
+        return [*cells, "error", reason, *([""] * len(SUMMARY_COLUMNS))]
 
     def start(self) -> None:
         """Nothing to start: the cluster runs already."""

@@ -11,6 +11,7 @@ import contextlib
 import http.server
 import json
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -216,49 +217,90 @@ def test_a_tampered_sweep_csv_is_refused_on_resume(tmp_path, capsys, rows, needl
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
-def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
-    """Its cases were queued on a cluster left without a worker and the sweep waited silently,
-    for ever; now it stops once there has been no worker for the executor's timeout (10 s), the
-    finished cases kept for --resume."""
+@contextlib.contextmanager
+def _dask_cluster(tmp_path, env=None):
+    """A Dask scheduler on a free port (its address) and a way to start workers without a
+    nanny (the worker's process is the worker: a nanny would start another); all killed after."""
     dask = str(Path(sys.executable).parent / "dask")
     file = tmp_path / "scheduler.json"
     log = open(tmp_path / "dask.log", "w")
     common = ["--no-dashboard"]
-    scheduler = subprocess.Popen(
-        [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", *common],
-        stdout=log,
-        stderr=subprocess.STDOUT,
-    )
-    procs = [scheduler]
+    procs = []
+
+    def start(*command, **kwargs):
+        proc = subprocess.Popen(list(command), **kwargs)
+        procs.append(proc)
+        return proc
+
+    def worker():
+        command = [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1"]
+        return start(*command, "--no-nanny", *common, stdout=log, stderr=subprocess.STDOUT)
+
     try:
+        scheduler_env = {**os.environ, **(env or {})}
+        command = [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", *common]
+        start(*command, stdout=log, stderr=subprocess.STDOUT, env=scheduler_env)
         deadline = time.monotonic() + 60
         while not file.exists() and time.monotonic() < deadline:
             time.sleep(0.1)
-        address = json.loads(file.read_text())["address"]
-        # no nanny: the worker's process is the worker (a nanny would start another)
-        worker = subprocess.Popen(
-            [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1", "--no-nanny"]
-            + common,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-        )
-        procs.append(worker)
+        yield json.loads(file.read_text())["address"], worker, start
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=30)
+        log.close()
+
+
+def _rows(out: Path, at_least: int, within: float = 120) -> None:
+    deadline = time.monotonic() + within
+    table = out / "sweep.csv"
+    while time.monotonic() < deadline and not (
+        table.exists() and table.read_text().count("\n") >= at_least + 1
+    ):
+        time.sleep(0.05)
+
+
+def _sweep_command(address: str, out: Path, *grid: str) -> list[str]:
+    command = [sys.executable, "-m", "sim.cli", "sweep", "--scheduler", address]
+    for axis in grid:
+        command += ["--grid", axis]
+    return [*command, "--grid", "dt=1e-4", "--out", str(out), "--quiet"]
+
+
+def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
+    """Its cases were queued on a cluster left without a worker and the sweep waited silently,
+    for ever; now it stops once there has been no worker for the executor's timeout (10 s), the
+    finished cases kept for --resume.
+
+    The worst moment: a case finished on the worker, its result not yet fetched by the sweep, when
+    the worker dies (the sweep is stopped, SIGSTOP, over that moment). Dask then waits for the lost
+    result to be computed again, on no worker; the sweep blocked in ``future.result()`` for ever
+    (CI, stop 36: the race hit by chance). It fetches results in the client's thread now.
+    """
+    from distributed import Client
+
+    def in_memory(dask_scheduler):
+        return sum(task.state == "memory" for task in dask_scheduler.tasks.values())
+
+    with _dask_cluster(tmp_path) as (address, worker, start):
+        worker = worker()
         out = tmp_path / "s"
-        sweep = subprocess.Popen(
-            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "jump_height=0.3,0.31,0.32"]
-            + ["--grid", "mu=0.5,0.6,0.7,0.8", "--grid", "dt=1e-4", "--scheduler", address]
-            + ["--out", str(out), "--quiet"],
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        procs.append(sweep)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and not (
-            (out / "sweep.csv").exists() and (out / "sweep.csv").read_text().count("\n") >= 2
-        ):
-            time.sleep(0.05)
+        grid = ("jump_height=0.3,0.31,0.32", "mu=0.5,0.6,0.7,0.8")
+        sweep = start(*_sweep_command(address, out, *grid), stderr=subprocess.PIPE, text=True)
+        _rows(out, 1)
         assert sweep.poll() is None, "the sweep ended before the worker died"
-        worker.kill()
+        os.kill(sweep.pid, signal.SIGSTOP)
+        try:
+            with Client(address, set_as_default=False, timeout="30s") as client:
+                deadline = time.monotonic() + 60
+                while client.run_on_scheduler(in_memory) < 2 and time.monotonic() < deadline:
+                    time.sleep(0.05)  # a second case done, its result held on the worker
+                assert client.run_on_scheduler(in_memory) >= 2
+            worker.kill()
+            worker.wait(timeout=30)
+        finally:
+            os.kill(sweep.pid, signal.SIGCONT)
         killed = time.monotonic()
         _, err = sweep.communicate(timeout=90)
         assert time.monotonic() - killed < 40
@@ -268,9 +310,27 @@ def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
         table = (out / "sweep.csv").read_text().splitlines()
         assert 2 <= len(table) < 13
         assert not json.loads((out / "sweep.json").read_text())["complete"]
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait(timeout=30)
-        log.close()
+
+
+def test_a_case_whose_dask_worker_dies_under_it_is_an_error_row_and_the_sweep_goes_on(tmp_path):
+    """A scheduler that retries no task (allowed-failures 0) fails the case whose worker was
+    killed under it (KilledWorker): its row says so, and the other cases run on a new worker.
+    The scheduler sends a one-thread worker up to two cases ahead (worker-saturation 1.1): both
+    are lost with it."""
+    env = {"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
+    with _dask_cluster(tmp_path, env) as (address, worker, start):
+        first = worker()
+        out = tmp_path / "s"
+        command = _sweep_command(address, out, "jump_height=0.3,0.31,0.32")
+        sweep = start(*command, stderr=subprocess.PIPE, text=True)
+        _rows(out, 1)
+        first.kill()  # under the second case (one thread: the cases run one after the other)
+        first.wait(timeout=30)
+        worker()
+        _, err = sweep.communicate(timeout=120)
+        assert sweep.returncode == 0 and not err.strip(), err
+    rows = (out / "sweep.csv").read_text().splitlines()[1:]
+    lost = [r for r in rows if ",error,KilledWorker: the Dask worker running this case" in r]
+    assert len(rows) == 3 and 1 <= len(lost) <= 2, rows
+    assert all(",landed," in r for r in rows if r not in lost), rows
+    assert json.loads((out / "sweep.json").read_text())["complete"]
