@@ -98,21 +98,30 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
         driver.execute_script(
             "viewer.scene_tree.children['meshcat'].children['talos'].object.visible = false;"
         )
-        time.sleep(0.5)
-        hidden = driver.get_screenshot_as_png()
-        assert changed_pixels(shown, hidden) > 2000
-        later = driver.execute_script(SCENE, "talos")
-        moved = False
-        for _ in range(20):
+        deadline, changed = time.monotonic() + 30, 0
+        while changed <= 2000 and time.monotonic() < deadline:  # a software-rendered frame
             time.sleep(0.2)
-            later = driver.execute_script(SCENE, "talos")
-            moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
-        assert moved, "the animation does not advance"
+            changed = changed_pixels(shown, driver.get_screenshot_as_png())
+        assert changed > 2000, changed
+        assert moves(driver, "talos", scene), "the animation does not advance"
         assert not js_errors(driver), js_errors(driver)
 
 
-def wait_for_meshes(driver, robot: str, n: int, timeout: float = 60.0) -> dict:
-    """The page's scene once its ``n`` meshes of ``robot`` are loaded (asserts within timeout)."""
+def moves(driver, robot: str, scene: dict, timeout: float = 30.0) -> bool:
+    """Whether the page's COM mark of ``robot`` leaves where ``scene`` saw it within ``timeout``
+    seconds (polled: a loaded machine draws the ~40 meshes of a frame slowly)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        time.sleep(0.2)
+        later = driver.execute_script(SCENE, robot)
+        if not np.allclose(later["com"], scene["com"], atol=1e-4):
+            return True
+    return False
+
+
+def wait_for_meshes(driver, robot: str, n: int, timeout: float = 300.0) -> dict:
+    """The page's scene once its ``n`` meshes of ``robot`` are loaded (asserts within timeout:
+    it returns as soon as they are, ~30 s for talos here, software WebGL)."""
     deadline, scene = time.monotonic() + timeout, None
     while time.monotonic() < deadline:
         try:

@@ -295,12 +295,11 @@ def test_a_controller_without_contact_has_the_free_floating_dynamics():
 def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
     """``jumper view --robot talos``: a live meshcat page on 127.0.0.1 with every visual mesh
     of talos loaded and the COM mark moving; Ctrl-C stops it and its server."""
-    import time
 
     from sim.humanoid import load_humanoid
     from sim.humanoid.view import visual_model
 
-    from .test_humanoid_balance import SCENE, wait_for_meshes
+    from .test_humanoid_balance import moves, wait_for_meshes
     from .test_viewer import chromium, js_errors, start_view, stop
 
     proc, url = start_view("--robot", "talos", "--port", "0")
@@ -312,12 +311,7 @@ def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
                 humanoid = load_humanoid("talos")
 
             scene = wait_for_meshes(driver, "talos", len(visual_model(Talos()).geometryObjects))
-            moved = False
-            for _ in range(25):
-                time.sleep(0.2)
-                later = driver.execute_script(SCENE, "talos")
-                moved = moved or not np.allclose(later["com"], scene["com"], atol=1e-4)
-            assert moved, "the animation does not advance"
+            assert moves(driver, "talos", scene), "the animation does not advance"
             assert not js_errors(driver, ("/favicon.ico",)), js_errors(driver, ("/favicon.ico",))
         assert proc.poll() is None  # still serving
     finally:

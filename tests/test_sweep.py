@@ -94,7 +94,11 @@ def dask_cluster(tmp_path_factory):
         for proc in procs:
             proc.terminate()
         for proc in procs:
-            proc.wait(timeout=30)
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:  # a graceful end is not what is tested
+                proc.kill()
+                proc.wait(timeout=30)
         for log in logs:
             log.close()
 
@@ -151,7 +155,9 @@ EIGHT = [
 
 def started(out, lines):
     """The EIGHT sweep started into ``out``, once its sweep.csv holds ``lines`` lines."""
-    cmd = [sys.executable, "-m", "sim.cli", "sweep", *EIGHT, "--out", str(out), "--quiet"]
+    # two workers, as on this machine: with a worker per case (8 cores) they would all end at once
+    cmd = [sys.executable, "-m", "sim.cli", "sweep", *EIGHT, "--workers", "2"]
+    cmd += ["--out", str(out), "--quiet"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline:
@@ -163,7 +169,7 @@ def started(out, lines):
 
 def test_sigint_leaves_the_finished_cases_and_resume_completes_them(tmp_path):
     whole = tmp_path / "whole"
-    assert jumper(*EIGHT, "--out", str(whole), "--quiet").returncode == 0
+    assert jumper(*EIGHT, "--workers", "2", "--out", str(whole), "--quiet").returncode == 0
     cut = tmp_path / "cut"
     proc = started(cut, 3)
     proc.send_signal(signal.SIGINT)

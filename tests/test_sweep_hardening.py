@@ -324,9 +324,16 @@ def test_a_case_whose_dask_worker_dies_under_it_is_an_error_row_and_the_sweep_go
         command = _sweep_command(address, out, "jump_height=0.3,0.31,0.32")
         sweep = start(*command, stderr=subprocess.PIPE, text=True)
         _rows(out, 1)
-        first.kill()  # under the second case (one thread: the cases run one after the other)
-        first.wait(timeout=30)
+        # held under the second case (one thread: the cases run one after the other) while a
+        # second worker joins, then killed: the sweep is never left without a worker
+        os.kill(first.pid, signal.SIGSTOP)
         worker()
+        from distributed import Client
+
+        with Client(address, set_as_default=False, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=120)
+        first.kill()
+        first.wait(timeout=30)
         _, err = sweep.communicate(timeout=120)
         assert sweep.returncode == 0 and not err.strip(), err
     rows = (out / "sweep.csv").read_text().splitlines()[1:]

@@ -514,7 +514,7 @@ return [p(0, 0, 1), p(0.5, 0, 1), p(0, 0, 1.5)];
 """
 
 
-def wait_for_links(driver, timeout=20.0):
+def wait_for_links(driver, timeout=60.0):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         links = driver.execute_script(LINK_MATRICES)
@@ -560,7 +560,7 @@ def check_page(driver, frames, url, ignore=(), keyframes=True):
     assert pixels["skin"][0] > 300 and pixels["shirt"][0] > 300, pixels
     assert pixels["shirt"][1] < pixels["skin"][1], pixels  # the trunk above the legs
     # it moves
-    deadline, moved = time.monotonic() + 5.0, False
+    deadline, moved = time.monotonic() + 30.0, False  # on the first change
     while not moved and time.monotonic() < deadline:
         time.sleep(0.2)
         later = driver.execute_script(LINK_MATRICES)
@@ -623,15 +623,10 @@ def test_live_page_in_chromium(browser, live, frames, short_result):
     clock = browser.find_element("id", "jumper-clock")
     for i in (2, len(frames) // 2):
         browser.execute_script(SEEK, i)
-        time.sleep(0.2)
-        match = CLOCK.fullmatch(clock.text)
-        assert match and abs(float(match[1]) - frames[i].time) < 1e-3, (clock.text, i)
+        assert eventually(lambda i=i: shows_time(clock, frames[i].time)), (clock.text, i)
     assert clock.screenshot_as_png
     browser.execute_script(PLAY)  # and it plays on from there
-    deadline, moved = time.monotonic() + 5.0, False
-    while not moved and time.monotonic() < deadline:
-        time.sleep(0.2)
-        moved = browser.execute_script(LINK_MATRICES) != paused
+    moved = eventually(lambda: browser.execute_script(LINK_MATRICES) != paused, 30.0)
     assert moved, "play does not resume the animation"
     assert not js_errors(browser, ("/favicon.ico",)), js_errors(browser, ("/favicon.ico",))
     assert proc.poll() is None  # still serving
@@ -671,12 +666,31 @@ def test_show_displays_in_chromium(browser, short_result, tmp_path):
     browser.switch_to.frame(browser.find_element("tag name", "iframe"))
     try:
         assert set(viewer.LINKS) <= set(wait_for_links(browser))
-        assert not js_errors(browser), js_errors(browser)
+        # a favicon's 404 the live page before it logged late (Chromium fetches it after load)
+        assert not js_errors(browser, ("/favicon.ico",)), js_errors(browser, ("/favicon.ico",))
     finally:
         browser.switch_to.default_content()
 
 
 CLOCK = re.compile(r"t = (\d+\.\d{3}) s · (push-off|flight|landing|at rest|fallen)")
+
+
+def eventually(condition, timeout: float = 10.0) -> bool:
+    """Whether ``condition()`` holds within ``timeout`` seconds, polled every 50 ms: the page's
+    clock and marks are redrawn by a 50 ms timer, and a loaded machine's software WebGL can take
+    longer than a fixed sleep."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def shows_time(clock, t: float):
+    """The clock reads ``t`` (to its 1 ms; whatever the phase's words after it), or None."""
+    match = re.match(r"t = (\d+\.\d{3}) s · ", clock.text)
+    return match if match and abs(float(match[1]) - t) < 1e-3 else None
 
 
 def swatches(png: bytes) -> dict:
@@ -711,7 +725,7 @@ def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
     assert min(shot.values()) > 10, shot  # each mark drawn in its scene colour
     clock = browser.find_element("id", "jumper-clock")
     seen = []
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + 30.0  # on the third time seen
     while len({s[0] for s in seen}) < 3 and time.monotonic() < deadline:
         match = CLOCK.fullmatch(clock.text)
         assert match, clock.text
@@ -725,16 +739,14 @@ def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
     frames = viewer.compute_frames(result)
     for i in (3, next(i for i, f in enumerate(frames) if f.zmp is None)):  # push-off, flight
         browser.execute_script(SEEK, i)
-        time.sleep(0.2)
+        assert eventually(lambda i=i: shows_time(clock, frames[i].time)), (clock.text, i)
         match = CLOCK.fullmatch(clock.text)
         row = np.searchsorted(times, frames[i].time)
-        assert abs(float(match[1]) - frames[i].time) < 1e-3, (clock.text, frames[i].time)
         assert match[2] == viewer.PHASE_LABEL[str(phases[row])]
     end = browser.find_element("id", "jumper-end")
     assert not end.is_displayed()
     browser.execute_script(SEEK, len(frames) - 1)
-    time.sleep(0.2)
-    assert end.is_displayed() and end.text == f"fallen: {result.summary['reason']}"
+    assert eventually(end.is_displayed) and end.text == f"fallen: {result.summary['reason']}"
     assert CLOCK.fullmatch(clock.text)[2] == "fallen"
     assert not js_errors(browser), js_errors(browser)
 
@@ -769,11 +781,11 @@ def test_a_human_foot_page_shows_the_heel_contact_and_the_cop(browser, tmp_path)
     clock = browser.find_element("id", "jumper-clock")
     for i, shown, words in ((flat, True, "foot flat"), (flight, False, "airborne")):
         browser.execute_script(SEEK, i)
-        time.sleep(0.2)
+        assert eventually(lambda i=i: shows_time(clock, frames[i].time)), (clock.text, i)
         assert browser.execute_script(HEEL_SHOWN) is shown, (i, shown)
         assert clock.text.endswith(words), clock.text
     browser.execute_script(SEEK, flat)
-    time.sleep(0.2)
+    assert eventually(lambda: shows_time(clock, frames[flat].time)), clock.text
     from PIL import Image
 
     rgb = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
