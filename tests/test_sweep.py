@@ -113,6 +113,17 @@ def test_twelve_cases_the_same_on_local_processes_and_on_dask(local_twelve, dask
     assert info["complete"] and info["done"] == info["cases"] == 12
 
 
+def test_the_papers_best_searched_on_dask_is_the_local_search(dask_cluster):
+    """Issue 28, item 3: CMA-ES's cases run on a sweep's executors, Dask's as the local one."""
+    from sim.optimal.paper_best import paper_best
+
+    args = {"seed": 2, "generations": 2, "popsize": 4}
+    on_dask = paper_best(0.9, "physical", scheduler=dask_cluster, **args)
+    local = paper_best(0.9, "physical", workers=2, **args)
+    assert on_dask.executor == f"dask {dask_cluster}" and local.executor == "local"
+    assert on_dask.rows == local.rows and on_dask.parameters == local.parameters
+
+
 def test_the_twelve_rows(local_twelve):
     table = rows(local_twelve / "sweep.csv")
     header, body = table[0], table[1:]

@@ -32,12 +32,36 @@ def add_parser(sub) -> None:
     opt.add_argument("--mu", type=float, default=0.8, help="friction coefficient [0.8]")
     opt.add_argument("--out", type=Path, required=True, help="folder for the tracked jump's files")
     opt.add_argument("--no-animation", action="store_true", help="skip animation.html")
+    search = opt.add_mutually_exclusive_group()
+    search.add_argument(
+        "--paper-best",
+        action="store_true",
+        help="instead: the paper's com-zmp push-off at its best within the limits, CMA-ES over "
+        "its profile and coupling; writes search.csv, search.json and best/ (the best case)",
+    )
+    search.add_argument(
+        "--random",
+        type=int,
+        metavar="N",
+        help="instead: seeded random com-zmp push-offs until N are feasible (the optimum's "
+        "empirical check); writes as --paper-best",
+    )
+    opt.add_argument("--seed", type=int, default=1, help="the search's seed (CMA-ES: >= 1) [1]")
+    opt.add_argument("--generations", type=int, default=40, help="CMA-ES iterations [40]")
+    opt.add_argument("--popsize", type=int, default=12, help="CMA-ES candidates each [12]")
+    opt.add_argument("--workers", type=int, help="the search's local worker processes [every core]")
+    opt.add_argument(
+        "--scheduler", help="run the search's cases on a Dask scheduler (tcp://host:8786)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Solve, track the optimum in the simulator, write its case files, print the numbers."""
     from ..outputs import check_case_folder, prepare_out_dir, write_case
     from . import optimal_push_off
+
+    if args.paper_best or args.random is not None:
+        return _search(args)
 
     check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
     optimum = optimal_push_off(
@@ -64,4 +88,34 @@ def run(args: argparse.Namespace) -> int:
         + (f"apex {apex:.3f} m" if apex is not None else "no flight")
     )
     print(f"files in {out.resolve()}")
+    return 0
+
+
+def _search(args: argparse.Namespace) -> int:
+    """``--paper-best`` or ``--random N``: search, write the folder, print the best."""
+    from .paper_best import check_search_folder, paper_best, random_push_offs, write_search
+
+    check_search_folder(args.out)
+    common = {"workers": args.workers, "scheduler": args.scheduler, "seed": args.seed}
+    if args.paper_best:
+        search = paper_best(
+            args.effort_scale,
+            args.contact,
+            generations=args.generations,
+            popsize=args.popsize,
+            **common,
+        )
+    else:
+        search = random_push_offs(
+            args.effort_scale, args.contact, feasible_count=args.random, **common
+        )
+    write_search(search, args.out, animation=not args.no_animation)
+    what = "CMA-ES" if args.paper_best else "random push-offs"
+    found = ", ".join(f"{k} {v:.4g}" for k, v in search.parameters.items()) or "none feasible"
+    print(
+        f"{what} ({args.contact}, efforts x {args.effort_scale:g}): {len(search.rows)} "
+        f"candidates, {len(search.feasible_rows)} feasible, in {search.wall_time:.1f} s on "
+        f"{search.executor}; best apex {search.apex:.3f} m ({found})"
+    )
+    print(f"files in {Path(args.out).resolve()}")
     return 0
