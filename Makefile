@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test venv lint clean
+.PHONY: demo test test-fast venv lint clean
 
 $(STAMP): pyproject.toml setup.py $(wildcard wbc/engine/*)
 	@echo "jumper: setting up $(VENV) from pyproject.toml (the first time takes 3-5 minutes)"
@@ -26,6 +26,13 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+# the suite without the slow, browser, Dask and notebook tests (pyproject.toml's markers): for
+# the edit-test loop; `make test` (what CI runs) runs them all
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow and not browser and not dask and not notebook"
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 

@@ -214,6 +214,7 @@ def test_paper_stacks_agree_with_the_urdf_limits(models, rng, name, moment):
     tally.mostly_same(0.95, 0.3)
 
 
+@pytest.mark.slow
 def test_effort_scale_binding_second_stage(models, rng):
     """COM z at 8 m/s² with 30 % of the efforts: the second stage on both, torques bounded."""
 
@@ -248,6 +249,7 @@ def test_effort_scale_binding_second_stage(models, rng):
     agree(a, b)
 
 
+@pytest.mark.slow
 def test_limits_that_cannot_be_met_raise_the_same_error(models):
     """Five body weights of normal force with 5 % of the efforts: LimitsInfeasible on both."""
     qf, vf = wbc.stance_to_flight(models, *STANCE)

@@ -197,6 +197,7 @@ def check_limits_independently(models, qf, vf, res, scale, mu, minimum, cop):
     assert np.all(aj >= lo - tol * np.maximum(1, np.abs(lo)))
 
 
+@pytest.mark.slow
 @settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

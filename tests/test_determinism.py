@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 CASES = [
     *[
         {"controller": c, "contact": k}
@@ -54,6 +56,7 @@ def digests(reps: int) -> dict[tuple[int, int], str]:
     return out
 
 
+@pytest.mark.slow
 def test_each_case_repeats_byte_for_byte_in_one_process_and_in_another():
     first = digests(2)
     second = digests(1)

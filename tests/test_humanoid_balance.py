@@ -80,6 +80,7 @@ return {meshes: meshes,
 """
 
 
+@pytest.mark.browser
 def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
     """The self-contained page of a squat: every visual geometry of talos is a mesh loaded,
     drawn on the screen (the picture changes when the robot is hidden), the COM

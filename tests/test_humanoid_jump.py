@@ -292,6 +292,7 @@ def test_a_controller_without_contact_has_the_free_floating_dynamics():
     np.testing.assert_allclose(np.array(result.qdd), a, atol=1e-9)
 
 
+@pytest.mark.browser
 def test_jumper_view_plays_the_jump_live_with_the_meshes_in_chromium():
     """``jumper view --robot talos``: a live meshcat page on 127.0.0.1 with every visual mesh
     of talos loaded and the COM mark moving; Ctrl-C stops it and its server."""

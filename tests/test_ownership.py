@@ -82,6 +82,7 @@ def test_compare_stops_before_any_run_on_a_users_file(tmp_path, capsys, quick_co
     assert quick_compare == []  # not one case was simulated
 
 
+@pytest.mark.slow
 def test_compare_replaces_its_own_files_and_refuses_edited_ones(tmp_path, capsys, quick_compare):
     out = tmp_path / "results"
     args = ["compare", "--out", str(out), "--no-animation"]

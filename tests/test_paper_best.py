@@ -94,6 +94,7 @@ def _cli(*args):
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_search_and_its_best_and_refuses_bad_input(tmp_path):
     out = tmp_path / "best"
     args = ["--paper-best", "--generations", "1", "--popsize", "4", "--no-animation"]

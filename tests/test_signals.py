@@ -79,6 +79,7 @@ def test_sigterm_cleans_up_and_says_so(tmp_path):
     assert_cases_whole(out, all_cases=False)
 
 
+@pytest.mark.slow
 def test_sigkill_debris_is_removed_by_the_rerun(tmp_path):
     out = tmp_path / "out"
     proc = start(out)

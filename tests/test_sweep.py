@@ -91,18 +91,15 @@ def dask_cluster(tmp_path_factory):
             client.wait_for_workers(2, timeout=60)
         yield address
     finally:
+        for proc in procs:  # killed: a graceful end (8 s here) is not what is tested
+            proc.kill()
         for proc in procs:
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:  # a graceful end is not what is tested
-                proc.kill()
-                proc.wait(timeout=30)
+            proc.wait(timeout=30)
         for log in logs:
             log.close()
 
 
+@pytest.mark.dask
 def test_twelve_cases_the_same_on_local_processes_and_on_dask(local_twelve, dask_cluster, tmp_path):
     out = tmp_path / "dask"
     proc = jumper(*TWELVE, "--out", str(out), "--scheduler", dask_cluster, "--quiet")
@@ -113,6 +110,7 @@ def test_twelve_cases_the_same_on_local_processes_and_on_dask(local_twelve, dask
     assert info["complete"] and info["done"] == info["cases"] == 12
 
 
+@pytest.mark.dask
 def test_the_papers_best_searched_on_dask_is_the_local_search(dask_cluster):
     """Issue 28, item 3: CMA-ES's cases run on a sweep's executors, Dask's as the local one."""
     from sim.optimal.paper_best import paper_best
@@ -178,6 +176,7 @@ def started(out, lines):
     return proc
 
 
+@pytest.mark.slow
 def test_sigint_leaves_the_finished_cases_and_resume_completes_them(tmp_path):
     whole = tmp_path / "whole"
     assert jumper(*EIGHT, "--workers", "2", "--out", str(whole), "--quiet").returncode == 0
@@ -314,6 +313,7 @@ def test_sweep_help_names_the_model_error(capsys):
         assert needle in text
 
 
+@pytest.mark.dask
 def test_keep_runs_on_dask_lands_in_the_out_folder(dask_cluster, tmp_path):
     """--keep-runs with a relative --out: the workers (another folder) write where it says."""
     proc = subprocess.run(
@@ -333,6 +333,7 @@ def test_keep_runs_on_dask_lands_in_the_out_folder(dask_cluster, tmp_path):
     )
 
 
+@pytest.mark.dask
 def test_a_scheduler_without_workers_is_an_error_not_a_hang(tmp_path, capsys):
     dask = str(Path(sys.executable).parent / "dask")
     file = tmp_path / "scheduler.json"

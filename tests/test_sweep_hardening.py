@@ -95,6 +95,7 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+@pytest.mark.dask
 @pytest.mark.parametrize("kind", ["silent-tcp", "http", "bytes"])
 def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
     """Issue 31, item 6: Dask's handshake waited without a timeout (an HTTP server: still
@@ -268,6 +269,7 @@ def _sweep_command(address: str, out: Path, *grid: str) -> list[str]:
     return [*command, "--grid", "dt=1e-4", "--out", str(out), "--quiet"]
 
 
+@pytest.mark.dask
 def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
     """Its cases were queued on a cluster left without a worker and the sweep waited silently,
     for ever; now it stops once there has been no worker for the executor's timeout (10 s), the
@@ -312,6 +314,7 @@ def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
         assert not json.loads((out / "sweep.json").read_text())["complete"]
 
 
+@pytest.mark.dask
 def test_a_case_whose_dask_worker_dies_under_it_is_an_error_row_and_the_sweep_goes_on(tmp_path):
     """A scheduler that retries no task (allowed-failures 0) fails the case whose worker was
     killed under it (KilledWorker): its row says so, and the other cases run on a new worker.

@@ -598,6 +598,7 @@ def check_keyframes(driver, frames):
             np.testing.assert_allclose(local, frames[i].links[link], atol=1e-5)
 
 
+@pytest.mark.browser
 def test_static_page_in_chromium(browser, case_dir, frames):
     check_page(browser, frames, (case_dir / "animation.html").as_uri(), keyframes=False)
     check_keyframes(browser, frames)
@@ -606,6 +607,7 @@ def test_static_page_in_chromium(browser, case_dir, frames):
 PLAY = "viewer.animator.play();"
 
 
+@pytest.mark.browser
 def test_live_page_in_chromium(browser, live, frames, short_result):
     """``jumper view``: the jump plays, pauses and scrubs (meshcat's Animations) under the
     static page's legend and clock."""
@@ -632,6 +634,7 @@ def test_live_page_in_chromium(browser, live, frames, short_result):
     assert proc.poll() is None  # still serving
 
 
+@pytest.mark.browser
 def test_a_live_page_whose_server_stopped_pauses_and_says_so(browser, case_dir):
     """Issue 31 (minor): after ``jumper view`` ended, its page went on animating in the browser
     alone. Now, once its WebSocket has closed, the animation pauses and a banner says the
@@ -658,6 +661,7 @@ def test_a_live_page_whose_server_stopped_pauses_and_says_so(browser, case_dir):
     assert all("WebSocket" in e["message"] for e in errors), errors  # its closing, at most
 
 
+@pytest.mark.browser
 def test_show_displays_in_chromium(browser, short_result, tmp_path):
     """What a notebook displays: the iframe, its page inside, the robot in it, no error."""
     notebook_cell = tmp_path / "cell.html"
@@ -709,6 +713,7 @@ def swatches(png: bytes) -> dict:
     return found
 
 
+@pytest.mark.browser
 def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
     """Screenshots: the legend's marks and the clock (time and phase of the frame shown)
     follow the animation; a run that fell says so on its last frame."""
@@ -764,6 +769,7 @@ return overlays['heel'] ? overlays['heel'].object.visible : null;
 """
 
 
+@pytest.mark.browser
 def test_a_human_foot_page_shows_the_heel_contact_and_the_cop(browser, tmp_path):
     """Screenshots of a --foot human page: the heel marker while the heel is loaded, not in
     flight; the legend names the CoP and the heel; the clock says the support."""
