@@ -20,9 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wbc.robot import JOINT_NAMES
+
+from ..cases import SUMMARY_COLUMNS, format_cell
 from ..exceptions import InvalidParameter
+from ..executors import DaskExecutor, LocalExecutor
 from ..parameters import JumpParameters
-from ..sweeps import JOINT_NAMES, SUMMARY_COLUMNS, DaskExecutor, LocalExecutor, format_cell
 
 SEARCH: dict[str, tuple[float, float]] = {
     "jump_height": (0.05, 2.0),
