@@ -112,6 +112,15 @@ def _parser() -> argparse.ArgumentParser:
         "(sim/custom.py; sim.TaskStack builds one from tasks)",
     )
     sim.add_argument(
+        "--reference",
+        type=Path,
+        metavar="CSV",
+        default=None,
+        help="track this push-off instead of --controller (a trajectory.csv, e.g. jumper "
+        "optimize's): a contact QP with the efforts (x --effort-scale), a normal force >= 0 "
+        "and friction hard; its duration is the reference's",
+    )
+    sim.add_argument(
         "--crouch",
         type=_angles,
         default=None,
@@ -393,6 +402,7 @@ def _simulate_humanoid(args) -> int:
         ("--foot human", args.foot != "toe"),
         ("--controller", args.controller is not None),
         ("--controller-from", args.controller_from is not None),
+        ("--reference", args.reference is not None),
         ("--contact physical", args.contact != "ideal"),
         ("--crouch", args.crouch is not None),
         ("--urdf", args.urdf is not None),
@@ -444,6 +454,8 @@ def _simulate(args) -> int:
     if args.robot != "jumper":
         return _simulate_humanoid(args)
 
+    if args.reference is not None:
+        return _simulate_reference(args)
     if args.effort_scale is not None and not args.limits:
         raise _UsageError("--effort-scale scales the limits of --limits: give --limits too")
     if args.priorities is not None and not args.limits:
@@ -516,6 +528,55 @@ def _simulate(args) -> int:
     foot = " / human foot" if s.get("foot") == "human" else ""
     print(
         f"{s['controller']} / {s['contact']} / {s['solver']}{foot}: {s['status']} ({s['reason']})"
+    )
+    print(f"files in {out.resolve()}")
+    return 0
+
+
+def _simulate_reference(args) -> int:
+    """``jumper simulate --reference CSV``: the push-off tracked, then flight and landing."""
+    from .outputs import check_case_folder, prepare_out_dir, write_case
+    from .simulate import simulate
+
+    for flag, given in (
+        ("--controller", args.controller is not None),
+        ("--controller-from", args.controller_from is not None),
+        ("--limits", args.limits),
+        ("--foot human", args.foot == "human"),
+        ("--solver", args.solver != "qp"),
+        ("--priorities", args.priorities is not None),
+        ("--jump-height", args.jump_height is not None),
+        ("--pushoff-duration", args.pushoff_duration is not None),
+        ("--crouch", args.crouch is not None),
+    ):
+        if given:
+            raise _UsageError(
+                f"--reference tracks its own push-off (its limits hard, from its crouch): drop "
+                f"{flag}"
+            )
+    overrides = {"dt": args.dt}
+    for name in ("mu", "t_max", "effort_scale"):
+        if getattr(args, name) is not None:
+            overrides[name] = getattr(args, name)
+    from .trajectory import load_trajectory
+
+    reference = load_trajectory(args.reference)  # a bad file before the folder is touched
+    check_case_folder(args.out)
+    existed = args.out.exists()
+    out = prepare_out_dir(args.out)
+    try:
+        result = simulate(contact=args.contact, urdf=args.urdf, reference=reference, **overrides)
+    except BaseException:
+        if not existed:
+            with contextlib.suppress(OSError):
+                out.rmdir()
+        raise
+    write_case(result, out, animation=not args.no_animation)
+    s = result.summary
+    apex = s.get("apex_com_z")
+    print(
+        f"{args.reference} tracked ({s['contact']}): {s['status']} ({s['reason']})"
+        + (f"; apex {apex:.3f} m" if apex is not None else "")
     )
     print(f"files in {out.resolve()}")
     return 0

@@ -222,6 +222,7 @@ def simulate(
     enforce_effort_limits: bool = False,
     priorities: str = "hard-soft",
     foot: str = "toe",
+    reference=None,
     **overrides,
 ) -> JumpResult:
     """Simulate one jump (see :class:`Simulator`); keyword overrides go to the parameters.
@@ -235,7 +236,14 @@ def simulate(
         priorities: the limits QP's stack (:class:`Simulator`).
         foot: "toe" or "human" (:class:`Simulator`); with "human" and no ``params``,
             :data:`HUMAN_DEFAULTS` unless asked otherwise.
+        reference: a push-off to track instead of ``controller`` (a ``trajectory.csv``'s path,
+            e.g. ``jumper optimize``'s, or a :class:`JumpResult`):
+            :func:`sim.optimal.track.reference_factory`'s contact QP, the efforts (times the
+            ``effort_scale`` override), a normal force >= 0 and friction (``mu``) hard; the
+            push-off's duration is the reference's.
     """
+    if reference is not None:
+        return _simulate_reference(reference, contact, params, urdf, overrides)
     _check_inputs(params)
     if not isinstance(enforce_effort_limits, bool):
         raise InvalidParameter("enforce_effort_limits", enforce_effort_limits, "True or False")
@@ -341,3 +349,21 @@ def largest_reachable_jump(
         else:
             hi = mid
     return lo
+
+
+def _simulate_reference(reference, contact, params, urdf, overrides) -> JumpResult:
+    """:func:`simulate` with ``reference``: its push-off tracked, then flight and landing."""
+    from .optimal.solve import _params
+    from .optimal.track import reference_factory
+
+    if params is not None:
+        raise InvalidParameter("params", params, "None with a reference (overrides instead)")
+    contact = check_choice("contact", contact, CONTACTS)
+    # checked before the tracking uses them; kept in the run's parameters (its summary)
+    base = JumpParameters(**{k: overrides[k] for k in ("effort_scale", "mu") if k in overrides})
+    factory = reference_factory(reference, contact, base.qp_limits.effort_scale, base.mu)
+    params = _params(factory.duration)
+    if overrides:
+        params = params.replace(**overrides)
+    models = wbc.load_models(urdf) if urdf is not None else None
+    return Simulator(factory, "qp", contact, params, models).run()

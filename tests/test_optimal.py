@@ -183,3 +183,93 @@ def test_cli_writes_the_tracked_jumps_files_and_refuses_bad_input(tmp_path):
         assert proc.returncode == 2 and text in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
         assert not bad.exists()
+
+
+@pytest.fixture(scope="module")
+def tracked(optimum):
+    return optimum.simulate()
+
+
+def _push_off(run):
+    at = np.asarray(run.column("phase")).astype(str) == "push_off"
+    return run.column("t")[at], run.column("com_x")[at], run.column("com_z")[at]
+
+
+def test_a_reference_trajectory_is_tracked_to_its_own_push_off(tracked, models, tmp_path):
+    """Item 2: ``simulate(reference=trajectory.csv)`` replays a push-off read from its file (here
+    the tracked optimum's, written and read back): the same COM to 1e-9 m at every step, the
+    take-off in the same step, the efforts kept (the QP's hard rows), then its own flight and
+    landing."""
+    from sim.outputs import write_csv
+
+    csv = write_csv(tracked, tmp_path / "trajectory.csv")
+    again = sim.simulate(contact="physical", reference=csv)
+    (t0, x0, z0), (t1, x1, z1) = _push_off(tracked), _push_off(again)
+    assert len(t1) == len(t0) and np.array_equal(t1, t0)
+    assert np.abs(z1 - z0).max() < 1e-9 and np.abs(x1 - x0).max() < 1e-9
+    s, r = again.summary, tracked.summary
+    # in the same 1 ms step: past the reference's last row its accelerations are held, where
+    # the control law went on (0.31004 s against 0.31024 s here)
+    assert abs(s["takeoff_time"] - r["takeoff_time"]) < 1e-3
+    assert s["controller"] == "reference" and s["apex_com_z"] > 1.8
+    peaks = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
+    assert np.all(peaks <= models.effort_limit * (1 + 1e-9)), peaks
+
+
+def test_a_reference_at_half_the_efforts_keeps_them_and_jumps_lower(tracked, models):
+    half = sim.simulate(contact="physical", reference=tracked, effort_scale=0.5)
+    s = half.summary
+    peaks = np.array([s["peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
+    push = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
+    assert np.all(push <= 0.5 * models.effort_limit * (1 + 1e-9)), push
+    assert push.max() / (0.5 * models.effort_limit[np.argmax(push)]) > 0.99  # it binds
+    assert s["parameters"]["effort_scale"] == 0.5 and peaks.max() > 0
+    assert (s["apex_com_z"] or 0.0) < tracked.summary["apex_com_z"] - 0.2
+
+
+def test_a_bad_reference_is_a_named_error(tracked, tmp_path):
+    from sim.exceptions import InvalidParameter, TrajectoryFileError
+    from sim.outputs import write_csv
+
+    rows = write_csv(tracked, tmp_path / "whole.csv").read_text().splitlines()
+    flight = tmp_path / "flight.csv"  # a trajectory without its push-off
+    flight.write_text("\n".join([rows[0], *(r for r in rows[1:] if ",flight," in r)]) + "\n")
+    for kwargs, error, text in (
+        ({"reference": flight}, InvalidParameter, "reference = "),
+        ({"reference": tmp_path / "none.csv"}, TrajectoryFileError, "none.csv"),
+        ({"reference": tracked, "effort_scale": 0.0}, InvalidParameter, "effort_scale = 0.0"),
+        ({"reference": tracked, "params": sim.JumpParameters()}, InvalidParameter, "params = "),
+        ({"reference": tracked, "contact": "sticky"}, Exception, "sticky"),
+    ):
+        with pytest.raises(error, match=text):
+            sim.simulate(**kwargs)
+
+
+def test_cli_tracks_a_reference_and_refuses_what_it_cannot_use(tracked, tmp_path):
+    from sim.outputs import write_csv
+
+    csv = write_csv(tracked, tmp_path / "trajectory.csv")
+    out = tmp_path / "ref"
+    cmd = [sys.executable, "-m", "jumper", "simulate", "--reference", str(csv)]
+    proc = subprocess.run(
+        [*cmd, "--contact", "physical", "--no-animation", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "tracked (physical)" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["controller"] == "reference"
+    assert summary["takeoff_time"] == pytest.approx(tracked.summary["takeoff_time"], abs=1e-3)
+    for args, text in (
+        (["--limits"], "drop --limits"),
+        (["--controller", "com"], "drop --controller"),
+        (["--robot", "talos"], "--reference"),
+    ):
+        bad = tmp_path / "bad"
+        proc = subprocess.run(
+            [*cmd, *args, "--out", str(bad)], capture_output=True, text=True, timeout=300
+        )
+        assert proc.returncode == 2 and text in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1 and not bad.exists()

@@ -47,34 +47,108 @@ class AccelerationTask(Task):
         return TaskRows(self._A, self.target.copy())
 
 
+def _tracking_qp(models, contact: str, effort_scale: float, mu: float):
+    """The tracking's contact QP (the toe held) and its one task, the stance's accelerations."""
+    task = AccelerationTask(range(2, 2 + models.stance.nv), name="optimal_qdd")
+    limits = [
+        wbc.TorqueLimit(scale=effort_scale),
+        wbc.NormalForceLimit("toe"),
+        # inside the simulator's slip check (a ratio above mu), which a custom controller's
+        # run makes without the limits runs' 1e-9: the QP meets its rows to its tolerance
+        wbc.FrictionLimit("toe", mu * (1.0 - FRICTION_MARGIN)),
+    ]
+    toe = wbc.PointContact("foot", "toe", moment=contact == "ideal")
+    qp = wbc.ContactQPController(models.flight, [toe], [wbc.TaskEntry(task, hard=False)],
+                                 limits=limits)  # fmt: skip
+    return qp, task
+
+
+def _tracked(models, qp, task, q, v, fallback):
+    """The QP's stance accelerations and torques for ``task``'s target.
+
+    Where the QP has no answer (at the take-off, the normal force at 0): ``fallback``'s torques.
+    """
+    try:
+        res = qp.solve(*wbc.stance_to_flight(models, q, v))
+    except wbc.QPError:
+        return task.target.copy(), fallback
+    return np.asarray(res.qdd[2:]), np.asarray(res.tau[2:])
+
+
 def tracking_factory(optimum):
     """A controller factory for ``sim.simulate(controller=...)`` tracking ``optimum``."""
 
     def optimal(models, profile, params):
         stance, data = models.stance, models.stance.createData()
-        task = AccelerationTask(range(2, 2 + stance.nv), name="optimal_qdd")
-        contact = optimum.contact
-        limits = [
-            wbc.TorqueLimit(scale=optimum.effort_scale),
-            wbc.NormalForceLimit("toe"),
-            # inside the simulator's slip check (a ratio above mu), which a custom controller's
-            # run makes without the limits runs' 1e-9: the QP meets its rows to its tolerance
-            wbc.FrictionLimit("toe", optimum.mu * (1.0 - FRICTION_MARGIN)),
-        ]
-        toe = wbc.PointContact("foot", "toe", moment=contact == "ideal")
-        qp = wbc.ContactQPController(models.flight, [toe], [wbc.TaskEntry(task, hard=False)],
-                                     limits=limits)  # fmt: skip
+        qp, task = _tracking_qp(models, optimum.contact, optimum.effort_scale, optimum.mu)
 
         def control(q, v, t):
             tau = optimum.torque(q, v, t)
             task.target[:] = pin.aba(stance, data, q, v, tau)
-            try:
-                res = qp.solve(*wbc.stance_to_flight(models, q, v))
-            except wbc.QPError:  # at the take-off (the normal force at 0): the law's own
-                return task.target.copy(), tau
-            return np.asarray(res.qdd[2:]), np.asarray(res.tau[2:])
+            return _tracked(models, qp, task, q, v, tau)
 
         return control
 
     optimal.name = "optimal"
     return optimal
+
+
+REFERENCE_GAINS = (400.0, 40.0)
+"""The reference tracking's PD on the joints [1/s^2], [1/s] (the flight PD's): about 20 rad/s,
+fast beside a push-off of 0.1-0.3 s."""
+
+COORDINATES = ("alpha", "beta", "gamma", "delta")
+"""The stance's coordinates in a trajectory's columns (``q_alpha``, ``v_alpha``, ...)."""
+
+
+def reference_factory(reference, contact: str = "physical", effort_scale: float = 1.0,
+                      mu: float = 0.8, gains=REFERENCE_GAINS):  # fmt: skip
+    """A controller factory tracking a jump's push-off, read from its trajectory.
+
+    The push-off's rows of ``reference`` (a :class:`~sim.result.JumpResult` or the path of a
+    ``trajectory.csv``, e.g. ``jumper optimize``'s) give, at each time, the stance's
+    coordinates, velocities and accelerations (linearly interpolated; held at the last row
+    after it); the contact QP of :func:`tracking_factory` asks for ``a + kp (q_ref - q) +
+    kd (v_ref - v)``, the efforts (times ``effort_scale``), a normal force >= 0 and friction
+    (``mu``) as hard rows, and falls back on the reference's torques where it has no answer.
+
+    Raises:
+        InvalidParameter: a reference without a push-off of two rows or more, or bad gains.
+        TrajectoryFileError: a path that is not a readable trajectory.
+    """
+    from ..exceptions import InvalidParameter
+    from ..result import JumpResult
+    from ..schema import Phase
+    from ..trajectory import load_trajectory
+
+    run = reference if isinstance(reference, JumpResult) else load_trajectory(reference)
+    push = np.flatnonzero(np.asarray(run.column("phase")) == Phase.PUSH_OFF)
+    if len(push) < 2:
+        raise InvalidParameter("reference", reference, "a trajectory with a push-off (2+ rows)")
+    kp, kd = gains
+    for name, gain in (("kp", kp), ("kd", kd)):
+        if not (isinstance(gain, int | float) and np.isfinite(gain) and gain >= 0):
+            raise InvalidParameter(f"reference {name}", gain, "a finite gain >= 0")
+    times = np.asarray(run.column("t"))[push]
+    tables = {
+        kind: np.column_stack([np.asarray(run.column(f"{kind}_{c}"))[push] for c in COORDINATES])
+        for kind in ("q", "v", "a", "tau")
+    }
+
+    def at(kind: str, t: float) -> np.ndarray:
+        table = tables[kind]
+        return np.array([np.interp(t, times, table[:, j]) for j in range(table.shape[1])])
+
+    def reference_push_off(models, profile, params):
+        qp, task = _tracking_qp(models, contact, effort_scale, mu)
+
+        def control(q, v, t):
+            target = at("a", t) + kp * (at("q", t) - q) + kd * (at("v", t) - v)
+            task.target[:] = target
+            return _tracked(models, qp, task, q, v, at("tau", t))
+
+        return control
+
+    reference_push_off.name = "reference"
+    reference_push_off.duration = float(times[-1] - times[0])
+    return reference_push_off
