@@ -19,6 +19,10 @@ from sim.cli import main
 from sim.simulate import initial_crouch
 from sim.sweeps import SUMMARY_COLUMNS, SweepSpec
 
+LOOPBACK = ("--host", "127.0.0.1", "--port", "0")
+"""A test's Dask scheduler: on the loopback only (a scheduler runs any code a client sends it;
+on every interface, any host that reaches this one could), on a free port."""
+
 
 def singular_c2(c1=-1.2):
     """The c2 where Eq. 11's matrix is singular at the crouch (its determinant is linear in c2)."""
@@ -71,7 +75,7 @@ def dask_cluster(tmp_path_factory):
     common = ["--no-dashboard"]
     procs = [
         subprocess.Popen(
-            [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", *common],
+            [dask, "scheduler", "--scheduler-file", str(file), *LOOPBACK, *common],
             stdout=logs[0],
             stderr=subprocess.STDOUT,
         )
@@ -339,7 +343,7 @@ def test_a_scheduler_without_workers_is_an_error_not_a_hang(tmp_path, capsys):
     file = tmp_path / "scheduler.json"
     log = open(tmp_path / "scheduler.log", "w")
     proc = subprocess.Popen(
-        [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", "--no-dashboard"],
+        [dask, "scheduler", "--scheduler-file", str(file), *LOOPBACK, "--no-dashboard"],
         stdout=log,
         stderr=subprocess.STDOUT,
     )

@@ -25,6 +25,8 @@ import sim
 from sim.cli import main
 from sim.sweeps import MAX_CASES, SUMMARY_COLUMNS, WORKERS_PER_CORE, SweepSpec
 
+from .test_sweep import LOOPBACK
+
 MOST = WORKERS_PER_CORE * (os.cpu_count() or 1)
 THOUSAND = ",".join(str(0.30 + i * 1e-5) for i in range(1000))
 
@@ -239,7 +241,7 @@ def _dask_cluster(tmp_path, env=None):
 
     try:
         scheduler_env = {**os.environ, **(env or {})}
-        command = [dask, "scheduler", "--scheduler-file", str(file), "--port", "0", *common]
+        command = [dask, "scheduler", "--scheduler-file", str(file), *LOOPBACK, *common]
         start(*command, stdout=log, stderr=subprocess.STDOUT, env=scheduler_env)
         deadline = time.monotonic() + 60
         while not file.exists() and time.monotonic() < deadline:
