@@ -136,9 +136,10 @@ def prepare_out_dir(path: str | os.PathLike) -> Path:
         if out.exists() and not out.is_dir():
             raise OutputError(out, "exists and is not a folder")
         out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=f".probe-{_tag()}", dir=out)
-        os.close(fd)
-        os.unlink(probe)
+        with _sigint_deferred():  # Ctrl-C or SIGTERM between the two would leave the probe
+            fd, probe = tempfile.mkstemp(prefix=f".probe-{_tag()}", dir=out)
+            os.close(fd)
+            os.unlink(probe)
         remove_debris(out)
     except OSError as exc:
         raise OutputError(out, f"not writable ({exc.strerror or exc})") from None

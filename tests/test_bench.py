@@ -50,8 +50,9 @@ def test_bench_quick_writes_json(tmp_path):
 
 def test_bench_outside_a_source_checkout_is_one_error_line(tmp_path, monkeypatch, capsys):
     from sim import cli
+    from sim.cli import bench
 
-    monkeypatch.setattr(cli, "BENCHMARKS_DIR", tmp_path / "benchmarks")
+    monkeypatch.setattr(bench, "BENCHMARKS_DIR", tmp_path / "benchmarks")
     assert cli.main(["bench", "--quick"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("jumper: error: ")

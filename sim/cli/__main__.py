@@ -1,0 +1,5 @@
+"""``python -m sim.cli``: the ``jumper`` command."""
+
+from . import main
+
+raise SystemExit(main())
