@@ -358,7 +358,7 @@ def write_search(search: Search, out, animation: bool = True) -> list:
         write_case,
         write_text,
     )
-    from ..sweeps import _csv_line
+    from ..sweeps.store import csv_line
 
     check_search_folder(out)
     out = prepare_out_dir(out)
@@ -367,7 +367,7 @@ def write_search(search: Search, out, animation: bool = True) -> list:
         best = prepare_out_dir(out / "best")
         written += write_case(search.simulate(), best, animation=animation)
     table = out / "search.csv"
-    written.append(write_text("".join(_csv_line(r) for r in [list(COLUMNS), *search.rows]), table))
+    written.append(write_text("".join(csv_line(r) for r in [list(COLUMNS), *search.rows]), table))
     info = {
         "method": search.method,
         "seed": search.seed,
