@@ -136,6 +136,7 @@ class DaskExecutor:
     """
 
     def __init__(self, address: str, timeout: float = 10.0):
+        self._quiet = None  # held from the first run to close() (_QuietDask)
         try:
             from distributed import Client
             from distributed.comm.addressing import parse_address, parse_host_port
@@ -194,6 +195,8 @@ class DaskExecutor:
         """
         from distributed import as_completed
 
+        if self._quiet is None:  # until close(): the client's thread logs between two rows too
+            self._quiet = _quiet_dask().__enter__()
         token = uuid.uuid4().hex[:12]  # keys unique to this sweep on a shared scheduler
         self._futures = [
             self.client.submit(run_case, *job, key=f"jumper-case-{job[0]}-{token}") for job in jobs
@@ -261,6 +264,9 @@ class DaskExecutor:
                 self.client.cancel(self._futures)
             with contextlib.suppress(Exception):
                 self.client.close()
+        if self._quiet is not None:
+            self._quiet.__exit__(None, None, None)
+            self._quiet = None
 
 
 DASK_POLL = 0.05
@@ -345,15 +351,34 @@ def _handshake(address: str, timeout: float) -> None:
         )
 
 
-@contextlib.contextmanager
-def _quiet_dask():
-    """Dask's own log lines (connection retries) are not the sweep's output."""
-    import logging
+class _QuietDask:
+    """While held, every ``distributed`` logger at CRITICAL: Dask's lines are not the sweep's.
 
-    logger = logging.getLogger("distributed")
-    level = logger.level
-    logger.setLevel(logging.CRITICAL)
-    try:
-        yield
-    finally:
-        logger.setLevel(level)
+    The sweep's output is a row per case and one line on an error. Dask's child loggers have
+    levels of their own, so each is set. A sweep's run holds it from its first case to
+    :meth:`DaskExecutor.close`: the client's thread logs at any time ("Couldn't gather 1 keys,
+    rescheduling" when a result was lost with its worker, in a fresh clone's CI run).
+    """
+
+    def __enter__(self):
+        import logging
+
+        names = [
+            "distributed",
+            *(n for n in logging.root.manager.loggerDict if n.startswith("distributed.")),
+        ]
+        self._levels = {name: logging.getLogger(name).level for name in names}
+        for name in names:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import logging
+
+        for name, level in self._levels.items():
+            logging.getLogger(name).setLevel(level)
+
+
+def _quiet_dask() -> _QuietDask:
+    """A :class:`_QuietDask`, to hold in a ``with`` (they nest)."""
+    return _QuietDask()

@@ -346,3 +346,25 @@ def test_a_case_whose_dask_worker_dies_under_it_is_an_error_row_and_the_sweep_go
     assert len(rows) == 3 and 1 <= len(lost) <= 2, rows
     assert all(",landed," in r for r in rows if r not in lost), rows
     assert json.loads((out / "sweep.json").read_text())["complete"]
+
+
+def test_dask_log_lines_are_held_while_a_sweep_runs():
+    """Dask's child loggers have levels of their own (``distributed.client`` is at WARNING):
+    quieting ``distributed`` alone let "Couldn't gather 1 keys, rescheduling" through as a
+    second stderr line of a sweep whose worker died (a fresh clone's CI run). Each is held now,
+    nested holds included, and restored after."""
+    import logging
+
+    import distributed  # noqa: F401 (its loggers configured as a sweep's are)
+
+    from sim.executors import _quiet_dask
+
+    client = logging.getLogger("distributed.client")
+    before = client.level
+    assert client.isEnabledFor(logging.WARNING)
+    with _quiet_dask():
+        assert not client.isEnabledFor(logging.WARNING)
+        with _quiet_dask():
+            assert not client.isEnabledFor(logging.ERROR)
+        assert not client.isEnabledFor(logging.WARNING)  # the outer hold still holds
+    assert client.level == before and client.isEnabledFor(logging.WARNING)
