@@ -206,7 +206,6 @@ def _simulate_humanoid(args) -> int:
 
 def run(args) -> int:
     """Run one jump as asked (the jumper, a humanoid, a reference) and write its files."""
-    from ..outputs import check_case_folder, prepare_out_dir, write_case
     from ..simulate import simulate
 
     if args.robot != "jumper":
@@ -271,17 +270,7 @@ def run(args) -> int:
         if args.limits:
             raise UsageError("--controller-from runs without --limits (the paper's controllers)")
         controller = load_factory(args.controller_from)
-    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
-    existed = args.out.exists()
-    out = prepare_out_dir(args.out)
-    try:
-        result = _run(simulate, controller, args, overrides)
-    except BaseException:
-        if not existed:  # a run that failed leaves no folder it made (empty: rmdir only)
-            with contextlib.suppress(OSError):
-                out.rmdir()
-        raise
-    write_case(result, out, animation=not args.no_animation)
+    result, out = _into_case_folder(args, lambda: _run(simulate, controller, args, overrides))
     s = result.summary
     foot = " / human foot" if s.get("foot") == "human" else ""
     print(
@@ -293,7 +282,6 @@ def run(args) -> int:
 
 def _simulate_reference(args) -> int:
     """``jumper simulate --reference CSV``: the push-off tracked, then flight and landing."""
-    from ..outputs import check_case_folder, prepare_out_dir, write_case
     from ..simulate import simulate
 
     for flag, given in (
@@ -319,17 +307,10 @@ def _simulate_reference(args) -> int:
     from ..trajectory import load_trajectory
 
     reference = load_trajectory(args.reference)  # a bad file before the folder is touched
-    check_case_folder(args.out)
-    existed = args.out.exists()
-    out = prepare_out_dir(args.out)
-    try:
-        result = simulate(contact=args.contact, urdf=args.urdf, reference=reference, **overrides)
-    except BaseException:
-        if not existed:
-            with contextlib.suppress(OSError):
-                out.rmdir()
-        raise
-    write_case(result, out, animation=not args.no_animation)
+    result, out = _into_case_folder(
+        args,
+        lambda: simulate(contact=args.contact, urdf=args.urdf, reference=reference, **overrides),
+    )
     s = result.summary
     apex = s.get("apex_com_z")
     print(
@@ -338,6 +319,28 @@ def _simulate_reference(args) -> int:
     )
     print(f"files in {out.resolve()}")
     return 0
+
+
+def _into_case_folder(args, run):
+    """``run()``'s jump written into ``args.out`` (its case files); the result and the folder.
+
+    A file jumper did not write stops the run before it starts; a run that fails leaves no
+    folder it made (empty: rmdir only).
+    """
+    from ..outputs import check_case_folder, prepare_out_dir, write_case
+
+    check_case_folder(args.out)
+    existed = args.out.exists()
+    out = prepare_out_dir(args.out)
+    try:
+        result = run()
+    except BaseException:
+        if not existed:
+            with contextlib.suppress(OSError):
+                out.rmdir()
+        raise
+    write_case(result, out, animation=not args.no_animation)
+    return result, out
 
 
 def _run(simulate, controller, args, overrides):
