@@ -24,8 +24,8 @@ SNIPPET = r"""
 import json, statistics, time
 import numpy as np, pinocchio as pin, wbc
 from sim.controllers import PushOffController
-from sim.simulate import JumpParameters, initial_crouch, simulate
-models = wbc.load_models(); p = JumpParameters()
+from sim.simulator import JumpParameters, initial_crouch, simulate
+models = wbc.jumper.load_models(); p = JumpParameters()
 q0 = initial_crouch(models, p.crouch)
 prof = p.profile(pin.centerOfMass(models.stance, models.stance.createData(), q0)[2])
 rng = np.random.default_rng(20261213)

@@ -1,6 +1,11 @@
 """sim: hybrid simulation of the whole jump, its outputs and the CLI; ``sim.viz`` draws it."""
 
-from . import outputs
+import sys as _sys
+import types as _types
+
+from wbc._deprecated import forwarder
+
+from . import outputs, simulator
 from .custom import TaskStack
 from .exceptions import (
     InvalidParameter,
@@ -13,11 +18,19 @@ from .exceptions import (
 from .profiles import VerticalProfile
 from .result import JumpResult
 from .schema import COLUMNS, Phase, Status
-from .simulate import JumpParameters, Simulator, largest_reachable_jump, simulate
+from .simulator import JumpParameters, Simulator, largest_reachable_jump, simulate
 from .sweeps import sweep
 from .trajectory import load_trajectory
 
 __version__ = "0.1.0"
+
+
+_old = _types.ModuleType("sim.simulate", "Deprecated: renamed sim.simulator.")
+_names = [name for name in vars(simulator) if not name.startswith("__")]
+_old.__getattr__ = forwarder("sim.simulate", dict.fromkeys(_names, "sim.simulator"))  # type: ignore[attr-defined]
+"""``sim.simulate`` the module, renamed ``sim.simulator``: ``import sim.simulate`` gave the
+function of the same name. ``from sim.simulate import X`` still works for one release."""
+_sys.modules.setdefault("sim.simulate", _old)
 
 __all__ = [
     "COLUMNS",

@@ -60,7 +60,7 @@ def run_case(index: int, values: dict, names: list[str], keep: str | None = None
     A case that raises (a parameter combination out of range, a singular closed form, any
     exception) is a row with status ``error`` and ``Type: message`` as reason.
     """
-    from .simulate import simulate
+    from .simulator import simulate
 
     choices = {k: v for k, v in values.items() if k in ("controller", "solver", "contact")}
     priorities = values.get("priorities", "hard-soft")

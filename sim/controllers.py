@@ -93,11 +93,11 @@ class PushOffController:
         xdd = self.com_x.desired_acceleration(state)
         zdd = self.com_z.acceleration
         if self.controller == "com":
-            qdd = wbc.com_control(state, self.c1, self.c2, xdd, zdd).qdd
+            qdd = wbc.paper.com_control(state, self.c1, self.c2, xdd, zdd).qdd
         elif self.controller == "zmp":
-            qdd = wbc.zmp_control(state, self.c1, self.c2, zdd, self.zmp.point).qdd
+            qdd = wbc.paper.zmp_control(state, self.c1, self.c2, zdd, self.zmp.point).qdd
         else:
-            qdd = wbc.com_zmp_control(state, self.C1, xdd, zdd, self.zmp.point).qdd
+            qdd = wbc.paper.com_zmp_control(state, self.C1, xdd, zdd, self.zmp.point).qdd
         return qdd, state.mass_matrix @ qdd + state.bias
 
 

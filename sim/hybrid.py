@@ -3,7 +3,7 @@
 A :class:`HybridPhase` runs its own steps (:meth:`HybridPhase.run`) until one of its events
 ends it: it then returns a :class:`Transition` (the next phase and the state it starts from,
 the event located inside the step) or an :class:`End` (the jump's status and reason). The
-simulator only chains them (:meth:`sim.simulate.Simulator.run`). A phase declares its contact
+simulator only chains them (:meth:`sim.simulator.Simulator.run`). A phase declares its contact
 set (:attr:`HybridPhase.contacts`: the named points on the ground, none in flight) and
 implements four things:
 

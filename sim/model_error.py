@@ -90,4 +90,4 @@ def body_of(summary: dict):
     parameters = (summary or {}).get("parameters") or {}
     factors = {k: v for k, v in parameters.items() if k.startswith("plant_")}
     scales = JumpParameters(**factors).plant.scales() if factors else None
-    return wbc.load_models(scales=scales)
+    return wbc.jumper.load_models(scales=scales)

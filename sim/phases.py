@@ -70,7 +70,7 @@ class ToeStance(HybridPhase):
     """The heel reaching the ground ends the stance as fallen (False: a phase whose event it
     is, the human foot's heel strike)."""
 
-    def __init__(self, context: Context, models: wbc.JumperModels, controller):
+    def __init__(self, context: Context, models: wbc.jumper.JumperModels, controller):
         stance_substeps = context.params.integration.stance_substeps
         super().__init__(context, models, models.stance, controller, stance_substeps)
         self.toe_x = models.toe_x
@@ -78,7 +78,7 @@ class ToeStance(HybridPhase):
         self.mu = context.params.mu
         # with the friction cone in the QP (--limits) a ratio at mu is the limit held, to rounding
         self.mu_slip = self.mu * (1.0 + 1e-9 if context.params.qp_limits.enabled else 1.0)
-        self.ground_reaction = wbc.GroundReaction(self.model, self.data)
+        self.ground_reaction = wbc.paper.GroundReaction(self.model, self.data)
         self.heel = _HeelFrame(self)
         # the joint ranges widened by the margin, as floats bound once
         self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
@@ -186,7 +186,7 @@ class ToeStance(HybridPhase):
         """The map to flight: the floating state, the take-off COM recorded, joints to rest."""
         context = self.context
         flight_model = context.body.flight
-        q_flight, v_flight = wbc.stance_to_flight(self.models, q, v)
+        q_flight, v_flight = wbc.jumper.stance_to_flight(self.models, q, v)
         data = flight_model.createData()
         pin.centerOfMass(flight_model, data, q_flight, v_flight)
         context.recorder.take_off(t, data.com[0], data.vcom[0])
@@ -242,7 +242,11 @@ class Landing(ToeStance):
     name = Phase.LANDING
 
     def __init__(
-        self, context: Context, models: wbc.JumperModels, com_z_rest: float, touchdown_time: float
+        self,
+        context: Context,
+        models: wbc.jumper.JumperModels,
+        com_z_rest: float,
+        touchdown_time: float,
     ):
         # the controller's model of the stance where the plant touched down
         nominal = models if context.plant is None else context.models.with_toe_at(models.toe_x)
@@ -284,7 +288,11 @@ class Flight(HybridPhase):
     name = Phase.FLIGHT
 
     def __init__(
-        self, context: Context, models: wbc.JumperModels, landing_posture: np.ndarray, start: float
+        self,
+        context: Context,
+        models: wbc.jumper.JumperModels,
+        landing_posture: np.ndarray,
+        start: float,
     ):
         p = context.params
         flight = FlightController(context.models, landing_posture, p.flight.kp, p.flight.kd)
@@ -361,5 +369,5 @@ class Flight(HybridPhase):
             reason = f"touchdown impulse ratio {abs(tangent) / normal:.3f} > mu"
             return End(Status.SLIPPED, reason), None, q, v
         v_after[:2] = 0.0  # the toe velocity after impact is zero (to ~1e-15)
-        stance_models, q_stance, v_stance = wbc.flight_to_stance(models, q, v_after)
+        stance_models, q_stance, v_stance = wbc.jumper.flight_to_stance(models, q, v_after)
         return None, stance_models, q_stance, v_stance

@@ -6,7 +6,7 @@ import wbc
 
 @pytest.fixture(scope="session")
 def models():
-    return wbc.load_models()
+    return wbc.jumper.load_models()
 
 
 def random_stance_state(rng, speed=1.0):

@@ -13,7 +13,7 @@ import pytest
 import wbc
 from sim.controllers import FlightController, LandingController, PushOffController
 from sim.integrator import RK4
-from sim.simulate import JumpParameters, initial_crouch, simulate
+from sim.simulator import JumpParameters, initial_crouch, simulate
 from wbc import _compiled
 
 from .conftest import random_stance_state

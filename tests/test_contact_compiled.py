@@ -170,7 +170,7 @@ def loose_limits():
 
 
 def flight_state(models, rng, speed=1.0):
-    return wbc.stance_to_flight(models, *random_stance_state(rng, speed=speed))
+    return wbc.jumper.stance_to_flight(models, *random_stance_state(rng, speed=speed))
 
 
 @pytest.mark.parametrize("moment", [True, False], ids=["ideal", "physical"])
@@ -226,7 +226,7 @@ def test_effort_scale_binding_second_stage(models, rng):
         )
 
     py, cc = pair(models, make)
-    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    qf, vf = wbc.jumper.stance_to_flight(models, *STANCE)
     a, b = py.solve(qf, vf), cc.solve(qf, vf)
     assert a.status == b.status == "least_squares"
     assert b.active_limits["torque"] >= 1
@@ -235,11 +235,11 @@ def test_effort_scale_binding_second_stage(models, rng):
     tally = Tally(loose=None)
     for _ in range(20):  # nearby states, some on each stage
         q, v = STANCE[0] + rng.normal(scale=0.05, size=4), rng.normal(scale=0.2, size=4)
-        tally.solve(py, cc, *wbc.stance_to_flight(models, q, v))
+        tally.solve(py, cc, *wbc.jumper.stance_to_flight(models, q, v))
     tally.mostly_same(1.0, 0.0)
     for ctrl in (py, cc):  # the conflict gone: solved exactly again
         ctrl.entries[1].task.set_reference(2.0)
-    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    qf, vf = wbc.jumper.stance_to_flight(models, *STANCE)
     tally.solve(py, cc, qf, vf)
     fresh = make("python"), make("compiled")
     for ctrl in fresh:
@@ -252,7 +252,7 @@ def test_effort_scale_binding_second_stage(models, rng):
 @pytest.mark.slow
 def test_limits_that_cannot_be_met_raise_the_same_error(models):
     """Five body weights of normal force with 5 % of the efforts: LimitsInfeasible on both."""
-    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    qf, vf = wbc.jumper.stance_to_flight(models, *STANCE)
     errors = []
     for backend in ("python", "compiled"):
         tasks, reg = paper_stack("com-zmp")
@@ -278,7 +278,7 @@ def test_recovery_after_infeasible_equals_a_fresh_controller(models):
             backend,
         )
 
-    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    qf, vf = wbc.jumper.stance_to_flight(models, *STANCE)
     for backend in ("python", "compiled"):
         ctrl = make(backend, 0.05)
         for cz in (40.0, 2.0):  # 40 m/s² cannot be given with 5 % of the efforts...
@@ -327,7 +327,7 @@ def test_warm_start_along_a_trajectory(models, rng):
         for ctrl in (py, cc):
             ctrl.entries[1].task.set_reference(3.0 + 2.0 * np.sin(7 * t))
             ctrl.entries[2].task.set_point(0.02 * np.sin(4 * t))
-        qf, vf = wbc.stance_to_flight(models, q, v)
+        qf, vf = wbc.jumper.stance_to_flight(models, q, v)
         tally(py.solve(qf, vf), cc.solve(qf, vf))
     tally.mostly_same(0.95, 0.9)
 
@@ -369,7 +369,7 @@ def test_two_contacts_soft_tasks_and_force_regularization(models, rng):
     for _ in range(30):
         q, v = random_stance_state(rng, speed=0.3)
         q[0], v[0] = 0.0, 0.0  # foot flat, at rest: toe and heel on the ground
-        qf, vf = wbc.stance_to_flight(models, q, v)
+        qf, vf = wbc.jumper.stance_to_flight(models, q, v)
         agree(py.solve(qf, vf), cc.solve(qf, vf))
 
 
@@ -457,7 +457,7 @@ def test_problem_is_a_copy_and_none_before_the_first_solve(models, rng):
 
 @pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # inf * 0
 def test_bad_state_is_invalid_input_on_both(models, rng):
-    qf, vf = wbc.stance_to_flight(models, *STANCE)
+    qf, vf = wbc.jumper.stance_to_flight(models, *STANCE)
     bad_inputs = (
         (np.array([np.nan, 0, 0.3, 0.2, -0.8, 0.5]), vf),
         (qf, np.array([0, 0, 0, np.inf, 0, 0])),

@@ -43,10 +43,10 @@ def toe(moment):
 
 def closed_form(state, name, c1=1.2, c2=0.7, C1=1.5, xdd=0.3, zdd=2.0):
     if name == "com":
-        return wbc.com_control(state, c1, c2, xdd, zdd).qdd
+        return wbc.paper.com_control(state, c1, c2, xdd, zdd).qdd
     if name == "zmp":
-        return wbc.zmp_control(state, c1, c2, zdd, 0.0).qdd
-    return wbc.com_zmp_control(state, C1, xdd, zdd, 0.0).qdd
+        return wbc.paper.zmp_control(state, c1, c2, zdd, 0.0).qdd
+    return wbc.paper.com_zmp_control(state, C1, xdd, zdd, 0.0).qdd
 
 
 def quadprog_answer(p):
@@ -76,7 +76,7 @@ def test_both_formulations_give_the_same_joint_accelerations(models, rng, name):
         tasks, reg = paper_stack(name)
         # the Python backend, as the hinge: the formulation, not the backend, is under test
         ctrl = wbc.ContactQPController(models.flight, toe(True), tasks, reg, eps_abs=1e-12)
-        res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
+        res = ctrl.solve(*wbc.jumper.stance_to_flight(models, q, v))
         assert res.status == "solved"
         np.testing.assert_allclose(res.qdd[:2], 0.0, atol=1e-12)  # the toe stays put
         # to 1e-10 of the largest acceleration (1e-9 for the ~10 rad/s^2 of a push-off): where
@@ -103,7 +103,7 @@ def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
         tasks, reg = paper_stack(name)
         tasks = [t for t in tasks if not isinstance(t, wbc.ZmpTask)]
         ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, eps_abs=1e-12)
-        res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
+        res = ctrl.solve(*wbc.jumper.stance_to_flight(models, q, v))
         assert res.status == "solved" and res.toe_torque == 0.0
         np.testing.assert_allclose(
             res.qdd[2:], hinge.qdd, atol=1e-9 * max(1, np.abs(hinge.qdd).max())
@@ -114,7 +114,7 @@ def test_passive_toe_is_the_zmp_at_the_toe(models, rng, name):
 def test_with_no_limit_active_the_answer_is_the_equality_only_one(models, name):
     """Loose limits: nothing active, the answer is the same QP's without limits and Eq. 17's."""
     q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
-    qf, vf = wbc.stance_to_flight(models, q, v)
+    qf, vf = wbc.jumper.stance_to_flight(models, q, v)
     state = wbc.RobotState(models.stance).update(q, v)
     answers = []
     for limits in ([], contact_limits(scale=10.0)):
@@ -133,7 +133,7 @@ def test_dynamics_identity_and_an_independent_solver(models, rng):
     seen = set()
     for k in range(16):
         q, v = random_stance_state(rng, speed=0.5)
-        qf, vf = wbc.stance_to_flight(models, q, v)
+        qf, vf = wbc.jumper.stance_to_flight(models, q, v)
         moment = bool(k % 2)
         hard_z = k % 3 == 0  # a COM height the efforts cannot give: the second stage answers
         com_z = wbc.ComTask("z", 12.0 if hard_z else 3.0)
@@ -215,7 +215,7 @@ def test_random_states_and_limits_hold_or_are_reported(
     """Every limit holds to 1e-6 (checked from the answer alone), or LimitsInfeasible."""
     rng = np.random.default_rng(seed)
     q, v = random_stance_state(rng, speed=0.5)
-    qf, vf = wbc.stance_to_flight(models, q, v)
+    qf, vf = wbc.jumper.stance_to_flight(models, q, v)
     cop = (-0.2, 0.0) if moment else None
     limits = contact_limits(scale, mu, minimum)
     if moment:
@@ -252,7 +252,7 @@ def test_random_states_and_limits_hold_or_are_reported(
 def test_limits_win_over_hard_tasks_and_say_which_are_active(models):
     """An effort scale too low for the COM acceleration asked: the torques stay within it."""
     q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
-    qf, vf = wbc.stance_to_flight(models, q, v)
+    qf, vf = wbc.jumper.stance_to_flight(models, q, v)
     tasks, reg = paper_stack("com-zmp", zdd=8.0)
     ctrl = wbc.ContactQPController(
         models.flight, toe(False), tasks, reg, limits=contact_limits(0.3)
@@ -270,7 +270,7 @@ def test_limits_win_over_hard_tasks_and_say_which_are_active(models):
 def test_limits_that_cannot_be_met_raise_a_typed_error(models):
     """A normal force of five body weights with 5 % of the efforts: no q̈, f can give it."""
     q, v = np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4)
-    qf, vf = wbc.stance_to_flight(models, q, v)
+    qf, vf = wbc.jumper.stance_to_flight(models, q, v)
     tasks, reg = paper_stack("com-zmp")
     limits = contact_limits(0.05, minimum=5 * models.mass * 9.81)
     ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits)
@@ -336,7 +336,7 @@ def test_stage_zero_is_proxsuites_answer_where_no_limit_is_active(models, rng, n
     stage converges to on the same QP (1e-9), and quadprog's (1e-7), with the limits held."""
     answered = 0
     for k in range(12):
-        qf, vf = wbc.stance_to_flight(models, *random_stance_state(rng, speed=0.5))
+        qf, vf = wbc.jumper.stance_to_flight(models, *random_stance_state(rng, speed=0.5))
         # (a positive definite H for quadprog; ZMP at a passive toe would repeat a hard row)
         moment = bool(k % 2) or name != "com"
         ctrl = python_contact_qp(
@@ -362,7 +362,7 @@ def test_stage_zero_is_proxsuites_answer_where_no_limit_is_active(models, rng, n
 def test_stage_zero_refuses_an_active_limit_and_a_singular_system(models):
     """A torque bound that binds: stage 0's point violates it, ProxSuite answers on the bound.
     Hard rows that repeat each other (a singular KKT system): stage 0 refuses, ProxSuite runs."""
-    qf, vf = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
+    qf, vf = wbc.jumper.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
     loose = python_contact_qp(models, "com-zmp", True, contact_limits(scale=10.0)).solve(qf, vf)
     assert loose.iterations == 0
     bound = 0.5 * float(np.abs(loose.tau[3:]).max()) / float(np.abs(models.effort_limit).max())
@@ -395,7 +395,7 @@ def test_the_answer_carries_the_com_it_was_solved_at(models, rng, backend):
     ctrl = as_backend(wbc.ContactQPController(models.flight, toe(True), tasks, reg), backend)
     data = models.flight.createData()
     for _ in range(4):
-        qf, vf = wbc.stance_to_flight(models, *random_stance_state(rng))
+        qf, vf = wbc.jumper.stance_to_flight(models, *random_stance_state(rng))
         res = ctrl.solve(qf, vf)
         pin.centerOfMass(models.flight, data, qf, vf)
         np.testing.assert_allclose(res.com, data.com[0], atol=1e-12)

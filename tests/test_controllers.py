@@ -25,10 +25,10 @@ def stack(equation, zdd):
 
 def closed_form(equation, state, zdd):
     if equation == 11:
-        return wbc.com_control(state, C1, C2, 0.0, zdd)
+        return wbc.paper.com_control(state, C1, C2, 0.0, zdd)
     if equation == 14:
-        return wbc.zmp_control(state, C1, C2, zdd, 0.0)
-    return wbc.com_zmp_control(state, CC, 0.0, zdd, 0.0)
+        return wbc.paper.zmp_control(state, C1, C2, zdd, 0.0)
+    return wbc.paper.com_zmp_control(state, CC, 0.0, zdd, 0.0)
 
 
 @pytest.mark.parametrize("equation", [11, 14, 17])
@@ -96,14 +96,14 @@ def test_toe_torque_properties(models, rng):
         q, v = random_stance_state(rng)
         state.update(q, v)
         try:
-            r11 = wbc.com_control(state, C1, C2, 0.0, 5.0)
-            r14 = wbc.zmp_control(state, C1, C2, 5.0, 0.0)
-            r17 = wbc.com_zmp_control(state, CC, 0.0, 5.0, 0.0)
+            r11 = wbc.paper.com_control(state, C1, C2, 0.0, 5.0)
+            r14 = wbc.paper.zmp_control(state, C1, C2, 5.0, 0.0)
+            r17 = wbc.paper.com_zmp_control(state, CC, 0.0, 5.0, 0.0)
         except wbc.SingularTaskMatrix:
             continue
-        tau17 = wbc.stance_torques(model, data, q, v, r17.qdd)
-        tau14 = wbc.stance_torques(model, data, q, v, r14.qdd)
-        tau11 = wbc.stance_torques(model, data, q, v, r11.qdd)
+        tau17 = wbc.paper.stance_torques(model, data, q, v, r17.qdd)
+        tau14 = wbc.paper.stance_torques(model, data, q, v, r14.qdd)
+        tau11 = wbc.paper.stance_torques(model, data, q, v, r11.qdd)
         scale = max(1.0, np.abs(r17.qdd).max())
         assert abs(tau17[0]) <= 1e-8 * scale  # COM and ZMP: no toe torque
         assert abs(tau14[0]) <= 1e-8 * max(1.0, np.abs(r14.qdd).max())  # ZMP only
@@ -140,7 +140,7 @@ def test_singular_state(models, equation):
     state = wbc.RobotState(models.stance).update(q, v)
     with pytest.raises(wbc.SingularTaskMatrix) as info:
         closed_form(equation, state, 5.0)
-    assert info.value.condition_number > wbc.CONDITION_THRESHOLD
+    assert info.value.condition_number > wbc.paper.CONDITION_THRESHOLD
     tasks, reg = stack(equation, 5.0)
     res = wbc.QPController(models.stance, tasks, reg).solve(q, v)
     assert np.all(np.isfinite(res.qdd))

@@ -10,7 +10,7 @@ import wbc
 
 @pytest.fixture(scope="module")
 def state():
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     s = wbc.RobotState(models.flight)
     q = np.array([0.1, 0.0, 0.3, 0.2, -0.5, 0.4])
     v = np.array([0.0, 0.0, -1.5, 0.3, 0.1, -0.2])

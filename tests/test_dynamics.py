@@ -15,24 +15,28 @@ def test_three_zmp_agree(models, rng):
     for _ in range(200):
         q, v = random_stance_state(rng)
         a = rng.normal(scale=3.0, size=4)
-        grf, _ = wbc.ground_reaction(model, data, q, v, a)
+        grf, _ = wbc.paper.ground_reaction(model, data, q, v, a)
         if grf[1] < 50.0:  # the ZMP is defined with a supporting normal force
             continue
-        z1 = wbc.zmp_from_segments(model, data, q, v, a)
-        z2 = wbc.zmp_from_centroidal(model, data, q, v, a)
-        z3 = wbc.zmp_from_toe_torque(model, data, q, v, a)
+        z1 = wbc.paper.zmp_from_segments(model, data, q, v, a)
+        z2 = wbc.paper.zmp_from_centroidal(model, data, q, v, a)
+        z3 = wbc.paper.zmp_from_toe_torque(model, data, q, v, a)
         assert abs(z1 - z2) <= 1e-9 and abs(z1 - z3) <= 1e-9, (z1, z2, z3)
 
 
 def test_three_zmp_agree_with_toe_offset(rng):
-    models = wbc.load_models(toe_x=0.37)
+    models = wbc.jumper.load_models(toe_x=0.37)
     model = models.stance
     data = model.createData()
     q, v = random_stance_state(rng)
     a = rng.normal(size=4)
     z = [
         f(model, data, q, v, a)
-        for f in (wbc.zmp_from_segments, wbc.zmp_from_centroidal, wbc.zmp_from_toe_torque)
+        for f in (
+            wbc.paper.zmp_from_segments,
+            wbc.paper.zmp_from_centroidal,
+            wbc.paper.zmp_from_toe_torque,
+        )
     ]
     assert max(z) - min(z) <= 1e-9
 
@@ -44,7 +48,11 @@ def test_zmp_at_rest_is_com_x(models, rng):
     for _ in range(50):
         q, _ = random_stance_state(rng)
         c = pin.centerOfMass(model, data, q)
-        for f in (wbc.zmp_from_segments, wbc.zmp_from_centroidal, wbc.zmp_from_toe_torque):
+        for f in (
+            wbc.paper.zmp_from_segments,
+            wbc.paper.zmp_from_centroidal,
+            wbc.paper.zmp_from_toe_torque,
+        ):
             assert abs(f(model, data, q, zero, zero) - c[0]) <= 1e-9
 
 
@@ -54,7 +62,7 @@ def test_grf_is_total_momentum_rate(models, rng):
     for _ in range(50):
         q, v = random_stance_state(rng)
         a = rng.normal(size=4)
-        grf, tau_alpha = wbc.ground_reaction(model, data, q, v, a)
+        grf, tau_alpha = wbc.paper.ground_reaction(model, data, q, v, a)
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
         np.testing.assert_allclose(
             grf, [data.dhg.linear[0], data.dhg.linear[2] + 82.25 * 9.81], atol=1e-8
@@ -68,7 +76,7 @@ def test_eq18_then_aba_stance(models, rng):
     for _ in range(100):
         q, v = random_stance_state(rng)
         a = rng.normal(scale=5.0, size=4)
-        tau = wbc.stance_torques(model, data, q, v, a)
+        tau = wbc.paper.stance_torques(model, data, q, v, a)
         np.testing.assert_allclose(pin.aba(model, data, q, v, tau), a, atol=1e-9)
 
 
@@ -95,7 +103,7 @@ def test_stance_flight_maps_keep_body_velocities(models, rng):
     df = models.flight.createData()
     for _ in range(20):
         q, v = random_stance_state(rng)
-        qf, vf = wbc.stance_to_flight(models, q, v)
+        qf, vf = wbc.jumper.stance_to_flight(models, q, v)
         pin.forwardKinematics(models.stance, ds, q, v)
         pin.forwardKinematics(models.flight, df, qf, vf)
         for name in ("foot", "shank", "thigh", "trunk", "heel"):
@@ -107,7 +115,7 @@ def test_stance_flight_maps_keep_body_velocities(models, rng):
             vs = pin.getFrameVelocity(models.stance, ds, fs, pin.LOCAL_WORLD_ALIGNED)
             vfl = pin.getFrameVelocity(models.flight, df, ff, pin.LOCAL_WORLD_ALIGNED)
             np.testing.assert_allclose(vs.vector, vfl.vector, atol=1e-12)
-        back_models, qb, vb = wbc.flight_to_stance(models, qf, vf)
+        back_models, qb, vb = wbc.jumper.flight_to_stance(models, qf, vf)
         np.testing.assert_array_equal(qb, q)
         np.testing.assert_array_equal(vb, v)
         assert back_models.toe_x == models.toe_x

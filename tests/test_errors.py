@@ -17,13 +17,13 @@ from hypothesis import strategies as st
 import sim
 import wbc
 from sim.outputs import write_case
-from sim.simulate import JumpParameters
+from sim.simulator import JumpParameters
 
 Q = np.array([0.45, 0.5, -2.0, 1.4])
 
 
 def _models():
-    return wbc.load_models()
+    return wbc.jumper.load_models()
 
 
 def _bad_urdf(tmp_path, text):
@@ -34,18 +34,24 @@ def _bad_urdf(tmp_path, text):
 
 # (id, callable raising, expected exception type, text the message must contain)
 API_CASES = [
-    ("urdf-missing", lambda tmp: wbc.load_models(tmp / "none.urdf"), wbc.UrdfError, "none.urdf"),
+    (
+        "urdf-missing",
+        lambda tmp: wbc.jumper.load_models(tmp / "none.urdf"),
+        wbc.UrdfError,
+        "none.urdf",
+    ),
     (
         "urdf-malformed",
-        lambda tmp: wbc.load_models(_bad_urdf(tmp, "<robot")),
+        lambda tmp: wbc.jumper.load_models(_bad_urdf(tmp, "<robot")),
         wbc.UrdfError,
         "malformed",
     ),
     (
         "urdf-no-knee",
-        lambda tmp: wbc.load_models(
+        lambda tmp: wbc.jumper.load_models(
             _bad_urdf(
-                tmp, (wbc.default_urdf_path().read_text().replace('name="knee"', 'name="knie"'))
+                tmp,
+                (wbc.jumper.default_urdf_path().read_text().replace('name="knee"', 'name="knie"')),
             )
         ),
         wbc.UrdfError,
@@ -53,10 +59,10 @@ API_CASES = [
     ),
     (
         "urdf-axis",
-        lambda tmp: wbc.load_models(
+        lambda tmp: wbc.jumper.load_models(
             _bad_urdf(
                 tmp,
-                wbc.default_urdf_path()
+                wbc.jumper.default_urdf_path()
                 .read_text()
                 .replace('<axis xyz="0 1 0"/>', '<axis xyz="1 0 0"/>', 1),
             )
@@ -112,7 +118,7 @@ API_CASES = [
     ("coupling-ratio", lambda tmp: wbc.CouplingTask.eq15(math.nan), wbc.InvalidInput, "nan"),
     (
         "closed-form-singular",
-        lambda tmp: wbc.com_zmp_control(
+        lambda tmp: wbc.paper.com_zmp_control(
             wbc.RobotState(_models().stance).update(
                 np.array([1.0645807807438517, -1.0645807807438517, 0.0, 0.0]), np.zeros(4)
             ),
@@ -287,7 +293,7 @@ def test_interrupted_compare_leaves_only_whole_files(tmp_path):
         ), names
 
 
-MODELS = wbc.load_models()
+MODELS = wbc.jumper.load_models()
 ANGLES = st.tuples(
     st.floats(-0.5, 1.6), st.floats(-1.2, 0.8), st.floats(-2.6, 0.3), st.floats(-0.8, 2.3)
 )
@@ -320,13 +326,13 @@ def test_property_closed_form_raises_or_satisfies(q, v, zdd, c, eq):
     state = wbc.RobotState(MODELS.stance).update(np.array(q), np.array(v))
     try:
         if eq == 11:
-            res = wbc.com_control(state, c, 0.7, 0.0, zdd)
+            res = wbc.paper.com_control(state, c, 0.7, 0.0, zdd)
         elif eq == 14:
-            res = wbc.zmp_control(state, c, 0.7, zdd, 0.0)
+            res = wbc.paper.zmp_control(state, c, 0.7, zdd, 0.0)
         else:
-            res = wbc.com_zmp_control(state, c, 0.0, zdd, 0.0)
+            res = wbc.paper.com_zmp_control(state, c, 0.0, zdd, 0.0)
     except wbc.SingularTaskMatrix as exc:
-        assert exc.condition_number > wbc.CONDITION_THRESHOLD or not math.isfinite(
+        assert exc.condition_number > wbc.paper.CONDITION_THRESHOLD or not math.isfinite(
             exc.condition_number
         )
         return

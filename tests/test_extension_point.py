@@ -129,7 +129,7 @@ def test_contact_controller_user_task_and_limit_at_every_strict_level(models, le
     levels_solved = 0
     rng = np.random.default_rng(level)
     for _ in range(12):
-        q, v = wbc.stance_to_flight(models, *random_stance_state(rng))
+        q, v = wbc.jumper.stance_to_flight(models, *random_stance_state(rng))
         a, b = user.solve(q, v), builtin.solve(q, v)
         close(a.x, b.x)
         assert [lv.met for lv in a.levels] == [lv.met for lv in b.levels]

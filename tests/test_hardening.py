@@ -14,7 +14,7 @@ Q, V = np.array([0.45, 0.5, -2.0, 1.4]), np.zeros(4)
 
 
 def _models():
-    return wbc.load_models()
+    return wbc.jumper.load_models()
 
 
 def _state():
@@ -80,10 +80,10 @@ CASES = [
         wbc.InvalidInput,
         "weight of 'com_x'",
     ),
-    ("toe-x-str", lambda: wbc.load_models(toe_x="1"), wbc.InvalidInput, "toe_x"),
+    ("toe-x-str", lambda: wbc.jumper.load_models(toe_x="1"), wbc.InvalidInput, "toe_x"),
     (
         "closed-form-overflow",
-        lambda: wbc.com_control(_state().update(Q, V), -1.2, 1.0, 0.0, 1e308),
+        lambda: wbc.paper.com_control(_state().update(Q, V), -1.2, 1.0, 0.0, 1e308),
         wbc.InvalidInput,
         "Eq. 11 references",
     ),
@@ -133,8 +133,8 @@ def test_a_posture_value_assigned_into_its_dict_is_checked_at_the_solve():
 @pytest.mark.parametrize(
     "call, error, field",
     [
-        (lambda: wbc.load_models("a\x00b.urdf"), wbc.UrdfError, "NUL byte"),
-        (lambda: wbc.load_models(3), wbc.InvalidInput, "urdf_path"),
+        (lambda: wbc.jumper.load_models("a\x00b.urdf"), wbc.UrdfError, "NUL byte"),
+        (lambda: wbc.jumper.load_models(3), wbc.InvalidInput, "urdf_path"),
         (lambda: sim.simulate(urdf="robot\x00.urdf"), wbc.UrdfError, "NUL byte"),
         (lambda: wbc.RobotState(None), wbc.InvalidInput, "model"),
         (lambda: wbc.QPController(None, [wbc.ComTask("z")]), wbc.InvalidInput, "model"),
@@ -166,7 +166,7 @@ def test_every_entry_to_the_engine_refuses_a_state_that_is_not_real_numbers(dtyp
     models = _models()
     tasks = [wbc.ComTask("x"), wbc.ComTask("z", acceleration=8.0), wbc.ZmpTask(point=0.0)]
     qp = wbc.QPController(models.stance, tasks, regularization=[wbc.CouplingTask.eq15(-1.2)])
-    q_f, v_f = wbc.stance_to_flight(models, Q, V)
+    q_f, v_f = wbc.jumper.stance_to_flight(models, Q, V)
     contact = wbc.ContactQPController(models.flight, [wbc.PointContact("foot", "toe")], tasks)
     q_bad = np.array([1, 1, 0, 1]).astype(dtype)
     calls = [
@@ -197,7 +197,7 @@ def test_an_extreme_reference_is_not_blamed_on_the_limits():
     from sim.schema import failed_solve
 
     models = _models()
-    q_f, v_f = wbc.stance_to_flight(models, Q, V)
+    q_f, v_f = wbc.jumper.stance_to_flight(models, Q, V)
     toe = [wbc.PointContact("foot", "toe")]
 
     def solve(acceleration, scale=0.7, minimum=0.0, max_iter=1000):
@@ -221,7 +221,7 @@ def test_an_extreme_reference_is_not_blamed_on_the_limits():
 
 def _flight():
     models = _models()
-    return models, *wbc.stance_to_flight(models, Q, V)
+    return models, *wbc.jumper.stance_to_flight(models, Q, V)
 
 
 def _nan_scale_solve():
@@ -239,7 +239,7 @@ def _stack_of(*tasks):
 
 def _stance_torques(q):
     m = _models().stance
-    return wbc.stance_torques(m, m.createData(), q, V, V)
+    return wbc.paper.stance_torques(m, m.createData(), q, V, V)
 
 
 # Issue 31 (minor, "every public function's bad argument"): a second probing pass found these;
@@ -256,14 +256,14 @@ PROBED = [
     ("qdd-bounds-none", lambda: wbc.JointAccelerationLimit({"knee": (None, 1.0)}), "knee"),
     (
         "flight-to-stance-tol-nan",
-        lambda: wbc.flight_to_stance(_models(), *_flight()[1:], tol=float("nan")),
+        lambda: wbc.jumper.flight_to_stance(_models(), *_flight()[1:], tol=float("nan")),
         "tol",
     ),
     ("stance-torques-inf", lambda: _stance_torques(np.array([np.inf, 0, 0, 0])), "q"),
     ("stance-torques-list-short", lambda: _stance_torques([0.0, 0.0]), "q"),
     (
         "zmp-ground-nan",
-        lambda: wbc.zmp_from_centroidal(
+        lambda: wbc.paper.zmp_from_centroidal(
             _models().stance, _models().stance.createData(), Q, V, V, ground_height=float("nan")
         ),
         "ground_height",
@@ -291,9 +291,17 @@ PROBED = [
         "limit name",
     ),
     ("task-name-list", lambda: _stack_of(wbc.ComTask("x"), wbc.ComTask("z", name=[1.0])), "name"),
-    ("com-control-none", lambda: wbc.com_control(_state().update(Q, V), None, 1.0, 0.0, 8.0), "c1"),
-    ("com-control-bool", lambda: wbc.com_control(_state().update(Q, V), True, 1.0, 0, 8), "c1"),
-    ("com-control-state-none", lambda: wbc.com_control(None, -1.2, 1.0, 0.0, 8.0), "state"),
+    (
+        "com-control-none",
+        lambda: wbc.paper.com_control(_state().update(Q, V), None, 1.0, 0.0, 8.0),
+        "c1",
+    ),
+    (
+        "com-control-bool",
+        lambda: wbc.paper.com_control(_state().update(Q, V), True, 1.0, 0, 8),
+        "c1",
+    ),
+    ("com-control-state-none", lambda: wbc.paper.com_control(None, -1.2, 1.0, 0.0, 8.0), "state"),
     ("normal-huge-int", lambda: wbc.NormalForceLimit("toe", minimum=10**400), "minimum"),
     ("friction-bool", lambda: wbc.FrictionLimit("toe", True), "mu"),
     ("friction-set-negative", lambda: _set(wbc.FrictionLimit("toe", 0.8), "mu", -1), "mu"),
@@ -316,7 +324,7 @@ PROBED = [
     ("coupling-none", lambda: wbc.CouplingTask(None), "couplings"),
     ("coupling-pair", lambda: wbc.CouplingTask([("knee", "ankle")]), "coupling"),
     ("coupling-self", lambda: wbc.CouplingTask([("knee", "knee", 1.0)]), "coupling"),
-    ("stance-to-flight-none", lambda: wbc.stance_to_flight(None, Q, V), "models"),
+    ("stance-to-flight-none", lambda: wbc.jumper.stance_to_flight(None, Q, V), "models"),
     ("priority-huge", lambda: wbc.TaskEntry(wbc.ComTask("x"), priority=10**400), "priority"),
     ("com-axis-dict", lambda: wbc.ComTask({}), "axis"),
     ("frame-mode-dict", lambda: wbc.FrameTask("trunk", mode={}), "mode"),

@@ -442,7 +442,7 @@ def test_the_compiled_levels_are_the_python_levels(models):
         pytest.skip("compiled backend not built")
     import sim
     from sim.limit_controllers import stance_stack, toe_limits
-    from sim.simulate import initial_crouch
+    from sim.simulator import initial_crouch
 
     params = sim.JumpParameters(limits=True, effort_scale=0.6)
     p = params.push_off

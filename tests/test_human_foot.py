@@ -31,7 +31,7 @@ def frame(human):
 
 
 def weight(result):
-    return wbc.load_models().mass * wbc.robot.GRAVITY
+    return wbc.jumper.load_models().mass * wbc.robot.GRAVITY
 
 
 def test_it_lands_and_comes_to_rest_flat_footed(human, frame):
@@ -92,7 +92,7 @@ def test_each_impact_stops_the_closing_contacts_takes_energy_and_is_the_momentum
     """Forefoot touchdown closes the toe, heel strike the heel with the toe: after each, the
     closing contacts' velocity is zero, the kinetic energy has not risen, the normal impulses
     push, and the body's momentum changed by the impulses (an independent computation)."""
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     model = models.flight
     data = model.createData()
     closing = [impact["closing"] for impact in human.impacts]
@@ -119,7 +119,7 @@ def test_the_flat_foot_wrench_is_the_floating_models_base_wrench(human, frame):
     """Where the foot is flat, the toe's and the heel's forces (from the stance model's RNEA
     and the split) are the floating model's base wrench at the same motion: its unactuated
     rows of the inverse dynamics equal ``J_toeᵀ f_toe + J_heelᵀ f_heel``."""
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     model = models.flight
     data = model.createData()
     toe_id, heel_id = model.getFrameId("foot"), model.getFrameId("heel")
@@ -159,7 +159,7 @@ def test_heel_off_is_where_the_heel_unloads_with_the_capture_point_at_the_toe(hu
 
 
 def test_split_and_geometry():
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     length = heel_distance(models)
     assert length == pytest.approx(0.195, abs=1e-12)  # the URDF's heel, 0.195 m behind the toe
     toe, heel = split((30.0, 800.0), 0.25 * 800.0 * length, length)  # CoP a quarter back

@@ -93,7 +93,7 @@ def test_a_joint_pressed_against_its_range_never_leaves_it(models):
     q, v = np.array([0.4, 0.3, -1.2, 0.8]), np.zeros(4)
     knee, statuses = [], set()
     for _ in range(1000):
-        res = ctrl.solve(*wbc.stance_to_flight(models, q, v))
+        res = ctrl.solve(*wbc.jumper.stance_to_flight(models, q, v))
         statuses.add(str(res.status))
         q, v = plant.step(q, v, np.concatenate(([res.toe_torque], res.tau[3:])), 1e-3, res.qdd[2:])
         knee.append(q[2])

@@ -10,7 +10,7 @@ import sim
 import wbc
 from sim.model_error import Measured, SensorNoise
 from sim.parameters import MODEL_ERROR_KEYS
-from sim.simulate import Simulator, initial_crouch
+from sim.simulator import Simulator, initial_crouch
 from wbc.robot import BodyScales
 
 Q = np.array([0.12, 0.35, -1.6, 1.1])
@@ -26,8 +26,8 @@ def dynamics(models, q=Q, v=V):
 
 
 def test_uniform_mass_scale_scales_inertia_and_gravity():
-    nominal = wbc.load_models()
-    heavy = wbc.load_models(scales=BodyScales(mass=(1.3,) * 4))
+    nominal = wbc.jumper.load_models()
+    heavy = wbc.jumper.load_models(scales=BodyScales(mass=(1.3,) * 4))
     M0, g0 = dynamics(nominal)
     M1, g1 = dynamics(heavy)
     np.testing.assert_allclose(M1, 1.3 * M0, rtol=1e-13)
@@ -37,8 +37,8 @@ def test_uniform_mass_scale_scales_inertia_and_gravity():
 
 def test_uniform_length_scale_is_a_geometric_similarity():
     # every length x l, masses kept: M(q) scales by l^2 and the gravity torques by l
-    nominal = wbc.load_models()
-    tall = wbc.load_models(scales=BodyScales(length=(1.1,) * 4))
+    nominal = wbc.jumper.load_models()
+    tall = wbc.jumper.load_models(scales=BodyScales(length=(1.1,) * 4))
     M0, g0 = dynamics(nominal)
     M1, g1 = dynamics(tall)
     np.testing.assert_allclose(M1, 1.1**2 * M0, rtol=1e-13)
@@ -53,9 +53,9 @@ def test_uniform_length_scale_is_a_geometric_similarity():
 
 
 def test_one_segment_scaled_against_the_urdf_numbers():
-    nominal = wbc.load_models()
+    nominal = wbc.jumper.load_models()
     scales = BodyScales(mass=(1, 1, 1, 1.05), length=(1, 1, 1.05, 1), inertia=(1, 2.0, 1, 1))
-    plant = wbc.load_models(scales=scales)
+    plant = wbc.jumper.load_models(scales=scales)
     assert plant.mass == pytest.approx(nominal.mass + 0.05 * 55.77, rel=1e-14)
     trunk = plant.stance.inertias[4]
     assert trunk.mass == pytest.approx(1.05 * 55.77)
@@ -68,7 +68,7 @@ def test_one_segment_scaled_against_the_urdf_numbers():
     assert thigh.inertia[1, 1] == pytest.approx(1.05**2 * 0.418)
     # the touchdown's stance models keep the plant's scales
     assert plant.with_toe_at(0.3).mass == plant.mass
-    assert wbc.load_models(scales=BodyScales()) is nominal  # all 1: the URDF's own models
+    assert wbc.jumper.load_models(scales=BodyScales()) is nominal  # all 1: the URDF's own models
 
 
 @pytest.mark.parametrize(
@@ -122,7 +122,7 @@ def test_the_plant_moves_under_the_nominal_controllers_torques(contact, limits):
     taus = [at[f"tau_{j}"] for j in ("alpha", "beta", "gamma", "delta")]
     row0, row1 = nominal.rows[0], plant.rows[0]
     np.testing.assert_array_equal([row0[i] for i in taus], [row1[i] for i in taus])
-    models = wbc.load_models(scales=BodyScales(mass=(1, 1, 1, 1.05)))
+    models = wbc.jumper.load_models(scales=BodyScales(mass=(1, 1, 1, 1.05)))
     q = np.array([row1[at[f"q_{j}"]] for j in ("alpha", "beta", "gamma", "delta")])
     tau = np.array([row1[i] for i in taus])
     a = pin.aba(models.stance, models.stance.createData(), q, np.zeros(4), tau)
@@ -144,8 +144,8 @@ def test_a_heavier_trunk_starts_off_the_toe_and_jumps_lower():
     nominal = sim.simulate(t_max=0.6).summary
     heavy = sim.simulate(t_max=0.6, plant_mass_trunk=1.05).summary
     assert heavy["jump_height"] < nominal["jump_height"] - 0.01
-    plant = wbc.load_models(scales=BodyScales(mass=(1, 1, 1, 1.05)))
-    q0 = initial_crouch(wbc.load_models(), sim.JumpParameters().crouch)
+    plant = wbc.jumper.load_models(scales=BodyScales(mass=(1, 1, 1, 1.05)))
+    q0 = initial_crouch(wbc.jumper.load_models(), sim.JumpParameters().crouch)
     offset = abs(pin.centerOfMass(plant.stance, plant.stance.createData(), q0)[0])
     assert offset > 5e-4
     assert heavy["pushoff_max_abs_com_x"] >= offset
@@ -155,7 +155,7 @@ def test_a_heavier_trunk_starts_off_the_toe_and_jumps_lower():
 def test_the_plant_start_is_the_nominal_crouch():
     p = sim.JumpParameters(plant_length_thigh=1.05)
     simulator = Simulator(params=p)
-    np.testing.assert_array_equal(simulator.q0, initial_crouch(wbc.load_models(), p.crouch))
+    np.testing.assert_array_equal(simulator.q0, initial_crouch(wbc.jumper.load_models(), p.crouch))
     assert simulator.plant is not None and simulator.plant.scales.length[2] == 1.05
     assert Simulator().plant is None
 

@@ -26,7 +26,7 @@ DT = 0.01  # coarse nodes: the solve takes a few seconds (the CLI's default is 4
 
 @pytest.fixture(scope="module")
 def models():
-    return wbc.load_models()
+    return wbc.jumper.load_models()
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def test_torques_ranges_ground_force_and_friction_hold_at_every_node(optimum, mo
     weight = pin.computeTotalMass(model) * 9.81
     for k in range(len(optimum.u)):
         a = pin.aba(model, data, q[k], v[k], optimum.tau[k])
-        (fx, fz), toe = wbc.ground_reaction(model, data, q[k], v[k], a)  # the RNEA's hinge
+        (fx, fz), toe = wbc.paper.ground_reaction(model, data, q[k], v[k], a)  # the RNEA's hinge
         np.testing.assert_allclose((fx, fz), optimum.grf[k], atol=1e-6 * weight)
         assert abs(toe) < 1e-6
         assert fz >= -1e-9 * weight and abs(fx) <= optimum.mu * fz + 1e-9 * weight, (k, fx, fz)

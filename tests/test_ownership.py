@@ -40,7 +40,7 @@ def refused(capsys, args, folder, needle):
 @pytest.fixture
 def quick_compare(monkeypatch):
     """``jumper compare`` with each of its six runs cut at 0.3 s (the same code otherwise)."""
-    module = importlib.import_module("sim.simulate")
+    module = importlib.import_module("sim.simulator")
     real = module.simulate
     calls = []
 

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_default_urdf_is_the_repository_file():
-    assert wbc.default_urdf_path() == ROOT / "urdf" / "jumper.urdf"
+    assert wbc.jumper.default_urdf_path() == ROOT / "urdf" / "jumper.urdf"
 
 
 def test_wheel_ships_the_urdf_where_the_loader_looks(tmp_path, monkeypatch):
@@ -43,6 +43,7 @@ def test_wheel_ships_the_urdf_where_the_loader_looks(tmp_path, monkeypatch):
     names = zipfile.ZipFile(wheel).namelist()
     data = [n for n in names if n.endswith("share/jumper/urdf/jumper.urdf")]
     assert data, names
+    assert {"wbc/py.typed", "sim/py.typed"} <= set(names), names  # PEP 561
     # a regular install puts the data file under <prefix>/share/jumper/urdf: the loader finds it
     prefix = tmp_path / "prefix"
     target = prefix / "share" / "jumper" / "urdf"

@@ -42,7 +42,7 @@ def test_the_best_re_simulated_gives_the_same_row_within_the_scaled_efforts(sear
     s = search.simulate().summary
     assert s["apex_com_z"] == search.apex
     assert s["status"] in ("landed", "fallen") and s["touchdown_time"] is not None
-    efforts = wbc.load_models().effort_limit * 0.8
+    efforts = wbc.jumper.load_models().effort_limit * 0.8
     peaks = np.array([s["peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
     assert np.all(peaks <= efforts * (1 + 1e-9)), (peaks, efforts)
     apexes = search.apexes()
@@ -53,7 +53,7 @@ def test_a_row_over_an_effort_or_without_a_flight_does_not_count(search):
     row = list(search.best_row())
     assert pb.feasible(row, 0.8)
     knee = 1 + len(pb.SEARCH) + 2 + SUMMARY_COLUMNS.index("peak_tau_knee")
-    bound = float(wbc.load_models().effort_limit[1] * 0.8)
+    bound = float(wbc.jumper.load_models().effort_limit[1] * 0.8)
     for value, counts in ((bound, True), (bound * (1 + 1e-6), False)):
         row[knee] = repr(value)
         assert pb.feasible(row, 0.8) is counts

@@ -85,7 +85,7 @@ def test_fallbacks_give_the_python_values(models):
     read = reader.read()
     assert read == python() and reader.fallbacks == before + 2
     assert -1.0 in read and 0.25 in read
-    state = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
+    state = wbc.jumper.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
     expected = on_reference(
         wbc.ContactQPController(
             models.flight,
@@ -103,7 +103,7 @@ def test_pending_reference_taken_where_the_contact_is(models):
     qp, _ = contact_controller(models, contact_kp=5.0)
     reader, _ = reader_and_python(qp)
     qp.contacts[0].reference = None  # (the construction took the neutral point)
-    qf, vf = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
+    qf, vf = wbc.jumper.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
     qf = qf.copy()
     qf[0] += 0.1  # the whole body 10 cm along x: the toe at toe_x + 0.1
     qp.solve(qf, vf)
@@ -115,7 +115,7 @@ def test_pending_reference_taken_where_the_contact_is(models):
 def test_bad_values_raise_the_python_errors(models):
     """A value past the setters (a NaN in the dict, a missing joint): the project's errors."""
     qp, posture = contact_controller(models)
-    state = wbc.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
+    state = wbc.jumper.stance_to_flight(models, np.array([0.3, 0.2, -0.8, 0.5]), np.zeros(4))
     posture.reference["knee"] = math.nan
     with pytest.raises(wbc.InvalidInput, match="knee"):
         qp.solve(*state)

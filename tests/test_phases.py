@@ -10,7 +10,7 @@ from sim.parameters import JumpParameters
 from sim.phases import Flight, Landing, PushOff
 from sim.result import HUMAN_SUMMARY_KEYS, LIMIT_KEYS, JumpSummary
 from sim.schema import Phase, Status
-from sim.simulate import Simulator
+from sim.simulator import Simulator
 
 SUMMARY_KEYS = {
     "controller", "solver", "contact", "dt", "mu", "parameters", "status", "reason",

@@ -35,7 +35,7 @@ _MODELS = []
 
 def models():
     if not _MODELS:
-        _MODELS.append(wbc.load_models().stance)
+        _MODELS.append(wbc.jumper.load_models().stance)
     return _MODELS[0]
 
 

@@ -107,7 +107,7 @@ def test_takeoff_inside_step(runs, models):
     prof = VerticalProfile(p["jump_height"], p["pushoff_duration"], p["stroke"])
     ctrl = PushOffController(models, "com-zmp", "qp", prof, p["c1"], p["c2"], p["C1"])
     qdd, tau = ctrl(q, v, t_off)
-    grf, _ = wbc.ground_reaction(models.stance, models.stance.createData(), q, v, qdd)
+    grf, _ = wbc.paper.ground_reaction(models.stance, models.stance.createData(), q, v, qdd)
     assert abs(grf[1]) <= 1e-3
     prev = r.rows[k - 1][0]
     assert 0 < t_off - prev <= dt + 1e-12
@@ -173,8 +173,8 @@ def test_csv_zmp_and_full_precision(runs, models, tmp_path):
         q = np.array([float(raw[col[f"q_{c}"]]) for c in ("alpha", "beta", "gamma", "delta")])
         v = np.array([float(raw[col[f"v_{c}"]]) for c in ("alpha", "beta", "gamma", "delta")])
         a = np.array([float(raw[col[f"a_{c}"]]) for c in ("alpha", "beta", "gamma", "delta")])
-        m = wbc.load_models(toe_x=float(raw[col["q_xF"]]))
-        assert abs(wbc.zmp_from_segments(m.stance, data, q, v, a) - zmp) <= 1e-9
+        m = wbc.jumper.load_models(toe_x=float(raw[col["q_xF"]]))
+        assert abs(wbc.paper.zmp_from_segments(m.stance, data, q, v, a) - zmp) <= 1e-9
         checked += 1
     assert checked > 100
     # full precision: the CSV reproduces every float exactly
@@ -329,7 +329,7 @@ def test_stance_failure_joint_range(models, joint):
     # a joint just past its URDF range widened by the margin ends the stance, one just inside
     # does not; the reason names the joint and its range
     from sim.phases import RANGE_MARGIN, PushOff
-    from sim.simulate import Simulator
+    from sim.simulator import Simulator
 
     simulator = Simulator("com-zmp", "qp", "ideal", models=models)
     phase = PushOff(simulator._context())

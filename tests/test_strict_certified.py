@@ -20,7 +20,7 @@ import wbc
 
 from .reference import as_backend
 
-MODELS = wbc.load_models()
+MODELS = wbc.jumper.load_models()
 FLIGHT = MODELS.flight
 JOINTS = ("ankle", "knee", "hip")
 RCOND = 1e-9
@@ -116,7 +116,7 @@ def pinocchio_residual(spec, q, v, qdd):
 def stance_state(draw_q, draw_v):
     q_s = np.asarray(draw_q, dtype=float)
     v_s = np.asarray(draw_v, dtype=float)
-    return wbc.stance_to_flight(MODELS, q_s, v_s)
+    return wbc.jumper.stance_to_flight(MODELS, q_s, v_s)
 
 
 def solve_case(backend, moment, q_f, v_f, specs_by_level):
@@ -137,7 +137,7 @@ def solve_case(backend, moment, q_f, v_f, specs_by_level):
 def test_readme_strict_example_gives_the_com_acceleration_asked_first(backend):
     """COM z asked +2 at priority 1 and -2 at priority 2: +2 by Pinocchio, |q̈| bounded."""
     q, v = np.array([0.45, 0.5, -2.0, 1.4]), np.zeros(4)
-    q_f, v_f = wbc.stance_to_flight(MODELS, q, v)
+    q_f, v_f = wbc.jumper.stance_to_flight(MODELS, q, v)
     up, down = wbc.ComTask("z", 2.0), wbc.ComTask("z", -2.0)
     up.name, down.name = "up", "down"
     qp = as_backend(

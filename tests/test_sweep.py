@@ -16,7 +16,7 @@ import pytest
 import sim
 import wbc
 from sim.cli import main
-from sim.simulate import initial_crouch
+from sim.simulator import initial_crouch
 from sim.sweeps import SUMMARY_COLUMNS, SweepSpec
 
 LOOPBACK = ("--host", "127.0.0.1", "--port", "0")
@@ -26,7 +26,7 @@ on every interface, any host that reaches this one could), on a free port."""
 
 def singular_c2(c1=-1.2):
     """The c2 where Eq. 11's matrix is singular at the crouch (its determinant is linear in c2)."""
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     state = wbc.RobotState(models.stance)
     state.update(initial_crouch(models, sim.JumpParameters().crouch), np.zeros(4))
     k1, k2 = state.com_jacobian[0], state.com_jacobian[2]

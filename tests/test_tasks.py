@@ -223,7 +223,7 @@ def test_barrier_limits_use_the_engines_formula_and_equal_the_reference(models, 
     )
     state = wbc.ContactState(models.flight, contact)
     for _ in range(20):
-        q, v = wbc.stance_to_flight(models, *random_stance_state(rng, speed=3.0))
+        q, v = wbc.jumper.stance_to_flight(models, *random_stance_state(rng, speed=3.0))
         state.update(q, v)
         for limit in (ranges, heel):
             _, lo, up = limit.rows(state)

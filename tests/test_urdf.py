@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import wbc
 from sim.cli import main
 
-TEXT = wbc.default_urdf_path().read_text()
+TEXT = wbc.jumper.default_urdf_path().read_text()
 _counter = itertools.count()
 
 
@@ -79,7 +79,7 @@ PROBES = [
 def test_bad_urdfs_are_named(tmp_path, capfd, case, text, named):
     path = write(tmp_path, text)
     with pytest.raises(wbc.UrdfError) as err:
-        wbc.load_models(path)
+        wbc.jumper.load_models(path)
     assert named in str(err.value) and str(path) in str(err.value)
     assert capfd.readouterr().err == ""  # nothing of urdfdom's on the terminal
 
@@ -95,11 +95,11 @@ def test_bad_urdfs_are_one_line_in_the_cli(tmp_path, capfd, case, text, named):
 
 def test_a_folder_as_urdf_is_named(tmp_path):
     with pytest.raises(wbc.UrdfError, match="is a folder"):
-        wbc.load_models(tmp_path)
+        wbc.jumper.load_models(tmp_path)
 
 
 def test_a_valid_urdf_loads_without_a_word(tmp_path, capfd):
-    models = wbc.load_models(write(tmp_path, TEXT))
+    models = wbc.jumper.load_models(write(tmp_path, TEXT))
     assert models.mass == pytest.approx(82.25)
     assert capfd.readouterr().err == ""
 
@@ -153,7 +153,7 @@ def test_fuzzed_urdfs_load_as_written_or_are_named(tmp_path, capfd, site, value)
     text = TEXT[:a] + value + TEXT[b:]
     path = write(tmp_path, text)
     try:
-        models = wbc.load_models(path)
+        models = wbc.jumper.load_models(path)
     except wbc.UrdfError as exc:
         event("refused")
         assert "<" in str(exc) or "model" in str(exc)

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import wbc
 from wbc.urdf_check import parse_number
 
-TEXT = wbc.default_urdf_path().read_text()
+TEXT = wbc.jumper.default_urdf_path().read_text()
 _counter = itertools.count()
 
 
@@ -134,7 +134,7 @@ def test_an_accepted_spelling_builds_exactly_that_number(tmp_path, capfd, case):
     attribute, _, _, read = SITES[site]
     path = write(tmp_path, spelled(site, text))
     try:
-        models = wbc.load_models(path)
+        models = wbc.jumper.load_models(path)
     except wbc.UrdfError as exc:
         event("refused")
         shown = text.translate({9: 32, 10: 32, 13: 32})  # XML reads a tab in a value as a space
@@ -161,7 +161,7 @@ def test_an_accepted_spelling_builds_exactly_that_number(tmp_path, capfd, case):
 def test_spellings_urdfdom_zeroes_are_refused(tmp_path, capfd, site, text):
     attribute = SITES[site][0]
     with pytest.raises(wbc.UrdfError) as info:
-        wbc.load_models(write(tmp_path, spelled(site, text)))
+        wbc.jumper.load_models(write(tmp_path, spelled(site, text)))
     assert f"{attribute}={text!r}" in str(info.value)
     assert capfd.readouterr().err == ""
 
@@ -169,7 +169,7 @@ def test_spellings_urdfdom_zeroes_are_refused(tmp_path, capfd, site, text):
 def test_a_subnormal_that_urdfdom_reads_as_zero_is_refused(tmp_path):
     text = TEXT.replace('ixx="0.136" ixy="0"', 'ixx="0.136" ixy="1e-320"', 1)
     with pytest.raises(wbc.UrdfError, match="ixy='1e-320'"):
-        wbc.load_models(write(tmp_path, text))
+        wbc.jumper.load_models(write(tmp_path, text))
 
 
 def test_an_inertia_against_the_triangle_inequality_is_refused(tmp_path):
@@ -180,7 +180,7 @@ def test_an_inertia_against_the_triangle_inequality_is_refused(tmp_path):
         1,
     )
     with pytest.raises(wbc.UrdfError, match="triangle inequality") as info:
-        wbc.load_models(write(tmp_path, text))
+        wbc.jumper.load_models(write(tmp_path, text))
     assert "shank" in str(info.value)
 
 
@@ -200,7 +200,7 @@ def test_the_model_pinocchio_built_is_checked(monkeypatch, tmp_path):
 
     monkeypatch.setattr(pin, "buildModelFromXML", zeroed)
     with pytest.raises(wbc.UrdfError, match="shank.*as Pinocchio built it"):
-        wbc.load_models(write(tmp_path, TEXT))
+        wbc.jumper.load_models(write(tmp_path, TEXT))
 
 
 def test_an_oversized_urdf_is_refused_before_it_is_parsed(tmp_path):
@@ -208,7 +208,7 @@ def test_an_oversized_urdf_is_refused_before_it_is_parsed(tmp_path):
 
     big = TEXT.replace("</robot>", "<!--" + "x" * MAX_URDF_BYTES + "--></robot>")
     with pytest.raises(wbc.UrdfError, match="larger than"):
-        wbc.load_models(write(tmp_path, big))
+        wbc.jumper.load_models(write(tmp_path, big))
 
 
 def test_a_fifo_or_a_link_loop_as_urdf_is_named_for_what_it_is(tmp_path):
@@ -217,9 +217,9 @@ def test_a_fifo_or_a_link_loop_as_urdf_is_named_for_what_it_is(tmp_path):
     fifo = tmp_path / "robot.urdf"
     os.mkfifo(fifo)
     with pytest.raises(wbc.UrdfError, match="not a regular file"):  # not "does not exist"
-        wbc.load_models(fifo)
+        wbc.jumper.load_models(fifo)
     loop = tmp_path / "loop.urdf"
     os.symlink(loop, loop)
     with pytest.raises(wbc.UrdfError) as info:  # a RuntimeError's traceback before
-        wbc.load_models(loop)
+        wbc.jumper.load_models(loop)
     assert str(loop) in str(info.value)

@@ -20,7 +20,7 @@ def test_a_jumper_urdf_that_names_no_file_is_an_error_not_the_bundled_robot(
         bad.mkdir()
     monkeypatch.setenv("JUMPER_URDF", str(bad))
     with pytest.raises(wbc.UrdfError, match="JUMPER_URDF") as info:
-        wbc.load_models()
+        wbc.jumper.load_models()
     assert str(bad) in str(info.value)
     proc = subprocess.run(
         [sys.executable, "-m", "sim.cli", "simulate", "--out", str(tmp_path / "run")],
@@ -37,22 +37,22 @@ def test_a_jumper_urdf_that_names_a_file_is_used(tmp_path, monkeypatch):
     copy = tmp_path / "mine.urdf"
     copy.write_text(default_urdf_path().read_text())
     monkeypatch.setenv("JUMPER_URDF", str(copy))
-    assert wbc.load_models().urdf_path == copy.resolve()
+    assert wbc.jumper.load_models().urdf_path == copy.resolve()
 
 
 def test_an_edited_urdf_is_read_again(tmp_path):
     urdf = tmp_path / "jumper.urdf"
     text = default_urdf_path().read_text()
     urdf.write_text(text)
-    before = wbc.load_models(urdf).mass
+    before = wbc.jumper.load_models(urdf).mass
     # the trunk 10 kg heavier, in the file the models were read from
     match = re.search(r'(<link name="trunk">.*?<mass value=")([0-9.eE+-]+)', text, re.S)
     assert match
     heavier = float(match.group(2)) + 10.0
     urdf.write_text(text[: match.start(2)] + repr(heavier) + text[match.end(2) :])
-    after = wbc.load_models(urdf).mass
+    after = wbc.jumper.load_models(urdf).mass
     assert after == pytest.approx(before + 10.0, abs=1e-9)
-    assert wbc.load_models(urdf).mass == after  # and cached again
+    assert wbc.jumper.load_models(urdf).mass == after  # and cached again
 
 
 def test_the_summary_records_the_urdfs_path_and_sha256(tmp_path, monkeypatch):

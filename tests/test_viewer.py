@@ -25,7 +25,7 @@ import pytest
 
 from sim.exceptions import InvalidParameter, TrajectoryFileError, ViewerError
 from sim.outputs import write_case, write_csv
-from sim.simulate import simulate
+from sim.simulator import simulate
 from sim.viz import viewer
 from sim.viz.meshcat_server import LOOPBACK, MeshcatServer
 

@@ -76,7 +76,7 @@ def test_to_dataframe_is_the_csv_read_back(tmp_path):
 
 @pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
 def test_a_non_finite_state_is_an_error_and_no_warning(bad):
-    state = wbc.RobotState(wbc.load_models().stance)
+    state = wbc.RobotState(wbc.jumper.load_models().stance)
     for q, v in ((np.array([bad, 0, 0, 0]), np.zeros(4)), (np.zeros(4), np.array([0, bad, 0, 0]))):
         with warnings.catch_warnings():
             warnings.simplefilter("error")

@@ -1,23 +1,15 @@
-"""wbc: whole-body control of the human-inspired jumping robot (Pinocchio + ProxSuite)."""
+"""wbc: whole-body control on Pinocchio and ProxSuite.
 
+The generic stack is here: tasks, limits, contacts, the two controllers, their results and
+errors. The paper's closed forms and planar stance quantities are in ``wbc.paper``, the
+paper's robot (its URDF and models) in ``wbc.jumper``.
+"""
+
+from . import jumper, paper
 from ._compiled import compiled_available, compiled_import_error
-from .closed_form import (
-    CONDITION_THRESHOLD,
-    ClosedFormResult,
-    com_control,
-    com_zmp_control,
-    zmp_control,
-)
+from ._deprecated import forwarder
 from .contact_qp import ContactQPController, ContactQPResult
 from .contacts import Contact, ContactState, LineContact, PointContact, SurfaceContact
-from .dynamics import (
-    GroundReaction,
-    ground_reaction,
-    stance_torques,
-    zmp_from_centroidal,
-    zmp_from_segments,
-    zmp_from_toe_torque,
-)
 from .exceptions import (
     CompiledBackendError,
     InfeasibleQP,
@@ -48,14 +40,6 @@ from .limits import (
     TorqueLimit,
 )
 from .qp import QPController, QPResult
-from .robot import (
-    BodyScales,
-    JumperModels,
-    default_urdf_path,
-    flight_to_stance,
-    load_models,
-    stance_to_flight,
-)
 from .solver import SolverSettings, SolveStatus
 from .state import RobotState
 from .tasks import (
@@ -73,43 +57,46 @@ from .tasks import (
 
 __version__ = "0.1.0"
 
+__getattr__ = forwarder(
+    "wbc",
+    {name: "wbc.paper" for name in paper.__all__} | {name: "wbc.jumper" for name in jumper.__all__},
+)
+"""Names that were ``wbc.X`` until 0.1 and are now ``wbc.paper.X`` or ``wbc.jumper.X``."""
+
 __all__ = [
-    "BodyScales",
-    "TorqueLimit",
-    "NormalForceLimit",
-    "JointRangeLimit",
-    "CoordinateBarrier",
-    "FrictionLimit",
-    "CopLimit",
-    "LimitsInfeasible",
-    "PointContact",
-    "SurfaceContact",
-    "LineContact",
-    "SurfaceWrenchLimit",
-    "ForceRampLimit",
-    "Contact",
-    "FrameTask",
-    "JointTask",
+    "jumper",
+    "paper",
     "AngularMomentumTask",
-    "ContactState",
-    "ContactQPResult",
-    "ContactQPController",
-    "OverdeterminedStack",
-    "CONDITION_THRESHOLD",
-    "ClosedFormResult",
-    "ComTask",
+    "build_qp",
+    "compiled_available",
+    "compiled_import_error",
     "CompiledBackendError",
+    "ComTask",
+    "Contact",
+    "ContactQPController",
+    "ContactQPResult",
+    "ContactState",
+    "CoordinateBarrier",
+    "CoordinateTask",
+    "CopLimit",
     "CouplingTask",
-    "GroundReaction",
+    "ForceRampLimit",
+    "FrameTask",
+    "FrictionLimit",
     "InfeasibleQP",
     "InvalidInput",
     "JointAccelerationLimit",
+    "JointRangeLimit",
+    "JointTask",
     "JumperError",
-    "JumperModels",
     "Limit",
     "LimitRows",
+    "LimitsInfeasible",
+    "LineContact",
+    "NormalForceLimit",
+    "OverdeterminedStack",
+    "PointContact",
     "PostureTask",
-    "CoordinateTask",
     "QPController",
     "QPError",
     "QPNotConverged",
@@ -117,31 +104,19 @@ __all__ = [
     "QPResult",
     "RobotState",
     "SingularTaskMatrix",
-    "SolveStatus",
     "SolverSettings",
+    "SolveStatus",
     "StackLayout",
+    "SurfaceContact",
+    "SurfaceWrenchLimit",
     "Task",
     "TaskEntry",
     "TaskRows",
+    "TorqueLimit",
     "UnknownJoint",
     "UnsupportedJoint",
     "UrdfError",
     "WbcError",
     "ZmpTask",
     "__version__",
-    "build_qp",
-    "com_control",
-    "com_zmp_control",
-    "compiled_available",
-    "compiled_import_error",
-    "default_urdf_path",
-    "flight_to_stance",
-    "ground_reaction",
-    "load_models",
-    "stance_to_flight",
-    "stance_torques",
-    "zmp_control",
-    "zmp_from_centroidal",
-    "zmp_from_segments",
-    "zmp_from_toe_torque",
 ]

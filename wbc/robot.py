@@ -327,7 +327,7 @@ def stance_to_flight(
     ``q_flight = (toe_x, 0, α, β, γ, δ)``, ``v_flight = (0, 0, α̇, β̇, γ̇, δ̇)``.
     """
     if not isinstance(models, JumperModels):
-        raise InvalidInput("models", models, "a wbc.JumperModels (wbc.load_models())")
+        raise InvalidInput("models", models, "a wbc.jumper.JumperModels (wbc.jumper.load_models())")
     q = check_vector("q (stance)", q, 4)
     v = check_vector("v (stance)", v, 4)
     return np.concatenate(([models.toe_x, 0.0], q)), np.concatenate(([0.0, 0.0], v))
@@ -344,7 +344,7 @@ def flight_to_stance(
         InvalidInput: the toe is not on the ground (|z_F| > tol) or still moving.
     """
     if not isinstance(models, JumperModels):
-        raise InvalidInput("models", models, "a wbc.JumperModels (wbc.load_models())")
+        raise InvalidInput("models", models, "a wbc.jumper.JumperModels (wbc.jumper.load_models())")
     q = check_vector("q (flight)", q, 6)
     v = check_vector("v (flight)", v, 6)
     tol = at_least("tol", tol, 0.0, "a finite tolerance >= 0")  # NaN let any state in

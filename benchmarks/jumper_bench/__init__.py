@@ -58,7 +58,7 @@ def run(
 
     ``effort_scale`` scales the URDF effort limits of the peers' ``limits`` problem.
     """
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     n_states = 40 if quick else 200
     repeats = 7 if quick else 21
     states = pushoff_states(models, n_states)

@@ -15,12 +15,12 @@ import pinocchio as pin
 
 import wbc
 from sim.controllers import PushOffController
-from sim.simulate import JumpParameters, Simulator, initial_crouch
+from sim.simulator import JumpParameters, Simulator, initial_crouch
 
 from .timing import SEED, interleaved, on_references, reference, stats
 
 
-def pushoff_states(models: wbc.JumperModels, n: int, seed: int = SEED):
+def pushoff_states(models: wbc.jumper.JumperModels, n: int, seed: int = SEED):
     """``n`` seeded states around the push-off: (q, v, t) near the crouch, joints moving."""
     p = JumpParameters().push_off
     q0 = initial_crouch(models, p.crouch)
@@ -142,7 +142,7 @@ def control_step(models, states, repeats: int) -> dict:
 
 def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
     """Comparison 2: wall time of one simulated jump per solver and dt (com-zmp, ideal)."""
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     runs = {}
     cases = [(solver, dt) for dt in dts for solver in ("closed-form", "qp")]
     # the same QP jump on the Python references (controllers, integrator, flight control)

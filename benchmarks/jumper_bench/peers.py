@@ -26,7 +26,7 @@ import numpy as np
 
 import wbc
 from sim.exceptions import InvalidParameter
-from sim.simulate import JumpParameters
+from sim.simulator import JumpParameters
 
 from .timing import reference, stats
 

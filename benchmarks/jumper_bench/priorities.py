@@ -17,7 +17,7 @@ import pinocchio as pin
 import wbc
 from sim.limit_controllers import PushOffLimitsController
 from sim.parameters import JumpParameters
-from sim.simulate import initial_crouch
+from sim.simulator import initial_crouch
 
 from .peers import _per_state_us
 from .timing import reference, stats

@@ -9,7 +9,7 @@ import pinocchio as pin
 
 import wbc
 from sim.controllers import LandingController
-from sim.simulate import JumpParameters
+from sim.simulator import JumpParameters
 from wbc.robots import load_example_robot
 
 from .control import pushoff_states
@@ -50,7 +50,7 @@ def scaling(n_states: int, repeats: int, robots=SCALING_ROBOTS) -> list[dict]:
     rng = np.random.default_rng(SEED)
     loops = {}
     sizes = {}
-    models = {"jumper": wbc.load_models().stance}
+    models = {"jumper": wbc.jumper.load_models().stance}
     for name in robots:
         models[name] = load_example_robot(name)
     for name, model in models.items():

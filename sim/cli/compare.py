@@ -30,7 +30,7 @@ def run(args) -> int:
         write_case,
         write_comparison,
     )
-    from ..simulate import simulate
+    from ..simulator import simulate
     from ..viz import plots
 
     cases = [f"{controller}-{contact}" for controller in CONTROLLERS for contact in CONTACTS]

@@ -206,7 +206,7 @@ def _simulate_humanoid(args) -> int:
 
 def run(args) -> int:
     """Run one jump as asked (the jumper, a humanoid, a reference) and write its files."""
-    from ..simulate import simulate
+    from ..simulator import simulate
 
     if args.robot != "jumper":
         return _simulate_humanoid(args)
@@ -251,10 +251,10 @@ def run(args) -> int:
         )
     import wbc
 
-    from ..simulate import initial_crouch
+    from ..simulator import initial_crouch
 
     # the URDF checked (and cached for the run), the crouch in its joint ranges
-    models = wbc.load_models(args.urdf)
+    models = wbc.jumper.load_models(args.urdf)
     if args.foot == "human":
         from ..human import flat_crouch
 
@@ -282,7 +282,7 @@ def run(args) -> int:
 
 def _simulate_reference(args) -> int:
     """``jumper simulate --reference CSV``: the push-off tracked, then flight and landing."""
-    from ..simulate import simulate
+    from ..simulator import simulate
 
     for flag, given in (
         ("--controller", args.controller is not None),

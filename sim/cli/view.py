@@ -65,7 +65,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     """Simulate (or read) a jump and serve it live until Ctrl-C or its loops."""
-    from ..simulate import simulate
+    from ..simulator import simulate
     from ..viz import viewer
 
     if args.robot != "jumper":

@@ -43,7 +43,7 @@ def flat_crouch(models: JumperModels, knee: float, hip: float) -> np.ndarray:
     """The flat crouch: stance ``q = (0, β, knee, hip)``, the COM above the middle of the foot.
 
     At rest with the foot flat, the COM above ``x_F - L/2``; the ankle β is solved by bisection
-    in its URDF range by Brent's method (as :func:`sim.simulate.initial_crouch` solves the
+    in its URDF range by Brent's method (as :func:`sim.simulator.initial_crouch` solves the
     toe's α by bisection).
 
     Raises:

@@ -82,7 +82,7 @@ class FlatStance(HybridPhase):
         self.mu_slip = self.mu * (1.0 + 1e-9)
         self.stance = body.stance
         self.stance_data = self.stance.createData()
-        self.ground_reaction = wbc.GroundReaction(self.stance, self.stance_data)
+        self.ground_reaction = wbc.paper.GroundReaction(self.stance, self.stance_data)
         self.heel = _Heel(self.model, self.data)
         self.zero_v = np.zeros(4)
         self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
@@ -267,7 +267,7 @@ class HumanPushOff(_HumanToe, ToeStance):
     def take_off(self, q, v, t: float) -> Transition:
         """The map to :class:`HumanFlight` (as the toe stance's)."""
         context = self.context
-        q_flight, v_flight = wbc.stance_to_flight(self.models, q, v)
+        q_flight, v_flight = wbc.jumper.stance_to_flight(self.models, q, v)
         data = context.body.flight.createData()
         pin.centerOfMass(context.body.flight, data, q_flight, v_flight)
         context.recorder.take_off(t, data.com[0], data.vcom[0])
@@ -339,7 +339,7 @@ def toe_impact(context: Context, data, q, v):
         reason = f"touchdown impulse ratio {abs(tangent) / normal:.3f} > mu"
         return End(Status.SLIPPED, reason), None, q, v
     v_after[:2] = 0.0  # the toe at rest after the impact (to ~1e-15)
-    stance_models, q_stance, v_stance = wbc.flight_to_stance(models, q, v_after)
+    stance_models, q_stance, v_stance = wbc.jumper.flight_to_stance(models, q, v_after)
     return None, stance_models, q_stance, v_stance
 
 
@@ -380,7 +380,7 @@ class ToeLanding(_HumanToe, ToeStance):
         context = self.context
         context.recorder.heel_strike(t)
         models = self.models  # the plant's, with the toe where it touched down
-        q_f, v_f = wbc.stance_to_flight(self.models, q, v)
+        q_f, v_f = wbc.jumper.stance_to_flight(self.models, q, v)
         q_f[PITCH] = 0.0  # the heel on the ground (located to dt / 2^48)
         flight = models.flight
         data = flight.createData()

@@ -50,7 +50,7 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
     """One node of the push-off (or, with ``terminal``, the take-off's apex cost).
 
     Args:
-        model: the stance model (``wbc.load_models().stance``).
+        model: the stance model (``wbc.jumper.load_models().stance``).
         effort: torque bound per coordinate [N m] (0: withheld, the physical toe).
         mu: friction coefficient at the toe.
         terminal: the take-off node (no control; the apex cost).

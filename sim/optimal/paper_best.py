@@ -94,7 +94,7 @@ class Search:
 
     def simulate(self):
         """The best candidate re-simulated (a :class:`~sim.result.JumpResult`)."""
-        from ..simulate import simulate
+        from ..simulator import simulate
 
         values = self.values()
         choices = {k: values.pop(k) for k in ("controller", "solver", "contact")}
@@ -123,7 +123,7 @@ def feasible(row: list[str], effort_scale: float = 1.0) -> bool:
         and cell["touchdown_time"] != ""
     ):
         return False
-    efforts = wbc.load_models().effort_limit * effort_scale * (1.0 + TORQUE_TOLERANCE)
+    efforts = wbc.jumper.load_models().effort_limit * effort_scale * (1.0 + TORQUE_TOLERANCE)
     peaks = [float(cell[f"peak_tau_{joint}"]) for joint in JOINT_NAMES]
     return all(peak <= effort for peak, effort in zip(peaks, efforts, strict=True))
 

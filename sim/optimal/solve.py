@@ -53,7 +53,7 @@ class OptimalPushOff:
             countermovement [m/s].
     """
 
-    models: wbc.JumperModels
+    models: wbc.jumper.JumperModels
     contact: str
     effort_scale: float
     mu: float
@@ -98,7 +98,7 @@ class OptimalPushOff:
         The whole-body controller's contact QP tracks this control law with the limits as
         hard rows (:func:`sim.optimal.track.tracking_factory`).
         """
-        from ..simulate import simulate
+        from ..simulator import simulate
         from .track import tracking_factory
 
         params = _params(self.duration)
@@ -154,7 +154,7 @@ def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
             + 20.0 * (profile.velocity(t) - state.com_velocity[2])
         )
         ax = -100.0 * (state.com[0] - models.toe_x) - 20.0 * state.com_velocity[0]
-        qdd = wbc.com_zmp_control(state, -1.2, ax, az, models.toe_x).qdd
+        qdd = wbc.paper.com_zmp_control(state, -1.2, ax, az, models.toe_x).qdd
         u = np.clip(pinv @ pin.rnea(model, data, q, v, qdd), -1.0, 1.0)
         a = pin.aba(model, data, q, v, B @ u)
         v = v + dt * a
@@ -171,7 +171,7 @@ def optimal_push_off(
     dt: float = 0.004,
     mu: float = 0.8,
     crouch=CROUCH,
-    models: wbc.JumperModels | None = None,
+    models: wbc.jumper.JumperModels | None = None,
     max_iterations: int = 200,
 ) -> OptimalPushOff:
     """The push-off from the crouch at rest that gives the highest apex, within the limits.
@@ -183,7 +183,7 @@ def optimal_push_off(
         dt: the nodes' step [s], in [1e-3, 1e-2].
         mu: friction coefficient at the toe, > 0.
         crouch: the start's (ankle, knee, hip) [rad], at rest with the COM above the toe.
-        models: the jumper's (``wbc.load_models()`` by default).
+        models: the jumper's (``wbc.jumper.load_models()`` by default).
         max_iterations: box-FDDP's iterations per penalty weight.
 
     Raises:
@@ -191,7 +191,7 @@ def optimal_push_off(
     """
     import crocoddyl
 
-    from ..simulate import initial_crouch
+    from ..simulator import initial_crouch
     from .model import StancePushOff
 
     def number(name, value, lo, hi, expected):
@@ -209,7 +209,7 @@ def optimal_push_off(
     dt = number("dt", dt, 1e-3, 1e-2, "a step in [1e-3, 1e-2] s")
     mu = number("mu", mu, 0.0, 5.0, "a friction coefficient in (0, 5]")
     if models is None:
-        models = wbc.load_models()
+        models = wbc.jumper.load_models()
     model = models.stance
     q0 = initial_crouch(models, crouch)
     n = max(int(round(duration / dt)), 2)

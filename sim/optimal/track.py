@@ -69,7 +69,7 @@ def _tracked(models, qp, task, q, v, fallback):
     Where the QP has no answer (at the take-off, the normal force at 0): ``fallback``'s torques.
     """
     try:
-        res = qp.solve(*wbc.stance_to_flight(models, q, v))
+        res = qp.solve(*wbc.jumper.stance_to_flight(models, q, v))
     except wbc.QPError:
         return task.target.copy(), fallback
     return np.asarray(res.qdd[2:]), np.asarray(res.tau[2:])

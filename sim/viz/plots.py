@@ -136,7 +136,7 @@ def joints_figure(result: JumpResult):
     import wbc
 
     plt = _mpl()
-    models = wbc.load_models()
+    models = wbc.jumper.load_models()
     fig, axes = plt.subplots(3, 2, figsize=(9, 6.4), sharex=True)
     t = result.column("t")
     for i, (name, coord) in enumerate(

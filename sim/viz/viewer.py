@@ -485,9 +485,9 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
     plays and scrubs the animation (Animations, default: play, pause, time).
 
     Args:
-        result: a :class:`~sim.simulate.JumpResult`, or the path of a ``trajectory.csv``.
+        result: a :class:`~sim.simulator.JumpResult`, or the path of a ``trajectory.csv``.
         fps: animation frames per second [1/s]; the animation plays in real time.
-        models: :func:`wbc.load_models` of the robot (loaded when ``None``).
+        models: :func:`wbc.jumper.load_models` of the robot (loaded when ``None``).
     """
     from .meshcat_server import MeshcatServer
 
@@ -509,7 +509,7 @@ def show(result_or_path, height: int = 480, fps: float = DEFAULT_FPS, models=Non
     """The animation embedded in a notebook cell (an iframe holding :func:`static_html`).
 
     Args:
-        result_or_path: a :class:`~sim.simulate.JumpResult`, or the path of a
+        result_or_path: a :class:`~sim.simulator.JumpResult`, or the path of a
             ``trajectory.csv`` (or of the folder holding it).
         height: height of the embedded view [px].
 
@@ -554,7 +554,7 @@ def serve(
     (``KeyboardInterrupt`` is re-raised) and on error.
 
     Args:
-        result_or_path: a :class:`~sim.simulate.JumpResult` or the path of a trajectory.csv.
+        result_or_path: a :class:`~sim.simulator.JumpResult` or the path of a trajectory.csv.
         port: HTTP port of the page (``None``: the first free one from 7000; ``0``: any).
         loops: plays of the jump, 1..:data:`MAX_LOOPS`; ``None`` loops until interrupted.
         on_ready: called with the page's URL once the scene is drawn (default: print it).

@@ -135,13 +135,13 @@ class Simulator:
                 if not ok:
                     value = {"contact": contact, "limits": False}.get(name, controller)
                     raise InvalidParameter(name, value, expected)
-        self.models = models or wbc.load_models()
+        self.models = models or wbc.jumper.load_models()
         scales = self.params.plant.scales()
         # the plant: the simulated body, where it differs from the controllers' model
         self.plant = (
             None
             if scales is None
-            else wbc.load_models(self.models.urdf_path, self.models.toe_x, scales)
+            else wbc.jumper.load_models(self.models.urdf_path, self.models.toe_x, scales)
         )
         p = self.params
         self.noise = None
@@ -252,7 +252,7 @@ def simulate(
             overrides.setdefault(name, value)
     if overrides:
         params = (params or JumpParameters()).replace(**overrides)
-    models = wbc.load_models(urdf) if urdf is not None else None
+    models = wbc.jumper.load_models(urdf) if urdf is not None else None
     result = Simulator(controller, solver, contact, params, models, priorities, foot).run()
     if enforce_effort_limits:
         over = _over_limit(result)
@@ -277,7 +277,9 @@ def _check_inputs(params, models=None) -> None:
     if params is not None and not isinstance(params, JumpParameters):
         raise InvalidParameter("params", params, "a sim.JumpParameters (or None)")
     if models is not None and not isinstance(models, JumperModels):
-        raise InvalidParameter("models", models, "a wbc.JumperModels (wbc.load_models())")
+        raise InvalidParameter(
+            "models", models, "a wbc.jumper.JumperModels (wbc.jumper.load_models())"
+        )
 
 
 def largest_reachable_jump(
@@ -365,5 +367,5 @@ def _simulate_reference(reference, contact, params, urdf, overrides) -> JumpResu
     params = _params(factory.duration)
     if overrides:
         params = params.replace(**overrides)
-    models = wbc.load_models(urdf) if urdf is not None else None
+    models = wbc.jumper.load_models(urdf) if urdf is not None else None
     return Simulator(factory, "qp", contact, params, models).run()
