@@ -44,6 +44,7 @@ def test_wheel_ships_the_urdf_where_the_loader_looks(tmp_path, monkeypatch):
     data = [n for n in names if n.endswith("share/jumper/urdf/jumper.urdf")]
     assert data, names
     assert {"wbc/py.typed", "sim/py.typed"} <= set(names), names  # PEP 561
+    assert "sim/viz/overlay.html" in names, names  # the page's legend and clock
     # a regular install puts the data file under <prefix>/share/jumper/urdf: the loader finds it
     prefix = tmp_path / "prefix"
     target = prefix / "share" / "jumper" / "urdf"

@@ -713,6 +713,88 @@ def swatches(png: bytes) -> dict:
     return found
 
 
+RECORD_RENDERS = """
+// from now on each render records the clock it leaves on screen and the trunk pose it drew
+const trunk = viewer.scene_tree.children['meshcat'].children['jumper'].children['trunk'].object;
+const clock = document.getElementById('jumper-clock');
+window.jumperSeen = [];
+const render = viewer.render.bind(viewer);
+viewer.render = function () {
+  render();
+  window.jumperSeen.push([clock.textContent, Array.from(trunk.matrix.elements)]);
+};
+"""
+
+SEEK_AND_RENDER = """
+const done = arguments[arguments.length - 1];
+const seen = window.jumperSeen.length;
+viewer.animator.pause();
+const trunk = viewer.animator.actions.find(a => a.getRoot().name === 'trunk');
+viewer.animator.seek(trunk.getClip().tracks[0].times[arguments[0]]);
+(function wait() {
+  if (window.jumperSeen.length > seen) done(window.jumperSeen[window.jumperSeen.length - 1]);
+  else requestAnimationFrame(wait);
+})();
+"""
+
+
+def _clock_frame(text: str, frames) -> int:
+    """The frame whose time the clock shows (frames are 20 ms apart, the clock reads 1 ms)."""
+    match = CLOCK.fullmatch(text)
+    assert match, text
+    k = int(np.argmin([abs(f.time - float(match[1])) for f in frames]))
+    assert abs(frames[k].time - float(match[1])) < 1e-3, (text, frames[k].time)
+    return k
+
+
+def _trunk(sample) -> np.ndarray:
+    return np.array(sample[1]).reshape(4, 4).T
+
+
+@pytest.mark.browser
+def test_the_clock_shows_the_frame_on_screen(browser, case_dir, frames):
+    """Issue 30: the clock polled the animation every 50 ms apart from rendering, so it could
+    name a frame 2-3 frames from the one drawn (\"flight\" on a crouched frame). It is now read
+    in the viewer's render: at 10 seeked and 10 played instants, the pose drawn is the frame
+    the clock names."""
+    browser.get((case_dir / "animation.html").as_uri())
+    wait_for_links(browser)
+    browser.execute_script(RECORD_RENDERS)
+    browser.set_script_timeout(30)
+    # seeked (paused on a keyframe): exactly that frame, and the clock names it
+    for i in np.linspace(1, len(frames) - 2, 10).round().astype(int):
+        sample = browser.execute_async_script(SEEK_AND_RENDER, int(i))
+        assert _clock_frame(sample[0], frames) == i, (sample[0], i)
+        np.testing.assert_allclose(_trunk(sample), frames[i].links["trunk"], atol=1e-5)
+    # played: between keyframes the pose is interpolated; it is nearest the frame named
+    browser.execute_script("window.jumperSeen = []; viewer.animator.play();")
+    played: dict[int, np.ndarray] = {}
+    deadline = time.monotonic() + 60.0
+    while len(played) < 10 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        for text, matrix in browser.execute_script("return window.jumperSeen.splice(0);"):
+            k = _clock_frame(text, frames)
+            step = [
+                np.linalg.norm(frames[j].links["trunk"][:3, 3] - frames[k].links["trunk"][:3, 3])
+                for j in (k - 1, k + 1)
+                if 0 <= j < len(frames)
+            ]
+            if 0 < k < len(frames) - 1 and min(step) > 5e-3:  # frames far enough apart to tell
+                played[k] = _trunk([text, matrix])[:3, 3]
+    assert len(played) >= 10, f"{len(played)} moving frames seen in 60 s"
+    for k, drawn in played.items():
+        distance = {
+            j: np.linalg.norm(drawn - frames[j].links["trunk"][:3, 3]) for j in (k - 1, k, k + 1)
+        }
+        step = min(
+            np.linalg.norm(frames[j].links["trunk"][:3, 3] - frames[k].links["trunk"][:3, 3])
+            for j in (k - 1, k + 1)
+        )
+        # nearest the named frame (up to a tenth of a frame's step, for the interpolation)
+        assert distance[k] <= min(distance[k - 1], distance[k + 1]) + 0.1 * step, (k, distance)
+    assert not js_errors(browser), js_errors(browser)
+
+
 @pytest.mark.browser
 def test_static_page_shows_legend_clock_and_the_end(browser, tmp_path):
     """Screenshots: the legend's marks and the clock (time and phase of the frame shown)
