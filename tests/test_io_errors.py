@@ -31,12 +31,13 @@ def test_a_name_too_long_is_one_line(tmp_path, capsys):
 
 def test_a_full_disk_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch):
     """ENOSPC while the files are made (in the staging folder): one line, the folder empty."""
-    import sim.outputs
+    import sim.outputs.case
 
     def full(result, path):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
-    monkeypatch.setattr(sim.outputs, "write_csv", full)
+    # where write_case finds it (sim.outputs became a package: the case is its own module)
+    monkeypatch.setattr(sim.outputs.case, "write_csv", full)
     out = tmp_path / "run"
     capsys.readouterr()
     assert main(["simulate", *FAST, "--out", str(out)]) == 2

@@ -56,8 +56,8 @@ def names(command):
 
 def is_debris(name):
     """A name jumper made for a temporary whose writer is gone: jumper's own, removed by design."""
-    match = outputs._DEBRIS.match(name)
-    return match is not None and not outputs._alive(int(match["pid"] or match["pid_tmp"]))
+    match = outputs.files.DEBRIS.match(name)
+    return match is not None and not outputs.files.alive(int(match["pid"] or match["pid_tmp"]))
 
 
 def entries(command):

@@ -16,15 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.outputs import (
-    HUMANOID_FILES,
-    _move_in,
-    _owned_case_files,
-    _tag,
-    check_case_folder,
+from sim.outputs.case import HUMANOID_FILES, check_case_folder, owned_case_files
+from sim.outputs.files import (
     check_owned,
+    move_in,
     prepare_out_dir,
     sha256_of,
+    tag,
     write_figure,
     write_text,
 )
@@ -131,7 +129,7 @@ def write_jump(
 
     check_case_folder(out, HUMANOID_FILES)
     out = prepare_out_dir(out)
-    staging = Path(tempfile.mkdtemp(prefix=f".staging-{_tag()}", dir=out))
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{tag()}", dir=out))
     try:
         staged = [write_text(trajectory_csv(run), staging / "trajectory.csv")]
         for name, fig in jump_figures(run).items():
@@ -146,10 +144,10 @@ def write_jump(
         files = {path.name: sha256_of(path) for path in staged}
         text = json.dumps(summary(run, files, requested), indent=2, sort_keys=True) + "\n"
         staged.append(write_text(text, staging / "summary.json"))
-        owned = _owned_case_files(out)
+        owned = owned_case_files(out)
         check_owned(out, HUMANOID_FILES, owned)  # again: the folder may have changed meanwhile
         names = {path.name for path in staged}
-        _move_in(out, staged, owned - names)  # an earlier run's other files go
+        move_in(out, staged, owned - names)  # an earlier run's other files go
         return [out / name for name in sorted(names)]
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -314,10 +314,10 @@ SEARCH_FILES = ("search.csv", "search.json")
 
 
 def _owned_search_files(out) -> set[str]:
-    from ..outputs import _proven, _read_json, _record
+    from ..outputs.files import files_record, proven, read_json
 
-    doc = _read_json(out / "search.json", {"method", "fixed", "apex", "files"})
-    return {"search.json", *_proven(out, _record(doc))} if doc is not None else set()
+    doc = read_json(out / "search.json", {"method", "fixed", "apex", "files"})
+    return {"search.json", *proven(out, files_record(doc))} if doc is not None else set()
 
 
 def check_search_folder(out) -> None:
@@ -351,13 +351,8 @@ def write_search(search: Search, out, animation: bool = True) -> list:
     """
     import json
 
-    from ..outputs import (
-        _json_safe,
-        prepare_out_dir,
-        sha256_of,
-        write_case,
-        write_text,
-    )
+    from ..outputs import prepare_out_dir, sha256_of, write_case, write_text
+    from ..outputs.files import json_safe
     from ..sweeps.store import csv_line
 
     check_search_folder(out)
@@ -381,6 +376,6 @@ def write_search(search: Search, out, animation: bool = True) -> list:
         "executor": search.executor,
         "files": {"search.csv": sha256_of(table)},
     }
-    text = json.dumps(_json_safe(info), indent=2) + "\n"
+    text = json.dumps(json_safe(info), indent=2) + "\n"
     written.append(write_text(text, out / "search.json"))
     return written

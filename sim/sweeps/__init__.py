@@ -166,7 +166,7 @@ def _figures(files: SweepFiles, spec: SweepSpec, frame) -> None:
     from ..viz import plots, sweep_plots
 
     out = files.out
-    staging = Path(tempfile.mkdtemp(prefix=f".staging-{outputs._tag()}", dir=out))
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{outputs.files.tag()}", dir=out))
     try:
         staged = []
         for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
@@ -175,9 +175,9 @@ def _figures(files: SweepFiles, spec: SweepSpec, frame) -> None:
             finally:
                 plots.close(fig)
         record = {path.name: outputs.sha256_of(path) for path in staged}
-        outputs.check_owned(out, MAPS, outputs._proven(out, files.maps))
-        with outputs._sigint_deferred():
-            outputs._move_in(out, staged, ())
+        outputs.check_owned(out, MAPS, outputs.files.proven(out, files.maps))
+        with outputs.files.sigint_deferred():
+            outputs.files.move_in(out, staged, ())
             files.maps = record
             files.write_json(files.complete)
     finally:

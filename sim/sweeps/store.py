@@ -107,11 +107,11 @@ class SweepFiles:
 
         info = None
         if self.json.exists() or self.json.is_symlink():
-            info = outputs._read_json(self.json, SWEEP_KEYS)
+            info = outputs.files.read_json(self.json, SWEEP_KEYS)
             if info is None or self.json.is_symlink():
                 outputs.check_owned(self.out, ["sweep.json"], set())
-        record = {k: v for k, v in outputs._record(info).items() if k in MAPS}
-        proven = outputs._proven(self.out, record)
+        record = {k: v for k, v in outputs.files.files_record(info).items() if k in MAPS}
+        proven = outputs.files.proven(self.out, record)
         outputs.check_owned(self.out, MAPS, proven)
         for folder in kept:
             outputs.check_case_folder(folder)

@@ -1,0 +1,128 @@
+"""A case folder: its files moved in as one set, and what a rerun may replace."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from ..exceptions import OutputError
+from ..result import JumpResult
+from .files import (
+    check_owned,
+    files_record,
+    move_in,
+    prepare_out_dir,
+    proven,
+    read_json,
+    sha256_of,
+    sigint_deferred,
+    tag,
+    write_csv,
+    write_figure,
+    write_summary,
+    write_text,
+)
+
+CASE_FILES = (
+    "trajectory.csv",
+    "summary.json",
+    "com.png",
+    "toe_torque.png",
+    "joints.png",
+    "ground.png",
+    "stick.png",
+    "animation.html",
+)
+"""The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``)."""
+
+HUMANOID_FILES = (
+    "trajectory.csv",
+    "summary.json",
+    "com.png",
+    "forces.png",
+    "cop.png",
+    "torques.png",
+    "momentum.png",
+    "animation.html",
+)
+"""The files of a humanoid jump's case folder (:mod:`sim.humanoid.outputs`): a run of either
+kind proves the other's from its ``summary.json`` and removes them, never a file not jumper's."""
+
+
+SUMMARY_KEYS = {"controller", "status", "parameters"}
+"""Keys every summary.json jumper writes has: a JSON object with them reads as jumper's."""
+
+
+def owned_case_files(out: Path) -> set[str]:
+    """The case files in ``out`` that jumper can prove it wrote (module docstring)."""
+    summary = read_json(out / "summary.json", SUMMARY_KEYS)
+    if summary is None or os.path.islink(out / "summary.json"):
+        return set()
+    ours = set(CASE_FILES) | set(HUMANOID_FILES)
+    record = {k: v for k, v in files_record(summary).items() if k in ours and k != "summary.json"}
+    return {"summary.json", *proven(out, record)}
+
+
+def check_case_folder(out: str | os.PathLike, names=CASE_FILES) -> None:
+    """Raise OutputError where a case run into ``out`` would replace a file not jumper's.
+
+    A file that jumper cannot prove it wrote, at a name the run writes (``names``), or ``out``
+    not a folder; nothing is touched (the run removes only files it proves are jumper's).
+    """
+    out = Path(out)
+    if not (out.exists() or out.is_symlink()):
+        return
+    if not out.is_dir():
+        raise OutputError(out, "exists and is not a folder")
+    check_owned(out, names, owned_case_files(out))
+
+
+def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Path]:
+    """Write one case's files into ``out``: CSV, JSON, figures and the HTML animation.
+
+    The files are made in a hidden staging folder inside ``out`` and moved into place together
+    at the end (Ctrl-C held over the moves), with the earlier run's files that this run does not
+    write removed: a failing or interrupted run adds no file, and a rerun never mixes with an
+    earlier run. ``summary.json`` records the others' SHA-256 (``files``; module docstring).
+
+    Raises:
+        OutputError: a file or folder in the way that jumper did not write (nothing is moved).
+    """
+    from ..viz import plots
+
+    check_case_folder(out)  # before the figures are drawn
+    out = prepare_out_dir(out)
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{tag()}", dir=out))
+    try:
+        staged = [write_csv(result, staging / "trajectory.csv")]
+        for name, fig in plots.case_figures(result).items():
+            try:
+                staged.append(write_figure(fig, staging / name))
+            finally:
+                plots.close(fig)
+        if animation:
+            from ..viz.viewer import static_html
+
+            staged.append(write_text(static_html(result), staging / "animation.html"))
+        files = {path.name: sha256_of(path) for path in staged}
+        summary = write_summary(result, staging / "summary.json", files=files)
+        names = [path.name for path in staged] + ["summary.json"]
+        owned = owned_case_files(out)
+        check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
+        # first a summary that owns the earlier run's files and the new ones alike, so that a
+        # SIGKILL between two moves leaves a folder whose every file a rerun can still prove
+        earlier = read_json(out / "summary.json", SUMMARY_KEYS) if owned else None
+        both = {n: sorted(d) for n, d in files_record(earlier).items() if n in owned}
+        for name, digest in files.items():
+            both[name] = sorted({digest, *both.get(name, ())})
+        (staging / "interim").mkdir()
+        interim = write_summary(result, staging / "interim" / "summary.json", files=both)
+        with sigint_deferred():
+            os.replace(interim, out / "summary.json")
+            move_in(out, staged, owned - set(names))
+            os.replace(summary, out / "summary.json")
+        return [out / name for name in names]
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
