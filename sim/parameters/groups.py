@@ -1,24 +1,17 @@
-"""The parameters of a jump, grouped by what they set: push-off, flight, landing, integration.
+"""The parameter groups of a jump: each a frozen dataclass that validates its fields.
 
-Each group is a frozen dataclass that validates its fields; :class:`JumpParameters` holds the
-five groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
-parameter sweeps name every parameter by its *flat* name (``dt``, ``jump_height``,
-``landing_kp_x``, ...): :data:`FLAT` maps each flat name to its grouped field, the constructor
-and :meth:`JumpParameters.replace` take flat names, :meth:`JumpParameters.flat` gives them back
-(the ``parameters`` dict of ``summary.json``), and each flat name reads as an attribute.
-Errors name the flat parameter, its value and its range.
+Errors name the flat parameter (:data:`sim.parameters.FLAT`), its value and its range.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import InvalidParameter
-from .profiles import VerticalProfile
+from ..exceptions import InvalidParameter
+from ..profiles import VerticalProfile
 
 GAIN_RANGE = "a gain in [0, 1e5]"
 
@@ -310,189 +303,3 @@ class HumanFootParameters:
         _in_range("human_touchdown_pitch", self.touchdown_pitch, 0.0, 1.0, "a pitch in [0, 1] rad")
         for name in ("kp_x", "kd_x"):
             _in_range(f"human_{name}", getattr(self, name), 0.0, 1e5, GAIN_RANGE)
-
-
-FLAT: dict[str, str] = {
-    "crouch": "push_off.crouch",
-    "c1": "push_off.c1",
-    "c2": "push_off.c2",
-    "C1": "push_off.C1",
-    "jump_height": "push_off.jump_height",
-    "pushoff_duration": "push_off.duration",
-    "stroke": "push_off.stroke",
-    "dt": "integration.dt",
-    "mu": "mu",
-    "t_max": "t_max",
-    "kp_x": "push_off.kp_x",
-    "kd_x": "push_off.kd_x",
-    "flight_kp": "flight.kp",
-    "flight_kd": "flight.kd",
-    "landing_kp_x": "landing.kp_x",
-    "landing_kd_x": "landing.kd_x",
-    "landing_kl_x": "landing.kl_x",
-    "landing_kp_z": "landing.kp_z",
-    "landing_kd_z": "landing.kd_z",
-    "landing_depth": "landing.depth",
-    "landing_kp_posture": "landing.kp_posture",
-    "landing_kd_posture": "landing.kd_posture",
-    "landing_posture_weight": "landing.posture_weight",
-    "impact_joints": "landing.impact_joints",
-    "substeps": "integration.flight_substeps",
-    "stance_substeps": "integration.stance_substeps",
-    "limits": "qp_limits.enabled",
-    "effort_scale": "qp_limits.effort_scale",
-    "limit_range_rate": "qp_limits.range_rate",
-    **{
-        f"plant_{kind}_{segment}": f"plant.{kind}[{i}]"
-        for kind in ("mass", "length", "inertia")
-        for i, segment in enumerate(SEGMENTS)
-    },
-    "noise_q": "sensors.noise_q",
-    "noise_v": "sensors.noise_v",
-    "noise_seed": "sensors.noise_seed",
-    "human_knee": "human.knee",
-    "human_hip": "human.hip",
-    "human_shift": "human.shift",
-    "human_touchdown_pitch": "human.touchdown_pitch",
-    "human_kp_x": "human.kp_x",
-    "human_kd_x": "human.kd_x",
-    "human_landing_knee": "human.landing_knee",
-    "human_landing_hip": "human.landing_hip",
-}
-"""Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
-the order of ``summary.json``'s ``parameters`` before the grouping. A plant factor's field is
-one element of a tuple (``plant.mass[3]``: the trunk's mass factor)."""
-
-MODEL_ERROR_KEYS = tuple(name for name in FLAT if name.startswith(("plant_", "noise_")))
-"""The flat names of the plant's factors and the sensor noise: in ``summary.json``'s
-``parameters`` only when the run has a model error (:attr:`JumpParameters.model_error`), so
-that the paper's runs' summaries stay as they were."""
-
-HUMAN_KEYS = tuple(name for name in FLAT if name.startswith("human_"))
-"""The flat names of :class:`HumanFootParameters`: in ``summary.json``'s ``parameters`` only for
-a human-foot run."""
-
-
-@dataclass(frozen=True, init=False)
-class JumpParameters:
-    """One parameter set shared by the three experiments (SI units), in eight groups.
-
-    ``JumpParameters(dt=5e-4, jump_height=0.3)`` takes flat names (:data:`FLAT`), the groups
-    themselves, or both (flat names override the groups' fields); each flat name also reads as
-    an attribute (``params.landing_kp_x is params.landing.kp_x``).
-
-    Attributes:
-        push_off: :class:`PushOffParameters`.
-        flight: :class:`FlightParameters`.
-        landing: :class:`LandingParameters`.
-        integration: :class:`IntegrationParameters`.
-        qp_limits: :class:`LimitParameters`.
-        plant: :class:`PlantParameters` (the simulated body's error from the model).
-        sensors: :class:`SensorParameters` (joint-sensor noise).
-        human: :class:`HumanFootParameters` (``--foot human``).
-        mu: Coulomb friction coefficient at the toe (physical mode); 0.8, rubber sole on a
-            dry floor (shoe-floor coefficients of 0.6-1.0 are typical).
-        t_max: the run stops there at the latest [s].
-
-    Raises:
-        InvalidParameter: a value out of its range, or a name that is no parameter (the message
-            lists the flat names).
-    """
-
-    push_off: PushOffParameters = field(default_factory=PushOffParameters)
-    flight: FlightParameters = field(default_factory=FlightParameters)
-    landing: LandingParameters = field(default_factory=LandingParameters)
-    integration: IntegrationParameters = field(default_factory=IntegrationParameters)
-    qp_limits: LimitParameters = field(default_factory=LimitParameters)
-    plant: PlantParameters = field(default_factory=PlantParameters)
-    sensors: SensorParameters = field(default_factory=SensorParameters)
-    human: HumanFootParameters = field(default_factory=HumanFootParameters)
-    mu: float = 0.8
-    t_max: float = 3.0
-
-    def __init__(
-        self,
-        push_off: PushOffParameters | None = None,
-        flight: FlightParameters | None = None,
-        landing: LandingParameters | None = None,
-        integration: IntegrationParameters | None = None,
-        qp_limits: LimitParameters | None = None,
-        plant: PlantParameters | None = None,
-        sensors: SensorParameters | None = None,
-        human: HumanFootParameters | None = None,
-        mu: float = 0.8,
-        t_max: float = 3.0,
-        **flat,
-    ):
-        given = {
-            "push_off": (push_off, PushOffParameters),
-            "flight": (flight, FlightParameters),
-            "landing": (landing, LandingParameters),
-            "integration": (integration, IntegrationParameters),
-            "qp_limits": (qp_limits, LimitParameters),
-            "plant": (plant, PlantParameters),
-            "sensors": (sensors, SensorParameters),
-            "human": (human, HumanFootParameters),
-        }
-        groups = {}
-        for name, (value, kind) in given.items():  # a str or another group failed later
-            if value is not None and type(value) is not kind:
-                raise InvalidParameter(name, value, f"a sim.parameters.{kind.__name__} (or None)")
-            groups[name] = kind() if value is None else value
-        changes: dict[str, dict] = {}
-        for name, value in flat.items():
-            if name not in FLAT:
-                raise InvalidParameter(name, value, f"one of {', '.join(FLAT)}")
-            group, _, attribute = FLAT[name].partition(".")
-            attribute, index = _element(attribute)
-            fields = changes.setdefault(group, {})
-            if index is None:
-                fields[attribute] = value
-            else:  # one factor of a tuple (a plant segment's)
-                factors = list(fields.get(attribute, getattr(groups[group], attribute)))
-                factors[index] = value
-                fields[attribute] = tuple(factors)
-        for group, fields in changes.items():
-            groups[group] = dataclasses.replace(groups[group], **fields)
-        _require(_finite(mu) and 0.0 < mu <= 5.0, "mu", mu, "a friction coefficient in (0, 5]")
-        _in_range("t_max", t_max, 0.1, 60.0, "a duration in [0.1, 60] s")
-        for name, value in (*groups.items(), ("mu", mu), ("t_max", t_max)):
-            object.__setattr__(self, name, value)
-
-    def replace(self, **changes) -> JumpParameters:
-        """A copy with some parameters changed, by flat or group name (validated)."""
-        return dataclasses.replace(self, **changes)
-
-    @property
-    def model_error(self) -> bool:
-        """The plant differs from the controller's model, or the sensors are noisy."""
-        return not (self.plant.nominal and self.sensors.exact)
-
-    def flat(self) -> dict:
-        """Every parameter by its flat name (:data:`FLAT` order): ``summary.json``'s dict."""
-        return {name: self._get(path) for name, path in FLAT.items()}
-
-    def profile(self, z0: float = 0.0) -> VerticalProfile:
-        """The vertical COM profile of these parameters, starting at height ``z0`` [m]."""
-        return self.push_off.profile(z0)
-
-    def _get(self, path: str):
-        group, _, attribute = path.rpartition(".")
-        attribute, index = _element(attribute)
-        value = getattr(getattr(self, group) if group else self, attribute)
-        return value if index is None else value[index]
-
-
-def _element(attribute: str) -> tuple[str, int | None]:
-    """``"mass[3]"`` -> ``("mass", 3)``; ``"kp"`` -> ``("kp", None)``."""
-    name, bracket, rest = attribute.partition("[")
-    return (name, int(rest[:-1])) if bracket else (name, None)
-
-
-def _flat_property(name: str, path: str) -> property:
-    return property(lambda self: self._get(path), doc=f"``{path}`` (flat name ``{name}``).")
-
-
-for _name, _path in FLAT.items():
-    if "." in _path:
-        setattr(JumpParameters, _name, _flat_property(_name, _path))
