@@ -45,7 +45,9 @@ from .controllers import (
     WeightShift,
 )
 from .foot import FOOTS, PITCH, SUPPORTS, flat_crouch, heel_distance, split
-from .phases import FlatLanding, FlatPushOff, FlatStance, HumanFlight, HumanPushOff, ToeLanding
+from .landing import FlatLanding, HumanFlight, ToeLanding
+from .push_off import FlatPushOff, HumanPushOff
+from .stance import FlatStance
 
 __all__ = [
     "FOOTS",

@@ -12,17 +12,8 @@ from sim.schema import failed_solve
 from wbc.exceptions import QPError
 
 from .balance import balance_controller
-from .phases import (
-    CLEARANCE,
-    FLIGHT_SUBSTEPS,
-    SIDES,
-    SUBSTEPS,
-    End,
-    Impact,
-    _bisect,
-    _Jump,
-    _upper_body,
-)
+from .events import End, Impact, _bisect
+from .phases import CLEARANCE, FLIGHT_SUBSTEPS, SIDES, SUBSTEPS, _Jump, _upper_body
 
 
 class _Flight:

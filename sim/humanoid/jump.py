@@ -45,11 +45,11 @@ from sim.profiles import VerticalProfile, max_jump_height
 from wbc.checks import positive
 from wbc.exceptions import InvalidInput
 
+from .events import End
 from .flight import _Flight
 from .phases import (
     CONTROLLERS,
     SIDES,
-    End,
     _Crouch,
     _Jump,
     _Landing,

@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -19,6 +18,7 @@ from sim.schema import failed_solve
 from wbc.exceptions import QPError
 
 from .balance import balance_controller
+from .events import End, _bisect
 from .integrator import LieRK4
 from .robots import Humanoid
 
@@ -38,8 +38,6 @@ FLIGHT_SUBSTEPS = 16
 """RK4 steps per control step in flight, where the momenta must hold to 1e-9 per step: one
 1 ms step leaves 5e-8 N s in talos's take-off transient; g1's flight leaves 1e-9 at 8 steps
 and 7e-11 at 16 (the error falls 16x: the method's fourth order)."""
-BISECTION_STEPS = 40
-"""Bisection steps that locate an event inside a step (dt / 2^40)."""
 RAMP = 0.01
 """The take-off ramp [s]: past the profile's end each sole's normal force bound falls linearly
 from its force then to zero, so both soles leave together."""
@@ -54,30 +52,6 @@ IDLE = 1e9
 """A ramp's start while idle [s]."""
 CLEARANCE = 2e-3
 """A sole's lowest corner must rise this high [m] before its touchdown is watched."""
-
-
-class End(Exception):
-    """The run ended: its status ("landed", "fallen", "timed out", "stopped") and why."""
-
-    def __init__(self, status: str, reason: str):
-        super().__init__(reason)
-        self.status, self.reason = status, reason
-
-
-@dataclass
-class Impact:
-    """A touchdown: the closing soles, the time, the velocities around it, the impulses.
-
-    ``impulses``: sole -> the 6-D impulse (LOCAL axes at the sole's centre) [N s, N m s] of
-    every contact closed after it.
-    """
-
-    t: float
-    closing: tuple[str, ...]
-    q: np.ndarray
-    v_minus: np.ndarray
-    v_plus: np.ndarray
-    impulses: dict
 
 
 class _Jump:
@@ -238,18 +212,6 @@ def _upper_body(h: Humanoid) -> wbc.TaskEntry:
     }
     task = wbc.PostureTask(reference, kp=100.0, kd=20.0, name="upper_body")
     return wbc.TaskEntry(task, hard=False, weight=UPPER_BODY_WEIGHT)
-
-
-def _bisect(crossing, n: int = BISECTION_STEPS) -> float:
-    """The least s in (0, 1] where ``crossing(s) <= 0``; ``crossing(0) > 0 >= crossing(1)``."""
-    lo, hi = 0.0, 1.0
-    for _ in range(n):
-        mid = 0.5 * (lo + hi)
-        if crossing(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return hi
 
 
 class _Stance:
