@@ -143,6 +143,18 @@ class JumpResult:
     info: JumpSummary | None = None
     impacts: list[dict] = field(default_factory=list)
 
+    def __repr__(self) -> str:
+        # a line, not every row: the run, how it ended and how high it went
+        s = self.summary
+        run = ", ".join(f"{k}={s[k]!r}" for k in ("controller", "contact", "solver") if k in s)
+        height = s.get("jump_height")
+        end = f", status={s['status']!r}" if "status" in s else ""
+        rise = f", jump_height={height:.4f} m" if isinstance(height, float) else ""
+        return (
+            f"JumpResult({run}{', ' if run else ''}{len(self.rows)} rows x {len(self.columns)} "
+            f"columns, t = 0..{self.rows[-1][0] if self.rows else 0:.3f} s{end}{rise})"
+        )
+
     @property
     def status(self) -> Status:
         """``landed``, ``fallen``, ``slipped`` or ``timed_out`` (not at rest by ``t_max``)."""

@@ -40,6 +40,20 @@ def test_help_gives_units_and_defaults():
         assert text in proc.stdout
 
 
+def test_sweep_help_lists_every_parameter_with_its_range():
+    """Issue 30: it listed five parameters and "..."."""
+    from sim.sweeps.spec import PARAMETERS
+
+    proc = run("sweep", "--help")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.split("parameters (name, default, range):\n", 1)[1].splitlines()
+    listed = {line.split()[0]: line for line in lines if line.strip()}
+    assert list(listed) == list(PARAMETERS)
+    assert "0.001  a step in [1e-5, 1e-2] s" in listed["dt"]
+    assert "one of com, zmp, com-zmp" in listed["controller"]
+    assert "a factor in [0.1, 10]" in listed["plant_mass_trunk"]
+
+
 @pytest.mark.parametrize(
     "args, needle",
     [

@@ -97,3 +97,13 @@ def test_import_sim_simulator_gives_the_module_and_sim_simulate_the_function():
 
     assert callable(sim.simulate) and sim.simulate is sim.simulator.simulate
     assert type(sim.simulator).__name__ == "module"
+
+
+def test_a_result_prints_as_one_short_line():
+    """Issue 30: printing a JumpResult dumped every row (thousands of lines)."""
+    result = sim.simulate("com-zmp", "qp", "ideal", t_max=0.3)
+    text = repr(result)
+    assert "\n" not in text and len(text) < 200, text
+    assert "controller='com-zmp'" in text and "status='timed_out'" in text, text
+    assert f"{len(result.rows)} rows x {len(result.columns)} columns" in text, text
+    assert repr(wbc.ComTask("x")) == "ComTask(name='com_x', dim=1)"

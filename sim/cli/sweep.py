@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -13,6 +14,17 @@ from .common import (
 )
 
 
+def _parameters_epilog() -> str:
+    from ..sweeps.spec import parameter_ranges
+
+    rows = parameter_ranges()
+    width = max(len(name) for name, _, _ in rows)
+    lines = [
+        f"  {name:<{width}}  {default or '-':>7}  {expected}" for name, default, expected in rows
+    ]
+    return "parameters (name, default, range):\n" + "\n".join(lines)
+
+
 def add_parser(sub) -> None:
     """The command's options."""
     swp = sub.add_parser(
@@ -21,10 +33,10 @@ def add_parser(sub) -> None:
         "local processes or a Dask cluster",
         description="Simulate every case of the product of the grids (and of the seeded random "
         "samples) and write DIR/sweep.csv (a row per case, written as it finishes), "
-        "DIR/sweep.json and the maps DIR/sweep_*.png. Parameters: controller, solver, contact, "
-        "priorities and every flat parameter (jump_height, mu, kp_x, limits, effort_scale, ...; "
-        "model error: plant_mass_<segment>, plant_length_<segment>, plant_inertia_<segment> "
-        "for foot, shank, thigh, trunk, and noise_q, noise_v, noise_seed).",
+        "DIR/sweep.json and the maps DIR/sweep_*.png. Every parameter it sweeps is listed "
+        "below, with its default and its range.",
+        epilog=_parameters_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     swp.add_argument(
         "--grid",

@@ -39,6 +39,26 @@ PARAMETERS: tuple[str, ...] = (
 )
 """Every sweep parameter (the crouch, three angles, is not one)."""
 
+
+def parameter_ranges() -> list[tuple[str, str, str]]:
+    """Every sweep parameter: its name, its default and what it takes (its range).
+
+    The range is the parameter's own validator's: each value is checked where it is defined
+    (:mod:`sim.parameters`), and a value none takes (NaN) makes it say what it expects.
+    """
+    defaults = JumpParameters().flat()
+    out = [(name, "", "one of " + ", ".join(CHOICES[name])) for name in PARAMETERS[:4]]
+    for name in PARAMETERS[4:]:
+        try:
+            JumpParameters(**{name: math.nan})
+        except InvalidParameter as exc:
+            expected = exc.expected
+        else:
+            raise SweepError(f"{name} takes NaN: its range cannot be told")
+        out.append((name, repr(defaults[name]), expected))
+    return out
+
+
 STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
 MAX_CASES = 100_000
 """The most cases a sweep runs (grid points times samples): a case is a whole jump (0.5-5 s on
