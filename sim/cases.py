@@ -35,9 +35,10 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "steps",
 )
 """The summary's numbers in each row of ``sweep.csv`` (empty where the run has none: no
-take-off, no stance row). ``measured_jump_height`` is the summary's ``jump_height`` (apex COM
-minus take-off COM), apart from the parameter of that name. ``within_effort_limits``: every
-push-off peak joint torque within its URDF effort limit (``true``/``false``)."""
+take-off, no stance row). ``measured_jump_height`` is the summary's (apex COM minus take-off
+COM), apart from the parameter ``jump_height``, the height asked for.
+``within_effort_limits``: every push-off peak joint torque within its URDF effort limit
+(``true``/``false``)."""
 
 
 def format_cell(value) -> str:
@@ -89,7 +90,7 @@ def summary_numbers(s: dict) -> list:
         velocity[0],
         velocity[1],
         s["apex_com_z"],
-        s["jump_height"],
+        s["measured_jump_height"],
         s["touchdown_time"],
         s["pushoff_max_abs_com_x"],
         s["pushoff_max_abs_tau_alpha"],

@@ -211,6 +211,8 @@ class Recorder:
             touchdown_time=self.touchdown_time,
             apex_com_z=apex,
             jump_height=jump_height,
+            measured_jump_height=jump_height,
+            requested_jump_height=p.push_off.jump_height,
             effort_limit=_per_joint(self.models.effort_limit),
             duration=last[0],
             steps=len(self.rows),
@@ -243,6 +245,7 @@ class Recorder:
             heel_off_time=self.heel_off_time,
             heel_strike_time=self.heel_strike_time,
             landing_peak_grf_z=peak,
+            landing_peak_grf_z_bw=peak,
         )
 
     def _statistics(self, failed: bool) -> dict:

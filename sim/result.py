@@ -25,6 +25,7 @@ HUMAN_SUMMARY_KEYS = (
     "heel_off_time",
     "heel_strike_time",
     "landing_peak_grf_z",
+    "landing_peak_grf_z_bw",
 )
 """The summary keys of a ``--foot human`` run (absent from the toe-only runs' ``summary.json``)."""
 
@@ -40,7 +41,11 @@ class JumpSummary:
         status, reason: how the jump ended, and why.
         takeoff_time: [s]; takeoff_com_velocity: COM (vx, vz) [m/s]; takeoff_com_z: [m].
         touchdown_time: the (last) touchdown [s].
-        apex_com_z: highest COM in flight [m]; jump_height: apex minus take-off COM z [m].
+        apex_com_z: highest COM in flight [m].
+        measured_jump_height: apex minus take-off COM z [m], the rise the flight made;
+            requested_jump_height: the push-off profile's height asked for (the parameter
+            ``jump_height``) [m]. jump_height: the measured one under its old name, kept
+            for one release (deprecated: it read as the parameter of the same name).
         pushoff_max_abs_com_x: max |x_com - x_F| in push-off [m].
         pushoff_max_abs_tau_alpha: max |toe torque| applied in push-off [N m]; ``_required``:
             asked for.
@@ -61,10 +66,11 @@ class JumpSummary:
             ended it), column name -> value, as in the CSV; the statistics above are of the
             rows before it. In ``summary.json`` only for such a run.
         foot: "human" for a ``--foot human`` run; None (absent from ``summary.json``, as the
-            four below, :data:`HUMAN_SUMMARY_KEYS`) for the paper's toe.
+            others below, :data:`HUMAN_SUMMARY_KEYS`) for the paper's toe.
         support_sequence: the supports in order ("flat", "toe", "none").
         heel_off_time, heel_strike_time: the first heel-off, the last heel strike [s].
-        landing_peak_grf_z: the largest normal ground force after touchdown, in body weights.
+        landing_peak_grf_z_bw: the largest normal ground force after touchdown, in body
+            weights; landing_peak_grf_z: the same under its old name (deprecated, one release).
         urdf: the path of the URDF the run's models were built from (absolute);
             urdf_sha256: the SHA-256 (hex) of its bytes as they were read.
     """
@@ -105,6 +111,9 @@ class JumpSummary:
     heel_off_time: float | None = None
     heel_strike_time: float | None = None
     landing_peak_grf_z: float | None = None
+    landing_peak_grf_z_bw: float | None = None
+    measured_jump_height: float | None = None
+    requested_jump_height: float | None = None
     urdf: str | None = None
     urdf_sha256: str | None = None
 
@@ -147,9 +156,9 @@ class JumpResult:
         # a line, not every row: the run, how it ended and how high it went
         s = self.summary
         run = ", ".join(f"{k}={s[k]!r}" for k in ("controller", "contact", "solver") if k in s)
-        height = s.get("jump_height")
+        height = s.get("measured_jump_height", s.get("jump_height"))
         end = f", status={s['status']!r}" if "status" in s else ""
-        rise = f", jump_height={height:.4f} m" if isinstance(height, float) else ""
+        rise = f", measured_jump_height={height:.4f} m" if isinstance(height, float) else ""
         return (
             f"JumpResult({run}{', ' if run else ''}{len(self.rows)} rows x {len(self.columns)} "
             f"columns, t = 0..{self.rows[-1][0] if self.rows else 0:.3f} s{end}{rise})"

@@ -86,6 +86,8 @@ def test_landing_peak_is_the_largest_normal_force_after_touchdown(human, frame):
     assert human.summary["landing_peak_grf_z"] == pytest.approx(
         after.grf_z.max() / weight(human), rel=1e-12
     )
+    # the name that says its unit (issue 30); the old one stays for one release
+    assert human.summary["landing_peak_grf_z_bw"] == human.summary["landing_peak_grf_z"]
 
 
 def test_each_impact_stops_the_closing_contacts_takes_energy_and_is_the_momentum_change(human):

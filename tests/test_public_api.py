@@ -107,3 +107,14 @@ def test_a_result_prints_as_one_short_line():
     assert "controller='com-zmp'" in text and "status='timed_out'" in text, text
     assert f"{len(result.rows)} rows x {len(result.columns)} columns" in text, text
     assert repr(wbc.ComTask("x")) == "ComTask(name='com_x', dim=1)"
+
+
+def test_the_summary_says_which_jump_height_it_is():
+    """Issue 30: summary.json's jump_height was measured, sweep.csv's the one asked for."""
+    result = sim.simulate("com-zmp", "qp", "ideal", t_max=1.2, jump_height=0.3)
+    s = result.summary
+    assert s["requested_jump_height"] == 0.3 == s["parameters"]["jump_height"]
+    measured = s["apex_com_z"] - s["takeoff_com_z"]
+    assert s["measured_jump_height"] == pytest.approx(measured, abs=1e-12)
+    assert s["jump_height"] == s["measured_jump_height"]  # the old name, one release
+    assert abs(s["measured_jump_height"] - 0.3) < 0.01  # the QP in ideal contact tracks it

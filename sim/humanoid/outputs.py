@@ -78,7 +78,9 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
     Heights [m]: ``profile_height`` the push-off profile's (its ballistic height),
     ``com_rise`` the flight's (apex minus the take-off's COM), ``com_rise_requested`` the
     rise the profile was aimed at (:func:`sim.humanoid.reach.aim`; None: not aimed),
-    ``apex_over_standing`` the apex above the standing COM.
+    ``apex_over_standing`` the apex above the standing COM; ``measured_jump_height`` and
+    ``requested_jump_height`` are ``com_rise`` and ``com_rise_requested`` under the names
+    every run's summary uses.
     """
     m, w = run.humanoid.model, run.humanoid.weight
     effort = m.effortLimit[6:]
@@ -101,6 +103,8 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
         "profile_height": run.jump_height,
         "com_rise_requested": requested,
         "com_rise": run.achieved_height,
+        "requested_jump_height": requested,
+        "measured_jump_height": run.achieved_height,
         "apex_over_standing": float(run.apex - run.com[0, 2]) if math.isfinite(run.apex) else None,
         "apex_com_z": run.apex if math.isfinite(run.apex) else None,
         "take_off_time": run.events.get("take_off"),

@@ -122,7 +122,8 @@ def comparison_table(results: dict[tuple[str, str], JumpResult]) -> str:
     for (controller, contact), result in results.items():
         s = result.summary
         vx = s["takeoff_com_velocity"][0] if s["takeoff_com_velocity"] else float("nan")
-        height = s["jump_height"] if s["jump_height"] is not None else float("nan")
+        height = s["measured_jump_height"]
+        height = height if height is not None else float("nan")
         over = over_limits(s)
         flags = (
             ", ".join(f"**{joint} {torque:.0f} > {limit:.0f}**" for joint, torque, limit in over)
