@@ -151,6 +151,12 @@ def add_parser(sub) -> None:
         help="output folder [default: results/run]",
     )
     sim.add_argument("--no-animation", action="store_true", help="skip animation.html")
+    sim.add_argument(
+        "--figure-format",
+        choices=("png", "svg", "pdf"),
+        default="png",
+        help="the figures' format (svg, pdf: vector, for a paper) [default: png]",
+    )
 
 
 def _simulate_humanoid(args) -> int:
@@ -165,6 +171,7 @@ def _simulate_humanoid(args) -> int:
         ("--urdf", args.urdf is not None),
         ("--priorities", args.priorities is not None),
         ("--impact-joints", args.impact_joints is not None),
+        ("--figure-format", args.figure_format != "png"),
     )
     not_yet = (
         ("--dt", args.dt != 1e-3),
@@ -328,8 +335,9 @@ def _into_case_folder(args, run):
     folder it made (empty: rmdir only).
     """
     from ..outputs import check_case_folder, prepare_out_dir, write_case
+    from ..outputs.case import case_files
 
-    check_case_folder(args.out)
+    check_case_folder(args.out, case_files(args.figure_format))
     existed = args.out.exists()
     out = prepare_out_dir(args.out)
     try:
@@ -339,7 +347,7 @@ def _into_case_folder(args, run):
             with contextlib.suppress(OSError):
                 out.rmdir()
         raise
-    write_case(result, out, animation=not args.no_animation)
+    write_case(result, out, animation=not args.no_animation, figure_format=args.figure_format)
     return result, out
 
 

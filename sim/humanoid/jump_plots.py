@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from sim.viz.plots import _mpl
+from sim.viz.figure import _mpl
 
 from .jump import SIDES, JumpRun
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from sim.viz.plots import _mpl
+from sim.viz.figure import _mpl
 
 from .balance import BalanceRun
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from ..exceptions import OutputError
 from ..result import JumpResult
 from .files import (
+    FIGURE_FORMATS,
     check_owned,
     files_record,
     move_in,
@@ -25,16 +26,18 @@ from .files import (
     write_text,
 )
 
-CASE_FILES = (
-    "trajectory.csv",
-    "summary.json",
-    "com.png",
-    "toe_torque.png",
-    "joints.png",
-    "ground.png",
-    "stick.png",
-    "animation.html",
-)
+
+def case_files(figure_format: str = "png") -> tuple[str, ...]:
+    """The files of a case folder whose figures are ``figure_format`` (png, svg, pdf)."""
+    if figure_format not in FIGURE_FORMATS:
+        raise OutputError(figure_format, f"is no figure format: one of {', '.join(FIGURE_FORMATS)}")
+    from ..viz.plots import FIGURES
+
+    figures = tuple(f"{name}.{figure_format}" for name in FIGURES)
+    return ("trajectory.csv", "summary.json", *figures, "animation.html")
+
+
+CASE_FILES = case_files("png")
 """The files of a case folder: ``summary.json`` records the others' SHA-256 (``files``)."""
 
 HUMANOID_FILES = (
@@ -60,7 +63,7 @@ def owned_case_files(out: Path) -> set[str]:
     summary = read_json(out / "summary.json", SUMMARY_KEYS)
     if summary is None or os.path.islink(out / "summary.json"):
         return set()
-    ours = set(CASE_FILES) | set(HUMANOID_FILES)
+    ours = {name for kind in FIGURE_FORMATS for name in case_files(kind)} | set(HUMANOID_FILES)
     record = {k: v for k, v in files_record(summary).items() if k in ours and k != "summary.json"}
     return {"summary.json", *proven(out, record)}
 
@@ -79,8 +82,14 @@ def check_case_folder(out: str | os.PathLike, names=CASE_FILES) -> None:
     check_owned(out, names, owned_case_files(out))
 
 
-def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Path]:
+def write_case(
+    result: JumpResult, out: Path, animation: bool = True, figure_format: str = "png"
+) -> list[Path]:
     """Write one case's files into ``out``: CSV, JSON, figures and the HTML animation.
+
+    The figures are ``figure_format`` files (png, svg or pdf): a rerun in another format
+    replaces the earlier run's figures (they are jumper's), as it does any file it does not
+    write again.
 
     The files are made in a hidden staging folder inside ``out`` and moved into place together
     at the end (Ctrl-C held over the moves), with the earlier run's files that this run does not
@@ -92,14 +101,17 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
     """
     from ..viz import plots
 
-    check_case_folder(out)  # before the figures are drawn
+    names_written = case_files(figure_format)
+    check_case_folder(out, names_written)  # before the figures are drawn
     out = prepare_out_dir(out)
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{tag()}", dir=out))
     try:
         staged = [write_csv(result, staging / "trajectory.csv")]
         for name, fig in plots.case_figures(result).items():
             try:
-                staged.append(write_figure(fig, staging / name))
+                staged.append(
+                    write_figure(fig, staging / Path(name).with_suffix(f".{figure_format}"))
+                )
             finally:
                 plots.close(fig)
         if animation:
@@ -110,7 +122,7 @@ def write_case(result: JumpResult, out: Path, animation: bool = True) -> list[Pa
         summary = write_summary(result, staging / "summary.json", files=files)
         names = [path.name for path in staged] + ["summary.json"]
         owned = owned_case_files(out)
-        check_owned(out, CASE_FILES, owned)  # again: the folder may have changed meanwhile
+        check_owned(out, names_written, owned)  # again: the folder may have changed meanwhile
         # first a summary that owns the earlier run's files and the new ones alike, so that a
         # SIGKILL between two moves leaves a folder whose every file a rerun can still prove
         earlier = read_json(out / "summary.json", SUMMARY_KEYS) if owned else None

@@ -187,10 +187,31 @@ def write_text(text: str, path: Path) -> Path:
     return path
 
 
+FIGURE_FORMATS = ("png", "svg", "pdf")
+"""The figure formats :func:`write_figure` writes, by the file's suffix."""
+
+_NO_DATE = {"svg": {"Date": None}, "pdf": {"CreationDate": None}, "png": {}}
+"""No time stamp in the file: the same figure is the same bytes (runs reproducible)."""
+
+
 def write_figure(fig, path: Path) -> Path:
-    """Save a matplotlib figure as PNG atomically."""
+    """Save a matplotlib figure atomically, as PNG, SVG or PDF by ``path``'s suffix.
+
+    Raises:
+        OutputError: a suffix that is none of :data:`FIGURE_FORMATS`.
+    """
+    kind = Path(path).suffix.lstrip(".").lower()
+    if kind not in FIGURE_FORMATS:
+        raise OutputError(
+            path, f"is no figure file: expected a suffix in {', '.join(FIGURE_FORMATS)}"
+        )
+    import matplotlib
+
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
+    # an SVG's element ids are random unless salted: salted, the same figure is the same bytes;
+    # its text stays text (editable, searchable in a paper), not paths
+    with matplotlib.rc_context({"svg.hashsalt": "jumper", "svg.fonttype": "none"}):
+        fig.savefig(buffer, format=kind, dpi=110, metadata=_NO_DATE[kind])
     with atomic_open(path, "wb") as handle:
         handle.write(buffer.getvalue())
     return path

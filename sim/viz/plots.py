@@ -6,46 +6,24 @@ import numpy as np
 
 from ..model_error import body_of
 from ..result import JumpResult
-from ..schema import Q_COLUMNS
+from .figure import _mpl, _title, close, legend
+from .stick import stick_figure
 
-_LINKS = ("foot", "shank", "thigh", "trunk")
-
-
-def _mpl():
-    import os
-    import sys
-
-    if "matplotlib" not in sys.modules and "MPLBACKEND" in os.environ:
-        # the figures are files, drawn by Agg whatever MPLBACKEND asks: a value matplotlib
-        # refuses at import (a typo) must not stop a run that only writes PNGs
-        saved = os.environ.pop("MPLBACKEND")
-        try:
-            import matplotlib
-        finally:
-            os.environ["MPLBACKEND"] = saved
-    import matplotlib
-
-    # files only (CLI, tests): the Agg backend; where pyplot is in use already (a notebook's
-    # inline backend) its figures show there
-    if "matplotlib.pyplot" not in sys.modules:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def close(fig) -> None:
-    """Close a figure."""
-    _mpl().close(fig)
-
+__all__ = [
+    "FIGURES",
+    "ZMP_CLIP_MM",
+    "case_figures",
+    "close",
+    "com_figure",
+    "ground_figure",
+    "joints_figure",
+    "side_by_side",
+    "stick_figure",
+    "torque_figure",
+]
 
 _PHASE_SHADE = {"push_off": "tab:blue", "flight": "tab:orange", "landing": "tab:green"}
 _STANCE = ("push_off", "landing", "rest")
-
-
-def _title(result: JumpResult, what: str) -> str:
-    s = result.summary
-    return f"{what}: {s['controller']}, {s['contact']} contact, {s['solver']}: {s['status']}"
 
 
 def _events(ax, result: JumpResult) -> None:
@@ -86,7 +64,7 @@ def _events(ax, result: JumpResult) -> None:
 def com_figure(result: JumpResult):
     """The COM against time: horizontal [mm] (world, and from the toe in stance), vertical [m]."""
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.2), sharex=True, layout="constrained")
     t = result.column("t")
     stance = result.phase_mask(*_STANCE)
     offset = np.where(stance, result.column("com_x") - result.column("q_xF"), np.nan)
@@ -99,10 +77,8 @@ def com_figure(result: JumpResult):
     for ax in (top, bottom):
         _events(ax, result)
         ax.grid(alpha=0.3)
-    top.legend(fontsize=7, ncol=2, loc="best")
-    bottom.legend(fontsize=7, ncol=3, loc="best")
+    legend(fig)
     top.set_title(_title(result, "COM"), fontsize=10)
-    fig.tight_layout()
     return fig
 
 
@@ -112,7 +88,7 @@ def torque_figure(result: JumpResult):
     On a scale of at least ±1 N m: a torque of zero to rounding reads as zero, not as noise.
     """
     plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = plt.subplots(figsize=(7.6, 3.6), layout="constrained")
     t = result.column("t")
     push = result.phase_mask("push_off")
     required, applied = result.column("tau_alpha_required"), result.column("tau_alpha")
@@ -125,9 +101,8 @@ def torque_figure(result: JumpResult):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("toe torque [N m]")
     ax.set_title(_title(result, "Toe torque"), fontsize=10)
-    ax.legend(fontsize=7, ncol=2)
+    legend(fig)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
@@ -137,7 +112,7 @@ def joints_figure(result: JumpResult):
 
     plt = _mpl()
     models = wbc.jumper.load_models()
-    fig, axes = plt.subplots(3, 2, figsize=(9, 6.4), sharex=True)
+    fig, axes = plt.subplots(3, 2, figsize=(10, 6.4), sharex=True, layout="constrained")
     t = result.column("t")
     for i, (name, coord) in enumerate(
         zip(wbc.robot.JOINT_NAMES, ("beta", "gamma", "delta"), strict=True)
@@ -162,14 +137,12 @@ def joints_figure(result: JumpResult):
         for ax in (tau_ax, q_ax):
             _events(ax, result)
             ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7, loc="best")
-    axes[0][1].legend(fontsize=7, loc="best")
+    legend(fig)
     axes[-1][0].set_xlabel("t [s]")
     axes[-1][1].set_xlabel("t [s]")
     axes[0][0].set_title("torques (dashed: effort limits)", fontsize=9)
     axes[0][1].set_title("angles (dashed: joint ranges)", fontsize=9)
     fig.suptitle(_title(result, "Joints"), fontsize=10)
-    fig.tight_layout()
     return fig
 
 
@@ -182,7 +155,7 @@ def ground_figure(result: JumpResult):
     if "support" in result.columns:
         return _human_ground_figure(result)
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True, layout="constrained")
     t = result.column("t")
     stance = result.phase_mask(*_STANCE)
     fx = np.where(stance, result.column("grf_x"), np.nan)
@@ -195,33 +168,47 @@ def ground_figure(result: JumpResult):
         top.plot(t, -mu * fz, "k:", lw=0.8)
     top.axhline(0.0, color="k", lw=0.6)
     top.set_ylabel("ground force [N]")
-    zmp = np.where(stance, result.column("zmp_x") - result.column("q_xF"), np.nan)
-    bottom.plot(t, 1e3 * zmp, color="C3", label="x_zmp - x_toe")
-    peak = float(np.nanmax(np.abs(np.r_[zmp[np.isfinite(zmp)], 0.0]))) * 1e3
-    span = max(1.0, 1.1 * peak)
+    _body_weights(top, _weight(result))
+    zmp = 1e3 * np.where(stance, result.column("zmp_x") - result.column("q_xF"), np.nan)
+    bottom.plot(t, zmp, color="C3", label="x_zmp - x_toe")
+    peak = float(np.nanmax(np.abs(np.r_[zmp[np.isfinite(zmp)], 0.0])))
+    span = max(1.0, 1.1 * min(peak, ZMP_CLIP_MM))
     bottom.set_ylim(-span, span)
+    if peak > ZMP_CLIP_MM:  # the ZMP of a vanishing normal force: off any support, clipped
+        out = np.abs(zmp) > span
+        edge = np.sign(zmp[out]) * span * 0.97
+        bottom.plot(t[out], edge, "^", color="C3", ms=3, label="ZMP beyond the axis (clipped)")
+        bottom.text(
+            0.01,
+            0.03,
+            f"clipped at ±{ZMP_CLIP_MM:.0f} mm: the ZMP reaches {peak:,.0f} mm",
+            transform=bottom.transAxes,
+            fontsize=7,
+            color="C3",
+        )
     bottom.set_ylabel("ZMP from the toe [mm]")
-    return _finish_ground(fig, top, bottom, result, "Ground force and ZMP", 2)
+    return _finish_ground(fig, top, bottom, result, "Ground force and ZMP")
 
 
 def _human_ground_figure(result: JumpResult):
     """:func:`ground_figure` of a ``--foot human`` run: per-contact forces, the CoP in the foot."""
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True, layout="constrained")
     t = result.column("t")
     support = result.column("support")
     stance = support != "none"
     weight = _weight(result)
 
     def stance_only(name):
-        return np.where(stance, result.column(name), np.nan) / weight
+        return np.where(stance, result.column(name), np.nan)
 
     top.plot(t, stance_only("grf_z"), color="C2", label="normal force (total)")
     top.plot(t, stance_only("f_toe_z"), color="C0", lw=1, label="toe")
     top.plot(t, stance_only("f_heel_z"), color="tab:purple", lw=1, label="heel")
     top.plot(t, stance_only("grf_x"), color="C1", lw=1, label="tangential (total)")
     top.axhline(0.0, color="k", lw=0.6)
-    top.set_ylabel("ground force [body weights]")
+    top.set_ylabel("ground force [N]")
+    _body_weights(top, weight)
     toe = result.column("q_xF")
     cop = np.where(stance, result.column("zmp_x") - toe, np.nan)
     heel = np.where(stance, result.column("heel_x") - toe, np.nan)
@@ -231,20 +218,30 @@ def _human_ground_figure(result: JumpResult):
     )
     bottom.plot(t, 1e3 * cop, color="C3", label="x_cop - x_toe")
     bottom.set_ylabel("CoP from the toe [mm]")
-    return _finish_ground(fig, top, bottom, result, "Ground force and CoP, human foot", 3)
+    return _finish_ground(fig, top, bottom, result, "Ground force and CoP, human foot")
 
 
-def _finish_ground(fig, top, bottom, result: JumpResult, what: str, ncol: int):
+def _finish_ground(fig, top, bottom, result: JumpResult, what: str):
     """The ground figures' events, grids, legends and title."""
     bottom.set_xlabel("t [s]")
     for ax in (top, bottom):
         _events(ax, result)
         ax.grid(alpha=0.3)
-    top.legend(fontsize=7, ncol=ncol)
-    bottom.legend(fontsize=7, ncol=2)
+    legend(fig)
     top.set_title(_title(result, what), fontsize=10)
-    fig.tight_layout()
     return fig
+
+
+ZMP_CLIP_MM = 300.0
+"""The ZMP axis shows at most this far from the toe [mm]: beyond, a normal force near zero
+puts it off any support (com-ideal's reaches 13,000 mm), drawn at the edge with a note."""
+
+
+def _body_weights(ax, weight: float) -> None:
+    """A second axis, right, in body weights, on an axis in newtons (one unit: N)."""
+    ax.secondary_yaxis("right", functions=(lambda f: f / weight, lambda b: b * weight)).set_ylabel(
+        "[body weights]"
+    )
 
 
 def _weight(result: JumpResult) -> float:
@@ -254,104 +251,26 @@ def _weight(result: JumpResult) -> float:
     return body_of(result.summary).mass * wbc.robot.GRAVITY
 
 
-def stick_points(result: JumpResult, rows=None):
-    """World (x, z) of toe, ankle, knee, hip and head for each row (stick figure)."""
-    import pinocchio as pin
-
-    models = body_of(result.summary)  # the plant's, where the run scaled it
-    model = models.flight
-    data = model.createData()
-    names = ["foot", "ankle", "knee", "hip"]
-    ids = [model.getFrameId(n) for n in names]
-    trunk = model.getFrameId("trunk")
-    idx = [result.columns.index(name) for name in Q_COLUMNS]
-    rows = range(len(result.rows)) if rows is None else rows
-    out = []
-    for k in rows:
-        q = np.array([result.rows[k][i] for i in idx])
-        pin.framesForwardKinematics(model, data, q)
-        pts = [data.oMf[i].translation[[0, 2]] for i in ids]
-        pts.append(data.oMf[trunk].act(np.array([0.0, 0.0, 0.8]))[[0, 2]])
-        heel = data.oMf[model.getFrameId("heel")].translation[[0, 2]]
-        out.append(np.array([heel, *pts]))
-    return out
+FIGURES = {
+    "com": "com_figure",
+    "toe_torque": "torque_figure",
+    "joints": "joints_figure",
+    "ground": "ground_figure",
+    "stick": "stick_figure",
+}
+"""A case's figures: file name (without its suffix) -> the function of this module that draws
+it (looked up when drawn)."""
 
 
-def stick_figure(result: JumpResult, frames: int = 12):
-    """A strip of stick figures along the motion."""
-    plt = _mpl()
-    n = len(result.rows)
-    rows = np.unique(np.linspace(0, n - 1, frames).astype(int))
-    human = "support" in result.columns
-    if human:  # the events too: heel-off, take-off, touchdown, heel strike
-        t = result.column("t")
-        events = [
-            result.summary.get(k)
-            for k in ("heel_off_time", "takeoff_time", "touchdown_time", "heel_strike_time")
-        ]
-        extra = [int(np.searchsorted(t, e)) for e in events if e is not None]
-        # row indices, integers also where the run ended before any event (extra empty)
-        base = np.linspace(0, n - 1, frames - len(extra)).astype(int)
-        rows = np.unique(np.r_[base, np.asarray(extra, dtype=int)]).clip(0, n - 1)
-    figs = stick_points(result, rows)
-    fig, ax = plt.subplots(figsize=(10, 3.2))
-    spacing = 0.6
-    for j, (k, pts) in enumerate(zip(rows, figs, strict=True)):
-        shift = np.array([j * spacing - pts[1, 0], 0.0])
-        p = pts + shift
-        phase = result.rows[k][1]
-        color = {"push_off": "C0", "flight": "C1", "landing": "C2", "rest": "C2"}.get(phase, "C3")
-        ax.plot(p[:, 0], p[:, 1], "-o", color=color, markersize=2.5, linewidth=2)
-        ax.text(j * spacing, -0.12, f"{result.rows[k][0]:.2f}s", ha="center", fontsize=7)
-        if human:
-            row = dict(zip(result.columns, result.rows[k], strict=True))
-            if row["support"] != "none":  # the CoP on the ground; the heel when it is loaded
-                cop = row["zmp_x"] + shift[0]
-                ax.plot([cop], [0.0], "^", color="tab:red", markersize=5)
-            if row["f_heel_z"] > 0.0:
-                ax.plot([p[0, 0]], [p[0, 1]], "s", color="tab:purple", markersize=4)
-    ax.axhline(0.0, color="k", linewidth=0.8)
-    ax.set_aspect("equal")
-    ax.set_axis_off()
-    from matplotlib.lines import Line2D
-
-    seen = {str(result.rows[k][1]) for k in rows}
-    legend = [
-        Line2D([], [], color=colour, lw=2, label=label)
-        for label, colour, phases in (
-            ("push-off", "C0", {"push_off"}),
-            ("flight", "C1", {"flight"}),
-            ("landing, rest", "C2", {"landing", "rest"}),
-            ("fallen", "C3", {"fallen"}),
-        )
-        if phases & seen
-    ]
-    if human:
-        legend += [
-            Line2D([], [], color="tab:red", marker="^", ls="", label="CoP"),
-            Line2D([], [], color="tab:purple", marker="s", ls="", label="heel loaded"),
-        ]
-    ax.legend(handles=legend, fontsize=7, loc="upper right", ncol=len(legend))
-    ax.set_title(_title(result, "Motion"), fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def case_figures(result: JumpResult) -> dict:
-    """The figures of one case, by file name."""
-    return {
-        "com.png": com_figure(result),
-        "toe_torque.png": torque_figure(result),
-        "joints.png": joints_figure(result),
-        "ground.png": ground_figure(result),
-        "stick.png": stick_figure(result),
-    }
+def case_figures(result: JumpResult, figure_format: str = "png") -> dict:
+    """The figures of one case, by file name (``com.png``, or ``com.svg`` for ``"svg"``)."""
+    return {f"{name}.{figure_format}": globals()[draw](result) for name, draw in FIGURES.items()}
 
 
 def side_by_side(results: dict) -> object:
     """The three controllers side by side: COM offset, COM height, toe torque (push-off)."""
     plt = _mpl()
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(8.4, 7.5), sharex=True, layout="constrained")
     for (controller, contact), result in results.items():
         t = result.column("t")
         mask = result.phase_mask("push_off", "flight")
@@ -368,7 +287,6 @@ def side_by_side(results: dict) -> object:
     axes[2].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=2)
+    legend(fig)
     axes[0].set_title("The paper's three controllers (push-off; COM height also in flight)")
-    fig.tight_layout()
     return fig

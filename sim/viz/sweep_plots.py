@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import _mpl
+from .figure import _mpl
 
 STATUS_STYLE = {
     "landed": ("tab:green", "o"),
