@@ -200,7 +200,7 @@ def _solve(equation: str, m: list[list[float]], rhs: list[float]) -> tuple[list[
     """
     inv = _adjugate_inverse(m)
     cond = _condition(m, inv)
-    if cond <= FAST_PATH_CONDITION:
+    if inv is not None and cond <= FAST_PATH_CONDITION:  # (cond is inf when inv is None)
         x = _matvec(inv, rhs)
         mx = _matvec(m, x)
         dx = _matvec(inv, [r - y for r, y in zip(rhs, mx, strict=True)])

@@ -25,7 +25,8 @@ def example_robots_dir() -> Path:
         dist = metadata.distribution("example-robot-data")
     except metadata.PackageNotFoundError:
         raise UrdfError("example-robot-data", "package", "not installed") from None
-    path = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    # locate_file is typed as returning a SimplePath: a pathlib.Path here, str() for its type
+    path = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
     if not path.is_dir():
         raise UrdfError(path, "robots folder", "not found in example-robot-data")
     return path

@@ -113,7 +113,7 @@ def _physical(path: Path, where: str, matrix: np.ndarray, massless: bool) -> Non
         )
 
 
-def _check_inertial(path: Path, name: str, link) -> None:
+def _check_inertial(path: Path, name: str | None, link) -> None:
     inertial = link.find("inertial")
     where = f"<link name={name!r}><inertial>"
     if inertial is None:
@@ -138,7 +138,7 @@ def _check_inertial(path: Path, name: str, link) -> None:
     _physical(path, f"{where}<inertia>", matrix, massless=mass == 0.0)
 
 
-def _check_joint(path: Path, name: str, joint, moving: bool) -> None:
+def _check_joint(path: Path, name: str | None, joint, moving: bool) -> None:
     where = f"<joint name={name!r}>"
     origin = joint.find("origin")
     xyz = _triple(path, f"{where}<origin>", origin, "xyz")
@@ -213,19 +213,21 @@ def check_urdf(path: Path, data: bytes | None = None) -> None:
         raise UrdfError(path, f"<{root.tag}>", "root element must be <robot>")
     if len(root.findall("link")) > MAX_LINKS:
         raise UrdfError(path, "<robot>", f"more than {MAX_LINKS} links: expected the jumper's")
+    # an element's name is None where it has no name attribute
     links = {link.get("name"): link for link in root.findall("link")}
+    name: str | None
     for name in (*SEGMENTS, "heel"):
         if name not in links:
             raise UrdfError(path, f"<link name={name!r}>", "missing (required by jumper)")
-    joints = {}
-    children: dict[str, str] = {}
+    joints: dict[str | None, ET.Element] = {}
+    children: dict[str | None, str | None] = {}
     for joint in root.findall("joint"):
         name = joint.get("name")
         joints[name] = joint
-        parent = joint.find("parent")
-        child = joint.find("child")
-        p = parent.get("link") if parent is not None else None
-        c = child.get("link") if child is not None else None
+        parent_el = joint.find("parent")
+        child_el = joint.find("child")
+        p = parent_el.get("link") if parent_el is not None else None
+        c = child_el.get("link") if child_el is not None else None
         if p not in links or c not in links:
             raise UrdfError(path, f"<joint name={name!r}>", f"links {p!r} -> {c!r}: not both links")
         if c in children:
@@ -241,12 +243,15 @@ def check_urdf(path: Path, data: bytes | None = None) -> None:
     moving = {n for n, j in joints.items() if j.get("type") != "fixed"}
     expected = {name for name, _, _ in CHAIN}
     if moving != expected:
-        raise UrdfError(
-            path, "<joint>", f"moving joints {sorted(moving)}, expected {sorted(expected)}"
-        )
+        # key=str: a joint without a name is None among the names
+        listed = sorted(moving, key=str)
+        raise UrdfError(path, "<joint>", f"moving joints {listed}, expected {sorted(expected)}")
     for name, parent, child in CHAIN:
         joint = joints[name]
-        got = (joint.find("parent").get("link"), joint.find("child").get("link"))
+        parent_el, child_el = joint.find("parent"), joint.find("child")
+        if parent_el is None or child_el is None:  # only with a link without a name
+            raise UrdfError(path, f"<joint name={name!r}>", "missing <parent> or <child>")
+        got = (parent_el.get("link"), child_el.get("link"))
         if got != (parent, child):
             raise UrdfError(
                 path,
