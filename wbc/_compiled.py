@@ -9,6 +9,7 @@ there, so nothing couples the module to the ``pin`` wheel's binary.
 from __future__ import annotations
 
 import importlib
+from types import ModuleType
 
 import numpy as np
 
@@ -17,11 +18,13 @@ from .exceptions import CompiledBackendError, UnsupportedJoint
 API_VERSION = 13
 """The interface of the engine, ``wbc/engine/``, this package expects (its ``API_VERSION``)."""
 
+_core: ModuleType | None
+IMPORT_ERROR: str | None
 try:
     _core = importlib.import_module("._core", __package__)
 except ImportError as exc:  # not built (no compiler at install time), or a broken build
     _core = None
-    IMPORT_ERROR: str | None = f"{type(exc).__name__}: {exc}"
+    IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
     if isinstance(exc, ModuleNotFoundError):
         IMPORT_ERROR += " (not built at install time: no C++ compiler, or JUMPER_BUILD_EXT=0)"
 else:

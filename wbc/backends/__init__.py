@@ -14,9 +14,14 @@ engine is tested against live in ``tests/reference/``, not here.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .. import _compiled
 from .base import Backend, QPResult, StackConfig
 from .contact_base import ContactQPResult, ContactStackConfig
+
+if TYPE_CHECKING:  # imported where built, as build()'s
+    from .contact_compiled import ContactCompiledBackend
 
 __all__ = [
     "Backend",
@@ -41,7 +46,7 @@ def build(config: StackConfig) -> Backend:
     return CompiledBackend(config, _compiled.export_model(config.model))
 
 
-def build_contact(config: ContactStackConfig) -> Backend:
+def build_contact(config: ContactStackConfig) -> ContactCompiledBackend:
     """The engine's contact stack for ``config`` (errors as :func:`build`)."""
     from .contact_compiled import ContactCompiledBackend
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import operator
+from typing import Any, cast
 
 import numpy as np
 
@@ -41,7 +42,9 @@ from ..tasks.posture import PostureTask
 from ..tasks.zmp import ZmpTask
 from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
 
-_core = _compiled._core
+# the engine (no stubs: its attributes are untyped); None where it did not import, and then
+# nothing here is called (the backend is chosen only when compiled_available())
+_core: Any = _compiled._core
 
 
 def _kinds() -> dict:
@@ -183,23 +186,30 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
     for item in layout.items:
         task = item.task
         kind = (kind_of or task_kind)(task)
-        extra = {}
+        extra: dict[str, Any] = {}
+        # a built-in kind is that of the task's class or of a class it derives from
+        # (task_kind, rows.py's built_in_kind): the casts name that class
         if kind == _core.TaskKind.COM:
-            extra["axis"] = "xyz".index(task.axis)
+            extra["axis"] = "xyz".index(cast(ComTask, task).axis)
         elif kind == _core.TaskKind.ZMP:
-            extra["axis"] = "xy".index(task.axis)
+            extra["axis"] = "xy".index(cast(ZmpTask, task).axis)
         elif kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):
-            extra["vidx"] = [state.velocity_index(j) for j in task.joints]
-            extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in task.joints]
+            joints = cast(PostureTask | JointTask, task).joints
+            extra["vidx"] = [state.velocity_index(j) for j in joints]
+            extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in joints]
         elif kind == _core.TaskKind.FRAME:
-            task.bind(state)
-            joint, placement = _compiled.export_frame(model, task.frame)
+            frame_task = cast(FrameTask, task)
+            frame_task.bind(state)
+            joint, placement = _compiled.export_frame(model, frame_task.frame)
             modes = {"pose": 0, "position": 1, "orientation": 2}
             extra.update(
-                joint=joint, placement=placement, mode=modes[task.mode], axes=list(task.axes)
+                joint=joint,
+                placement=placement,
+                mode=modes[frame_task.mode],
+                axes=list(frame_task.axes),
             )
         elif kind == _core.TaskKind.MOMENTUM:
-            extra["axes"] = list(task.axes)
+            extra["axes"] = list(cast(AngularMomentumTask, task).axes)
         elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
             extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
         if kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):  # the joints' selection rows
@@ -263,7 +273,7 @@ class CompiledBackend(Backend):
         self.state = config.state
         self.layout = config.layout
         self._model_spec = model_spec
-        self._stack = None  # built at the first solve
+        self._stack: Any = None  # the engine's wbc._core.Stack (untyped), built at the first solve
         self._getters: list = []
         self._reader = None  # the tasks' parameters, read by C++ (built with the stack)
 

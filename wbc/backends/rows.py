@@ -13,6 +13,7 @@ import dataclasses
 import weakref
 
 from .. import _compiled
+from ..exceptions import CompiledBackendError
 from ..formulation import StackLayout, TaskEntry
 from ..solver import SolverSettings, SolveStatus
 from ..tasks.base import TaskRows
@@ -118,15 +119,18 @@ def _stack(layout: StackLayout, state, kind_of=None):
     """An engine stack of the layout's tasks (all hard, in order), and their getters."""
     from .compiled import task_specs
 
+    core = _compiled._core
+    if core is None:
+        raise CompiledBackendError("build of wbc._core", _compiled.IMPORT_ERROR)
     model = state.model
     specs, getters = task_specs(layout, state, model, kind_of)
-    stack = _compiled._core.Stack(
+    stack = core.Stack(
         model=_compiled.export_model(model),
         tasks=specs,
         n_eq=layout.n_eq,
         n_var=layout.n_var,
         damping=0.0,
-        settings=_compiled._core.SolverSettings(**dataclasses.asdict(SolverSettings())),
+        settings=core.SolverSettings(**dataclasses.asdict(SolverSettings())),
         limits=[],
         statuses={member.name: member for member in SolveStatus},
     )
