@@ -27,6 +27,7 @@ engine (:mod:`wbc.backends.contact_compiled`, C++).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
@@ -121,7 +122,7 @@ class ContactQPController:
         force_regularization, hard_weight = w["force_regularization"], w["hard_weight"]
         if not self.entries and not regularization:
             raise InvalidInput("tasks", tasks, "at least one task")
-        given = {"eps_abs": eps_abs, "max_iter": max_iter}
+        given: dict[str, Any] = {"eps_abs": eps_abs, "max_iter": max_iter}
         self.settings = contact_settings(
             SolverSettings(**{k: v for k, v in given.items() if v is not None})
         )
@@ -137,7 +138,8 @@ class ContactQPController:
         self.hard_weight = float(hard_weight)
         # strict priorities: two or more levels below the hard one (contact_strict); the backend
         # solves the shortcut's stack (every level above the last hard, the last soft)
-        self.priorities = tuple(sorted({e.priority for e in self.entries}))
+        # (an entry's priority is an int once built: TaskEntry.__post_init__ sets it)
+        self.priorities = tuple(sorted({cast(int, e.priority) for e in self.entries}))
         self.strict = sum(1 for p in self.priorities if p > 0) >= 2
         stack = shortcut_entries(self.entries) if self.strict else self.entries
         self.layout = StackLayout(stack, list(regularization), float(regularization_weight))
@@ -242,6 +244,8 @@ class ContactQPController:
     def _strict_answer(self, res: ContactQPResult) -> ContactQPResult:
         """Strict priorities: the shortcut's answer where it is certified, else the levels."""
         strict = self._strict
+        if strict is None:  # called only where self.strict
+            raise RuntimeError("_strict_answer of a controller without strict priorities")
         if res.status is SolveStatus.SOLVED:
             return strict.finish_shortcut(res)
         return strict.solve_levels()

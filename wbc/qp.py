@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
@@ -101,7 +102,9 @@ class QPController:
         regularization_weight, damping = w["regularization_weight"], w["damping"]
         if not self.entries and not regularization:
             raise InvalidInput("tasks", tasks, "at least one task")
-        soft_levels = sorted({e.priority for e in self.entries if e.priority > 0})
+        # (an entry's priority is an int once built: TaskEntry.__post_init__ sets it)
+        levels = {cast(int, e.priority) for e in self.entries}
+        soft_levels = sorted({p for p in levels if p > 0})
         if len(soft_levels) > 1:  # never merged silently into one weighted level
             raise InvalidInput(
                 "task priorities",
@@ -115,7 +118,7 @@ class QPController:
         # Hessian's constant part and their ProxSuite objects from them once
         self._regularization_weight = float(regularization_weight)
         self._damping = float(damping)
-        given = {"eps_abs": eps_abs, "max_iter": max_iter}
+        given: dict[str, Any] = {"eps_abs": eps_abs, "max_iter": max_iter}
         self.settings = SolverSettings(**{k: v for k, v in given.items() if v is not None})
         self.state = RobotState(model)
         self.model = model

@@ -22,17 +22,24 @@ The result's :attr:`~wbc.ContactQPResult.levels` says how each level ended.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
-from ..formulation import TaskEntry
+from ..formulation import TaskEntry, TaskResiduals
 from ..solver import SolveStatus
 from .contact_base import ContactQPResult, ContactStackConfig, LevelSolution
 
 
 def shortcut_entries(entries: list[TaskEntry]) -> list[TaskEntry]:
     """The shortcut's stack: every level above the last hard, the last soft (its weights)."""
-    last = max(e.priority for e in entries)
-    return [TaskEntry(e.task, hard=e.priority < last, weight=e.weight) for e in entries]
+    # (an entry's priority is an int once built: TaskEntry.__post_init__ sets it)
+    priorities = [cast(int, e.priority) for e in entries]
+    last = max(priorities)
+    return [
+        TaskEntry(e.task, hard=p < last, weight=e.weight)
+        for e, p in zip(entries, priorities, strict=True)
+    ]
 
 
 class StrictStack:
@@ -86,7 +93,7 @@ class StrictStack:
         The levels above the last are met (the shortcut's hard rows, checked); the last is at
         its least-squares optimum over them, met where its residual is within the tolerance.
         """
-        stacked = res.residuals.stacked
+        stacked = cast(TaskResiduals, res.residuals).stacked  # the backend's results' kind
         levels = []
         last = self.priorities[-1]
         for p, rows, _, names in self._levels:
