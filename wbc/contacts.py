@@ -305,7 +305,7 @@ class ContactState(RobotState):
         nv = model.nv
         if unactuated is None:
             unactuated = (model.names[1],)
-        rows = []
+        rows: list[int] = []
         for joint in unactuated:
             if not model.existJointName(joint) or joint == "universe":
                 valid = list(model.names)[1:]

@@ -75,6 +75,13 @@ class _ContactLimit(Limit):
             self._rows = (key, self._build(state.n_x, cols))
         return self._rows[1]
 
+    def _build(self, n: int, cols: slice) -> LimitRows:
+        """The rows over the ``n`` variables ``x``, the contact's forces at ``cols``.
+
+        A subclass that keeps this :meth:`rows` defines it.
+        """
+        raise NotImplementedError
+
 
 class NormalForceLimit(_ContactLimit):
     """The ground only pushes: ``f_z >= minimum`` [N] (``minimum >= 0``)."""
@@ -229,7 +236,7 @@ class SurfaceWrenchLimit(_ContactLimit):
 
     def _sole_rows(self) -> tuple[np.ndarray, np.ndarray]:
         m, X, Y = self.mu / math.sqrt(2.0), self.half_length, self.half_width
-        rows = [[0, 0, 1, 0, 0, 0]]  # f_z >= minimum
+        rows: list[list[float]] = [[0, 0, 1, 0, 0, 0]]  # f_z >= minimum
         rows += [[-1, 0, m, 0, 0, 0], [1, 0, m, 0, 0, 0], [0, -1, m, 0, 0, 0], [0, 1, m, 0, 0, 0]]
         rows += [[0, 0, Y, -1, 0, 0], [0, 0, Y, 1, 0, 0], [0, 0, X, 0, -1, 0], [0, 0, X, 0, 1, 0]]
         for s1 in (1.0, -1.0):

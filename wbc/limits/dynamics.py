@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -21,6 +22,16 @@ from .base import Limit, LimitRows
 def check_scale(name: str, value) -> float:
     """Return ``value`` as a float if it is a finite number > 0, else raise InvalidInput."""
     return positive(name, value)
+
+
+class _TorqueState(Protocol):
+    """A state with the dynamics' torques, ``τ = torque_map x + torque_offset``.
+
+    A :class:`~wbc.contacts.ContactState`'s: what :meth:`TorqueLimit.bind` checks for.
+    """
+
+    torque_map: np.ndarray
+    torque_offset: np.ndarray
 
 
 class TorqueLimit(Limit):
@@ -82,8 +93,9 @@ class TorqueLimit(Limit):
         """``-τmax - S h <= S [M, -J_fᵀ] x <= τmax - S h``."""
         if self._bound is None or self._bound[0] != id(state.model):
             self.bind(state)
-        offset = state.torque_offset
-        return LimitRows(state.torque_map, -self.bound - offset, self.bound - offset)
+        torques = cast(_TorqueState, state)  # bound to its model: bind() checked the torques
+        offset = torques.torque_offset
+        return LimitRows(torques.torque_map, -self.bound - offset, self.bound - offset)
 
     def write_rows(self, state, C_out, l_out, u_out) -> None:
         """:meth:`rows` into the QP's buffers, without temporaries."""
@@ -139,7 +151,7 @@ class JointRangeLimit(Limit):
         self.ranges, self.velocity = ranges, velocity
         self.name = name
         self.dim = 0 if ranges is None else len(ranges)
-        self._bound = None
+        self._bound: int | None = None  # id of the model the rows are for
 
     def bind(self, state: RobotState) -> None:
         """Fix the joints, their indices and bounds for the state's model; sets :attr:`dim`."""

@@ -30,6 +30,8 @@ class ComTask(Task):
 
     kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
     kd = Gain("Velocity gain [1/s], >= 0.")
+    _kp: float  # the gains' values, where Gain stores them
+    _kd: float
 
     def __init__(
         self,

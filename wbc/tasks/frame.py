@@ -64,7 +64,7 @@ class FrameTask(Task):
         if mode == "pose":
             if axes not in (None, "xyz"):
                 raise InvalidInput("pose task axes", axes, 'None (all six rows) or "xyz"')
-            rows = (0, 1, 2, 3, 4, 5)
+            rows: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
         else:
             axes = "xyz" if axes is None else axes
             if (

@@ -143,6 +143,8 @@ class CoordinateTask(Task):
     constant_matrix = True
     kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
     kd = Gain("Velocity gain [1/s], >= 0.")
+    _kp: float  # the gains' values, where Gain stores them
+    _kd: float
 
     def __init__(
         self,
