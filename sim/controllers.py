@@ -6,6 +6,8 @@ or with the ProxSuite QP (``solver``); both give the same accelerations.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import pinocchio as pin
 
@@ -55,8 +57,9 @@ class PushOffController:
         self.com_x = wbc.ComTask("x", 0.0, position=models.toe_x, velocity=0.0, kp=kp_x, kd=kd_x)
         self.com_z = wbc.ComTask("z", 0.0)
         self.zmp = wbc.ZmpTask(point=models.toe_x)
-        self.qp = None
+        self.qp: wbc.QPController | None = None
         if solver == "qp":
+            tasks: list[wbc.Task]
             if controller == "com":
                 tasks, reg = [self.com_x, self.com_z], [wbc.CouplingTask.eq9(c1, c2)]
             elif controller == "zmp":
@@ -83,7 +86,7 @@ class PushOffController:
         """Return ``(q̈, τ)`` at the stance state ``(q, v)`` and time t [s]."""
         if self._compiled:  # the terms are computed in C++: no Python state update
             self.com_z.set_reference(self.profile.acceleration(t))
-            res = self.qp.solve(q, v)
+            res = cast(wbc.QPController, self.qp).solve(q, v)  # _compiled: the QP is set
             return res.qdd, res.tau
         state = self.state.update(q, v)
         self.com_z.set_reference(self.profile.acceleration(t))
@@ -178,7 +181,7 @@ class LandingController:
             wbc.TaskEntry(self.com_z, hard=False, weight=1.0),
             wbc.TaskEntry(self.posture, hard=False, weight=posture_weight),
         ]
-        self.qp = None
+        self.qp: wbc.QPController | None = None
         if solver == "qp":
             self.qp = wbc.QPController(models.stance, self.entries)
         self._compiled = self.qp is not None  # the engine's terms: no Python state update
@@ -210,14 +213,15 @@ class LandingController:
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` at the stance state."""
         if self._compiled:  # COM, its velocity and h_G from C++: no Python state update
-            com, vcom, momentum = self.qp.prepare(q, v)
+            qp = cast(wbc.QPController, self.qp)  # _compiled: the QP is set
+            com, vcom, momentum = qp.prepare(q, v)
             xdd = (
                 -self.kp_x * (com[0] - self.models.toe_x)
                 - self.kd_x * vcom[0]
                 + self.kl_x * momentum[4] / (self.mass * com[2])
             )
             self.com_x.set_reference(xdd)
-            res = self.qp.solve_prepared()
+            res = qp.solve_prepared()
             return res.qdd, res.tau
         state = self.state.update(q, v)
         m = state.mass

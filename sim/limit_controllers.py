@@ -25,13 +25,13 @@ foot's row of the dynamics, so the task is left out); the COM height profile is 
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 import numpy as np
 import pinocchio as pin
 
 import wbc
 from wbc.robot import JOINT_NAMES, TOE_FRAME, JumperModels
-
-from .profiles import VerticalProfile
 
 COM_Z_WEIGHT = 1.0
 """Weight of the soft COM height task (the hard balance tasks win over it)."""
@@ -78,7 +78,7 @@ class ContactStanceController:
         self.models = models
         contact = wbc.PointContact(TOE_FRAME, "toe", moment=not physical)
         limits = [*(toe_limits(params, physical) if limits is None else limits), *extra_limits]
-        options = dict(eps_abs=eps_abs)
+        options: dict[str, Any] = dict(eps_abs=eps_abs)  # ContactQPController's keywords
         self.qp = wbc.ContactQPController(
             models.flight, [contact], entries, regularization, limits=limits, **options
         )
@@ -170,6 +170,14 @@ def stance_stack(priorities: str, balance, height, posture) -> list[wbc.TaskEntr
     ]
 
 
+class ComHeightProfile(Protocol):
+    """What the push-off reads of its COM height profile: a VerticalProfile, or one shifted."""
+
+    def acceleration(self, t: float) -> float:
+        """z̈(t) [m/s^2]."""
+        ...
+
+
 class PushOffLimitsController(ContactStanceController):
     """The paper's push-off stacks under the limits (:func:`stance_stack`).
 
@@ -183,7 +191,7 @@ class PushOffLimitsController(ContactStanceController):
         self,
         models: JumperModels,
         controller: str,
-        profile: VerticalProfile,
+        profile: ComHeightProfile,
         params,
         physical: bool,
         priorities: str = "hard-soft",

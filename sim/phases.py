@@ -17,7 +17,8 @@ unilateral with Coulomb friction μ.
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from collections.abc import Callable
+from typing import ClassVar, cast
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +30,9 @@ from .custom import build as build_custom
 from .hybrid import Context, Controls, End, HybridPhase, Transition
 from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
 from .schema import Phase, Status
+
+Control = Callable[[np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
+"""A phase's controller: ``(q, v, t) -> (q̈, τ)``."""
 
 FZ_TOLERANCE = 1e-6
 """Take-off when the normal force falls below this [N]: a force that is zero to rounding at a
@@ -173,16 +177,18 @@ class ToeStance(HybridPhase):
 
     def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
         """Take-off: the normal force at the step's end is below :data:`FZ_TOLERANCE`."""
-        if not controls_next.grf[1] < FZ_TOLERANCE:
+        grf = cast(np.ndarray, controls_next.grf)  # in stance: the ground's force, never None
+        if not grf[1] < FZ_TOLERANCE:
             return None
         q_off, v_off, t_off = self.locate(q, v, tau, t, self._lift)
         return self.take_off(q_off, v_off, t_off)
 
     def _lift(self, q, v, t: float) -> float:
         """Normal force above the take-off tolerance [N]: positive while in contact."""
-        return self.evaluate(q, v, t).grf[1] - FZ_TOLERANCE
+        grf = cast(np.ndarray, self.evaluate(q, v, t).grf)  # in stance: never None
+        return grf[1] - FZ_TOLERANCE
 
-    def take_off(self, q, v, t: float) -> Transition:
+    def take_off(self, q, v, t: float) -> Transition | End:
         """The map to flight: the floating state, the take-off COM recorded, joints to rest."""
         context = self.context
         flight_model = context.body.flight
@@ -204,6 +210,7 @@ class PushOff(ToeStance):
     pushoff = True
 
     def __init__(self, context: Context):
+        controller: Control
         if context.factory is not None:  # your own (sim.custom)
             controller = build_custom(
                 context.factory, context.controller, context.models, context.profile, context.params
@@ -246,6 +253,7 @@ class Landing(ToeStance):
     ):
         # the controller's model of the stance where the plant touched down
         nominal = models if context.plant is None else context.models.with_toe_at(models.toe_x)
+        controller: Control
         if context.params.qp_limits.enabled:
             controller = LandingLimitsController(
                 nominal, context.params, com_z_rest, context.physical, context.priorities
@@ -287,7 +295,9 @@ class Flight(HybridPhase):
         self, context: Context, models: wbc.JumperModels, landing_posture: np.ndarray, start: float
     ):
         p = context.params
-        flight = FlightController(context.models, landing_posture, p.flight.kp, p.flight.kd)
+        flight: Control = FlightController(
+            context.models, landing_posture, p.flight.kp, p.flight.kd
+        )
         if p.qp_limits.enabled:
             flight = SaturatedFlight(flight, context.models, p.qp_limits.effort_scale)
         model = context.body.flight
