@@ -14,12 +14,16 @@ import signal
 import threading
 import time
 import uuid
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures import as_completed as futures_completed
 from concurrent.futures.process import BrokenProcessPool
+from typing import TYPE_CHECKING
 
 from .cases import SUMMARY_COLUMNS, backend_in_use, format_cell, run_case
 from .exceptions import SweepError
+
+if TYPE_CHECKING:  # imported where a Dask sweep runs
+    import distributed
 
 WORKERS_PER_CORE = 4
 """Local workers per core at most (each is a process of ~500 MB)."""
@@ -41,7 +45,8 @@ def _start_worker(lifeline: int | None = None, parent_end: int | None = None) ->
     if lifeline is None:
         return
     with contextlib.suppress(OSError):
-        os.close(parent_end)
+        if parent_end is not None:  # (given with the lifeline: the pipe's two ends)
+            os.close(parent_end)
 
     def watch():
         with contextlib.suppress(OSError):
@@ -76,14 +81,14 @@ class LocalExecutor:
         self.workers = max(1, min(workers or cores, cases if cases is not None else cores))
         self.name = "local"
         self.backend = backend_in_use()
-        self._pool = None
-        self._lifeline = None
-        self._futures = []
+        self._pool: ProcessPoolExecutor | None = None
+        self._lifeline: tuple[int, int] | None = None
+        self._futures: list[Future] = []
 
     def start(self) -> None:
         """Fork the workers now (a no-op submitted to each), before any other thread runs."""
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        lifeline = ()
+        lifeline: tuple[int | None, int | None] = (None, None)  # _start_worker's defaults
         if method == "fork":  # a pipe the forked workers watch (_start_worker)
             self._lifeline = os.pipe()
             lifeline = self._lifeline
@@ -166,7 +171,7 @@ class DaskExecutor:
         except Exception as exc:  # OSError, TimeoutError, ValueError on a malformed address
             detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise SweepError(f"scheduler {address}: unreachable ({detail})") from None
-        self._futures = []
+        self._futures: list[distributed.Future] = []
         try:
             self.client.wait_for_workers(1, timeout=timeout)
         except Exception:  # TimeoutError: a scheduler without workers would wait forever

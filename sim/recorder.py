@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -14,6 +15,9 @@ from wbc.robot import JOINT_NAMES, JumperModels
 from .parameters import HUMAN_KEYS, MODEL_ERROR_KEYS, JumpParameters
 from .result import JumpSummary
 from .schema import COLUMNS, HUMAN_COLUMNS, Phase, Status
+
+if TYPE_CHECKING:  # hybrid.py imports this module
+    from .hybrid import HybridPhase
 
 _ACCELERATIONS = slice(COLUMNS.index("a_xF"), COLUMNS.index("a_delta") + 1)
 _TAIL = COLUMNS.index("tau_alpha")  # tau_alpha ... tau_alpha_required: what the statistics read
@@ -54,14 +58,18 @@ class Recorder:
         self.columns = list(COLUMNS)
         if self.human:
             self.columns += HUMAN_COLUMNS
-        self.heel_off_time = self.heel_strike_time = None
+        self.heel_off_time: float | None = None
+        self.heel_strike_time: float | None = None
         self.impacts: list[dict] = []  # a human-foot run's: what each impact did
         self.controller, self.solver, self.contact = controller, solver, contact
         self.params = params
         self.rows: list[list] = []
-        self.phases: list[tuple[object, int]] = []  # each phase and the index of its first row
-        self.takeoff_time = self.takeoff_com_velocity = self.takeoff_com_z = None
-        self.touchdown_time = None
+        # each phase and the index of its first row
+        self.phases: list[tuple[HybridPhase, int]] = []
+        self.takeoff_time: float | None = None
+        self.takeoff_com_velocity: list[float] | None = None
+        self.takeoff_com_z: float | None = None
+        self.touchdown_time: float | None = None
         # per step of a limits QP: (phase, its active rows per limit, its stacked task residual
         # in push-off, else None); reduced once, at the end (:meth:`_limit_statistics`)
         self._limit_steps: list[tuple] = []
@@ -80,8 +88,8 @@ class Recorder:
         active: dict[str, dict[str, int]] = {}
         residual: dict[str, float] = {}
         steps = self._limit_steps
-        for (phase, names), group in itertools.groupby(steps, key=lambda s: (s[0], tuple(s[1]))):
-            group = list(group)
+        for (phase, names), grouped in itertools.groupby(steps, key=lambda s: (s[0], tuple(s[1]))):
+            group = list(grouped)
             at_bound = np.array([tuple(s[1].values()) for s in group]).reshape(len(group), -1)
             counts = active.setdefault(str(phase), {})
             for name, n in zip(names, (at_bound > 0).sum(axis=0).tolist(), strict=True):

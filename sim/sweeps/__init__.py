@@ -28,6 +28,7 @@ from __future__ import annotations
 import io
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..cases import SUMMARY_COLUMNS, backend_in_use, format_cell, run_case  # noqa: F401 (API)
@@ -43,7 +44,7 @@ from .spec import (  # noqa: F401 (API)
     parse_random,
     parse_value,
 )
-from .store import FILES, MAPS, SWEEP_KEYS, SweepFiles, csv_line  # noqa: F401 (API)
+from .store import FILES, MAPS, SWEEP_KEYS, FileRecord, SweepFiles, csv_line  # noqa: F401 (API)
 
 
 def sweep(
@@ -96,7 +97,7 @@ def sweep(
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise OutputError(out, "exists and is not a folder")
-        kept = ()
+        kept: Sequence[Path] = ()
         if keep_runs:
             runs = out / "runs"
             if runs.exists() and not runs.is_dir():
@@ -105,6 +106,7 @@ def sweep(
                 kept = [runs / f"case-{i:05d}" for i in range(len(cases))]
                 kept = [folder for folder in kept if folder.exists() or folder.is_symlink()]
         files = SweepFiles(out, spec, resume, command, kept)
+    executor: DaskExecutor | LocalExecutor
     if scheduler is not None:
         executor = DaskExecutor(scheduler)
     else:
@@ -119,7 +121,7 @@ def sweep(
     rows = list(files.done) if files else []
     finished = {int(r[0]) for r in rows}
     # absolute: a Dask worker writes it from its own folder (a filesystem the workers share)
-    keep = str(out.resolve() / "runs") if keep_runs else None
+    keep = str(out.resolve() / "runs") if keep_runs and out is not None else None  # (out given)
     jobs = [(i, values, spec.names, keep) for i, values in enumerate(cases) if i not in finished]
     complete = False
     if jobs:
@@ -174,7 +176,7 @@ def _figures(files: SweepFiles, spec: SweepSpec, frame) -> None:
                 staged.append(outputs.write_figure(fig, staging / name))
             finally:
                 plots.close(fig)
-        record = {path.name: outputs.sha256_of(path) for path in staged}
+        record: FileRecord = {path.name: outputs.sha256_of(path) for path in staged}
         outputs.check_owned(out, MAPS, outputs._proven(out, files.maps))
         with outputs._sigint_deferred():
             outputs._move_in(out, staged, ())

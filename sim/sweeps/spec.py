@@ -6,6 +6,7 @@ import itertools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -67,6 +68,7 @@ def parse_value(name: str, text) -> object:
         if isinstance(raw, str) and raw.lower() in ("true", "false"):
             return raw.lower() == "true"
         raise SweepError(f"{name}={raw!r}: expected true or false")
+    value: int | float
     try:
         if name in INTEGERS:
             if isinstance(raw, float) or isinstance(raw, bool):
@@ -83,7 +85,8 @@ def parse_value(name: str, text) -> object:
         if not (math.isfinite(value) and value > 0):
             raise InvalidParameter(name, value, "a finite value > 0")
     else:
-        JumpParameters(**{name: value})  # the parameter's own range
+        flat: dict[str, Any] = {name: value}
+        JumpParameters(**flat)  # the parameter's own range
     return value
 
 

@@ -10,10 +10,15 @@ import platform
 import re
 import time
 from pathlib import Path
+from typing import TypeAlias
 
 from ..cases import format_cell
 from ..exceptions import SweepError
 from .spec import STATUSES, SweepSpec
+
+FileRecord: TypeAlias = dict[str, str | list[str] | None]
+"""``sweep.json``'s ``files``: a map's name -> its SHA-256 (hex; None: not a regular file), or
+the SHA-256s it may have (the maps kept from the last run, until the new ones replace them)."""
 
 MAPS = ("sweep_status.png", "sweep_jump_height.png")
 FILES = ("sweep.csv", "sweep.json", *MAPS)
@@ -35,7 +40,7 @@ def read_rows(path: Path, columns: list[str]) -> list[list[str]]:
     if text and not text.endswith("\n"):  # the last row was being written: not whole
         text = text[: text.rfind("\n") + 1]
     reader = csv.reader(io.StringIO(text))
-    rows = []
+    rows: list[list[str]] = []
     for row in reader:  # a cell holds no newline (the reasons' are replaced): a row, a line
         if rows and len(row) != len(columns):  # torn rows are only ever the last (cut above)
             raise SweepError(
@@ -87,7 +92,7 @@ class SweepFiles:
             raise SweepError(
                 f"{self.csv} exists: --resume completes that sweep, or give another --out"
             )
-        self.maps = self._check_owned(kept)
+        self.maps: FileRecord = self._check_owned(kept)
         if resume and self.csv.exists():
             self._check_json()
             self.done = read_rows(self.csv, spec.columns)
@@ -96,7 +101,7 @@ class SweepFiles:
             for line, row in enumerate(self.done, start=2):
                 self._check_row(row, cases, line, seen)
 
-    def _check_owned(self, kept) -> dict[str, str]:
+    def _check_owned(self, kept) -> FileRecord:
         """Stop, touching nothing, where the sweep would replace a file jumper did not write.
 
         ``sweep.json`` must read as a sweep's, each map be the one its record names, each

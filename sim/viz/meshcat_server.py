@@ -21,6 +21,7 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
+from typing import IO, cast
 
 from ..exceptions import ViewerError
 
@@ -182,8 +183,9 @@ class MeshcatServer:
         self.timeout = timeout
         self.overlay = overlay
         self.process: subprocess.Popen | None = None
-        self.web_url = self.zmq_url = None
-        self.port = None
+        self.web_url: str | None = None
+        self.zmq_url: str | None = None
+        self.port: int | None = None
 
     @property
     def pid(self) -> int | None:
@@ -246,8 +248,9 @@ class MeshcatServer:
             self.stop()
             where = f"port {self.requested_port}" if self.requested_port is not None else ""
             raise ViewerError(f"meshcat server {where}".strip() + f": {problem}")
-        self.process.stdout.close()
-        self.process.stderr.close()
+        # the pipes exist (stdin, stdout, stderr=PIPE); typeshed types them as optional
+        cast(IO[bytes], self.process.stdout).close()
+        cast(IO[bytes], self.process.stderr).close()
         self.zmq_url, self.web_url = values["zmq_url"], values["web_url"]
         self.port = int(self.web_url.rsplit(":", 1)[1].split("/", 1)[0])
         return self
@@ -270,7 +273,8 @@ class MeshcatServer:
         if proc is None:
             return
         with contextlib.suppress(OSError):
-            proc.stdin.close()  # the server's watchdog sees EOF and stops its loop
+            # the server's watchdog sees EOF and stops its loop (stdin=PIPE: it exists)
+            cast(IO[bytes], proc.stdin).close()
         try:
             proc.wait(timeout=3)
         except subprocess.TimeoutExpired:
