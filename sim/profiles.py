@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -67,6 +68,8 @@ class VerticalProfile:
     duration: float
     stroke: float
     z0: float = 0.0
+    if TYPE_CHECKING:  # set by __post_init__, not a field at run time
+        _c: tuple[float, float, float] = field(init=False)
 
     def __post_init__(self):
         if not (_finite(self.jump_height) and 0.0 < self.jump_height <= 2.0):

@@ -47,10 +47,11 @@ def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
     model = models.stance
     data = model.createData()
     joints = np.asarray(crouch, dtype=float)
-    lo, hi = models.lower_limit, models.upper_limit
-    if np.any(joints < lo) or np.any(joints > hi):
+    lower, upper = models.lower_limit, models.upper_limit
+    if np.any(joints < lower) or np.any(joints > upper):
         ranges = ", ".join(
-            f"{name} [{a}, {b}]" for name, a, b in zip(wbc.robot.JOINT_NAMES, lo, hi, strict=True)
+            f"{name} [{a}, {b}]"
+            for name, a, b in zip(wbc.robot.JOINT_NAMES, lower, upper, strict=True)
         )
         raise InvalidParameter(
             "crouch", tuple(joints.tolist()), f"angles in the joint ranges {ranges}"
@@ -260,7 +261,7 @@ def simulate(
             joint, torque, limit = over
             params = params or JumpParameters()
             largest = largest_reachable_jump(controller, solver, contact, params, models)
-            raise UnreachableJump(params.jump_height, joint, torque, limit, largest)
+            raise UnreachableJump(params.push_off.jump_height, joint, torque, limit, largest)
     return result
 
 

@@ -260,7 +260,7 @@ def run(args) -> int:
 
         flat_crouch(models, params.human.knee, params.human.hip)
     else:
-        initial_crouch(models, params.crouch)
+        initial_crouch(models, params.push_off.crouch)
     controller = args.controller or "com-zmp"
     if args.controller_from is not None:
         from ..custom import load_factory

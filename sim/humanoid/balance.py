@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -57,7 +58,6 @@ def balance_controller(
     force only: the paper's COM-only controller, the CoP free to leave the sole).
     """
     model, q0 = h.model, h.q0
-    extra_tasks = tasks
     data = model.createData()
     com0 = pin.centerOfMass(model, data, q0)
     contacts = [
@@ -75,23 +75,23 @@ def balance_controller(
     base.hold(state)
     reference = {n: float(q0[model.joints[model.getJointId(n)].idx_q]) for n in h.actuated_joints()}
     posture = wbc.PostureTask(reference, kp=10.0, kd=2.0 * math.sqrt(10.0))
-    tasks = [wbc.TaskEntry(t, hard=False, weight=100.0) for t in com]
-    tasks.append(wbc.TaskEntry(base, hard=False, weight=10.0))
-    tasks += list(extra_tasks)
-    extra = list(limits)
+    entries = [wbc.TaskEntry(t, hard=False, weight=100.0) for t in com]
+    entries.append(wbc.TaskEntry(base, hard=False, weight=10.0))
+    entries += list(tasks)
+    stack_limits: list[wbc.Limit]
     if cop:
-        limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
+        stack_limits = [wbc.SurfaceWrenchLimit(c, mu=mu, minimum=min_normal) for c in contacts]
     else:
-        limits = [wbc.NormalForceLimit(c.name, minimum=min_normal) for c in contacts]
-        limits += [wbc.FrictionLimit(c.name, mu=mu) for c in contacts]
-    limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit(), *extra]
+        stack_limits = [wbc.NormalForceLimit(c.name, minimum=min_normal) for c in contacts]
+        stack_limits += [wbc.FrictionLimit(c.name, mu=mu) for c in contacts]
+    stack_limits += [wbc.TorqueLimit(scale=effort_scale), wbc.JointRangeLimit(), *limits]
     ctrl = wbc.ContactQPController(
         model,
         contacts,
-        tasks,
+        entries,
         [posture],
         regularization_weight=1e-2,
-        limits=limits,
+        limits=stack_limits,
         force_regularization=1e-6,
         damping=1e-6,
     )
@@ -248,10 +248,10 @@ def simulate_balance(
     z0 = tasks["com_z"].position
     squat = _squat(z0, depth, period) if scenario == "squat" else None
     n = int(round(duration / dt))
-    rec = {k: [] for k in ("t", "q", "v", "tau", "com", "com_ref", "us")}
-    forces = {side: [] for side in ("left", "right")}
-    sim_forces = {side: [] for side in ("left", "right")}
-    drift = {side: [] for side in ("left", "right")}
+    rec: dict[str, list[Any]] = {k: [] for k in ("t", "q", "v", "tau", "com", "com_ref", "us")}
+    forces: dict[str, list[np.ndarray]] = {side: [] for side in ("left", "right")}
+    sim_forces: dict[str, list[np.ndarray]] = {side: [] for side in ("left", "right")}
+    drift: dict[str, list[float]] = {side: [] for side in ("left", "right")}
     status = []
     push_step = int(round(push_time / dt)) if scenario == "push" else None
     sole_ids = [model.getFrameId(s.frame) for s in h.soles]

@@ -154,9 +154,9 @@ class _Flight:
                     qs = jump.step(q, v, tau, s_ * dt, a)[0]
                     return min(jump.corners_height(qs, s) for s in down)
 
-                s = _bisect(crossing)
-                q_next, v_next = jump.step(q, v, tau, s * dt, a)
-                t_next = t + s * dt
+                fraction = _bisect(crossing)  # of the step, at the touchdown
+                q_next, v_next = jump.step(q, v, tau, fraction * dt, a)
+                t_next = t + fraction * dt
                 hs = {side: jump.corners_height(q_next, side) for side in down}
                 closing = tuple(side for side in down if hs[side] <= min(hs.values()) + 1e-9)
                 v_next = self.impact(jump, q_next, v_next, t_next, closing)

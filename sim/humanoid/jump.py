@@ -322,7 +322,8 @@ def simulate_jump(
         "landing": landing_phase,
     }
     graph = {phase: target for phase, _, target in SCENARIO}
-    status, reason, name = "timed out", "", SCENARIO[0][0]
+    status, reason = "timed out", ""
+    name: str | None = SCENARIO[0][0]  # the phase to run, None after the last
     try:
         while name is not None:
             if name == until:
@@ -331,9 +332,9 @@ def simulate_jump(
             name = graph[name]
     except End as end:
         status, reason = end.status, end.reason
-    jump.end_state = (q, v, t)
+    end_state = (q, v, t)
     run = _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason)
-    run.end_state = jump.end_state
+    run.end_state = end_state
     return run
 
 

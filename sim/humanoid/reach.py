@@ -100,7 +100,7 @@ def aim(robot: str, rise: float, iterations: int = 10) -> float:
                 hi, f_hi = step, f_step
                 break
             lo, f_lo = step, f_step
-    if hi is None:
+    if hi is None or f_hi is None:  # (set together: both None or neither)
         raise InvalidParameter(
             "jump_height",
             rise,

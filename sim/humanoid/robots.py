@@ -92,7 +92,8 @@ def _g1() -> Humanoid:
         "(legged_gym's g1 defaults), the rest 0; soles 0.17 x 0.05 m inside the URDF's four "
         "foot contact spheres"
     )
-    return _on_ground(Humanoid("g1", model, q0, tuple(soles), "pelvis", source))
+    left, right = soles
+    return _on_ground(Humanoid("g1", model, q0, (left, right), "pelvis", source))
 
 
 def _on_ground(h: Humanoid) -> Humanoid:

@@ -8,6 +8,8 @@ and each sole's CoP (a red sphere on the ground).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
@@ -15,11 +17,14 @@ from wbc.robots import EXAMPLE_ROBOTS, example_robots_dir
 
 from .balance import BalanceRun
 
+if TYPE_CHECKING:  # a jump's run draws as a balance run does
+    from .jump import JumpRun
+
 FPS = 25.0
 """Frames per second of the animation [1/s] (it plays in real time)."""
 
 
-def visual_model(run: BalanceRun) -> pin.GeometryModel:
+def visual_model(run: BalanceRun | JumpRun) -> pin.GeometryModel:
     """The URDF's visual geometry of the run's robot (meshes from example-robot-data)."""
     relative, _ = EXAMPLE_ROBOTS[run.humanoid.name]
     robots = example_robots_dir()
@@ -31,7 +36,7 @@ def visual_model(run: BalanceRun) -> pin.GeometryModel:
     )
 
 
-def balance_html(run: BalanceRun, fps: float = FPS) -> str:
+def balance_html(run: BalanceRun | JumpRun, fps: float = FPS) -> str:
     """The run as one self-contained page (three.js and the meshes inlined), looping.
 
     ``run``: a :class:`BalanceRun` or a :class:`~sim.humanoid.jump.JumpRun` (its open soles'

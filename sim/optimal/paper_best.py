@@ -160,7 +160,8 @@ class _Cases:
             "effort_scale": self.effort_scale,
         }
         self.rows: list[list[str]] = []
-        self.best_apex, self.best = -math.inf, {}
+        self.best_apex = -math.inf
+        self.best: dict = {}  # the best feasible candidate's values, {} before one
         self.started = time.time()
         self.executor = (
             DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers, batch)

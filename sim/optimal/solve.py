@@ -244,15 +244,15 @@ def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, it
     data = model.createData()
     nv, mass = model.nv, pin.computeTotalMass(model)
     tau = u @ B.T
-    grf, vz = [], []
+    forces, vz = [], []
     for k in range(len(u)):
         q, v = x[k, :nv], x[k, nv:]
         a = pin.aba(model, data, q, v, tau[k])
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
         f = data.dhg.linear - mass * model.gravity.linear
-        grf.append((f[0], f[2]))
+        forces.append((f[0], f[2]))
         vz.append(data.hg.linear[2] / mass)
-    grf = np.array(grf)
+    grf = np.array(forces)
     lo = np.concatenate((model.lowerPositionLimit, -model.velocityLimit))
     hi = np.concatenate((model.upperPositionLimit, model.velocityLimit))
     over = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)

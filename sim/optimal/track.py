@@ -149,6 +149,7 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
 
         return control
 
-    reference_push_off.name = "reference"
-    reference_push_off.duration = float(times[-1] - times[0])
+    # a factory's name and duration, as attributes of the function (mypy does not model those)
+    reference_push_off.name = "reference"  # type: ignore[attr-defined]
+    reference_push_off.duration = float(times[-1] - times[0])  # type: ignore[attr-defined]
     return reference_push_off
