@@ -6,14 +6,14 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test test-fast venv lint clean
 
-$(STAMP): pyproject.toml setup.py $(wildcard wbc/engine/*)
+$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard wbc/engine/*)
 	@echo "jumper: setting up $(VENV) from pyproject.toml (the first time takes 3-5 minutes)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@echo "jumper: [1/2] upgrading pip"
 	@$(BIN)/python -m pip install --quiet --upgrade pip
 	@echo "jumper: [2/2] installing jumper and its dependencies (Pinocchio, ProxSuite, meshcat, ...)"
 	@echo "jumper:       and compiling its C++ engine (wbc/engine/): ~5 minutes, quiet"
-	@$(BIN)/python -m pip install --quiet -e '.[test]'
+	@$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
 	@touch $(STAMP)
 	@echo "jumper: $(VENV) is ready"
 
@@ -26,15 +26,19 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+	@$(MAKE) --no-print-directory lint
+
+# ruff (lint and format) and mypy on wbc and sim ([tool.mypy] in pyproject.toml)
+lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 # the suite without the slow, browser, Dask and notebook tests (pyproject.toml's markers): for
 # the edit-test loop; `make test` (what CI runs) runs them all
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow and not browser and not dask and not notebook"
-	$(BIN)/ruff check .
-	$(BIN)/ruff format --check .
+	@$(MAKE) --no-print-directory lint
 
 clean:
 	rm -rf $(VENV) results

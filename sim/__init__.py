@@ -27,7 +27,7 @@ __version__ = "0.1.0"
 
 _old = _types.ModuleType("sim.simulate", "Deprecated: renamed sim.simulator.")
 _names = [name for name in vars(simulator) if not name.startswith("__")]
-_old.__getattr__ = forwarder("sim.simulate", dict.fromkeys(_names, "sim.simulator"))  # type: ignore[attr-defined]
+_old.__dict__["__getattr__"] = forwarder("sim.simulate", dict.fromkeys(_names, "sim.simulator"))
 """``sim.simulate`` the module, renamed ``sim.simulator``: ``import sim.simulate`` gave the
 function of the same name. ``from sim.simulate import X`` still works for one release."""
 _sys.modules.setdefault("sim.simulate", _old)

@@ -106,6 +106,13 @@ class Controls(NamedTuple):
     """The controller's QP answer where it has one with limits (a :class:`wbc.ContactQPResult`:
     active limits, task residuals), for the recorder; None otherwise."""
 
+    @property
+    def stance_grf(self) -> np.ndarray:
+        """:attr:`grf` of a step in contact (a stance phase's: it always has one)."""
+        if self.grf is None:
+            raise RuntimeError("a step without contact has no ground force")
+        return self.grf
+
 
 class Transition(NamedTuple):
     """A phase ended by an event: the next phase and the state it starts from."""

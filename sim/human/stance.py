@@ -11,7 +11,7 @@ import wbc
 from wbc.robot import HEEL_FRAME, JOINT_NAMES, JumperModels
 
 from ..hybrid import Context, Controls, End, HybridPhase, Transition
-from ..phases import FZ_TOLERANCE, RANGE_MARGIN
+from ..phases import FZ_TOLERANCE, RANGE_MARGIN, _HeelFrame
 from ..schema import Status
 from .foot import heel_distance, split
 
@@ -113,7 +113,7 @@ class FlatStance(HybridPhase):
 
     def failure(self, q, com, controls: Controls) -> End | None:
         """Why the flat stance cannot go on."""
-        grf = controls.grf
+        grf = controls.stance_grf
         (_, toe_z), _ = split(grf, float(controls.tau[0]), self.length)
         if grf[1] <= 0.0:
             return End(Status.FALLEN, f"both contacts open at once (f_z = {grf[1]:.1f} N)")
@@ -161,9 +161,12 @@ class _HumanToe:
     """What the toe phases of a human-foot run add: the human columns."""
 
     support = "toe"
+    model: pin.Model
+    data: pin.Data
+    heel: _HeelFrame  # the toe phase's, set in its __init__
 
     def contact_columns(self, q, controls: Controls) -> list:
-        grf = controls.grf
+        grf = controls.stance_grf
         return ["toe", float(grf[0]), float(grf[1]), 0.0, 0.0, *self._heel_xz(q)]
 
     def _heel_xz(self, q) -> tuple[float, float]:

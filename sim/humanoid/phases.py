@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +24,7 @@ from .integrator import LieRK4
 from .robots import Humanoid
 
 SIDES = ("left", "right")
-CONTROLLERS = {
+CONTROLLERS: dict[str, dict[str, Any]] = {
     "com-zmp": {},
     "com": {"cop": False},
     "zmp": {"com_axes": "z"},
@@ -90,9 +91,9 @@ class _Jump:
         self.prox = pin.ProximalSettings(1e-12, 1e-12, 10)
         self.sole_ids = [h.model.getFrameId(s.frame) for s in h.soles]
         self.rows: dict = {k: [] for k in ("t", "phase", "q", "v", "tau", "com_ref")}
-        self.forces = {s: [] for s in SIDES}
-        self.sim_forces = {s: [] for s in SIDES}
-        self.closed = {s: [] for s in SIDES}
+        self.forces: dict[str, list] = {s: [] for s in SIDES}
+        self.sim_forces: dict[str, list] = {s: [] for s in SIDES}
+        self.closed: dict[str, list] = {s: [] for s in SIDES}
         self.events: dict = {}
         self.impacts: list = []
         self.constraints: dict = {}  # side -> its RigidConstraintModel while closed

@@ -17,13 +17,13 @@ from .files import (
     prepare_out_dir,
     proven,
     read_json,
-    sha256_of,
     sigint_deferred,
     tag,
     write_csv,
     write_figure,
     write_summary,
     write_text,
+    written_sha256,
 )
 
 
@@ -118,7 +118,7 @@ def write_case(
             from ..viz.viewer import static_html
 
             staged.append(write_text(static_html(result), staging / "animation.html"))
-        files = {path.name: sha256_of(path) for path in staged}
+        files = {path.name: written_sha256(path) for path in staged}
         summary = write_summary(result, staging / "summary.json", files=files)
         names = [path.name for path in staged] + ["summary.json"]
         owned = owned_case_files(out)

@@ -25,6 +25,7 @@ import signal
 import stat
 import tempfile
 import threading
+from collections.abc import Mapping
 from pathlib import Path
 
 from ..exceptions import OutputError
@@ -171,7 +172,9 @@ def json_safe(value):
     return value
 
 
-def write_summary(result: JumpResult, path: Path, files: dict[str, str] | None = None) -> Path:
+def write_summary(
+    result: JumpResult, path: Path, files: Mapping[str, str | list[str]] | None = None
+) -> Path:
     """Write ``summary.json``; ``files``: the SHA-256 of the case's other files, by name."""
     summary = result.summary if files is None else {**result.summary, "files": dict(files)}
     text = json.dumps(json_safe(summary), indent=2, sort_keys=True)
@@ -238,6 +241,14 @@ def sigint_deferred():
                 handler(signum, None)
             elif handler == signal.SIG_DFL:
                 signal.raise_signal(signum)
+
+
+def written_sha256(path: Path) -> str:
+    """The SHA-256 of a file this run has just written (it is there, a regular file)."""
+    digest = sha256_of(path)
+    if digest is None:
+        raise OutputError(path, "vanished or was replaced while the run wrote it")
+    return digest
 
 
 def sha256_of(path: Path) -> str | None:

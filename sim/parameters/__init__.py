@@ -194,8 +194,10 @@ class JumpParameters:
             groups[group] = dataclasses.replace(groups[group], **fields)
         _require(_finite(mu) and 0.0 < mu <= 5.0, "mu", mu, "a friction coefficient in (0, 5]")
         _in_range("t_max", t_max, 0.1, 60.0, "a duration in [0.1, 60] s")
-        for name, value in (*groups.items(), ("mu", mu), ("t_max", t_max)):
-            object.__setattr__(self, name, value)
+        for group_name, group_value in groups.items():
+            object.__setattr__(self, group_name, group_value)
+        object.__setattr__(self, "mu", mu)
+        object.__setattr__(self, "t_max", t_max)
 
     def replace(self, **changes) -> JumpParameters:
         """A copy with some parameters changed, by flat or group name (validated)."""

@@ -51,7 +51,8 @@ def parameter_ranges() -> list[tuple[str, str, str]]:
     out = [(name, "", "one of " + ", ".join(CHOICES[name])) for name in PARAMETERS[:4]]
     for name in PARAMETERS[4:]:
         try:
-            JumpParameters(**{name: math.nan})
+            probe: dict[str, Any] = {name: math.nan}
+            JumpParameters(**probe)
         except InvalidParameter as exc:
             expected = exc.expected
         else:

@@ -215,7 +215,10 @@ def play_live(draw, port: int | None, loops: int | None, overlay=None, on_ready=
             anim, length = draw(vis)
             plays = LIVE_REPETITIONS if loops is None else loops
             vis.set_animation(anim, play=True, repetitions=plays)
-            (on_ready or _print_url)(server.web_url)
+            url = server.web_url
+            if url is None:  # pragma: no cover - a started server has its URL
+                raise ViewerError(f"the meshcat server (pid {server.pid}) gave no URL")
+            (on_ready or _print_url)(url)
             until = None if loops is None else time.monotonic() + loops * length
             while until is None or time.monotonic() < until:
                 wait = HEARTBEAT if until is None else min(HEARTBEAT, until - time.monotonic())
