@@ -40,6 +40,21 @@ def test_help_gives_units_and_defaults():
         assert text in proc.stdout
 
 
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--x", "mu"], "--x 'mu': not swept here (swept: dt)"),
+        (["--facet", "dt", "--x", "dt"], "on two of the map's axes"),
+        (["--color", "status"], "--color 'status': expected a summary column"),
+    ],
+)
+def test_a_bad_map_layout_is_one_line_before_any_case_runs(tmp_path, args, needle):
+    out = tmp_path / "sweep"
+    proc = run("sweep", "--grid", "dt=1e-3,2e-3", "--out", str(out), *args)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert needle in proc.stderr and not out.exists()
+
+
 def test_sweep_help_lists_every_parameter_with_its_range():
     """Issue 30: it listed five parameters and "..."."""
     from sim.sweeps.spec import PARAMETERS

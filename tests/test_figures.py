@@ -140,3 +140,54 @@ def test_a_figure_file_of_another_kind_is_refused(runs, tmp_path):
     finally:
         plots.close(fig)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def three_scales():
+    """A sweep over three effort scales and two heights (its rows, as sweep.csv reads)."""
+    grid = {"effort_scale": [0.6, 0.8, 1.0], "jump_height": [0.2, 0.35], "limits": [True]}
+    return sim.sweep(grid, workers=2), ["effort_scale", "jump_height", "limits"]
+
+
+def test_a_sweep_map_with_three_effort_scales_shows_three_facets(three_scales):
+    """Issue 30: the height map drew three effort scales on top of each other."""
+    from sim.viz import sweep_plots
+
+    frame, names = three_scales
+    layout = sweep_plots.map_layout(frame, names, x="jump_height", facet="effort_scale")
+    assert layout == sweep_plots.MapLayout("jump_height", None, "effort_scale")
+    for fig in sweep_plots.sweep_figures(frame, names, layout).values():
+        try:
+            panels = [ax for ax in fig.axes if ax.get_title().startswith("effort_scale")]
+            assert [ax.get_title() for ax in panels] == [
+                f"effort_scale = {s}" for s in (0.6, 0.8, 1.0)
+            ]
+            for ax, scale in zip(panels, (0.6, 0.8, 1.0), strict=True):
+                assert ax.get_xlabel() == "jump_height [m]"  # units on the axis
+                rows = frame[frame.effort_scale == scale]
+                xs = sorted(
+                    float(x)
+                    for c in [*ax.collections, *ax.get_lines()]
+                    for x in (c.get_offsets()[:, 0] if hasattr(c, "get_offsets") else c.get_xdata())
+                )
+                assert xs == sorted(rows.jump_height), (scale, xs)  # its own cases, no other
+            assert all(ax.get_legend() is None for ax in fig.axes)
+        finally:
+            plots.close(fig)
+
+
+def test_the_default_map_facets_the_third_varied_parameter(three_scales):
+    from sim.viz import sweep_plots
+
+    frame, names = three_scales
+    assert sweep_plots.map_layout(frame, names) == sweep_plots.MapLayout(
+        "effort_scale", "jump_height", None
+    )
+    with pytest.raises(sim.SweepError, match="'mu' is not swept here"):
+        sweep_plots.map_layout(frame, names, x="mu")
+    with pytest.raises(sim.SweepError, match="--color 'status'"):
+        sweep_plots.map_layout(frame, names, color="status")
+    assert sweep_plots.axis_label("dt") == "dt [s]"
+    assert sweep_plots.axis_label("limit_range_rate") == "limit_range_rate [1/s]"
+    assert sweep_plots.axis_label("human_knee") == "human_knee [rad]"
+    assert sweep_plots.axis_label("effort_scale") == "effort_scale"  # a ratio: no unit

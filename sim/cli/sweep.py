@@ -86,6 +86,19 @@ def add_parser(sub) -> None:
         help="also write each case's files (CSV, JSON, figures) into DIR/runs/case-NNNNN/",
     )
     swp.add_argument("--quiet", action="store_true", help="no progress bar")
+    maps = swp.add_argument_group(
+        "maps", "the maps' layout; what is not given: the swept parameters that vary, in order"
+    )
+    maps.add_argument("--x", metavar="NAME", help="the swept parameter along x")
+    maps.add_argument("--y", metavar="NAME", help="the swept parameter along y")
+    maps.add_argument(
+        "--facet", metavar="NAME", help="a panel per value of this swept parameter (up to 8)"
+    )
+    maps.add_argument(
+        "--color",
+        metavar="COLUMN",
+        help="the summary column the value map is coloured by [default: measured_jump_height]",
+    )
 
 
 def run(args) -> int:
@@ -123,6 +136,7 @@ def run(args) -> int:
             keep_runs=args.keep_runs,
             progress=not args.quiet,
             command=["jumper", *args.argv],
+            maps={"x": args.x, "y": args.y, "facet": args.facet, "color": args.color},
         )
     except KeyboardInterrupt:
         done = _rows_in(args.out / "sweep.csv")

@@ -28,7 +28,7 @@ from __future__ import annotations
 import io
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..cases import SUMMARY_COLUMNS, backend_in_use, format_cell, run_case  # noqa: F401 (API)
@@ -59,6 +59,7 @@ def sweep(
     keep_runs: bool = False,
     progress: bool = False,
     command: list[str] | None = None,
+    maps: Mapping[str, str | None] | None = None,
 ):
     """Run a sweep (module docstring); returns its rows as a pandas DataFrame, in case order.
 
@@ -72,6 +73,9 @@ def sweep(
         keep_runs: also write each case's own files into ``out/runs/case-NNNNN/``.
         progress: a progress bar on stderr (cases done, failures, rate, time left).
         command: the command line recorded in ``sweep.json``.
+        maps: the maps' layout: ``x``, ``y``, ``facet`` (swept parameters) and ``color`` (a
+            numeric summary column); what is not given is filled in
+            (:func:`sim.viz.sweep_plots.map_layout`).
 
     Raises:
         SweepError, InvalidParameter: a bad sweep (nothing is written); the scheduler cannot be
@@ -91,6 +95,7 @@ def sweep(
         raise SweepError(f"command {command!r}: expected a list of strings")
     if (resume or keep_runs) and out is None:
         raise SweepError("resume and keep_runs need an output folder (out)")
+    layout = _check_maps(maps, spec)
     cases = spec.cases()
     files = None
     if out is not None:
@@ -144,7 +149,7 @@ def sweep(
             files.finish(complete)
     if files:
         rows = files.done
-        _figures(files, spec, frame := _frame(spec, rows))
+        _figures(files, spec, frame := _frame(spec, rows), layout)
         return frame
     return _frame(spec, rows)
 
@@ -159,7 +164,33 @@ def _frame(spec: SweepSpec, rows: list[list[str]]):
     return frame
 
 
-def _figures(files: SweepFiles, spec: SweepSpec, frame) -> None:
+def _check_maps(maps, spec: SweepSpec) -> dict[str, str | None]:
+    """The maps' layout asked for, checked before any case runs."""
+    layout = dict(maps or {})
+    unknown = set(layout) - {"x", "y", "facet", "color"}
+    if unknown:
+        raise SweepError(f"maps {sorted(unknown)}: expected x, y, facet and color")
+    from ..viz.sweep_plots import MAX_FACETS
+
+    for key in ("x", "y", "facet"):
+        name = layout.get(key)
+        if name is not None and name not in spec.names:
+            raise SweepError(f"--{key} {name!r}: not swept here (swept: {', '.join(spec.names)})")
+    asked = [layout[k] for k in ("x", "y", "facet") if layout.get(k) is not None]
+    if len(set(asked)) < len(asked):
+        raise SweepError(f"a parameter is on two of the map's axes: {asked}")
+    facet = layout.get("facet")
+    values = dict(spec.grids).get(facet, ()) if facet is not None else ()
+    if facet is not None and (facet not in dict(spec.grids) or len(values) > MAX_FACETS):
+        raise SweepError(f"--facet {facet!r}: expected a grid of at most {MAX_FACETS} values")
+    color = layout.get("color")
+    numbers = [c for c in SUMMARY_COLUMNS if c != "within_effort_limits"]
+    if color is not None and color not in numbers:
+        raise SweepError(f"--color {color!r}: expected a summary column ({', '.join(numbers)})")
+    return layout
+
+
+def _figures(files: SweepFiles, spec: SweepSpec, frame, maps: dict) -> None:
     """The maps, moved in together; then ``sweep.json`` records their SHA-256."""
     import shutil
     import tempfile
@@ -171,7 +202,8 @@ def _figures(files: SweepFiles, spec: SweepSpec, frame) -> None:
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{outputs.files.tag()}", dir=out))
     try:
         staged = []
-        for name, fig in sweep_plots.sweep_figures(frame, spec.names).items():
+        layout = sweep_plots.map_layout(frame, spec.names, **maps)
+        for name, fig in sweep_plots.sweep_figures(frame, spec.names, layout).items():
             try:
                 staged.append(outputs.write_figure(fig, staging / name))
             finally:
