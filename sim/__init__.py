@@ -1,5 +1,6 @@
 """sim: hybrid simulation of the whole jump, its outputs and the CLI; ``sim.viz`` draws it."""
 
+import logging as _logging
 import sys as _sys
 import types as _types
 
@@ -23,6 +24,8 @@ from .sweeps import sweep
 from .trajectory import load_trajectory
 
 __version__ = "0.1.0"
+
+_logging.getLogger("jumper").addHandler(_logging.NullHandler())  # the application's to show
 
 
 _old = _types.ModuleType("sim.simulate", "Deprecated: renamed sim.simulator.")

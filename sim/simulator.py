@@ -23,6 +23,8 @@ the step already has, and ~20 small numpy operations: see ``docs/performance.md`
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pinocchio as pin
 
@@ -40,6 +42,9 @@ from .phases import PushOff
 from .profiles import VerticalProfile
 from .recorder import Recorder
 from .result import JumpResult
+
+log = logging.getLogger("jumper.simulate")
+"""Each phase as it starts (DEBUG) and how the jump ended (INFO)."""
 
 
 def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
@@ -174,9 +179,19 @@ class Simulator:
         outcome: Transition | End = first
         while isinstance(outcome, Transition):
             phase, q, v, t = outcome
+            log.debug("t = %.4f s: %s", t, phase.name.value)
             outcome = phase.run(q, v, t, steps - len(context.recorder.rows))
         recorder = context.recorder
         info = recorder.finish(outcome)
+        log.info(
+            "%s, %s contact, %s: %s at t = %.4f s (%s)",
+            self.controller if isinstance(self.controller, str) else "custom",
+            self.contact,
+            self.solver,
+            outcome.status.value,
+            recorder.rows[-1][0],
+            outcome.reason,
+        )
         result = JumpResult(list(recorder.columns), recorder.rows, info.to_dict(), info)
         result.impacts = recorder.impacts
         return result

@@ -118,3 +118,32 @@ def test_the_summary_says_which_jump_height_it_is():
     assert s["measured_jump_height"] == pytest.approx(measured, abs=1e-12)
     assert s["jump_height"] == s["measured_jump_height"]  # the old name, one release
     assert abs(s["measured_jump_height"] - 0.3) < 0.01  # the QP in ideal contact tracks it
+
+
+def test_a_run_logs_its_phases_and_its_end_on_jumper_loggers(caplog):
+    """Issue 30: no logging. ``jumper.simulate``: each phase (DEBUG), the end (INFO)."""
+    import logging
+
+    with caplog.at_level(logging.DEBUG, logger="jumper"):
+        result = sim.simulate("com-zmp", "qp", "physical")
+    records = [r for r in caplog.records if r.name == "jumper.simulate"]
+    phases = [r.getMessage().split(": ")[1] for r in records if r.levelno == logging.DEBUG]
+    assert phases == ["push_off", "flight", "landing"]
+    end = [r.getMessage() for r in records if r.levelno == logging.INFO]
+    status = result.summary["status"]
+    assert end == [
+        f"com-zmp, physical contact, qp: {status} at t = {result.rows[-1][0]:.4f} s "
+        f"({result.summary['reason']})"
+    ]
+
+
+def test_jumper_v_logs_to_stderr_and_leaves_no_handler(tmp_path, capsys):
+    import logging
+
+    from sim.cli import main
+
+    before = list(logging.getLogger("jumper").handlers)
+    assert main(["-v", "simulate", "--t-max", "0.3", "--no-animation", "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "jumper: jumper.simulate: com-zmp, ideal contact, qp: timed_out at t = 0.3" in err
+    assert logging.getLogger("jumper").handlers == before

@@ -48,10 +48,37 @@ def _parser(commands: dict) -> Parser:
         description="Simulate the vertical jump of the four-segment jumper robot "
         "(Eq. 11, 14, 17 of 'Stability Control of Human Inspired Jumping Robot').",
     )
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="log to stderr what the run does: -v each run's end, -vv each phase and sweep case",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in commands.values():
         command.add_parser(sub)
     return parser
+
+
+def _verbose(level: int):
+    """``-v``: the ``jumper.*`` loggers to stderr (INFO; ``-vv`` DEBUG); returns the undo."""
+    import logging
+
+    if not level:
+        return lambda: None
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("jumper: %(name)s: %(message)s"))
+    logger = logging.getLogger("jumper")
+    before = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO if level == 1 else logging.DEBUG)
+
+    def undo() -> None:
+        logger.removeHandler(handler)
+        logger.setLevel(before)
+
+    return undo
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = _commands()
     args = _parser(commands).parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # as given, for sweep.json
+    verbose = _verbose(args.verbose)
     previous = terminate_as_interrupt()
     hook = sys.unraisablehook
     sys.unraisablehook = quiet_interrupts(hook)
@@ -83,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write("jumper: interrupted\n")
         return 130
     finally:
+        verbose()
         sys.unraisablehook = hook
         if previous is not None:
             for signum, handler in previous.items():

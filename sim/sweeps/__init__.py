@@ -26,6 +26,7 @@ sweep writes.
 from __future__ import annotations
 
 import io
+import logging
 import os
 import sys
 from collections.abc import Mapping, Sequence
@@ -45,6 +46,9 @@ from .spec import (  # noqa: F401 (API)
     parse_value,
 )
 from .store import FILES, MAPS, SWEEP_KEYS, FileRecord, SweepFiles, csv_line  # noqa: F401 (API)
+
+log = logging.getLogger("jumper.sweep")
+"""Each case as it finishes (DEBUG)."""
 
 
 def sweep(
@@ -136,6 +140,7 @@ def sweep(
         if files:
             files.start(len(cases), executor)
         for row in executor.run(jobs) if jobs else ():
+            log.debug("case %s of %d: %s", row[0], len(cases), row[len(spec.names) + 1])
             if files:
                 files.append(row)
             else:
