@@ -6,7 +6,6 @@ import contextlib
 import importlib
 import os
 import platform
-import sys
 import time
 from collections.abc import Callable
 from importlib import metadata
@@ -51,8 +50,9 @@ def reference(module: str | None = None):
     Not the engine: the unoptimized numpy and ProxSuite-Python versions of its steps, kept for
     the tests; timed here beside the engine to show what the engine buys.
     """
-    if str(CHECKOUT) not in sys.path:
-        sys.path.insert(0, str(CHECKOUT))
+    from sim.cli.bench import import_package
+
+    import_package(CHECKOUT, "tests")  # the checkout's tests package, not sys.path
     return importlib.import_module("tests.reference" + (f".{module}" if module else ""))
 
 

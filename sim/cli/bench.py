@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import json
 import sys
 import tempfile
@@ -45,9 +46,31 @@ def _bench_package():
             f"jumper bench needs a source checkout (git clone, then pip install -e .): "
             f"its benchmark is not installed with the package ({BENCHMARKS_DIR} not found)"
         )
-    if str(BENCHMARKS_DIR) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS_DIR))
-    return importlib.import_module("jumper_bench")
+    return import_package(BENCHMARKS_DIR, "jumper_bench")
+
+
+def import_package(folder: Path, name: str):
+    """The package ``folder/name`` imported as ``name``, without adding ``folder`` to sys.path.
+
+    Its own modules import as usual (``name.x``, relative imports); nothing else in ``folder``
+    becomes importable. Already imported: that module.
+    """
+    if name in sys.modules:
+        return sys.modules[name]
+    init = folder / name / "__init__.py"
+    spec = importlib.util.spec_from_file_location(
+        name, init, submodule_search_locations=[str(init.parent)]
+    )
+    if spec is None or spec.loader is None:
+        raise UsageError(f"{init} cannot be imported")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
 
 
 def run(args) -> int:
