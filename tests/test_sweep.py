@@ -19,7 +19,11 @@ from sim.cli import main
 from sim.simulator import initial_crouch
 from sim.sweeps import SUMMARY_COLUMNS, SweepSpec
 
-LOOPBACK = ("--host", "127.0.0.1", "--port", "0")
+LOOPBACK = ("--host", "127.0.0.1", "--port", "0", "--dashboard-address", "127.0.0.1:0")
+"""A test scheduler's options: every socket on loopback (its HTTP server listens on 0.0.0.0:8787
+even with --no-dashboard unless --dashboard-address says otherwise)."""
+WORKER_LOOPBACK = ("--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0")
+"""A test worker's: its own server and its HTTP server (0.0.0.0 by default) on loopback."""
 """A test's Dask scheduler: on the loopback only (a scheduler runs any code a client sends it;
 on every interface, any host that reaches this one could), on a free port."""
 
@@ -65,6 +69,29 @@ def local_twelve(tmp_path_factory):
     return out
 
 
+class Cluster(str):
+    """A scheduler's address, and the pids of the scheduler and workers started for it."""
+
+    def __new__(cls, address: str, pids: list[int]):
+        cluster = super().__new__(cls, address)
+        cluster.pids = pids
+        return cluster
+
+
+def listening(pids: list[int]) -> set[tuple[str, int]]:
+    """The TCP addresses the processes ``pids`` and their children listen on (``ss -ltn``)."""
+    import psutil
+
+    found = set()
+    for pid in pids:
+        parent = psutil.Process(pid)
+        for proc in [parent, *parent.children(recursive=True)]:
+            for conn in proc.net_connections(kind="tcp"):
+                if conn.status == psutil.CONN_LISTEN:
+                    found.add((conn.laddr.ip, conn.laddr.port))
+    return found
+
+
 @pytest.fixture(scope="module")
 def dask_cluster(tmp_path_factory):
     """A scheduler and two single-threaded workers, started as a user would (``dask ...``)."""
@@ -86,14 +113,15 @@ def dask_cluster(tmp_path_factory):
             time.sleep(0.1)
         assert file.exists(), (here / "scheduler.log").read_text()
         for log in logs[1:]:
-            worker = [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1", *common]
+            worker = [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1"]
+            worker += [*WORKER_LOOPBACK, *common]
             procs.append(subprocess.Popen(worker, stdout=log, stderr=subprocess.STDOUT))
         address = json.loads(file.read_text())["address"]
         from distributed import Client
 
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
-        yield address
+        yield Cluster(address, [proc.pid for proc in procs])
     finally:
         for proc in procs:  # killed: a graceful end (8 s here) is not what is tested
             proc.kill()
@@ -101,6 +129,15 @@ def dask_cluster(tmp_path_factory):
             proc.wait(timeout=30)
         for log in logs:
             log.close()
+
+
+@pytest.mark.dask
+def test_the_test_cluster_listens_on_loopback_only(dask_cluster):
+    """Issue 30: a Dask scheduler runs any code a client sends it; CI's listened on every
+    interface. Scheduler, nannies and workers: every listening socket on 127.0.0.1."""
+    sockets = listening(dask_cluster.pids)
+    assert len(sockets) >= 3, sockets  # the scheduler and each worker listen
+    assert {ip for ip, _ in sockets} == {"127.0.0.1"}, sockets
 
 
 @pytest.mark.dask

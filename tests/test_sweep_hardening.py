@@ -25,7 +25,7 @@ import sim
 from sim.cli import main
 from sim.sweeps import MAX_CASES, SUMMARY_COLUMNS, WORKERS_PER_CORE, SweepSpec
 
-from .test_sweep import LOOPBACK
+from .test_sweep import LOOPBACK, WORKER_LOOPBACK
 
 MOST = WORKERS_PER_CORE * (os.cpu_count() or 1)
 THOUSAND = ",".join(str(0.30 + i * 1e-5) for i in range(1000))
@@ -237,7 +237,8 @@ def _dask_cluster(tmp_path, env=None):
 
     def worker():
         command = [dask, "worker", "--scheduler-file", str(file), "--nthreads", "1"]
-        return start(*command, "--no-nanny", *common, stdout=log, stderr=subprocess.STDOUT)
+        command += ["--no-nanny", *WORKER_LOOPBACK, *common]
+        return start(*command, stdout=log, stderr=subprocess.STDOUT)
 
     try:
         scheduler_env = {**os.environ, **(env or {})}
