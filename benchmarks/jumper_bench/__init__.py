@@ -39,6 +39,7 @@ import wbc
 
 from .control import control_step, pushoff_states, whole_jump
 from .humanoid import talos
+from .mujoco_peer import mujoco_jump
 from .peers import parse_peer_pythons, peers
 from .priorities import hqp
 from .qp import backends, scaling
@@ -72,6 +73,15 @@ def run(
     out["limits_sim_realtime_factor"] = jump["limits_sim_realtime_factor"]
     log("peers ...")
     out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
+    log("MuJoCo stepping the same body ...")
+    simulated = jump["runs"]["qp@1ms"]["simulated_s"]
+    out["peers"]["mujoco"] = mujoco_jump(models, simulated, 3 if quick else 9)
+    if out["peers"]["mujoco"]["available"]:
+        mujoco_rf = out["peers"]["mujoco"]["realtime_factor"]
+        out["sim_realtime_factor_over_mujoco"] = out["sim_realtime_factor"] / mujoco_rf
+        out["limits_sim_realtime_factor_over_mujoco"] = (
+            out["limits_sim_realtime_factor"] / mujoco_rf
+        )
     out["limits_qp_step_us"] = out["peers"]["jumper"]["limits_step_us"]
     log("talos balance, ours and TSID ...")
     out["talos"] = talos(20 if quick else 40, 5 if quick else 15, peer_pythons or {})

@@ -39,9 +39,24 @@ def table(r: dict) -> str:
     lines.append(
         f"   limits_sim_realtime_factor (qp --limits, 1 ms) = {r['limits_sim_realtime_factor']:.1f}"
     )
+    mj = r["peers"].get("mujoco", {"available": False, "how_to_install": "-"})
+    if mj["available"]:
+        lines.append(
+            f"   MuJoCo {mj['version']}, the same body at 1 ms with a PD hold: "
+            f"{mj['step_us']:.1f} us a step from Python (x{mj['realtime_factor']:.1f} real time), "
+            f"{mj['rollout_step_us']:.1f} in its rollout (x{mj['rollout_realtime_factor']:.1f})"
+        )
+        lines.append(
+            f"   ours / MuJoCo's real-time factor: {r['sim_realtime_factor_over_mujoco']:.2f} "
+            f"(--limits {r['limits_sim_realtime_factor_over_mujoco']:.2f})"
+        )
+    else:
+        lines.append(f"   MuJoCo not available: {mj['how_to_install']}")
     lines.append("")
     lines.append("3. peers: jumper URDF, toe contact, COM task, posture task (µs per step)")
     for name, p in r["peers"].items():
+        if name == "mujoco":  # the bare body, above: not this problem
+            continue
         if name == "jumper-python":
             name = "jumper, " + REFERENCE
         if p.get("available", True):
