@@ -191,3 +191,23 @@ def test_the_default_map_facets_the_third_varied_parameter(three_scales):
     assert sweep_plots.axis_label("limit_range_rate") == "limit_range_rate [1/s]"
     assert sweep_plots.axis_label("human_knee") == "human_knee [rad]"
     assert sweep_plots.axis_label("effort_scale") == "effort_scale"  # a ratio: no unit
+
+
+def test_jumper_simulate_writes_its_figures_as_asked_and_a_rerun_replaces_them(tmp_path):
+    """--figures svg writes SVGs; a rerun with --no-figures removes them (jumper's own), keeps
+    a file that is not jumper's, and a foreign com.svg stops an SVG run before it starts."""
+    from sim.cli import main
+
+    out = tmp_path / "run"
+    fast = ["simulate", "--t-max", "0.3", "--no-animation", "--out", str(out)]
+    assert main([*fast, "--figures", "svg"]) == 0
+    svgs = sorted(p.name for p in out.glob("*.svg"))
+    assert svgs == sorted(f"{name}.svg" for name in plots.FIGURES)
+    for name in svgs:
+        ET.parse(out / name)  # each parses as XML
+    (out / "notes.txt").write_text("mine")
+    assert main([*fast, "--no-figures"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "summary.json", "trajectory.csv"]
+    (out / "com.svg").write_text("<svg/>")  # not jumper's
+    assert main([*fast, "--figures", "svg"]) == 2
+    assert (out / "com.svg").read_text() == "<svg/>"

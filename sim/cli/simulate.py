@@ -151,11 +151,19 @@ def add_parser(sub) -> None:
         help="output folder [default: results/run]",
     )
     sim.add_argument("--no-animation", action="store_true", help="skip animation.html")
-    sim.add_argument(
-        "--figure-format",
+    figures = sim.add_mutually_exclusive_group()
+    figures.add_argument(
+        "--figures",
         choices=("png", "svg", "pdf"),
         default="png",
         help="the figures' format (svg, pdf: vector, for a paper) [default: png]",
+    )
+    figures.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_const",
+        const=None,
+        help="no figures: the CSV, the summary and the animation only",
     )
 
 
@@ -171,7 +179,7 @@ def _simulate_humanoid(args) -> int:
         ("--urdf", args.urdf is not None),
         ("--priorities", args.priorities is not None),
         ("--impact-joints", args.impact_joints is not None),
-        ("--figure-format", args.figure_format != "png"),
+        ("--figures", args.figures != "png"),
     )
     not_yet = (
         ("--dt", args.dt != 1e-3),
@@ -337,7 +345,7 @@ def _into_case_folder(args, run):
     from ..outputs import check_case_folder, prepare_out_dir, write_case
     from ..outputs.case import case_files
 
-    check_case_folder(args.out, case_files(args.figure_format))
+    check_case_folder(args.out, case_files(args.figures))
     existed = args.out.exists()
     out = prepare_out_dir(args.out)
     try:
@@ -347,7 +355,7 @@ def _into_case_folder(args, run):
             with contextlib.suppress(OSError):
                 out.rmdir()
         raise
-    write_case(result, out, animation=not args.no_animation, figure_format=args.figure_format)
+    write_case(result, out, animation=not args.no_animation, figure_format=args.figures)
     return result, out
 
 

@@ -27,8 +27,10 @@ from .files import (
 )
 
 
-def case_files(figure_format: str = "png") -> tuple[str, ...]:
-    """The files of a case folder whose figures are ``figure_format`` (png, svg, pdf)."""
+def case_files(figure_format: str | None = "png") -> tuple[str, ...]:
+    """The files of a case folder whose figures are ``figure_format`` (None: no figures)."""
+    if figure_format is None:
+        return ("trajectory.csv", "summary.json", "animation.html")
     if figure_format not in FIGURE_FORMATS:
         raise OutputError(figure_format, f"is no figure format: one of {', '.join(FIGURE_FORMATS)}")
     from ..viz.plots import FIGURES
@@ -83,13 +85,13 @@ def check_case_folder(out: str | os.PathLike, names=CASE_FILES) -> None:
 
 
 def write_case(
-    result: JumpResult, out: Path, animation: bool = True, figure_format: str = "png"
+    result: JumpResult, out: Path, animation: bool = True, figure_format: str | None = "png"
 ) -> list[Path]:
     """Write one case's files into ``out``: CSV, JSON, figures and the HTML animation.
 
-    The figures are ``figure_format`` files (png, svg or pdf): a rerun in another format
-    replaces the earlier run's figures (they are jumper's), as it does any file it does not
-    write again.
+    The figures are ``figure_format`` files (png, svg or pdf; None: none): a rerun in another
+    format, or without figures, removes the earlier run's figures (they are jumper's), as it
+    does any file of its own it does not write again.
 
     The files are made in a hidden staging folder inside ``out`` and moved into place together
     at the end (Ctrl-C held over the moves), with the earlier run's files that this run does not
@@ -107,11 +109,10 @@ def write_case(
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{tag()}", dir=out))
     try:
         staged = [write_csv(result, staging / "trajectory.csv")]
-        for name, fig in plots.case_figures(result).items():
+        figures = plots.case_figures(result, figure_format) if figure_format else {}
+        for name, fig in figures.items():
             try:
-                staged.append(
-                    write_figure(fig, staging / Path(name).with_suffix(f".{figure_format}"))
-                )
+                staged.append(write_figure(fig, staging / name))
             finally:
                 plots.close(fig)
         if animation:
