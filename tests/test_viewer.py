@@ -467,6 +467,38 @@ def test_a_sibling_summary_that_is_not_an_object_is_named(tmp_path, text, needle
 # the static page
 
 
+def test_the_page_is_the_scene_meshcat_s_server_keeps(short_result, models):
+    """The static page is drawn in this process (sim.viz.recording, no server): every command
+    of the scene, sent to meshcat's own server and to the recording alike, is in both pages
+    in the same order, bytes for bytes."""
+    import base64
+
+    import meshcat
+
+    from sim.viz.meshcat_server import MeshcatServer
+    from sim.viz.recording import RecordingWindow
+
+    frames = viewer.compute_frames(short_result, models=models)
+    recording = RecordingWindow()
+    with MeshcatServer(port=0) as server:
+        served = server.visualizer()
+
+        class Both:  # one command object to both windows: the same UUIDs
+            def send(self, command):
+                served.window.send(command)
+                recording.send(command)
+
+        vis = meshcat.Visualizer(window=Both())
+        viewer.build_scene(vis, models, frames)
+        vis.set_animation(viewer.animation(vis, frames, 50.0), play=True, repetitions=3)
+        server_page = served.static_html()
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)\"", server_page)
+    assert len(blobs) > 20
+    assert [base64.b64decode(b) for b in blobs] == recording.commands()
+    page = recording.get_scene()
+    assert "MeshCat.Viewer" in page and page.rstrip().endswith("</html>")
+
+
 def test_static_page_holds_no_url(case_dir):
     page = (case_dir / "animation.html").read_text()
     assert "MeshCat.Viewer" in page and not re.search(r"<script[^>]*\bsrc\s*=", page)  # inlined

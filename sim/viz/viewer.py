@@ -102,17 +102,16 @@ def static_html(result, fps: float = DEFAULT_FPS, models=None) -> str:
         fps: animation frames per second [1/s]; the animation plays in real time.
         models: :func:`wbc.jumper.load_models` of the robot (loaded when ``None``).
     """
-    from .meshcat_server import MeshcatServer
+    from .recording import recording_visualizer
 
     result = _as_result(result)
     frame_times(result, fps)  # bounded before the robot is loaded
     models = models or body_of(result.summary)
     frames = compute_frames(result, fps, models)
-    with MeshcatServer(port=0) as server:
-        vis = server.visualizer()
-        build_scene(vis, models, frames)
-        vis.set_animation(animation(vis, frames, fps), play=True, repetitions=1000)
-        page = vis.static_html()
+    vis = recording_visualizer()  # the scene kept here: no server process
+    build_scene(vis, models, frames)
+    vis.set_animation(animation(vis, frames, fps), play=True, repetitions=1000)
+    page = vis.static_html()
     # the legend, the clock (time, phase) and a failed run's end, over the 3-D pane
     head, body, tail = page.rpartition("</body>")
     return head + overlay_html(result, frames, fps) + body + tail
