@@ -42,13 +42,12 @@ def balance_html(run: BalanceRun | JumpRun, fps: float = FPS) -> str:
     ``run``: a :class:`BalanceRun` or a :class:`~sim.humanoid.jump.JumpRun` (its open soles'
     CoPs NaN: drawn under the ground).
     """
-    from sim.viz.meshcat_server import MeshcatServer
+    from sim.viz.recording import recording_visualizer
 
-    with MeshcatServer(port=0) as server:
-        vis = server.visualizer()
-        anim, _ = draw(vis, run, fps)
-        vis.set_animation(anim, play=True, repetitions=1000)
-        return vis.static_html()
+    vis = recording_visualizer()  # the scene kept here: no server process
+    anim, _ = draw(vis, run, fps)
+    vis.set_animation(anim, play=True, repetitions=1000)
+    return vis.static_html()
 
 
 def serve_jump(run, port: int | None = None, loops: int | None = None, on_ready=None) -> None:

@@ -9,7 +9,8 @@ The scene and its frames are :mod:`sim.viz.scene`'s, the legend and clock
 - :func:`show` — that page embedded in a notebook cell.
 - :func:`serve` — a live meshcat server on 127.0.0.1, the jump replayed in real time.
 
-Every meshcat server this module starts is a :class:`~sim.viz.meshcat_server.MeshcatServer`:
+The static page is drawn in this process (:mod:`sim.viz.recording`); every meshcat server
+this module starts (live) is a :class:`~sim.viz.meshcat_server.MeshcatServer`:
 loopback only, and stopped before the function returns (or raises).
 """
 
