@@ -27,6 +27,9 @@ def _statements(tree, lazy: bool):
         node = todo.pop()
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and not lazy:
             continue
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            todo.extend(node.orelse)  # for the type checker only: never imported when run
+            continue
         yield node
         todo.extend(ast.iter_child_nodes(node))
 

@@ -19,6 +19,8 @@ SUMMARY_KEYS = {
     "pushoff_max_abs_tau_alpha_required", "pushoff_max_abs_zmp_offset",
     "pushoff_peak_joint_torque", "min_normal_force", "max_friction_ratio", "peak_joint_torque",
     "effort_limit", "duration", "steps", "urdf", "urdf_sha256",
+    # issue 30: the heights by the names that say which they are (jump_height stays a release)
+    "measured_jump_height", "requested_jump_height",
 }  # fmt: skip
 
 
@@ -66,6 +68,8 @@ def test_summary_is_typed_and_the_dict_is_as_before(simulator):
     assert result.status is Status.LANDED
     assert result.info.jump_height == result.summary["jump_height"]
     assert result.info.apex_com_z - result.info.takeoff_com_z == result.info.jump_height
+    assert result.info.measured_jump_height == result.info.jump_height
+    assert result.info.requested_jump_height == simulator.params.push_off.jump_height
 
 
 def test_statistics_are_the_rows_reduced(simulator):
