@@ -5,7 +5,7 @@ each drawing command is packed as meshcat packs it for its server and kept in me
 tree (:mod:`meshcat.servers.tree`) as its server keeps it (an object replaces the node's
 properties, a ``delete`` removes the node). :meth:`RecordingWindow.get_scene` is then the page:
 meshcat's viewer (its ``main.min.js``, inlined) replaying the tree's commands in order. No
-process is started and no socket opened (the server's start and stop were 0.75 s of 0.95 s).
+process is started and no socket opened (docs/performance.md: what it saves).
 """
 
 from __future__ import annotations
