@@ -65,11 +65,12 @@ def run_case(index: int, values: dict, names: list[str], keep: str | None = None
 
     choices = {k: v for k, v in values.items() if k in ("controller", "solver", "contact")}
     priorities = values.get("priorities", "hard-soft")
+    foot = values.get("foot", "toe")
     overrides = {k: v for k, v in values.items() if k in FLAT}
     cells = [str(index), *(format_cell(values[name]) for name in names)]
     try:
         with _RUN_LOCK:
-            result = simulate(**choices, priorities=priorities, **overrides)
+            result = simulate(**choices, priorities=priorities, foot=foot, **overrides)
             if keep is not None:
                 from .outputs import write_case
 

@@ -258,6 +258,7 @@ def simulate(
             ``effort_scale`` override), a normal force >= 0 and friction (``mu``) hard; the
             push-off's duration is the reference's.
     """
+    _check_applies(contact, foot, overrides)
     if reference is not None:
         return _simulate_reference(reference, contact, params, urdf, overrides)
     _check_inputs(params)
@@ -286,6 +287,26 @@ def _over_limit(result: JumpResult):
         if torque > s["effort_limit"][joint]:
             return joint, torque, s["effort_limit"][joint]
     return None
+
+
+def _check_applies(contact, foot, overrides: dict) -> None:
+    """A parameter given that this run would not use is an error, not silently ignored.
+
+    The human foot's (``human_*``) on the toe foot; ``mu``, the toe's friction, where the
+    contact is not physical (nothing slides there). As the CLI refuses them.
+    """
+    if foot != "human":
+        human = sorted(name for name in overrides if name.startswith("human_"))
+        if human:
+            raise InvalidParameter(
+                human[0], overrides[human[0]], f"a parameter of foot='human' (this run's: {foot!r})"
+            )
+    if "mu" in overrides and contact != "physical":
+        raise InvalidParameter(
+            "mu",
+            overrides["mu"],
+            f"the toe's friction in contact='physical' (this run's: {contact!r}, nothing slides)",
+        )
 
 
 def _check_inputs(params, models=None) -> None:

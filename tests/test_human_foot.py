@@ -1,6 +1,7 @@
 """The human foot (issue 13): flat start, heel-off, toe push-off, forefoot landing, heel strike,
 flat rest; each contact unilateral with friction, each impact checked against momentum."""
 
+import re
 import subprocess
 import sys
 
@@ -262,3 +263,19 @@ def test_a_human_foot_run_is_rerun_into_its_own_folder(tmp_path):
     for _ in range(2):
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        ({"human_knee": -1.4}, "human_knee = -1.4: expected a parameter of foot='human'"),
+        ({"human_shift": 1.0, "contact": "physical"}, "human_shift = 1.0"),
+        ({"mu": 0.5}, "mu = 0.5: expected the toe's friction in contact='physical'"),
+    ],
+)
+def test_a_parameter_the_run_would_not_use_is_a_named_error(kwargs, needle):
+    """Issue 27: sim.simulate(..., human_knee=-1.4) on the toe foot was silently ignored, as was
+    mu in ideal contact; the CLI refused both."""
+    kwargs = {"contact": "ideal", **kwargs}
+    with pytest.raises(sim.InvalidParameter, match=re.escape(needle)):
+        sim.simulate("com-zmp", "qp", t_max=0.1, **kwargs)

@@ -163,6 +163,35 @@ def test_the_papers_best_searched_on_dask_is_the_local_search(dask_cluster):
     assert on_dask.rows == local.rows and on_dask.parameters == local.parameters
 
 
+FOOT = [
+    *("--grid", "foot=toe,human"),
+    *("--grid", "jump_height=0.25,0.35"),
+    *("--grid", "contact=physical"),
+    *("--grid", "limits=true"),
+]
+
+
+@pytest.mark.dask
+def test_the_foot_is_swept_the_same_locally_and_on_dask(dask_cluster, tmp_path):
+    """Issue 27: foot (toe, human) x two jump heights, physical, limits on; byte for byte."""
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    proc = jumper(*FOOT, "--workers", "2", "--out", str(local), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    proc = jumper(*FOOT, "--scheduler", dask_cluster, "--out", str(dask), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    table = (local / "sweep.csv").read_bytes()
+    assert table == (dask / "sweep.csv").read_bytes()
+    body = rows(local / "sweep.csv")[1:]
+    assert [(r[1], r[2], r[5]) for r in body] == [
+        (foot, height, "landed") for foot in ("toe", "human") for height in ("0.25", "0.35")
+    ]
+    reasons = {r[1]: r[6] for r in body}
+    assert reasons == {
+        "toe": "came to rest balanced on the toe",
+        "human": "came to rest flat-footed",
+    }
+
+
 def test_the_twelve_rows(local_twelve):
     table = rows(local_twelve / "sweep.csv")
     header, body = table[0], table[1:]

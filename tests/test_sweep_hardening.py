@@ -291,7 +291,8 @@ def test_a_sweep_whose_only_dask_worker_dies_stops_in_one_line(tmp_path):
     with _dask_cluster(tmp_path) as (address, worker, start):
         worker = worker()
         out = tmp_path / "s"
-        grid = ("jump_height=0.3,0.31,0.32", "mu=0.5,0.6,0.7,0.8")
+        # physical: mu is the toe's friction there (in ideal contact it is refused, issue 27)
+        grid = ("jump_height=0.3,0.31,0.32", "mu=0.5,0.6,0.7,0.8", "contact=physical")
         sweep = start(*_sweep_command(address, out, *grid), stderr=subprocess.PIPE, text=True)
         _rows(out, 1)
         assert sweep.poll() is None, "the sweep ended before the worker died"

@@ -21,6 +21,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "solver": SOLVERS,
     "contact": CONTACTS,
     "priorities": PRIORITIES,
+    "foot": ("toe", "human"),
     "impact_joints": ("locked", "free"),
 }
 """The sweep parameters whose values are names."""
@@ -36,6 +37,7 @@ PARAMETERS: tuple[str, ...] = (
     "solver",
     "contact",
     "priorities",
+    "foot",
     *(name for name in FLAT if name != "crouch"),
 )
 """Every sweep parameter (the crouch, three angles, is not one)."""
@@ -48,8 +50,8 @@ def parameter_ranges() -> list[tuple[str, str, str]]:
     (:mod:`sim.parameters`), and a value none takes (NaN) makes it say what it expects.
     """
     defaults = JumpParameters().flat()
-    out = [(name, "", "one of " + ", ".join(CHOICES[name])) for name in PARAMETERS[:4]]
-    for name in PARAMETERS[4:]:
+    out = [(n, "", "one of " + ", ".join(CHOICES[n])) for n in PARAMETERS if n not in FLAT]
+    for name in (n for n in PARAMETERS if n in FLAT):
         try:
             probe: dict[str, Any] = {name: math.nan}
             JumpParameters(**probe)
