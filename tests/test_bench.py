@@ -33,8 +33,16 @@ def test_bench_quick_writes_json(tmp_path):
         "qp_backends",
         "machine",
         "talos_step_us",
+        "cli_simulate_s",
+        "sim_realtime_factor_over_mujoco",
     ):
         assert key in data, key
+    mujoco = data["peers"]["mujoco"]  # the same body, stepped by MuJoCo in the same run
+    assert mujoco["available"] and mujoco["step_us"] > 0 and mujoco["steps"] > 1000
+    assert data["sim_realtime_factor_over_mujoco"] == pytest.approx(
+        data["sim_realtime_factor"] / mujoco["realtime_factor"]
+    )
+    assert data["cli_simulate_files_only_s"] < data["cli_simulate_s"]
     assert data["talos"]["jumper"]["talos_run_step_us"] > 0  # the balance runs' states too
     for name in ("placo", "tsid"):
         peer = data["peers"][name]

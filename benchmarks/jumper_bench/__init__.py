@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import wbc
 
-from .control import control_step, pushoff_states, whole_jump
+from .control import cli_simulate, control_step, pushoff_states, whole_jump
 from .humanoid import talos
 from .mujoco_peer import mujoco_jump
 from .peers import parse_peer_pythons, peers
@@ -73,6 +73,8 @@ def run(
     out["limits_sim_realtime_factor"] = jump["limits_sim_realtime_factor"]
     log("peers ...")
     out["peers"] = peers(models, states[:40], 5 if quick else 20, peer_pythons or {}, effort_scale)
+    log("jumper simulate, end to end ...")
+    out.update(cli_simulate(1 if quick else 3))
     log("MuJoCo stepping the same body ...")
     simulated = jump["runs"]["qp@1ms"]["simulated_s"]
     out["peers"]["mujoco"] = mujoco_jump(models, simulated, 3 if quick else 9)

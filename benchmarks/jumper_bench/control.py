@@ -182,3 +182,33 @@ def whole_jump(dts: tuple[float, ...], repeats: int) -> dict:
         "sim_realtime_factor": qp1["realtime_factor"],
         "limits_sim_realtime_factor": limits1["realtime_factor"],
     }
+
+
+def cli_simulate(repeats: int) -> dict:
+    """``jumper simulate`` end to end (a new process: imports, the run, figures, animation).
+
+    The default run into a fresh folder each time, then with ``--no-animation`` and with
+    ``--no-figures --no-animation``, interleaved; median wall seconds of each.
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    variants = {
+        "cli_simulate_s": [],
+        "cli_simulate_no_animation_s": ["--no-animation"],
+        "cli_simulate_files_only_s": ["--no-animation", "--no-figures"],
+    }
+    samples: dict[str, list[float]] = {k: [] for k in variants}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(repeats):
+            for key, extra in variants.items():
+                out = f"{tmp}/{key}-{r}"
+                start = time.perf_counter()
+                subprocess.run(
+                    [sys.executable, "-m", "jumper", "simulate", "--out", out, *extra],
+                    check=True,
+                    capture_output=True,
+                )
+                samples[key].append(time.perf_counter() - start)
+    return {key: stats(values)["median"] for key, values in samples.items()}

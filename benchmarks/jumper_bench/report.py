@@ -39,6 +39,12 @@ def table(r: dict) -> str:
     lines.append(
         f"   limits_sim_realtime_factor (qp --limits, 1 ms) = {r['limits_sim_realtime_factor']:.1f}"
     )
+    if "cli_simulate_s" in r:
+        lines.append(
+            f"   cli_simulate_s (jumper simulate, a new process, end to end) = "
+            f"{r['cli_simulate_s']:.2f} s; --no-animation {r['cli_simulate_no_animation_s']:.2f}; "
+            f"no figures, no animation {r['cli_simulate_files_only_s']:.2f}"
+        )
     mj = r["peers"].get("mujoco", {"available": False, "how_to_install": "-"})
     if mj["available"]:
         lines.append(
