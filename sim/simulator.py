@@ -37,7 +37,7 @@ from .exceptions import InvalidParameter, UnreachableJump
 from .hybrid import Context, End, Transition
 from .limit_controllers import PRIORITIES
 from .model_error import SensorNoise
-from .parameters import JumpParameters
+from .parameters import JumpParameters, check_applies
 from .phases import PushOff
 from .profiles import VerticalProfile
 from .recorder import Recorder
@@ -258,7 +258,7 @@ def simulate(
             ``effort_scale`` override), a normal force >= 0 and friction (``mu``) hard; the
             push-off's duration is the reference's.
     """
-    _check_applies(contact, foot, overrides)
+    check_applies(contact, foot, overrides)
     if reference is not None:
         return _simulate_reference(reference, contact, params, urdf, overrides)
     _check_inputs(params)
@@ -287,26 +287,6 @@ def _over_limit(result: JumpResult):
         if torque > s["effort_limit"][joint]:
             return joint, torque, s["effort_limit"][joint]
     return None
-
-
-def _check_applies(contact, foot, overrides: dict) -> None:
-    """A parameter given that this run would not use is an error, not silently ignored.
-
-    The human foot's (``human_*``) on the toe foot; ``mu``, the toe's friction, where the
-    contact is not physical (nothing slides there). As the CLI refuses them.
-    """
-    if foot != "human":
-        human = sorted(name for name in overrides if name.startswith("human_"))
-        if human:
-            raise InvalidParameter(
-                human[0], overrides[human[0]], f"a parameter of foot='human' (this run's: {foot!r})"
-            )
-    if "mu" in overrides and contact != "physical":
-        raise InvalidParameter(
-            "mu",
-            overrides["mu"],
-            f"the toe's friction in contact='physical' (this run's: {contact!r}, nothing slides)",
-        )
 
 
 def _check_inputs(params, models=None) -> None:
@@ -392,8 +372,7 @@ def largest_reachable_jump(
 
 def _simulate_reference(reference, contact, params, urdf, overrides) -> JumpResult:
     """:func:`simulate` with ``reference``: its push-off tracked, then flight and landing."""
-    from .optimal.solve import _params
-    from .optimal.track import reference_factory
+    from .optimal.track import reference_factory, tracking_params
 
     if params is not None:
         raise InvalidParameter("params", params, "None with a reference (overrides instead)")
@@ -401,7 +380,7 @@ def _simulate_reference(reference, contact, params, urdf, overrides) -> JumpResu
     # checked before the tracking uses them; kept in the run's parameters (its summary)
     base = JumpParameters(**{k: overrides[k] for k in ("effort_scale", "mu") if k in overrides})
     factory = reference_factory(reference, contact, base.qp_limits.effort_scale, base.mu)
-    params = _params(factory.duration)
+    params = tracking_params(factory.duration)
     if overrides:
         params = params.replace(**overrides)
     models = wbc.jumper.load_models(urdf) if urdf is not None else None

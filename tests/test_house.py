@@ -124,9 +124,6 @@ KNOWN_LAZY_CYCLES = [
         "wbc.tasks.posture",
         "wbc.tasks.zmp",
     ],
-    # simulate(reference=...) builds its push-off from the optimal jump's tracking QP, and the
-    # optimal jump replays its answer in the simulator
-    ["sim.optimal.solve", "sim.simulator"],
 ]
 """Cycles through imports inside functions that remain (issue 30): a new one fails here."""
 

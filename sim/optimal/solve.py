@@ -22,7 +22,7 @@ from wbc.checks import positive
 
 from ..controllers import CONTACTS, check_choice
 from ..exceptions import InvalidParameter
-from ..profiles import VerticalProfile
+from .track import paper_profile
 
 PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
 """The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`)."""
@@ -99,9 +99,9 @@ class OptimalPushOff:
         hard rows (:func:`sim.optimal.track.tracking_factory`).
         """
         from ..simulator import simulate
-        from .track import tracking_factory
+        from .track import tracking_factory, tracking_params
 
-        params = _params(self.duration)
+        params = tracking_params(self.duration)
         return simulate(tracking_factory(self), contact=self.contact, params=params)
 
 
@@ -114,23 +114,6 @@ def _actuation(model, contact: str, effort_scale: float) -> np.ndarray:
     return B
 
 
-def _profile(duration: float, z0: float) -> VerticalProfile:
-    """A valid paper profile of this duration (the warm start's and the simulator's)."""
-    for height in (0.35, 0.45, 0.55, 0.3, 0.25, 0.2, 0.7):
-        try:
-            return VerticalProfile(height, duration, 0.38, z0=z0)
-        except InvalidParameter:
-            continue
-    raise InvalidParameter("duration", duration, "a push-off duration of the paper's profiles")
-
-
-def _params(duration: float):
-    from ..parameters import JumpParameters
-
-    profile = _profile(duration, 0.0)
-    return JumpParameters(pushoff_duration=duration, jump_height=profile.jump_height)
-
-
 def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
     """The paper's com-zmp push-off rolled out with the OCP's integrator: a feasible guess.
 
@@ -140,7 +123,7 @@ def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
     model = models.stance
     state, data = wbc.RobotState(model), model.createData()
     pin.centerOfMass(model, data, q0)
-    profile = _profile(n * dt, float(data.com[0][2]))
+    profile = paper_profile(n * dt, float(data.com[0][2]))
     pinv = np.linalg.pinv(B)
     x = np.concatenate((q0, np.zeros(model.nv)))
     xs, us = [x.copy()], []

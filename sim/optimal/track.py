@@ -13,11 +13,16 @@ zero at the take-off), the control law's own torques: the toe is leaving the gro
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 import wbc
 from wbc.tasks.base import Task, TaskRows
+
+if TYPE_CHECKING:
+    from ..profiles import VerticalProfile
 
 FRICTION_MARGIN = 1e-6
 """The tracking QP's friction limit is ``mu (1 - margin)``."""
@@ -153,3 +158,24 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
     reference_push_off.name = "reference"  # type: ignore[attr-defined]
     reference_push_off.duration = float(times[-1] - times[0])  # type: ignore[attr-defined]
     return reference_push_off
+
+
+def paper_profile(duration: float, z0: float) -> VerticalProfile:
+    """A valid paper profile of this duration (the warm start's and the simulator's)."""
+    from ..exceptions import InvalidParameter
+    from ..profiles import VerticalProfile
+
+    for height in (0.35, 0.45, 0.55, 0.3, 0.25, 0.2, 0.7):
+        try:
+            return VerticalProfile(height, duration, 0.38, z0=z0)
+        except InvalidParameter:
+            continue
+    raise InvalidParameter("duration", duration, "a push-off duration of the paper's profiles")
+
+
+def tracking_params(duration: float):
+    """The simulator's parameters of a tracked push-off of this duration (its profile valid)."""
+    from ..parameters import JumpParameters
+
+    profile = paper_profile(duration, 0.0)
+    return JumpParameters(pushoff_duration=duration, jump_height=profile.jump_height)

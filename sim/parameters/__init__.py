@@ -47,6 +47,7 @@ __all__ = [
     "PlantParameters",
     "PushOffParameters",
     "SensorParameters",
+    "check_applies",
 ]
 
 
@@ -234,3 +235,23 @@ def _element(attribute: str) -> tuple[str, int | None]:
     """``"mass[3]"`` -> ``("mass", 3)``; ``"kp"`` -> ``("kp", None)``."""
     name, bracket, rest = attribute.partition("[")
     return (name, int(rest[:-1])) if bracket else (name, None)
+
+
+def check_applies(contact, foot, overrides: dict) -> None:
+    """A parameter given that this run would not use is an error, not silently ignored.
+
+    The human foot's (``human_*``) on the toe foot; ``mu``, the toe's friction, where the
+    contact is not physical (nothing slides there). As the CLI refuses them.
+    """
+    if foot != "human":
+        human = sorted(name for name in overrides if name.startswith("human_"))
+        if human:
+            raise InvalidParameter(
+                human[0], overrides[human[0]], f"a parameter of foot='human' (this run's: {foot!r})"
+            )
+    if "mu" in overrides and contact != "physical":
+        raise InvalidParameter(
+            "mu",
+            overrides["mu"],
+            f"the toe's friction in contact='physical' (this run's: {contact!r}, nothing slides)",
+        )
