@@ -4,26 +4,42 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-import wbc.robot as wbc_frames
 from wbc.robot import JOINT_NAMES, JumperModels
 
-from .parameters import HUMAN_KEYS, MODEL_ERROR_KEYS, JumpParameters
+from .parameters import MODEL_ERROR_KEYS, SCENARIO_KEYS, JumpParameters
 from .result import JumpSummary
-from .schema import COLUMNS, HUMAN_COLUMNS, Phase, Status
+from .schema import COLUMNS, Phase, Status
 
 if TYPE_CHECKING:  # hybrid.py imports this module
     from .hybrid import HybridPhase
 
 _ACCELERATIONS = slice(COLUMNS.index("a_xF"), COLUMNS.index("a_delta") + 1)
 _TAIL = COLUMNS.index("tau_alpha")  # tau_alpha ... tau_alpha_required: what the statistics read
-_END = len(COLUMNS)  # a human-foot run's own columns come after
+_END = len(COLUMNS)  # a scenario's own columns come after
 _AT = {name: i - _TAIL for i, name in enumerate(COLUMNS) if i >= _TAIL}
 _JOINT_TORQUES = slice(_AT["tau_beta"], _AT["tau_delta"] + 1)
+
+
+class Scenario(Protocol):
+    """What a scenario adds to the paper's rows and summary (the toe jump adds nothing).
+
+    ``columns``: its own columns, after :data:`~sim.schema.COLUMNS` (each phase's
+    ``contact_columns`` gives their values); ``parameter_keys``: the flat parameters it
+    uses, in the summary's ``parameters`` only in its runs; :meth:`summary`: its keys of the
+    summary, from the recorder's rows and :attr:`Recorder.events`.
+    """
+
+    columns: tuple[str, ...]
+    parameter_keys: tuple[str, ...]
+
+    def summary(self, recorder: Recorder) -> dict:
+        """The scenario's keys of the summary (``foot`` among them)."""
+        ...
 
 
 class Recorder:
@@ -49,18 +65,14 @@ class Recorder:
         contact: str,
         params: JumpParameters,
         priorities: str = "hard-soft",
-        foot: str = "toe",
+        scenario: Scenario | None = None,
     ):
         self.models = models
         self.priorities = priorities
-        self.foot = foot
-        self.human = foot == "human"
-        self.columns = list(COLUMNS)
-        if self.human:
-            self.columns += HUMAN_COLUMNS
-        self.heel_off_time: float | None = None
-        self.heel_strike_time: float | None = None
-        self.impacts: list[dict] = []  # a human-foot run's: what each impact did
+        self.scenario = scenario
+        self.columns = [*COLUMNS, *(scenario.columns if scenario else ())]
+        self.events: dict[str, float] = {}  # a scenario's own events, by name (mark)
+        self.impacts: list[dict] = []  # a scenario's record of each impact (kept for the API)
         self.controller, self.solver, self.contact = controller, solver, contact
         self.params = params
         self.rows: list[list] = []
@@ -124,7 +136,7 @@ class Recorder:
             com, vcom = phase.com_position.tolist(), phase.com_velocity.tolist()
         row = [t, phase.name, *phase.coordinates(q, v, a, tau)]
         row += (com[0], com[2], vcom[0], vcom[2], *phase.ground(tau, tau_requested, grf))
-        if self.human:
+        if self.scenario is not None:
             row += phase.contact_columns(q, controls)
         self.rows.append(row)
         return com, vcom
@@ -140,45 +152,10 @@ class Recorder:
         """A touchdown at ``t`` [s] (the summary keeps the last)."""
         self.touchdown_time = t
 
-    def heel_off(self, t: float) -> None:
-        """A human-foot run's heel-off at ``t`` [s] (the first)."""
-        if self.heel_off_time is None:
-            self.heel_off_time = t
-
-    def heel_strike(self, t: float) -> None:
-        """A human-foot run's heel strike at ``t`` [s] (the last)."""
-        self.heel_strike_time = t
-
-    def impact(self, closing: str, q, v_before, v_after, impulses: dict, models) -> None:
-        """What an impact did (kept for tests and the API: :attr:`impacts`).
-
-        ``closing``: the contact that closes; ``impulses``: contact -> its impulse ``(x, z)``
-        [N s]; ``q``, ``v_before``, ``v_after``: the floating state [m, rad, /s]. The kinetic
-        energies before and after [J] and the contacts' velocities after [m/s] are computed
-        here, on the floating model.
-        """
-        model = models.flight
-        data = model.createData()
-        energy = [float(pin.computeKineticEnergy(model, data, q, w)) for w in (v_before, v_after)]
-        pin.forwardKinematics(model, data, q, v_after)
-        pin.updateFramePlacements(model, data)
-        velocity = {}
-        for name, frame in (("toe", wbc_frames.TOE_FRAME), ("heel", wbc_frames.HEEL_FRAME)):
-            if name in impulses:
-                fid = model.getFrameId(frame)
-                lin = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
-                velocity[name] = [float(lin[0]), float(lin[2])]
-        self.impacts.append(
-            dict(
-                closing=closing,
-                impulse={k: [float(x) for x in val] for k, val in impulses.items()},
-                kinetic_energy=energy,
-                velocity_after=velocity,
-                q=np.array(q, dtype=float),
-                v_before=np.array(v_before, dtype=float),
-                v_after=np.array(v_after, dtype=float),
-            )
-        )
+    def mark(self, event: str, t: float, first: bool = False) -> None:
+        """A scenario's event at ``t`` [s]: the summary keeps the last (the first if ``first``)."""
+        if not (first and event in self.events):
+            self.events[event] = t
 
     def finish(self, end) -> JumpSummary:
         """The summary of the run that ended with ``end``; marks the last row.
@@ -210,7 +187,7 @@ class Recorder:
             contact=self.contact,
             dt=p.integration.dt,
             mu=p.mu,
-            parameters=_parameters(p, self.human),
+            parameters=_parameters(p, self.scenario),
             status=end.status,
             reason=end.reason,
             takeoff_time=self.takeoff_time,
@@ -231,29 +208,9 @@ class Recorder:
             active_limits=active_limits,
             pushoff_max_task_residual=pushoff_residual,
             failing_row=dict(zip(self.columns, last, strict=True)) if failed else None,
-            **self._human(),
+            **(self.scenario.summary(self) if self.scenario is not None else {}),
             urdf=str(self.models.urdf_path),
             urdf_sha256=self.models.urdf_sha256,
-        )
-
-    def _human(self) -> dict:
-        """A human-foot run's summary keys (none for the paper's toe)."""
-        if not self.human:
-            return {}
-        supports = [row[_END] for row in self.rows]
-        sequence = [s for i, s in enumerate(supports) if i == 0 or s != supports[i - 1]]
-        landing = [
-            row[_AT["grf_z"] + _TAIL] for row in self.rows if row[1] in (Phase.LANDING, Phase.REST)
-        ]
-        weight = self.models.mass * wbc_frames.GRAVITY
-        peak = max(landing) / weight if landing else None
-        return dict(
-            foot=self.foot,
-            support_sequence=sequence,
-            heel_off_time=self.heel_off_time,
-            heel_strike_time=self.heel_strike_time,
-            landing_peak_grf_z=peak,
-            landing_peak_grf_z_bw=peak,
         )
 
     def _statistics(self, failed: bool) -> dict:
@@ -303,17 +260,18 @@ class Recorder:
         )
 
 
-def _parameters(p: JumpParameters, human: bool = False) -> dict:
+def _parameters(p: JumpParameters, scenario: Scenario | None = None) -> dict:
     """``summary.json``'s parameters.
 
-    The model error's only in a run that has one, the human foot's only in a human-foot run.
+    The model error's only in a run that has one, a scenario's only in its runs.
     """
     flat = p.flat()
     if not p.model_error:
         for name in MODEL_ERROR_KEYS:
             del flat[name]
-    if not human:
-        for name in HUMAN_KEYS:
+    used = set(scenario.parameter_keys) if scenario is not None else set()
+    for name in SCENARIO_KEYS:
+        if name not in used:
             del flat[name]
     return flat
 

@@ -205,7 +205,7 @@ class Simulator:
             self.contact,
             self.params,
             self.priorities,
-            self.foot,
+            _scenario(self.foot),
         )
         physical = self.contact == "physical"
         return Context(
@@ -227,6 +227,15 @@ HUMAN_DEFAULTS = {"impact_joints": "free", "t_max": 5.0}
 """The parameters a ``--foot human`` run takes where they are not given: impacts with the joints
 free, and 5 s (the weight shift before heel-off takes ~1 s, the landing comes to rest ~2 s
 after the heel strike: 3.7 s in all by default)."""
+
+
+def _scenario(foot: str):
+    """The recorder's scenario of ``foot``: the human foot's columns and keys, or none."""
+    if foot != "human":
+        return None
+    from .human.record import HUMAN
+
+    return HUMAN
 
 
 def simulate(

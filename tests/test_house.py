@@ -136,3 +136,10 @@ def test_no_import_cycle_but_the_known_lazy_ones():
 def test_the_recorder_and_the_phase_machinery_do_not_import_a_scenario(module):
     found = modules()
     assert not {m for m in imports(module, found[module], set(found)) if m.startswith("sim.human")}
+
+
+def test_the_recorder_knows_no_scenario():
+    """Issue 30: the recorder imported the human foot (an import cycle) and built its columns
+    and summary keys; a scenario now hands it its own (sim.recorder.Scenario)."""
+    text = (ROOT / "sim" / "recorder.py").read_text().lower()
+    assert "human" not in text and "heel" not in text

@@ -25,6 +25,7 @@ from .controllers import (
     ToeLandingController,
 )
 from .foot import PITCH, flat_crouch, heel_distance
+from .record import impact_record
 from .stance import PULL_N, REST_RATE, REST_SPEED, FlatStance, _HumanToe
 
 
@@ -85,7 +86,8 @@ def toe_impact(context: Context, data, q, v):
     J = _locked(context, toe_jacobian_xz(models, data, q))
     v_after = pin.impulseDynamics(models.flight, data, q, v, J, 0.0, 0.0).copy()
     normal, tangent = float(data.impulse_c[1]), float(data.impulse_c[0])
-    context.recorder.impact("toe", q, v, v_after, {"toe": (tangent, normal)}, models)
+    record = impact_record("toe", q, v, v_after, {"toe": (tangent, normal)}, models)
+    context.recorder.impacts.append(record)
     if normal < 0.0:
         return End(Status.FALLEN, f"touchdown impulse {normal:.3f} N s would pull"), None, q, v
     if abs(tangent) > context.params.mu * normal:
@@ -131,7 +133,7 @@ class ToeLanding(_HumanToe, ToeStance):
     def heel_strike(self, q, v, t: float) -> Transition | End:
         """The heel impact: toe and heel closed, the joints free; then the flat landing."""
         context = self.context
-        context.recorder.heel_strike(t)
+        context.recorder.mark("heel_strike", t)
         models = self.models  # the plant's, with the toe where it touched down
         q_f, v_f = wbc.jumper.stance_to_flight(self.models, q, v)
         q_f[PITCH] = 0.0  # the heel on the ground (located to dt / 2^48)
@@ -148,7 +150,8 @@ class ToeLanding(_HumanToe, ToeStance):
         impulse = np.array(data.impulse_c).copy()
         toe = (float(impulse[0]), float(impulse[1]))
         heel = (0.0, float(impulse[2]))
-        context.recorder.impact("heel", q_f, v_f, v_after, {"toe": toe, "heel": heel}, models)
+        record = impact_record("heel", q_f, v_f, v_after, {"toe": toe, "heel": heel}, models)
+        context.recorder.impacts.append(record)
         if heel[1] < 0.0:
             return End(Status.FALLEN, f"heel-strike impulse {heel[1]:.3f} N s would pull")
         if toe[1] < 0.0:

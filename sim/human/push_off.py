@@ -39,7 +39,7 @@ class FlatPushOff(FlatStance):
     def heel_off(self, q, v, t: float) -> Transition:
         """The map to the toe push-off: the same state, α = α̇ = 0 (no impact)."""
         context = self.context
-        context.recorder.heel_off(t)
+        context.recorder.mark("heel_off", t, first=True)
         q4, v4 = np.concatenate(([0.0], q)), np.concatenate(([0.0], v))
         data = self.stance.createData()
         z = pin.centerOfMass(self.stance, data, q4)[2]

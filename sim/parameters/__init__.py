@@ -37,6 +37,7 @@ __all__ = [
     "GAIN_RANGE",
     "HUMAN_KEYS",
     "MODEL_ERROR_KEYS",
+    "SCENARIO_KEYS",
     "SEGMENTS",
     "FlightParameters",
     "HumanFootParameters",
@@ -110,6 +111,10 @@ that the paper's runs' summaries stay as they were."""
 HUMAN_KEYS = tuple(name for name in FLAT if name.startswith("human_"))
 """The flat names of :class:`HumanFootParameters`: in ``summary.json``'s ``parameters`` only for
 a human-foot run."""
+
+SCENARIO_KEYS = HUMAN_KEYS
+"""The flat names a scenario owns (today the human foot's, :data:`HUMAN_KEYS`): in a summary's
+``parameters`` only in that scenario's runs (:class:`sim.recorder.Scenario`)."""
 
 
 @dataclass(frozen=True, init=False)
