@@ -109,27 +109,10 @@ def test_no_import_cycle_at_import_time():
     assert cycles(lazy=False) == []
 
 
-KNOWN_LAZY_CYCLES = [
-    # the engine's rows: a task asks wbc.backends.rows for its engine rows, which maps task
-    # kinds to the engine's (wbc.backends.compiled imports the tasks)
-    [
-        "wbc.backends.base",
-        "wbc.backends.compiled",
-        "wbc.backends.rows",
-        "wbc.formulation",
-        "wbc.tasks.com",
-        "wbc.tasks.frame",
-        "wbc.tasks.joint",
-        "wbc.tasks.momentum",
-        "wbc.tasks.posture",
-        "wbc.tasks.zmp",
-    ],
-]
-"""Cycles through imports inside functions that remain (issue 30): a new one fails here."""
-
-
-def test_no_import_cycle_but_the_known_lazy_ones():
-    assert cycles(lazy=True) == sorted(KNOWN_LAZY_CYCLES)
+def test_no_import_cycle_through_imports_inside_functions_either():
+    """The engine's task rows had one (a task asked wbc.backends.rows for its rows, whose kind
+    table imported the task classes): the tasks now declare their engine kind and fields."""
+    assert cycles(lazy=True) == []
 
 
 @pytest.mark.parametrize("module", ["sim.recorder", "sim.hybrid", "sim.phases"])

@@ -8,6 +8,7 @@ paper's robot (its URDF and models) in ``wbc.jumper``.
 from . import jumper, paper
 from ._compiled import compiled_available, compiled_import_error
 from ._deprecated import forwarder
+from .backends.rows import build_qp
 from .contact_qp import ContactQPController, ContactQPResult
 from .contacts import Contact, ContactState, LineContact, PointContact, SurfaceContact
 from .exceptions import (
@@ -25,7 +26,7 @@ from .exceptions import (
     UrdfError,
     WbcError,
 )
-from .formulation import QPProblem, StackLayout, TaskEntry, build_qp
+from .formulation import QPProblem, StackLayout, TaskEntry
 from .limits import (
     CoordinateBarrier,
     CopLimit,

@@ -18,9 +18,10 @@ add the inequality rows ``l <= C x <= u``.
 constant); :class:`StackAssembly` fills them in place, into buffers it allocates once, at every
 tick: tasks whose matrix is constant (:attr:`Task.constant_matrix`: the couplings, the posture
 selection) enter the Hessian once, and the assembly says whether H and g can have changed (so
-that the solver sends ProxSuite only what did). :func:`build_qp` assembles the same task rows
-(H, g, A, b; no limits) into new arrays, in the order the entries are given: the reference
-tests and the closed-form landing controller read.
+that the solver sends ProxSuite only what did). :func:`wbc.build_qp`
+(:mod:`wbc.backends.rows`) assembles the same task rows (H, g, A, b; no limits) into new
+arrays, in the order the entries are given: the reference tests and the closed-form landing
+controller read.
 """
 
 from __future__ import annotations
@@ -34,7 +35,6 @@ import numpy as np
 from .checks import at_least, names, positive, real
 from .exceptions import InvalidInput
 from .limits.base import Limit
-from .state import RobotState
 from .tasks.base import Task
 
 
@@ -143,52 +143,6 @@ def stack_arguments(
             positive(label, value, expected) if strict else at_least(label, value, 0.0, expected)
         )
     return entries, regularization, limits, checked
-
-
-def build_qp(
-    state: RobotState,
-    entries: Sequence[TaskEntry],
-    regularization: Sequence[Task] = (),
-    regularization_weight: float = 1e-2,
-    damping: float = 0.0,
-) -> QPProblem:
-    """Assemble the QP of the task stack at the state into new arrays (the module docstring)."""
-    from .backends.rows import engine_rows_of
-
-    if not isinstance(state, RobotState):
-        raise InvalidInput("state", type(state).__name__, "a wbc.RobotState")
-    if not isinstance(entries, Sequence) or not all(isinstance(e, TaskEntry) for e in entries):
-        raise InvalidInput("entries", entries, "a list of wbc.TaskEntry")
-    entries, regularization, _, w = stack_arguments(
-        list(entries),
-        regularization,
-        regularization_weight=(regularization_weight, False),
-        damping=(damping, False),
-    )
-    regularization_weight, damping = w["regularization_weight"], w["damping"]
-    nv = state.model.nv
-    H = np.zeros((nv, nv))
-    g = np.zeros(nv)
-    hard_A = []
-    hard_b = []
-    tasks = [entry.task for entry in entries] + list(regularization)
-    # built-ins: every row from one engine call (one Pinocchio update), else task by task
-    rows = engine_rows_of(tasks, state) or [task.rows(state) for task in tasks]
-    for entry, (A, b) in zip(entries, rows, strict=False):
-        if entry.hard:
-            hard_A.append(A)
-            hard_b.append(b)
-        else:
-            H += entry.weight * (A.T @ A)
-            g -= entry.weight * (A.T @ b)
-    for A, b in rows[len(entries) :]:
-        H += regularization_weight * (A.T @ A)
-        g -= regularization_weight * (A.T @ b)
-    if damping > 0.0:
-        H[np.diag_indices(nv)] += damping
-    A_eq = np.vstack(hard_A) if hard_A else np.zeros((0, nv))
-    b_eq = np.concatenate(hard_b) if hard_b else np.zeros(0)
-    return QPProblem(H, g, A_eq, b_eq)
 
 
 @dataclass(frozen=True)

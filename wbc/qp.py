@@ -22,13 +22,13 @@ import numpy as np
 
 from . import backends
 from .backends.base import QPResult, StackConfig
+from .backends.rows import build_qp
 from .exceptions import InvalidInput, OverdeterminedStack
 from .formulation import (
     QPProblem,
     StackLayout,
     TaskEntry,
     TaskResiduals,
-    build_qp,
     stack_arguments,
 )
 from .limits.base import Limit

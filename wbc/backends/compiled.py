@@ -1,9 +1,9 @@
 """The engine's face for a task stack: the tick in C++ (``wbc._core.Stack``), one call a solve.
 
 The seam with the C++ side is typed: the model goes over as a ``ModelSpec``, each task as a
-``TaskSpec`` of a ``TaskKind`` (:data:`COMPILED_KINDS` maps the task classes the C++ side
-computes rows for; any task with ``constant = True`` goes over as its constant rows), the
-solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
+``TaskSpec`` of a ``TaskKind`` (:func:`compiled_kind`: the task classes the C++ side computes
+rows for, by their declared ``engine_kind``; any task with ``constant = True`` goes over as its
+constant rows), the solver settings as the one :class:`~wbc.solver.SolverSettings`, the layout as
 :class:`~wbc.formulation.StackLayout`'s row counts. At each tick the tasks' current parameters
 are those ``wbc._core.parameter_names(kind)`` declares, in its order: C++ reads them straight
 from the tasks' fields (a ``wbc._core.ParameterReader``, :func:`parameter_reader`), where
@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import operator
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -34,36 +34,34 @@ from ..exceptions import CompiledBackendError, InvalidInput
 from ..formulation import QPProblem, StackLayout, TaskResiduals
 from ..solver import SolveStatus
 from ..state import RobotState, real_arrays
-from ..tasks.com import ComTask
-from ..tasks.frame import FrameTask
-from ..tasks.joint import JointTask
-from ..tasks.momentum import AngularMomentumTask
-from ..tasks.posture import PostureTask
-from ..tasks.zmp import ZmpTask
 from .base import Backend, QPResult, StackConfig, check_model, raise_for_status
+
+if TYPE_CHECKING:  # the casts below name the built-in classes; the engine imports none of them
+    from ..tasks.com import ComTask
+    from ..tasks.frame import FrameTask
+    from ..tasks.joint import JointTask
+    from ..tasks.momentum import AngularMomentumTask
+    from ..tasks.posture import PostureTask
+    from ..tasks.zmp import ZmpTask
 
 # the engine (no stubs: its attributes are untyped); None where it did not import, and then
 # nothing here is called (the backend is chosen only when compiled_available())
 _core: Any = _compiled._core
 
 
-def _kinds() -> dict:
-    if _core is None:
-        return {}
-    kind = _core.TaskKind
-    return {
-        ComTask: kind.COM,
-        ZmpTask: kind.ZMP,
-        PostureTask: kind.POSTURE,
-        FrameTask: kind.FRAME,
-        AngularMomentumTask: kind.MOMENTUM,
-        JointTask: kind.JOINT,
-    }
+def compiled_kind(cls: type):
+    """The ``wbc._core.TaskKind`` of a task class whose rows the engine computes, or None.
+
+    The class's own ``engine_kind`` (:attr:`wbc.Task.engine_kind`), not an inherited one: a
+    subclass of a built-in may change its rows, so it goes over as ``TaskKind.PYTHON``.
+    """
+    name = cls.__dict__.get("engine_kind")
+    return None if name is None or _core is None else getattr(_core.TaskKind, name)
 
 
-COMPILED_KINDS = _kinds()
-"""Task class -> ``wbc._core.TaskKind``: the classes (exactly, not subclasses) whose rows the
-compiled stack computes."""
+def built_in_kind(task):
+    """The kind of the built-in class ``task``'s class derives from (``super().rows()``)."""
+    return next(k for c in type(task).__mro__ if (k := compiled_kind(c)) is not None)
 
 
 _SOLVED, _LEAST_SQUARES = SolveStatus.SOLVED, SolveStatus.LEAST_SQUARES
@@ -84,7 +82,8 @@ def task_kind(task):
     """The ``wbc._core.TaskKind`` of a task: CONSTANT, a built-in's, else PYTHON."""
     if task.constant:
         return _core.TaskKind.CONSTANT
-    return COMPILED_KINDS.get(type(task), _core.TaskKind.PYTHON)
+    kind = compiled_kind(type(task))
+    return _core.TaskKind.PYTHON if kind is None else kind
 
 
 def limit_spec(limit, state, widths: tuple[int, ...]):
@@ -127,38 +126,24 @@ def _gather(kind, task):
     return flat
 
 
-FAST_FIELDS = {
-    ComTask: ("_acceleration", "_position", "_velocity", "_kp", "_kd"),
-    ZmpTask: ("_point", "_ground_height"),
-    PostureTask: ("_kp", "_kd"),
-    FrameTask: ("_kp", "_kd"),
-    AngularMomentumTask: ("_kp",),
-    JointTask: ("_kp", "_kd"),
-}
-"""Task class -> the instance fields that hold its ``parameter_names`` in order (the floats its
-checked setters store), which the C++ reader takes directly; a posture's reference values follow,
-read from its ``reference`` dict by joint name, a frame's and a momentum task's from their float64
-array (:data:`FAST_ARRAYS`)."""
-
-FAST_ARRAYS = {
-    FrameTask: "_reference_values",
-    AngularMomentumTask: "_values",
-    JointTask: "_values",
-}
-"""Task class -> the float64 array field that holds the rest of its parameters, in order."""
-
-
 def parameter_source(task, gather):
-    """A ``wbc._core.ParameterSource`` for the task: its :data:`FAST_FIELDS`, else ``gather``."""
-    fields = FAST_FIELDS[type(task)]
+    """A ``wbc._core.ParameterSource`` for a built-in task: its declared fields, else ``gather``.
+
+    The fields are the class's ``engine_fields`` (the floats its checked setters store), which
+    the C++ reader takes directly; a posture's reference values follow, read from its
+    ``reference`` dict by joint name, a frame's and a momentum task's from their float64 array
+    (``engine_array``).
+    """
+    fields = type(task).engine_fields
     extra = {}
     count = len(fields)
-    if type(task) is PostureTask:
+    array_name = type(task).engine_array
+    if compiled_kind(type(task)) == _core.TaskKind.POSTURE:
         extra = {"mapping": "reference", "keys": list(task.joints)}
         count += len(task.joints)
-    elif type(task) in FAST_ARRAYS:
-        array = getattr(task, FAST_ARRAYS[type(task)])
-        extra = {"array": FAST_ARRAYS[type(task)], "array_dim": len(array)}
+    elif array_name is not None:
+        array = getattr(task, array_name)
+        extra = {"array": array_name, "array_dim": len(array)}
         count += len(array)
     return _core.ParameterSource(obj=task, fields=list(fields), gather=gather, count=count, **extra)
 
@@ -190,15 +175,15 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
         # a built-in kind is that of the task's class or of a class it derives from
         # (task_kind, rows.py's built_in_kind): the casts name that class
         if kind == _core.TaskKind.COM:
-            extra["axis"] = "xyz".index(cast(ComTask, task).axis)
+            extra["axis"] = "xyz".index(cast("ComTask", task).axis)
         elif kind == _core.TaskKind.ZMP:
-            extra["axis"] = "xy".index(cast(ZmpTask, task).axis)
+            extra["axis"] = "xy".index(cast("ZmpTask", task).axis)
         elif kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):
-            joints = cast(PostureTask | JointTask, task).joints
+            joints = cast("PostureTask | JointTask", task).joints
             extra["vidx"] = [state.velocity_index(j) for j in joints]
             extra["qidx"] = [model.joints[model.getJointId(j)].idx_q for j in joints]
         elif kind == _core.TaskKind.FRAME:
-            frame_task = cast(FrameTask, task)
+            frame_task = cast("FrameTask", task)
             frame_task.bind(state)
             joint, placement = _compiled.export_frame(model, frame_task.frame)
             modes = {"pose": 0, "position": 1, "orientation": 2}
@@ -209,7 +194,7 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
                 axes=list(frame_task.axes),
             )
         elif kind == _core.TaskKind.MOMENTUM:
-            extra["axes"] = list(cast(AngularMomentumTask, task).axes)
+            extra["axes"] = list(cast("AngularMomentumTask", task).axes)
         elif kind == _core.TaskKind.PYTHON:  # its rows at each tick, from its rows(state)
             extra["fn"] = functools.partial(task.checked_rows, state, model.nv)
         if kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):  # the joints' selection rows

@@ -5,18 +5,23 @@
 landing's KKT system, the paper's closed forms): the task goes over to a one-task engine stack
 (``wbc._core.Stack``, built once per task and model) whose ``task_rows(q, v, params)`` assembles
 the rows the controllers' stacks use, at the state's ``(q, v)``, without a solve.
+:func:`build_qp` assembles a stack's rows into the matrices of one QP, in new arrays.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import weakref
+from collections.abc import Sequence
+
+import numpy as np
 
 from .. import _compiled
-from ..exceptions import CompiledBackendError
-from ..formulation import StackLayout, TaskEntry
+from ..exceptions import CompiledBackendError, InvalidInput
+from ..formulation import QPProblem, StackLayout, TaskEntry, stack_arguments
 from ..solver import SolverSettings, SolveStatus
-from ..tasks.base import TaskRows
+from ..state import RobotState
+from ..tasks.base import Task, TaskRows
 
 _STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """task -> (its model, its one-task stack, its parameters' gather)."""
@@ -73,9 +78,9 @@ def engine_rows_of(tasks, state) -> list[TaskRows] | None:
 
 
 def _group(tasks, state):
-    from .compiled import COMPILED_KINDS
+    from .compiled import compiled_kind
 
-    if not all(t.constant or type(t) in COMPILED_KINDS for t in tasks):
+    if not all(t.constant or compiled_kind(type(t)) is not None for t in tasks):
         return None
     layout = StackLayout([TaskEntry(t) for t in tasks], (), 1.0)
     stack, getters = _stack(layout, state)
@@ -104,10 +109,7 @@ def engine_rows(task, state) -> TaskRows:
 
 
 def _build(task, state):
-    from .compiled import COMPILED_KINDS
-
-    def built_in_kind(t):  # a subclass's super().rows(): the built-in class it derives from
-        return next(COMPILED_KINDS[c] for c in type(t).__mro__ if c in COMPILED_KINDS)
+    from .compiled import built_in_kind
 
     layout = StackLayout([TaskEntry(task)], (), 1.0)
     stack, getters = _stack(layout, state, built_in_kind)
@@ -135,3 +137,52 @@ def _stack(layout: StackLayout, state, kind_of=None):
         statuses={member.name: member for member in SolveStatus},
     )
     return stack, getters
+
+
+def build_qp(
+    state: RobotState,
+    entries: Sequence[TaskEntry],
+    regularization: Sequence[Task] = (),
+    regularization_weight: float = 1e-2,
+    damping: float = 0.0,
+) -> QPProblem:
+    """Assemble the QP of the task stack at the state into new arrays.
+
+    The rows of built-ins come from one engine call (:func:`engine_rows_of`), a user's task's
+    from its ``rows(state)``; soft entries and the regularization go into the cost, hard
+    entries into the equalities (:mod:`wbc.formulation`'s conventions).
+    """
+    if not isinstance(state, RobotState):
+        raise InvalidInput("state", type(state).__name__, "a wbc.RobotState")
+    if not isinstance(entries, Sequence) or not all(isinstance(e, TaskEntry) for e in entries):
+        raise InvalidInput("entries", entries, "a list of wbc.TaskEntry")
+    entries, regularization, _, w = stack_arguments(
+        list(entries),
+        regularization,
+        regularization_weight=(regularization_weight, False),
+        damping=(damping, False),
+    )
+    regularization_weight, damping = w["regularization_weight"], w["damping"]
+    nv = state.model.nv
+    H = np.zeros((nv, nv))
+    g = np.zeros(nv)
+    hard_A = []
+    hard_b = []
+    tasks = [entry.task for entry in entries] + list(regularization)
+    # built-ins: every row from one engine call (one Pinocchio update), else task by task
+    rows = engine_rows_of(tasks, state) or [task.rows(state) for task in tasks]
+    for entry, (A, b) in zip(entries, rows, strict=False):
+        if entry.hard:
+            hard_A.append(A)
+            hard_b.append(b)
+        else:
+            H += entry.weight * (A.T @ A)
+            g -= entry.weight * (A.T @ b)
+    for A, b in rows[len(entries) :]:
+        H += regularization_weight * (A.T @ A)
+        g -= regularization_weight * (A.T @ b)
+    if damping > 0.0:
+        H[np.diag_indices(nv)] += damping
+    A_eq = np.vstack(hard_A) if hard_A else np.zeros((0, nv))
+    b_eq = np.concatenate(hard_b) if hard_b else np.zeros(0)
+    return QPProblem(H, g, A_eq, b_eq)

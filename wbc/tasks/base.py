@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -27,12 +27,21 @@ class Task(ABC):
         constant_matrix: True when ``A`` depends on the model only, never on the state (the QP
             controller then adds its ``A^T A`` to the Hessian once, not at every solve).
         constant: True when ``A`` and ``b`` both depend on the model only.
+        engine_kind: the name of the ``wbc._core.TaskKind`` whose rows the engine computes for
+            this class exactly (a built-in's); None: the engine calls :meth:`checked_rows`.
+        engine_fields: a built-in's instance fields that hold its engine parameters
+            (``wbc._core.parameter_names(kind)``) in order, which the engine reads directly.
+        engine_array: the float64 array field that holds the rest of them, if any (a
+            posture's reference values follow its fields, read from ``reference`` by joint).
     """
 
     name: str
     dim: int
     constant_matrix: bool = False
     constant: bool = False
+    engine_kind: ClassVar[str | None] = None
+    engine_fields: ClassVar[tuple[str, ...]] = ()
+    engine_array: ClassVar[str | None] = None
 
     @abstractmethod
     def rows(self, state: RobotState) -> TaskRows:

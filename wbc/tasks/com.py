@@ -28,6 +28,9 @@ class ComTask(Task):
         kp [1/s^2], kd [1/s]: feedback gains, >= 0.
     """
 
+    engine_kind = "COM"
+    engine_fields = ("_acceleration", "_position", "_velocity", "_kp", "_kd")
+
     kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
     kd = Gain("Velocity gain [1/s], >= 0.")
     _kp: float  # the gains' values, where Gain stores them

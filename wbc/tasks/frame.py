@@ -45,6 +45,10 @@ class FrameTask(Task):
         name: a label (default ``frame_<frame>``).
     """
 
+    engine_kind = "FRAME"
+    engine_fields = ("_kp", "_kd")
+    engine_array = "_reference_values"
+
     kp = Gain("Stiffness [1/s^2], >= 0.")
     kd = Gain("Damping [1/s], >= 0.")
 

@@ -28,6 +28,10 @@ class JointTask(Task):
         name: a label (default ``joints``).
     """
 
+    engine_kind = "JOINT"
+    engine_fields = ("_kp", "_kd")
+    engine_array = "_values"
+
     constant_matrix = True
     kp = Gain("Stiffness [1/s^2], >= 0.")
     kd = Gain("Damping [1/s], >= 0.")

@@ -28,6 +28,10 @@ class AngularMomentumTask(Task):
         name: a label (default ``angular_momentum``).
     """
 
+    engine_kind = "MOMENTUM"
+    engine_fields = ("_kp",)
+    engine_array = "_values"
+
     kp = Gain("Momentum gain [1/s], >= 0.")
 
     def __init__(

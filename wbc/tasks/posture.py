@@ -26,6 +26,9 @@ class PostureTask(Task):
         kp [1/s^2], kd [1/s]: gains, >= 0.
     """
 
+    engine_kind = "POSTURE"
+    engine_fields = ("_kp", "_kd")
+
     constant_matrix = True
 
     kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")

@@ -37,6 +37,9 @@ class ZmpTask(Task):
         ground_height: height h of the ground [m].
     """
 
+    engine_kind = "ZMP"
+    engine_fields = ("_point", "_ground_height")
+
     def __init__(
         self,
         point: float = 0.0,
