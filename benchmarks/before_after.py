@@ -23,7 +23,7 @@ from _trees import HERE, old_tree, tree_env
 SNIPPET = r"""
 import json, statistics, time
 import numpy as np, pinocchio as pin, wbc
-from sim.controllers import PushOffController
+from sim.toe.controllers import PushOffController
 from sim.simulator import JumpParameters, initial_crouch, simulate
 models = wbc.jumper.load_models(); p = JumpParameters()
 q0 = initial_crouch(models, p.crouch)

@@ -1,6 +1,6 @@
 """Hybrid simulation of the whole jump, driven by contact events.
 
-Phases (:mod:`sim.phases`): ``push_off`` (stance model, one of the paper's controllers) ->
+Phases (:mod:`sim.toe.phases`): ``push_off`` (stance model, one of the paper's controllers) ->
 take-off (the normal ground force that the stance dynamics needs turns negative, located inside
 the step by bisection) -> ``flight`` (floating model, gravity only, joints brought to rest and
 to a landing posture) -> touchdown (toe height reaches zero, located by bisection; inelastic
@@ -31,17 +31,17 @@ import pinocchio as pin
 import wbc
 from wbc.robot import JumperModels
 
-from .controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
 from .custom import factory_name
 from .exceptions import InvalidParameter, UnreachableJump
 from .hybrid import Context, End, Transition
-from .limit_controllers import PRIORITIES
 from .model_error import SensorNoise
 from .parameters import JumpParameters, check_applies
-from .phases import PushOff
 from .profiles import VerticalProfile
 from .recorder import Recorder
 from .result import JumpResult
+from .toe.controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
+from .toe.limit_controllers import PRIORITIES
+from .toe.phases import PushOff
 
 log = logging.getLogger("jumper.simulate")
 """Each phase as it starts (DEBUG) and how the jump ended (INFO)."""
@@ -91,7 +91,7 @@ class Simulator:
         models: the jumper's models (loaded from ``urdf/jumper.urdf`` by default).
         priorities: with the limits (``params.qp_limits.enabled``), the stance QP's stack:
             "hard-soft" (the default), "strict" or "weighted"
-            (:func:`~sim.limit_controllers.stance_stack`).
+            (:func:`~sim.toe.limit_controllers.stance_stack`).
         foot: "toe" (the paper's: the toe alone, the default) or "human" (:mod:`sim.human`: a
             flat start, heel-off, the toe push-off, a forefoot landing, heel strike, a flat
             rest), which needs ``contact="physical"``, the limits and one of the paper's

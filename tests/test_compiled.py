@@ -11,9 +11,9 @@ import pinocchio as pin
 import pytest
 
 import wbc
-from sim.controllers import FlightController, LandingController, PushOffController
 from sim.integrator import RK4
 from sim.simulator import JumpParameters, initial_crouch, simulate
+from sim.toe.controllers import FlightController, LandingController, PushOffController
 from wbc import _compiled
 
 from .conftest import random_stance_state

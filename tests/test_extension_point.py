@@ -15,7 +15,7 @@ import pytest
 
 import sim
 import wbc
-from sim.limit_controllers import PushOffLimitsController
+from sim.toe.limit_controllers import PushOffLimitsController
 
 from .conftest import random_stance_state
 

@@ -115,7 +115,7 @@ def test_no_import_cycle_through_imports_inside_functions_either():
     assert cycles(lazy=True) == []
 
 
-@pytest.mark.parametrize("module", ["sim.recorder", "sim.hybrid", "sim.phases"])
+@pytest.mark.parametrize("module", ["sim.recorder", "sim.hybrid", "sim.toe.phases"])
 def test_the_recorder_and_the_phase_machinery_do_not_import_a_scenario(module):
     found = modules()
     assert not {m for m in imports(module, found[module], set(found)) if m.startswith("sim.human")}

@@ -441,8 +441,8 @@ def test_the_compiled_levels_are_the_python_levels(models):
     if not wbc.compiled_available():
         pytest.skip("compiled backend not built")
     import sim
-    from sim.limit_controllers import stance_stack, toe_limits
     from sim.simulator import initial_crouch
+    from sim.toe.limit_controllers import stance_stack, toe_limits
 
     params = sim.JumpParameters(limits=True, effort_scale=0.6)
     p = params.push_off

@@ -7,10 +7,10 @@ import pytest
 
 from sim.hybrid import End, Transition
 from sim.parameters import JumpParameters
-from sim.phases import Flight, Landing, PushOff
 from sim.result import HUMAN_SUMMARY_KEYS, LIMIT_KEYS, JumpSummary
 from sim.schema import Phase, Status
 from sim.simulator import Simulator
+from sim.toe.phases import Flight, Landing, PushOff
 
 SUMMARY_KEYS = {
     "controller", "solver", "contact", "dt", "mu", "parameters", "status", "reason",

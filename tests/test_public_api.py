@@ -57,6 +57,12 @@ with warnings.catch_warnings(record=True) as caught:
     closed = wbc.com_control
     from sim.simulate import JumpParameters, initial_crouch
     from sim.simulate import JumpParameters as again
+    from sim.controllers import PushOffController
+    from sim.limit_controllers import PushOffLimitsController as limits
+    from sim.phases import PushOff
+assert PushOffController is sim.toe.controllers.PushOffController
+assert limits is sim.toe.limit_controllers.PushOffLimitsController
+assert PushOff is sim.toe.phases.PushOff
 assert first is wbc.jumper.load_models and closed is wbc.paper.com_control
 assert JumpParameters is sim.JumpParameters is again
 assert initial_crouch is sim.simulator.initial_crouch
@@ -82,6 +88,12 @@ def test_old_names_keep_working_and_warn_once_each():
         "use sim.simulator.JumpParameters",
         "True sim.simulate.initial_crouch is deprecated and will be removed after 0.1: "
         "use sim.simulator.initial_crouch",
+        "True sim.controllers.PushOffController is deprecated and will be removed after 0.1: "
+        "use sim.toe.controllers.PushOffController",
+        "True sim.limit_controllers.PushOffLimitsController is deprecated and will be removed "
+        "after 0.1: use sim.toe.limit_controllers.PushOffLimitsController",
+        "True sim.phases.PushOff is deprecated and will be removed after 0.1: "
+        "use sim.toe.phases.PushOff",
     ], proc.stdout
 
 

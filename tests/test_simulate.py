@@ -101,7 +101,7 @@ def test_takeoff_inside_step(runs, models):
     q = np.array(r.rows[k][4:8])
     v = np.array(r.rows[k][10:14])
     state.update(q, v)
-    from sim.controllers import PushOffController
+    from sim.toe.controllers import PushOffController
 
     p = r.summary["parameters"]
     prof = VerticalProfile(p["jump_height"], p["pushoff_duration"], p["stroke"])
@@ -328,8 +328,8 @@ def test_summary_keys(runs, tmp_path):
 def test_stance_failure_joint_range(models, joint):
     # a joint just past its URDF range widened by the margin ends the stance, one just inside
     # does not; the reason names the joint and its range
-    from sim.phases import RANGE_MARGIN, PushOff
     from sim.simulator import Simulator
+    from sim.toe.phases import RANGE_MARGIN, PushOff
 
     simulator = Simulator("com-zmp", "qp", "ideal", models=models)
     phase = PushOff(simulator._context())

@@ -10,8 +10,8 @@ from markdown_it import MarkdownIt
 
 import sim
 import wbc
-from sim.controllers import CONTROLLERS
 from sim.outputs import comparison_table, over_limits, write_csv
+from sim.toe.controllers import CONTROLLERS
 
 
 @pytest.fixture(scope="module")

@@ -33,3 +33,12 @@ def forwarder(old: str, moved: Mapping[str, str]) -> Callable[[str], Any]:
         return getattr(importlib.import_module(home), name)
 
     return __getattr__
+
+
+def moved_module(old: str, new: str) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for a module ``old`` whose contents moved to module ``new``.
+
+    Every name of ``new`` is forwarded (see :func:`forwarder`), with one warning per name.
+    """
+    names = [name for name in vars(importlib.import_module(new)) if not name.startswith("__")]
+    return forwarder(old, dict.fromkeys(names, new))

@@ -4,7 +4,7 @@ Five comparisons (see ``docs/performance.md`` for the numbers and the machine):
 
 1. control step on the same seeded push-off states: the closed form (Eq. 17) against the QP
    controller (the same three tasks hard, the Eq. 15 coupling as regularization), each the whole
-   tick of :class:`sim.controllers.PushOffController` (Pinocchio terms, task rows, solve, Eq. 18
+   tick of :class:`sim.toe.controllers.PushOffController` (Pinocchio terms, task rows, solve, Eq. 18
    torques), the QP on the engine (``wbc._core``) and on the Python reference
    (``tests/reference``, the engine's unoptimized second implementation), with a breakdown of
    the reference's tick;

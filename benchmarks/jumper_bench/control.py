@@ -14,8 +14,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from sim.controllers import PushOffController
 from sim.simulator import JumpParameters, Simulator, initial_crouch
+from sim.toe.controllers import PushOffController
 
 from .timing import SEED, interleaved, on_references, reference, stats
 

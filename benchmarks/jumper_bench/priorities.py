@@ -1,10 +1,11 @@
 """Strict priorities: the four-level stance stack against the single weighted QP, same states.
 
-``hqp_step_us``: the push-off controller of ``--limits --priorities strict`` (the limits, balance,
-the COM height, the coupling: :func:`sim.limit_controllers.stance_stack`) at the push-off states;
-``hqp_weighted_step_us``: ``--priorities weighted`` (one level) at the same states. Both at the
-efforts x :data:`HQP_EFFORT_SCALE`, where some states bind a torque (the strict stack then solves
-its levels, in the engine) and the others not (its shortcut: the engine's one KKT solve).
+``hqp_step_us``: the push-off controller of ``--limits --priorities strict`` (the limits,
+balance, the COM height, the coupling: :func:`sim.toe.limit_controllers.stance_stack`) at the
+push-off states; ``hqp_weighted_step_us``: ``--priorities weighted`` (one level) at the same
+states. Both at the efforts x :data:`HQP_EFFORT_SCALE`, where some states bind a torque (the
+strict stack then solves its levels, in the engine) and the others not (its shortcut: the
+engine's one KKT solve).
 ``hqp_reference_step_us``: the strict stack on the Python reference (``tests/reference``,
 :func:`tests.reference.on_reference`) at the same states.
 """
@@ -15,9 +16,9 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from sim.limit_controllers import PushOffLimitsController
 from sim.parameters import JumpParameters
 from sim.simulator import initial_crouch
+from sim.toe.limit_controllers import PushOffLimitsController
 
 from .peers import _per_state_us
 from .timing import reference, stats

@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from sim.controllers import LandingController
 from sim.simulator import JumpParameters
+from sim.toe.controllers import LandingController
 from wbc.robots import load_example_robot
 
 from .control import pushoff_states

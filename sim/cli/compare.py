@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..controllers import CONTACTS, CONTROLLERS, SOLVERS
+from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
 from .common import (
     folder_name,
 )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from ..controllers import CONTACTS, CONTROLLERS, SOLVERS
+from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
 from .common import (
     UsageError,
     angles_of,

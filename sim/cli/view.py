@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..controllers import CONTACTS, CONTROLLERS, SOLVERS
+from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
 from ..viz.viewer import MAX_LOOPS
 from .common import (
     UsageError,

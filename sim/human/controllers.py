@@ -14,8 +14,8 @@ import pinocchio as pin
 import wbc
 from wbc.robot import JOINT_NAMES, TOE_FRAME, JumperModels
 
-from ..controllers import FlightController
-from ..limit_controllers import ContactStanceController
+from ..toe.controllers import FlightController
+from ..toe.limit_controllers import ContactStanceController
 from .foot import EPS_ABS, PITCH, heel_distance
 
 HOLD_KP, HOLD_KD = 36.0, 12.0
@@ -236,11 +236,11 @@ class WeightShift(CapturePoint):
 class ToeLandingController(ContactStanceController):
     """After forefoot touchdown: on the passive toe, the heel lowered and the COM slowed.
 
-    Limits: those of :func:`~sim.limit_controllers.toe_limits` (physical) but the ankle's range:
+    Limits: those of :func:`~sim.toe.limit_controllers.toe_limits` (physical) but the ankle's range:
     after a touchdown with the joints free the light foot slaps down about the toe at ~15 rad/s
     and the ankle dorsiflexes as fast, faster than any barrier the effort limits can hold, for
     the ~15 ms until the heel strikes and stops it (the phase still ends as fallen if the ankle
-    leaves its range by more than :data:`~sim.phases.RANGE_MARGIN`). Tasks, all soft: the
+    leaves its range by more than :data:`~sim.toe.phases.RANGE_MARGIN`). Tasks, all soft: the
     foot's pitch PD towards :data:`PITCH_TARGET` (weight :data:`PITCH_WEIGHT`), the COM x
     velocity damped, the COM z PD towards the rest height, the posture towards the flat
     crouch.

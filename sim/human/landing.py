@@ -10,10 +10,10 @@ import pinocchio as pin
 import wbc
 from wbc.robot import HEEL_FRAME, TOE_FRAME, JumperModels
 
-from ..controllers import toe_jacobian_xz
 from ..hybrid import Context, Controls, End, Transition
-from ..phases import Flight, ToeStance
 from ..schema import Phase, Status
+from ..toe.controllers import toe_jacobian_xz
+from ..toe.phases import Flight, ToeStance
 from .controllers import (
     ABSORB_KD,
     ABSORB_KP,

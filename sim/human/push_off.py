@@ -8,9 +8,9 @@ import pinocchio as pin
 import wbc
 
 from ..hybrid import Context, End, Transition
-from ..limit_controllers import PushOffLimitsController
-from ..phases import ToeStance
 from ..schema import Phase, Status
+from ..toe.limit_controllers import PushOffLimitsController
+from ..toe.phases import ToeStance
 from .controllers import (
     WeightShift,
 )

@@ -11,8 +11,8 @@ import wbc
 from wbc.robot import HEEL_FRAME, JOINT_NAMES, JumperModels
 
 from ..hybrid import Context, Controls, End, HybridPhase, Transition
-from ..phases import FZ_TOLERANCE, RANGE_MARGIN, _HeelFrame
 from ..schema import Status
+from ..toe.phases import FZ_TOLERANCE, RANGE_MARGIN, _HeelFrame
 from .foot import heel_distance, split
 
 PULL_N = 1.0

@@ -20,8 +20,8 @@ import pinocchio as pin
 import wbc
 from wbc.checks import positive
 
-from ..controllers import CONTACTS, check_choice
 from ..exceptions import InvalidParameter
+from ..toe.controllers import CONTACTS, check_choice
 from .track import paper_profile
 
 PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)

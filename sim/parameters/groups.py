@@ -107,7 +107,7 @@ class LandingParameters:
 
     Attributes:
         kp_x, kd_x, kl_x: COM-x balance feedback on the offset, its velocity and the angular
-            momentum (:class:`~sim.controllers.LandingController`).
+            momentum (:class:`~sim.toe.controllers.LandingController`).
         kp_z, kd_z: COM-z PD towards the rest height.
         depth: how far the COM sinks below its touchdown height to come to rest [m].
         kp_posture, kd_posture, posture_weight: the soft posture task towards the crouch.

@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 
 from ..cases import SUMMARY_COLUMNS, format_cell
-from ..controllers import CONTACTS, CONTROLLERS, SOLVERS
 from ..exceptions import InvalidParameter, SweepError
-from ..limit_controllers import PRIORITIES
 from ..parameters import FLAT, JumpParameters
+from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
+from ..toe.limit_controllers import PRIORITIES
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "controller": CONTROLLERS,

@@ -14,8 +14,8 @@ import pinocchio as pin
 import wbc
 from wbc.robot import JumperModels
 
-from .exceptions import UnknownChoice
-from .profiles import VerticalProfile
+from ..exceptions import UnknownChoice
+from ..profiles import VerticalProfile
 
 CONTROLLERS = ("com", "zmp", "com-zmp")
 SOLVERS = ("closed-form", "qp")

@@ -226,7 +226,7 @@ class PushOffLimitsController(ContactStanceController):
 
 
 class LandingLimitsController(ContactStanceController):
-    """The landing stack (:class:`~sim.controllers.LandingController`) under the limits.
+    """The landing stack (:class:`~sim.toe.controllers.LandingController`) under the limits.
 
     Balance: the ZMP at the toe and the COM x feedback; then the COM height and the posture
     (:func:`stance_stack`).
@@ -274,7 +274,7 @@ class SaturatedFlight:
     URDF effort limits, and the accelerations then follow from the dynamics (ABA).
 
     Args:
-        flight: the :class:`~sim.controllers.FlightController`.
+        flight: the :class:`~sim.toe.controllers.FlightController`.
         models: the jumper's models (the URDF effort limits).
         effort_scale: the factor on them.
     """

@@ -25,11 +25,11 @@ import pinocchio as pin
 
 import wbc
 
+from ..custom import build as build_custom
+from ..hybrid import Context, Controls, End, HybridPhase, Transition
+from ..schema import Phase, Status
 from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
-from .custom import build as build_custom
-from .hybrid import Context, Controls, End, HybridPhase, Transition
 from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
-from .schema import Phase, Status
 
 Control = Callable[[np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 """A phase's controller: ``(q, v, t) -> (q̈, τ)``."""

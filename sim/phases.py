@@ -1,0 +1,5 @@
+"""Deprecated: moved to :mod:`sim.toe.phases` (the paper's toe jump, ``sim/toe/``)."""
+
+from wbc._deprecated import moved_module
+
+__getattr__ = moved_module(__name__, "sim.toe.phases")
