@@ -1,4 +1,4 @@
-"""JumpParameters: five validated groups, addressed by group or by the flat names of the CLI."""
+"""JumpParameters: eight validated groups, addressed by group or by the flat names of the CLI."""
 
 import dataclasses
 
@@ -18,7 +18,7 @@ from sim.parameters import (
     SensorParameters,
 )
 
-# summary.json's "parameters" of the default jump before the grouping: names, order and values
+# summary.json's "parameters" of the default jump before the grouping: names and values
 DEFAULT_FLAT = {
     "crouch": (0.5, -2.0, 1.4),
     "c1": -1.2,
@@ -103,14 +103,18 @@ def test_every_flat_name_is_one_grouped_field_and_back():
 
 
 def test_flat_is_the_summary_dict_of_before():
-    """The parameters of before, in their order and values, then the limits' (appended)."""
+    """The names and values of before; in the order of the fields they are derived from (issue
+    30): JumpParameters' groups, each group's fields in their order, then mu and t_max. Before,
+    the table was written by hand and had dt, mu and t_max after the stroke; summary.json sorts
+    its keys, so no file changes."""
     flat = JumpParameters().flat()
-    before = dict(list(flat.items())[: len(DEFAULT_FLAT)])
-    assert list(before) == list(DEFAULT_FLAT)
-    assert before == DEFAULT_FLAT
     assert flat == ALL_FLAT
+    group_of = {name: FLAT[name].partition(".")[0] for name in ALL_FLAT}
+    rank = {g: i for i, g in enumerate([*GROUPS, "mu", "t_max"])}
+    assert list(flat) == sorted(ALL_FLAT, key=lambda name: rank[group_of[name]])  # stable
     names = list(sim.simulate(t_max=0.1).summary["parameters"])
-    assert names == list(DEFAULT_FLAT) + list(LIMITS_FLAT)
+    assert names == [name for name in flat if name in DEFAULT_FLAT or name in LIMITS_FLAT]
+    assert set(names) == set(DEFAULT_FLAT) | set(LIMITS_FLAT)
 
 
 @pytest.mark.parametrize("name", list(FLAT))
@@ -144,7 +148,7 @@ def test_unknown_name_lists_the_flat_names():
     with pytest.raises(sim.InvalidParameter) as info:
         JumpParameters(jump_hieght=0.3)
     assert "jump_hieght" in str(info.value)
-    assert ", ".join(DEFAULT_FLAT) in str(info.value)
+    assert all(name in str(info.value) for name in ALL_FLAT)
 
 
 @pytest.mark.parametrize(

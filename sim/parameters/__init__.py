@@ -1,7 +1,7 @@
 """The parameters of a jump, grouped by what they set: push-off, flight, landing, integration.
 
 Each group is a frozen dataclass that validates its fields; :class:`JumpParameters` holds the
-five groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
+eight groups and the two run-wide values (``mu``, ``t_max``). The CLI, ``summary.json`` and
 parameter sweeps name every parameter by its *flat* name (``dt``, ``jump_height``,
 ``landing_kp_x``, ...): :data:`FLAT` maps each flat name to its grouped field, the constructor
 and :meth:`JumpParameters.replace` take flat names, :meth:`JumpParameters.flat` gives them back
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..exceptions import InvalidParameter
 from ..profiles import VerticalProfile
@@ -35,6 +36,7 @@ from .groups import (
 __all__ = [
     "FLAT",
     "GAIN_RANGE",
+    "GROUPS",
     "HUMAN_KEYS",
     "MODEL_ERROR_KEYS",
     "SCENARIO_KEYS",
@@ -52,69 +54,22 @@ __all__ = [
 ]
 
 
-FLAT: dict[str, str] = {
-    "crouch": "push_off.crouch",
-    "c1": "push_off.c1",
-    "c2": "push_off.c2",
-    "C1": "push_off.C1",
-    "jump_height": "push_off.jump_height",
-    "pushoff_duration": "push_off.duration",
-    "stroke": "push_off.stroke",
-    "dt": "integration.dt",
-    "mu": "mu",
-    "t_max": "t_max",
-    "kp_x": "push_off.kp_x",
-    "kd_x": "push_off.kd_x",
-    "flight_kp": "flight.kp",
-    "flight_kd": "flight.kd",
-    "landing_kp_x": "landing.kp_x",
-    "landing_kd_x": "landing.kd_x",
-    "landing_kl_x": "landing.kl_x",
-    "landing_kp_z": "landing.kp_z",
-    "landing_kd_z": "landing.kd_z",
-    "landing_depth": "landing.depth",
-    "landing_kp_posture": "landing.kp_posture",
-    "landing_kd_posture": "landing.kd_posture",
-    "landing_posture_weight": "landing.posture_weight",
-    "impact_joints": "landing.impact_joints",
-    "substeps": "integration.flight_substeps",
-    "stance_substeps": "integration.stance_substeps",
-    "limits": "qp_limits.enabled",
-    "effort_scale": "qp_limits.effort_scale",
-    "limit_range_rate": "qp_limits.range_rate",
-    **{
-        f"plant_{kind}_{segment}": f"plant.{kind}[{i}]"
-        for kind in ("mass", "length", "inertia")
-        for i, segment in enumerate(SEGMENTS)
-    },
-    "noise_q": "sensors.noise_q",
-    "noise_v": "sensors.noise_v",
-    "noise_seed": "sensors.noise_seed",
-    "human_knee": "human.knee",
-    "human_hip": "human.hip",
-    "human_shift": "human.shift",
-    "human_touchdown_pitch": "human.touchdown_pitch",
-    "human_kp_x": "human.kp_x",
-    "human_kd_x": "human.kd_x",
-    "human_landing_knee": "human.landing_knee",
-    "human_landing_hip": "human.landing_hip",
-}
-"""Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
-the order of ``summary.json``'s ``parameters`` before the grouping. A plant factor's field is
-one element of a tuple (``plant.mass[3]``: the trunk's mass factor)."""
-
-MODEL_ERROR_KEYS = tuple(name for name in FLAT if name.startswith(("plant_", "noise_")))
-"""The flat names of the plant's factors and the sensor noise: in ``summary.json``'s
-``parameters`` only when the run has a model error (:attr:`JumpParameters.model_error`), so
-that the paper's runs' summaries stay as they were."""
-
-HUMAN_KEYS = tuple(name for name in FLAT if name.startswith("human_"))
-"""The flat names of :class:`HumanFootParameters`: in ``summary.json``'s ``parameters`` only for
-a human-foot run."""
-
-SCENARIO_KEYS = HUMAN_KEYS
-"""The flat names a scenario owns (today the human foot's, :data:`HUMAN_KEYS`): in a summary's
-``parameters`` only in that scenario's runs (:class:`sim.recorder.Scenario`)."""
+def _flat_names() -> dict[str, str]:
+    """:data:`FLAT`, from the fields of :class:`JumpParameters` and of its groups, in order."""
+    out = {}
+    for top in dataclasses.fields(JumpParameters):
+        group = GROUPS.get(top.name)
+        if group is None:  # a run-wide value (mu, t_max)
+            out[top.name] = top.name
+            continue
+        for f in dataclasses.fields(group):
+            path = f"{top.name}.{f.name}"
+            if f.metadata.get("per_segment"):
+                for i, segment in enumerate(SEGMENTS):
+                    out[group.flat_name(f.name, segment)] = f"{path}[{i}]"
+            else:
+                out[group.flat_name(f.name)] = path
+    return out
 
 
 @dataclass(frozen=True, init=False)
@@ -168,18 +123,10 @@ class JumpParameters:
         t_max: float = 3.0,
         **flat,
     ):
-        given = {
-            "push_off": (push_off, PushOffParameters),
-            "flight": (flight, FlightParameters),
-            "landing": (landing, LandingParameters),
-            "integration": (integration, IntegrationParameters),
-            "qp_limits": (qp_limits, LimitParameters),
-            "plant": (plant, PlantParameters),
-            "sensors": (sensors, SensorParameters),
-            "human": (human, HumanFootParameters),
-        }
-        groups = {}
-        for name, (value, kind) in given.items():  # a str or another group failed later
+        given = locals()  # the arguments by name: each group's, from its field (GROUPS)
+        groups: dict[str, Any] = {}
+        for name, kind in GROUPS.items():  # a str or another group failed later
+            value = given[name]
             if value is not None and type(value) is not kind:
                 raise InvalidParameter(name, value, f"a sim.parameters.{kind.__name__} (or None)")
             groups[name] = kind() if value is None else value
@@ -236,6 +183,33 @@ class JumpParameters:
         return value if index is None else value[index]
 
 
+GROUPS: dict[str, Any] = {  # each a dataclass deriving from Group
+    f.name: f.default_factory
+    for f in dataclasses.fields(JumpParameters)
+    if f.default_factory is not dataclasses.MISSING
+}
+"""Each group's field of :class:`JumpParameters` and its class, in order."""
+
+FLAT: dict[str, str] = _flat_names()
+"""Every flat parameter name and its grouped field (``group.field``, or a top-level field), in
+the order of the fields: :class:`JumpParameters`' groups, each group's fields, then ``mu`` and
+``t_max``. A plant factor's field is one element of a tuple (``plant.mass[3]``: the trunk's mass
+factor). The names are the fields' own (:class:`sim.parameters.groups.Group`)."""
+
+MODEL_ERROR_KEYS = tuple(n for n, path in FLAT.items() if path.startswith(("plant.", "sensors.")))
+"""The flat names of the plant's factors and the sensor noise: in ``summary.json``'s
+``parameters`` only when the run has a model error (:attr:`JumpParameters.model_error`), so
+that the paper's runs' summaries stay as they were."""
+
+HUMAN_KEYS = tuple(n for n, path in FLAT.items() if path.startswith("human."))
+"""The flat names of :class:`HumanFootParameters`: in ``summary.json``'s ``parameters`` only for
+a human-foot run."""
+
+SCENARIO_KEYS = HUMAN_KEYS
+"""The flat names a scenario owns (today the human foot's, :data:`HUMAN_KEYS`): in a summary's
+``parameters`` only in that scenario's runs (:class:`sim.recorder.Scenario`)."""
+
+
 def _element(attribute: str) -> tuple[str, int | None]:
     """``"mass[3]"`` -> ``("mass", 3)``; ``"kp"`` -> ``("kp", None)``."""
     name, bracket, rest = attribute.partition("[")
@@ -249,7 +223,7 @@ def check_applies(contact, foot, overrides: dict) -> None:
     contact is not physical (nothing slides there). As the CLI refuses them.
     """
     if foot != "human":
-        human = sorted(name for name in overrides if name.startswith("human_"))
+        human = sorted(name for name in overrides if name in HUMAN_KEYS)
         if human:
             raise InvalidParameter(
                 human[0], overrides[human[0]], f"a parameter of foot='human' (this run's: {foot!r})"

@@ -1,12 +1,17 @@
 """The parameter groups of a jump: each a frozen dataclass that validates its fields.
 
-Errors name the flat parameter (:data:`sim.parameters.FLAT`), its value and its range.
+A field's flat name (:data:`sim.parameters.FLAT`, the CLI's and ``summary.json``'s) is its
+group's ``flat_prefix`` and its name, or the ``flat`` of its metadata where it has another; a
+field with ``per_segment`` in its metadata is a tuple with one flat name per segment
+(``<name>_<segment>``). Errors name the flat parameter, its value and its range.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -35,8 +40,24 @@ def _in_range(name: str, value, lo: float, hi: float, expected: str) -> None:
     _require(_finite(value) and lo <= value <= hi, name, value, expected)
 
 
+class Group:
+    """What the groups share: the flat names of their fields."""
+
+    flat_prefix: ClassVar[str] = ""
+
+    @classmethod
+    def flat_name(cls, attribute: str, segment: str | None = None) -> str:
+        """The flat name of the field ``attribute`` (of one ``segment``'s element)."""
+        found = next(f for f in dataclasses.fields(cls) if f.name == attribute)  # type: ignore[arg-type]
+        name = found.metadata.get("flat", cls.flat_prefix + attribute)
+        return name if segment is None else f"{name}_{segment}"
+
+    def _check(self, attribute: str, lo: float, hi: float, expected: str) -> None:
+        _in_range(self.flat_name(attribute), getattr(self, attribute), lo, hi, expected)
+
+
 @dataclass(frozen=True)
-class PushOffParameters:
+class PushOffParameters(Group):
     """The push-off: crouch, COM profile (the paper's Eq. 7) and the controllers' constants.
 
     Attributes:
@@ -55,7 +76,7 @@ class PushOffParameters:
     c2: float = 1.0
     C1: float = -1.2
     jump_height: float = 0.35
-    duration: float = 0.28
+    duration: float = field(default=0.28, metadata={"flat": "pushoff_duration"})
     stroke: float = 0.38
     kp_x: float = 0.0
     kd_x: float = 0.0
@@ -66,16 +87,16 @@ class PushOffParameters:
             isinstance(crouch, tuple | list | np.ndarray)
             and len(crouch) == 3
             and all(_finite(x) for x in crouch),
-            "crouch",
+            self.flat_name("crouch"),
             crouch,
             "three finite joint angles [rad]",
         )
         object.__setattr__(self, "crouch", tuple(crouch))
         for name in ("c1", "c2", "C1"):
             value = getattr(self, name)
-            _require(_finite(value), name, value, "a finite constant")
+            _require(_finite(value), self.flat_name(name), value, "a finite constant")
         for name in ("kp_x", "kd_x"):
-            _in_range(name, getattr(self, name), 0.0, 1e5, GAIN_RANGE)
+            self._check(name, 0.0, 1e5, GAIN_RANGE)
         self.profile()  # validates the jump height against stroke and duration
 
     def profile(self, z0: float = 0.0) -> VerticalProfile:
@@ -84,23 +105,25 @@ class PushOffParameters:
 
 
 @dataclass(frozen=True)
-class FlightParameters:
+class FlightParameters(Group):
     """Flight: the joint PD that brings the joints to rest at the take-off posture.
 
     Attributes:
         kp, kd: joint PD gains [1/s^2], [1/s] (flat names ``flight_kp``, ``flight_kd``).
     """
 
+    flat_prefix = "flight_"
+
     kp: float = 400.0
     kd: float = 40.0
 
     def __post_init__(self):
-        _in_range("flight_kp", self.kp, 0.0, 1e5, GAIN_RANGE)
-        _in_range("flight_kd", self.kd, 0.0, 1e5, GAIN_RANGE)
+        self._check("kp", 0.0, 1e5, GAIN_RANGE)
+        self._check("kd", 0.0, 1e5, GAIN_RANGE)
 
 
 @dataclass(frozen=True)
-class LandingParameters:
+class LandingParameters(Group):
     """Touchdown and landing: the impact model and the landing controller's gains.
 
     Flat names are ``landing_<field>``, except ``impact_joints``.
@@ -116,6 +139,8 @@ class LandingParameters:
             impact: the toe stops, the joints fly; the light foot then spins flat).
     """
 
+    flat_prefix = "landing_"
+
     kp_x: float = 100.0
     kd_x: float = 40.0
     kl_x: float = -20.0
@@ -125,25 +150,25 @@ class LandingParameters:
     kp_posture: float = 16.0
     kd_posture: float = 8.0
     posture_weight: float = 0.05
-    impact_joints: str = "locked"
+    impact_joints: str = field(default="locked", metadata={"flat": "impact_joints"})
 
     def __post_init__(self):
         for name in ("kp_x", "kd_x", "kp_z", "kd_z", "kp_posture", "kd_posture"):
-            _in_range(f"landing_{name}", getattr(self, name), 0.0, 1e5, GAIN_RANGE)
-        _in_range("landing_kl_x", self.kl_x, -1e4, 0.0, "a gain in [-1e4, 0]")
-        _in_range("landing_depth", self.depth, 0.0, 0.5, "a depth in [0, 0.5] m")
+            self._check(name, 0.0, 1e5, GAIN_RANGE)
+        self._check("kl_x", -1e4, 0.0, "a gain in [-1e4, 0]")
+        self._check("depth", 0.0, 0.5, "a depth in [0, 0.5] m")
         _require(
             self.impact_joints in ("locked", "free"),
-            "impact_joints",
+            self.flat_name("impact_joints"),
             self.impact_joints,
             "'locked' or 'free'",
         )
         weight = self.posture_weight
-        _require(_finite(weight) and weight > 0, "landing_posture_weight", weight, "> 0")
+        _require(_finite(weight) and weight > 0, self.flat_name("posture_weight"), weight, "> 0")
 
 
 @dataclass(frozen=True)
-class IntegrationParameters:
+class IntegrationParameters(Group):
     """The control step and the RK4 steps in it (the torques are held over all of them).
 
     Attributes:
@@ -153,25 +178,23 @@ class IntegrationParameters:
     """
 
     dt: float = 1e-3
-    flight_substeps: int = 4
+    flight_substeps: int = field(default=4, metadata={"flat": "substeps"})
     stance_substeps: int = 1
 
     def __post_init__(self):
-        _in_range("dt", self.dt, 1e-5, 1e-2, "a step in [1e-5, 1e-2] s")
-        for name, value in (
-            ("substeps", self.flight_substeps),
-            ("stance_substeps", self.stance_substeps),
-        ):
+        self._check("dt", 1e-5, 1e-2, "a step in [1e-5, 1e-2] s")
+        for name in ("flight_substeps", "stance_substeps"):
+            value = getattr(self, name)
             _require(
                 isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 64,
-                name,
+                self.flat_name(name),
                 value,
                 "an integer in [1, 64]",
             )
 
 
 @dataclass(frozen=True)
-class LimitParameters:
+class LimitParameters(Group):
     """The limits of the inverse-dynamics QP (``--limits``): off by default (the paper's runs).
 
     With ``enabled``, push-off and landing run :class:`wbc.ContactQPController` on the floating
@@ -190,21 +213,25 @@ class LimitParameters:
             runs, and ``rate * dt = 0.25`` keeps the sampled barrier free of overshoot.
     """
 
-    enabled: bool = False
+    enabled: bool = field(default=False, metadata={"flat": "limits"})
     effort_scale: float = 1.0
-    range_rate: float = 250.0
+    range_rate: float = field(default=250.0, metadata={"flat": "limit_range_rate"})
 
     def __post_init__(self):
-        _require(isinstance(self.enabled, bool), "limits", self.enabled, "True or False")
-        _in_range("effort_scale", self.effort_scale, 1e-3, 10.0, "a scale in [0.001, 10]")
-        _in_range("limit_range_rate", self.range_rate, 1e-3, 1e4, "a rate in (0, 1e4] 1/s")
+        _require(
+            isinstance(self.enabled, bool), self.flat_name("enabled"), self.enabled, "True or False"
+        )
+        self._check("effort_scale", 1e-3, 10.0, "a scale in [0.001, 10]")
+        self._check("range_rate", 1e-3, 1e4, "a rate in (0, 1e4] 1/s")
 
 
 SEGMENTS = ("foot", "shank", "thigh", "trunk")
+_ONES = (1.0, 1.0, 1.0, 1.0)
+_PER_SEGMENT = {"per_segment": True}
 
 
 @dataclass(frozen=True)
-class PlantParameters:
+class PlantParameters(Group):
     """The simulated body where it differs from the controller's model (model error).
 
     Each factor scales one segment of the *plant* (the body the simulator integrates, its
@@ -214,16 +241,19 @@ class PlantParameters:
     thigh, trunk; what each factor does is :class:`wbc.robot.BodyScales`.
     """
 
-    mass: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    length: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    inertia: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    flat_prefix = "plant_"
+
+    mass: tuple[float, float, float, float] = field(default=_ONES, metadata=_PER_SEGMENT)
+    length: tuple[float, float, float, float] = field(default=_ONES, metadata=_PER_SEGMENT)
+    inertia: tuple[float, float, float, float] = field(default=_ONES, metadata=_PER_SEGMENT)
 
     def __post_init__(self):
         for kind in ("mass", "length", "inertia"):
             factors = tuple(getattr(self, kind))
-            _require(len(factors) == len(SEGMENTS), f"plant_{kind}", factors, "four factors")
+            _require(len(factors) == len(SEGMENTS), self.flat_name(kind), factors, "four factors")
             for segment, value in zip(SEGMENTS, factors, strict=True):
-                _in_range(f"plant_{kind}_{segment}", value, 0.1, 10.0, "a factor in [0.1, 10]")
+                name = self.flat_name(kind, segment)
+                _in_range(name, value, 0.1, 10.0, "a factor in [0.1, 10]")
             object.__setattr__(self, kind, tuple(float(x) for x in factors))
 
     @property
@@ -239,7 +269,7 @@ class PlantParameters:
 
 
 @dataclass(frozen=True)
-class SensorParameters:
+class SensorParameters(Group):
     """Joint-sensor noise: what the controllers read is the state plus seeded Gaussian noise.
 
     At each control step the four angles (α, β, γ, δ) and their rates the controller reads
@@ -254,12 +284,12 @@ class SensorParameters:
     noise_seed: int = 0
 
     def __post_init__(self):
-        _in_range("noise_q", self.noise_q, 0.0, 0.5, "a standard deviation in [0, 0.5] rad")
-        _in_range("noise_v", self.noise_v, 0.0, 50.0, "a standard deviation in [0, 50] rad/s")
+        self._check("noise_q", 0.0, 0.5, "a standard deviation in [0, 0.5] rad")
+        self._check("noise_v", 0.0, 50.0, "a standard deviation in [0, 50] rad/s")
         seed = self.noise_seed
         _require(
             isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and 0 <= seed < 2**63,
-            "noise_seed",
+            self.flat_name("noise_seed"),
             seed,
             "an integer >= 0",
         )
@@ -272,7 +302,7 @@ class SensorParameters:
 
 
 @dataclass(frozen=True)
-class HumanFootParameters:
+class HumanFootParameters(Group):
     """The human foot (``--foot human``, :mod:`sim.human`): the flat start and the landing.
 
     Flat names ``human_<field>``; in ``summary.json``'s ``parameters`` only for a human-foot run.
@@ -286,6 +316,8 @@ class HumanFootParameters:
             orientation is nearly kept in flight).
     """
 
+    flat_prefix = "human_"
+
     knee: float = -1.3
     hip: float = 1.7
     shift: float = 1.5
@@ -298,8 +330,8 @@ class HumanFootParameters:
     def __post_init__(self):
         for name in ("knee", "hip", "landing_knee", "landing_hip"):
             value = getattr(self, name)
-            _require(_finite(value), f"human_{name}", value, "a finite angle [rad]")
-        _in_range("human_shift", self.shift, 0.05, 2.0, "a duration in [0.05, 2] s")
-        _in_range("human_touchdown_pitch", self.touchdown_pitch, 0.0, 1.0, "a pitch in [0, 1] rad")
+            _require(_finite(value), self.flat_name(name), value, "a finite angle [rad]")
+        self._check("shift", 0.05, 2.0, "a duration in [0.05, 2] s")
+        self._check("touchdown_pitch", 0.0, 1.0, "a pitch in [0, 1] rad")
         for name in ("kp_x", "kd_x"):
-            _in_range(f"human_{name}", getattr(self, name), 0.0, 1e5, GAIN_RANGE)
+            self._check(name, 0.0, 1e5, GAIN_RANGE)
