@@ -13,12 +13,9 @@ the rows and the summary.
 Integrator (:mod:`sim.integrator`): classical fourth-order Runge-Kutta (RK4) on the forward
 dynamics (Pinocchio's ABA), with the torques held over each control step; each control step dt
 is integrated in ``JumpParameters.integration.flight_substeps`` RK4 steps in flight (default 4)
-and ``stance_substeps`` in stance (default 1). Flight needs the 4 substeps to conserve angular
-momentum about the COM (at dt = 1 ms: 6e-10 relative with 4, 1e-8 with 2, 2e-7 with 1). The
-stance phases have no such invariant and one RK4 step per 1 ms changes the default jump by
-< 6e-5 in any CSV state column and its height by 5e-8 m against 4 substeps, for a quarter of the
-ABA calls (each RK4 step is four ABA calls, three where the first stage reuses the acceleration
-the step already has, and ~20 small numpy operations: see ``docs/performance.md``).
+and ``stance_substeps`` in stance (default 1): flight needs them to conserve angular momentum
+about the COM, stance has no such invariant and one step changes the jump by far less than the
+columns' precision, for a quarter of the ABA calls (docs/tolerances.md).
 """
 
 from __future__ import annotations

@@ -17,9 +17,8 @@ A matrix whose 2-norm condition number exceeds :data:`CONDITION_THRESHOLD` raise
 half of its 16 digits, and the accelerations are dominated by rounding.
 
 The matrices are 2x2 or 3x3, so they are inverted in plain Python floats (adjugate over
-determinant, one step of iterative refinement): numpy's per-call overhead (``np.linalg.solve``
-~3.5 µs, ``np.linalg.cond`` ~9 µs on the benchmark machine) is far above the few dozen
-multiplications. The 2-norm condition number is ``σ_max(M) / σ_min(M) =
+determinant, one step of iterative refinement): numpy's per-call overhead is far above the few
+dozen multiplications (docs/tolerances.md). The 2-norm condition number is ``σ_max(M) / σ_min(M) =
 sqrt(λ_max(MᵀM) · λ_max(M⁻ᵀM⁻¹))``, both largest eigenvalues of a symmetric 2x2 / 3x3 matrix in
 closed form (well conditioned, unlike the smallest one of ``MᵀM``). Where that estimate exceeds
 :data:`FAST_PATH_CONDITION` (near-singular matrices) the check and the solve are LAPACK's

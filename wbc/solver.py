@@ -44,24 +44,20 @@ class SolverSettings:
     Attributes:
         eps_abs: absolute tolerance (``eps_rel`` is 0).
         max_iter: iteration limit.
-        rho: proximal step of the main QP. With ``mu_eq`` below ProxSuite's defaults (1e-6,
-            1e-3), the equality-constrained problems of a task stack converge in 1-3 ALM
-            iterations instead of 3-6, and closer to the closed form. The least-squares fallback
-            keeps ProxSuite's defaults, which its search needs.
+        rho: proximal step of the main QP; with ``mu_eq`` below ProxSuite's defaults, a task
+            stack's equality-constrained problems converge in fewer iterations and closer to
+            the closed form. The least-squares fallback keeps the defaults its search needs.
         mu_eq: equality penalty of the main QP.
         hard_residual_factor: a "solved" answer whose hard rows miss by more than this times
             ``eps_abs`` (scaled by ``max(1, |b|_inf)``) is reported as least squares.
-        eps_dual_inf: ProxSuite's dual-infeasibility tolerance (its default is 1e-4). A task
-            stack's Hessian is positive definite but can have an eigenvalue far below 1e-4 (a
-            damping of 1e-6 on a rank-deficient stack): with ProxSuite's default two thirds of
-            such solves end as "dual infeasible", which they are not; at 1e-8 none does.
-        mu_in: inequality penalty of the main QP (ProxSuite's default is 1e-1). With the
-            default, a contact QP whose torque limits are near their bounds can end as "primal
-            infeasible" when it is not (measured: an effort scale of 0.6 at a push-off state);
-            at 1e-4 it solves in 3 iterations.
-        eps_primal_inf: ProxSuite's primal-infeasibility tolerance (its default, 1e-4). The
-            contact QP uses 1e-8 (:mod:`wbc.backends.contact_base`): at 1e-4 ProxSuite called
-            a feasible, torque- and friction-limited second stage "primal infeasible".
+        eps_dual_inf: ProxSuite's dual-infeasibility tolerance: below its default (1e-4) since
+            a stack's Hessian can have an eigenvalue far below 1e-4 and is not dual infeasible.
+        mu_in: inequality penalty of the main QP: below its default (1e-1), at which a contact
+            QP near its torque limits can be called "primal infeasible" when it is not.
+        eps_primal_inf: ProxSuite's primal-infeasibility tolerance (its default, 1e-4); the
+            contact QP uses 1e-8 (:mod:`wbc.backends.contact_base`).
+
+    Each value's measurements: ``docs/tolerances.md``.
     """
 
     eps_abs: float = 1e-11

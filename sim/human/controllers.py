@@ -45,7 +45,7 @@ ankle, which the flat crouch leaves near its dorsiflexion limit."""
 
 REST_KP, REST_KD = 64.0, 16.0
 """The flat landing's posture gains [1/s^2], [1/s] (critically damped at 8 rad/s): it comes to
-rest within ~2 s of the heel strike (measured: 1.86 s; 2.0 s at the landing's 16, 8)."""
+rest within ~2 s of the heel strike (docs/tolerances.md)."""
 
 LANDING_ANKLE_WEIGHT = 10.0
 """Weight of the flat landing's ankle posture task: the landing sinks in the knee and the hip,

@@ -22,11 +22,9 @@ PITCH = 2
 """The index of the foot's pitch α in the floating model's ``q`` and ``v``."""
 
 EPS_ABS = 1e-8
-"""ProxSuite's absolute tolerance in the human foot's QPs. Right after an impact with the
-joints free the dynamics' rows are ~1e4 (N, m/s^2): at the default 1e-11 ProxSuite's verdict on
-a feasible first solve there ("primal infeasible", or solved) was decided by rounding and
-changed from run to run (measured: 2 of 6 identical runs); at 1e-8 (1e-12 relative) it solves
-in ~7 iterations every time."""
+"""ProxSuite's absolute tolerance in the human foot's QPs: right after an impact the dynamics'
+rows are ~1e4, and at the default 1e-11 the verdict on a feasible solve there is decided by
+rounding, from run to run; at 1e-8 (1e-12 relative) it solves every time (docs/tolerances.md)."""
 
 
 def heel_distance(models: JumperModels) -> float:

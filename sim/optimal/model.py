@@ -35,8 +35,7 @@ RANGE_MARGIN = 1e-3
 FORCE_MARGIN = 0.05
 """The normal force the penalty asks at least [body weights], and friction at ``μ (1 - margin)``:
 5 % inside the cone, so that the optimum stays trackable where the simulator's steps differ
-from the nodes (at 1e-3 box-FDDP stopped at its iteration limit at 10, 6 and 2 ms nodes and
-the tracked runs fell in the push-off)."""
+from the nodes (docs/tolerances.md)."""
 
 TAKEOFF_FORCE = FORCE_MARGIN
 """The last node's normal force at most [body weights]: with the margin, the push-off ends at

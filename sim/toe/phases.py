@@ -97,8 +97,7 @@ class ToeStance(HybridPhase):
         QP (``--limits``) nothing is withheld either (a passive toe has no moment variable) and
         the QP's q̈ and toe force satisfy the floating dynamics with the applied torques (its
         ``dynamics_residual``, ~1e-12): they are the acceleration and the ground force, ABA and
-        the RNEA skipped (measured over the four ``--limits`` jumps of both contacts and efforts
-        1 and 0.7: ABA's q̈ within 5e-13 relative, the RNEA's force within 3e-10). With a model
+        the RNEA skipped (ABA's would agree to rounding: docs/tolerances.md). With a model
         error (a plant unlike the model, noisy sensors) neither stands: the plant's ABA and
         ground force always run.
         """

@@ -16,10 +16,8 @@ from ..solver import SolverSettings, SolveStatus
 from .base import QPResult
 
 EPS_PRIMAL_INF = 1e-8
-"""ProxSuite's primal-infeasibility tolerance in both stages of the contact QP. Measured on 57
-feasible random second stages (daqp finds their points): at ProxSuite's 1e-4 one ended as
-"primal infeasible", at 1e-8 none (median 2 iterations, at most 16); at 1e-12 truly infeasible
-problems run to the iteration limit (5x slower)."""
+"""ProxSuite's primal-infeasibility tolerance in both stages of the contact QP: at its default,
+1e-4, a feasible second stage can end as "primal infeasible" (measured: docs/tolerances.md)."""
 
 
 def contact_settings(settings: SolverSettings) -> SolverSettings:
@@ -29,14 +27,10 @@ def contact_settings(settings: SolverSettings) -> SolverSettings:
 
 RETRY_EPS_PRIMAL_INF = 1e-6
 """ProxSuite's primal-infeasibility tolerance of the first stage's retry (ProxSuite's defaults
-after the settings failed). At :data:`EPS_PRIMAL_INF` an infeasible first stage (hard tasks the
-limits cannot give) ran to the iteration limit before a verdict: 18 ms a tick, where the
-settings had said "infeasible" in 2 iterations (the benchmark's problem at half the efforts).
-At 1e-6: 7 iterations. Measured on 602 first stages (the benchmark's 200 states, efforts
-x 0.2-0.8) and checked with daqp: at 1e-6 every verdict right (536 infeasible, 66 solved); at
-1e-8 the same, but 25 of the infeasible ones undecided after 1000 iterations. A wrong verdict
-here would only send the tick to the second stage (least squares); the second stage, which
-decides LimitsInfeasible, keeps 1e-8."""
+after the settings failed): at :data:`EPS_PRIMAL_INF` an infeasible first stage runs to the
+iteration limit before its verdict; at 1e-6 it has one in a few iterations, and every verdict
+checked with daqp was right (docs/tolerances.md). A wrong one would only send the tick to the
+second stage, which decides ``LimitsInfeasible`` at 1e-8."""
 
 
 def retry_settings(settings: SolverSettings) -> SolverSettings:
@@ -46,9 +40,8 @@ def retry_settings(settings: SolverSettings) -> SolverSettings:
 
 PIVOT_RATIO_MIN = 1e-10
 """Stage 0 answers only where its LU's pivots ``|u_ii|`` are all at least this times the largest:
-a unique minimizer. Measured: the jumper's push-off and landing QPs 1e-4; a singular system
-(rank-deficient hard rows, or an objective flat along the rows' null space, where the minimizer
-is not unique and ProxSuite's proximal steps pick one near the last answer) 1e-18 and below."""
+a unique minimizer. The jumper's QPs are near 1e-4, singular ones 1e-18 and below
+(docs/tolerances.md)."""
 
 
 ACTIVE_TOLERANCE = 1e-6

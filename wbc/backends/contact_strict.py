@@ -9,8 +9,8 @@ in two steps:
    is active and every level above the last is met exactly (zero is the least a least-squares
    level can reach), and the last level is at its minimum over the points that meet them: the
    lexicographic optimum, no level traded. No conflict, no extra cost. (Stage 1 is not tried:
-   where the levels above the last cannot all be met, its infeasible first stage ran ProxSuite
-   to the iteration limit, 0.3 s a tick.)
+   where the levels above the last cannot all be met, it runs ProxSuite to its iteration limit;
+   docs/tolerances.md.)
 2. **The levels**, where the shortcut has no answer: the dynamics' unactuated rows and the
    contact rows as the equalities, the limits as the inequalities, then each level in turn at its
    least-squares optimum, in the engine (``ContactStack::solve_levels``: each level's
