@@ -11,7 +11,8 @@ implements four things:
   actual acceleration, the ground force (``None`` without contact);
 - :meth:`~HybridPhase.coordinates` and :meth:`~HybridPhase.ground` — its state and its contact
   quantities in the columns of :mod:`sim.schema`, for the recorder;
-- :meth:`~HybridPhase.check` — why it cannot go on at a state (fallen, slipped, at rest);
+- :meth:`~HybridPhase.check` — why it cannot go on at a state (fallen, slipped, a joint out
+  of its range, at rest);
 - :meth:`~HybridPhase.event` — whether the step just taken crossed an event, and if so the
   map to the next phase (:meth:`~HybridPhase.locate` finds the crossing by bisection).
 
@@ -31,7 +32,7 @@ import numpy as np
 from wbc.exceptions import QPError
 
 from .integrator import RK4
-from .schema import Phase, Status, failed_solve
+from .schema import Phase, Status, failed_solve, failed_status
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -130,6 +131,39 @@ class End(NamedTuple):
     reason: str
 
 
+RANGE_TOLERANCE = 1e-9
+"""A joint is out of its URDF range when past it by more than this [rad]."""
+
+
+class JointRanges:
+    """The bounded joints of a model: the first one a state has past its range, if any.
+
+    Every phase checks its rows with it (:meth:`HybridPhase.out_of_range`): a run in which a
+    joint leaves its range ends there as ``range_exceeded``, whatever its phase.
+    """
+
+    def __init__(self, model: pin.Model):
+        self.joints = []
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            if joint.nq != 1:
+                continue
+            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+            if -1e10 < lo or hi < 1e10:  # a bounded joint (Pinocchio: +-max float when none)
+                self.joints.append((model.names[j], joint.idx_q, float(lo), float(hi)))
+
+    def exceeded(self, q, t: float) -> End | None:
+        """``range_exceeded`` at ``q`` and time ``t`` [s], naming the joint; else None."""
+        for name, i, lo, hi in self.joints:
+            value = float(q[i])
+            if not lo - RANGE_TOLERANCE <= value <= hi + RANGE_TOLERANCE:
+                return End(
+                    Status.RANGE_EXCEEDED,
+                    f"{name} at {value:.4f} rad at t = {t:.4f} s, outside its range [{lo}, {hi}]",
+                )
+        return None
+
+
 class HybridPhase(abc.ABC):
     """One phase: its model and data, controller, RK4 step, events and map to the next phase.
 
@@ -175,6 +209,7 @@ class HybridPhase(abc.ABC):
         self.integrator = RK4(model, substeps)
         self.step = self.integrator.step
         self.zero_v = np.zeros(model.nv)  # a · 0 is NaN iff a has a NaN or an infinity
+        self.ranges = JointRanges(model)
         # bound once: Pinocchio overwrites these in place
         self.com_position = self.data.com[0]
         self.com_velocity = self.data.vcom[0]
@@ -193,8 +228,16 @@ class HybridPhase(abc.ABC):
         """``(zmp_x, grf_x, grf_z, tau_alpha_required)`` of the schema for these controls."""
 
     def check(self, t: float, q, v, com: list, vcom: list, controls: Controls) -> End | None:
-        """Why the jump cannot go on at this state (an :class:`End`), or None."""
-        return None
+        """Why the jump cannot go on at this state (an :class:`End`), or None.
+
+        By default a joint out of its range (:meth:`out_of_range`); a phase that checks more
+        calls it among its own checks.
+        """
+        return self.out_of_range(q, t)
+
+    def out_of_range(self, q, t: float) -> End | None:
+        """``range_exceeded`` where a joint of this phase's model is past its URDF range."""
+        return self.ranges.exceeded(q, t)
 
     @abc.abstractmethod
     def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
@@ -225,7 +268,7 @@ class HybridPhase(abc.ABC):
             tau, a = controls.tau, controls.a
             com, vcom = record(self, t, q, v, controls)
             if not math.isfinite(a.dot(zero_v)):
-                return End(Status.FALLEN, f"non-finite acceleration at t = {t:.4f} s")
+                return End(Status.SOLVER_FAILED, f"non-finite acceleration at t = {t:.4f} s")
             end = check(t, q, v, com, vcom, controls)
             if end is not None:
                 return end
@@ -268,4 +311,4 @@ class HybridPhase(abc.ABC):
 
 def _infeasible(t: float, exc: QPError) -> End:
     """The end of a run whose controller's QP has no answer (limits that cannot be met)."""
-    return End(Status.FALLEN, failed_solve(exc, f"at t = {t:.4f} s"))
+    return End(failed_status(exc), failed_solve(exc, f"at t = {t:.4f} s"))

@@ -12,8 +12,8 @@ import pinocchio as pin
 from wbc.robot import JOINT_NAMES, JumperModels
 
 from .parameters import MODEL_ERROR_KEYS, SCENARIO_KEYS, JumpParameters
-from .result import JumpSummary
-from .schema import COLUMNS, Phase, Status
+from .result import JumpSummary, target_missed
+from .schema import COLUMNS, FAILED, Phase, Status
 
 if TYPE_CHECKING:  # hybrid.py imports this module
     from .hybrid import HybridPhase
@@ -161,12 +161,12 @@ class Recorder:
         """The summary of the run that ended with ``end``; marks the last row.
 
         The last row becomes ``rest`` when landed, ``fallen`` when fallen; a run cut at
-        ``t_max`` (timed out) or that slipped keeps its phase. A run that failed (fell or
-        slipped) ended at its last row, the state past the event: the statistics are of the
-        rows before it (the physical part of the run), and that row is the summary's
-        ``failing_row``, column by column, as it is in the CSV.
+        ``t_max`` (timed out) or that failed otherwise keeps its phase. A run that failed
+        (:data:`sim.schema.FAILED`) ended at its last row, the state past the event: the
+        statistics are of the rows before it (the physical part of the run), and that row is
+        the summary's ``failing_row``, column by column, as it is in the CSV.
         """
-        failed = end.status in (Status.FALLEN, Status.SLIPPED)
+        failed = end.status in FAILED
         stats = self._statistics(failed)
         active_limits, pushoff_residual = self._limit_statistics()
         last = self.rows[-1]
@@ -181,6 +181,7 @@ class Recorder:
         else:
             apex = None
         p = self.params
+        missed, shortfall = target_missed(jump_height, p.push_off.jump_height)
         return JumpSummary(
             controller=self.controller,
             solver=self.solver,
@@ -198,6 +199,8 @@ class Recorder:
             jump_height=jump_height,
             measured_jump_height=jump_height,
             requested_jump_height=p.push_off.jump_height,
+            target_missed=missed,
+            height_shortfall=shortfall,
             effort_limit=_per_joint(self.models.effort_limit),
             duration=last[0],
             steps=len(self.rows),

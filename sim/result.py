@@ -29,6 +29,24 @@ HUMAN_SUMMARY_KEYS = (
 )
 """The summary keys of a ``--foot human`` run (absent from the toe-only runs' ``summary.json``)."""
 
+TARGET_TOLERANCE = 0.05
+"""A run misses its target when its measured jump height is more than this fraction under the
+requested one (``target_missed``)."""
+
+
+def target_missed(
+    measured: float | None, requested: float | None
+) -> tuple[bool | None, float | None]:
+    """``(target_missed, height_shortfall)``: the flag and ``requested - measured`` [m].
+
+    A run with no flight (no measured height) missed it by all of it; a run with no requested
+    height (None) has neither.
+    """
+    if requested is None:
+        return None, None
+    shortfall = requested - (0.0 if measured is None else measured)
+    return bool(shortfall > TARGET_TOLERANCE * requested), float(shortfall)
+
 
 @dataclass
 class JumpSummary:
@@ -46,6 +64,9 @@ class JumpSummary:
             requested_jump_height: the push-off profile's height asked for (the parameter
             ``jump_height``) [m]. jump_height: the measured one under its old name, kept
             for one release (deprecated: it read as the parameter of the same name).
+        target_missed: the measured height is more than :data:`TARGET_TOLERANCE` (5 %) under
+            the requested one, whatever the status; height_shortfall: requested minus
+            measured [m] (the whole request where there was no flight).
         pushoff_max_abs_com_x: max |x_com - x_F| in push-off [m].
         pushoff_max_abs_tau_alpha: max |toe torque| applied in push-off [N m]; ``_required``:
             asked for.
@@ -114,6 +135,8 @@ class JumpSummary:
     landing_peak_grf_z_bw: float | None = None
     measured_jump_height: float | None = None
     requested_jump_height: float | None = None
+    target_missed: bool | None = None
+    height_shortfall: float | None = None
     urdf: str | None = None
     urdf_sha256: str | None = None
 

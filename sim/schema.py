@@ -33,13 +33,39 @@ PHASE_NAMES: tuple[str, ...] = tuple(phase.value for phase in Phase)
 
 
 class Status(enum.StrEnum):
-    """How a jump ended (``summary.json``'s ``status``)."""
+    """How a jump ended (``summary.json``'s ``status``); ``reason`` says what and when."""
 
     LANDED = "landed"
+    """Came to rest, balanced."""
     FALLEN = "fallen"
+    """Toppled or collapsed: the COM left the support, the foot rotated over, no take-off."""
     SLIPPED = "slipped"
+    """The ground force left the friction cone."""
     TIMED_OUT = "timed_out"
-    """Not at rest by ``t_max`` (and not fallen or slipped): the run was cut, not failed."""
+    """Not at rest by ``t_max`` (and not failed): the run was cut, not failed."""
+    RANGE_EXCEEDED = "range_exceeded"
+    """A joint left its URDF range (the reason names the joint, its angle and the time)."""
+    LIMITS_INFEASIBLE = "limits_infeasible"
+    """The controller's limits cannot all be met (:class:`wbc.LimitsInfeasible`)."""
+    SOLVER_FAILED = "solver_failed"
+    """The controller's QP had no answer while its limits have a point, or a non-finite one."""
+
+
+FAILED = frozenset(
+    {
+        Status.FALLEN,
+        Status.SLIPPED,
+        Status.RANGE_EXCEEDED,
+        Status.LIMITS_INFEASIBLE,
+        Status.SOLVER_FAILED,
+    }
+)
+"""The statuses of a run that failed: it ended at the state past its failure (the last row)."""
+
+
+def failed_status(exc: QPError) -> Status:
+    """The status of a run whose controller's QP had no answer: the limits', or the solver's."""
+    return Status.LIMITS_INFEASIBLE if isinstance(exc, LimitsInfeasible) else Status.SOLVER_FAILED
 
 
 def failed_solve(exc: QPError, when: str) -> str:

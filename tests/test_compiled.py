@@ -331,17 +331,43 @@ def test_landing_controller_agrees(models, rng):
         assert b.com_x.acceleration == pytest.approx(a.com_x.acceleration, abs=1e-10)
 
 
-def test_flight_controller_agrees(models, rng, monkeypatch):
+@pytest.mark.parametrize("range_rate", [0.0, 250.0])
+def test_flight_controller_agrees(models, rng, monkeypatch, range_rate):
     posture = np.array([0.4, -1.5, 1.2])
-    compiled = FlightController(models, posture, 400.0, 40.0)
+    compiled = FlightController(models, posture, 400.0, 40.0, range_rate)
     use_reference(monkeypatch)
-    python = FlightController(models, posture, 400.0, 40.0)
+    python = FlightController(models, posture, 400.0, 40.0, range_rate)
+    free = FlightController(models, posture, 400.0, 40.0)
+    clamped = 0
     for _ in range(50):
         q = rng.uniform(-1.0, 1.0, 6)
-        v = rng.normal(size=6)
+        v = rng.normal(scale=10.0, size=6)
         (a1, t1), (a2, t2) = python(q, v, 0.0), compiled(q, v, 0.0)
         close(a2, a1, 1e-12)
         close(t2, t1, 1e-12)
+        clamped += int(np.any(np.abs(a1[3:] - free(q, v, 0.0)[0][3:]) > 1e-9))
+    assert (clamped > 5) == (range_rate > 0)  # the barrier binds at some of these states
+
+
+def test_the_flight_stops_a_joint_before_its_range_ends(models):
+    """The default com-zmp take-off: the ankle leaves at -0.705 rad and -18 rad/s towards its
+    stop at -0.873 (before the barrier it reached -1.03 in flight). Integrated through the
+    flight, every joint stays in its range and under its velocity limit, every torque within
+    its effort, and the ankle's, which stops the light foot, under a tenth of its own."""
+    import sim
+
+    result = sim.simulate("com-zmp", "qp", "ideal", t_max=0.6)
+    flight = result.phase_mask("flight")
+    lower, upper = models.lower_limit, models.upper_limit
+    q = np.column_stack([result.column(f"q_{j}") for j in ("beta", "gamma", "delta")])
+    v = np.column_stack([result.column(f"v_{j}") for j in ("beta", "gamma", "delta")])
+    tau = np.column_stack([result.column(f"tau_{j}") for j in ("beta", "gamma", "delta")])
+    assert flight.sum() > 100
+    assert q[flight, 0].min() < -0.86  # it does approach the stop
+    assert np.all(q[flight] >= lower - 1e-9) and np.all(q[flight] <= upper + 1e-9)
+    assert np.all(np.abs(v[flight]) <= 25.0 + 1e-9)  # the URDF's velocity limits
+    assert np.all(np.abs(tau[flight]) <= models.effort_limit)
+    assert np.all(np.abs(tau[flight, 0]) <= 0.1 * models.effort_limit[0])
 
 
 # -- integrator -----------------------------------------------------------------------------
@@ -391,18 +417,22 @@ def test_whole_jump_same_csv(monkeypatch):
     assert compiled.summary["jump_height"] == pytest.approx(python.summary["jump_height"], 1e-9)
 
 
-def test_unstable_flight_ends_as_fallen_on_both_backends(monkeypatch):
-    # a flight PD stiff enough to make RK4 diverge: the state turns non-finite in flight, and
-    # the simulator ends the jump with a status, on the engine (its flight controls refuse a
-    # non-finite state; the controller then answers NaN) as on the references (NaN throughout)
+def test_a_flight_pd_past_the_efforts_ends_in_the_qp_on_both_backends(monkeypatch):
+    # a flight PD stiff enough to have made RK4 diverge (before issue 27 the state turned
+    # non-finite in flight and the run "fell"): its torques are past the efforts at the
+    # take-off, so the flight's QP within the efforts takes the tick, and its 2e6 rad/s^2
+    # target ends the run there, on the engine as on the references, with the QP's failure
     outcomes = []
     for reference in (False, True):
         if reference:
             use_reference(monkeypatch)
         r = simulate("com-zmp", "closed-form", "ideal", flight_kd=1e5)
-        outcomes.append((r.status, r.summary["reason"]))
-    assert outcomes[0] == outcomes[1]
-    assert outcomes[0][0] == "fallen" and "non-finite" in outcomes[0][1]
+        outcomes.append((r.status, r.summary["duration"]))
+    # each at the take-off (0.28 s; the references' QP already fails in the step's event)
+    for status, end in outcomes:
+        assert status in ("solver_failed", "limits_infeasible")
+        assert 0.279 - 1e-9 <= end <= 0.28
+
 
 
 def test_solve_prepared_before_prepare(models):

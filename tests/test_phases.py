@@ -21,6 +21,8 @@ SUMMARY_KEYS = {
     "effort_limit", "duration", "steps", "urdf", "urdf_sha256",
     # issue 30: the heights by the names that say which they are (jump_height stays a release)
     "measured_jump_height", "requested_jump_height",
+    # issue 27: whether it rose more than 5 % short of the request, and by how much
+    "target_missed", "height_shortfall",
 }  # fmt: skip
 
 
@@ -95,9 +97,21 @@ def test_a_run_cut_before_take_off(models):
     assert r.summary["min_normal_force"] == r.column("grf_z").min()
 
 
-def test_the_row_of_a_non_finite_acceleration_is_not_in_the_statistics(models):
-    params = JumpParameters(flight_kd=1e5)  # RK4 diverges in flight
-    r = Simulator("com-zmp", "closed-form", "ideal", params, models).run()
+def test_the_row_of_a_non_finite_acceleration_is_not_in_the_statistics(models, monkeypatch):
+    # a flight controller whose answer turns non-finite after a few steps (before issue 27 a
+    # flight PD with kd = 1e5 made RK4 diverge; the flight now keeps within the efforts)
+    import sim.toe.phases as phases
+
+    original = phases.Flight.evaluate
+
+    def diverging(self, q, v, t):
+        controls = original(self, q, v, t)
+        if t - self.start > 0.01:
+            controls.a[:] = np.nan
+        return controls
+
+    monkeypatch.setattr(phases.Flight, "evaluate", diverging)
+    r = Simulator("com-zmp", "closed-form", "ideal", JumpParameters(), models).run()
     assert r.summary["reason"].startswith("non-finite acceleration")
     assert not np.isfinite(r.column("a_delta")[-1])
     hip = np.abs(r.column("tau_delta"))

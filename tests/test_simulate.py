@@ -39,7 +39,9 @@ def test_com_only(runs):
     assert s["pushoff_max_abs_com_x"] <= 1e-3
     assert s["pushoff_max_abs_tau_alpha"] >= 10.0
     phys = runs("com", "physical")
-    assert phys.status in ("fallen", "slipped")
+    # the ankle passes its stop before the body falls (issue 27: range_exceeded, which the
+    # stance's 0.05 rad margin had let through as "fallen" or "slipped" later)
+    assert phys.status in ("fallen", "slipped", "range_exceeded")
     # no vertical jump: it never takes off, or leaves with drift or rotation
     if phys.summary["takeoff_time"] is not None:
         assert abs(phys.summary["takeoff_com_velocity"][0]) > 0.05
@@ -326,10 +328,12 @@ def test_summary_keys(runs, tmp_path):
 
 @pytest.mark.parametrize("joint", [1, 2, 3])
 def test_stance_failure_joint_range(models, joint):
-    # a joint just past its URDF range widened by the margin ends the stance, one just inside
-    # does not; the reason names the joint and its range
+    # a joint just past its URDF range ends the stance as range_exceeded (issue 27: it was
+    # "fallen", past a margin of 0.05 rad), one just inside does not; the reason names the
+    # joint, its angle, the time and its range
+    from sim.hybrid import RANGE_TOLERANCE
     from sim.simulator import Simulator
-    from sim.toe.phases import RANGE_MARGIN, PushOff
+    from sim.toe.phases import PushOff
 
     simulator = Simulator("com-zmp", "qp", "ideal", models=models)
     phase = PushOff(simulator._context())
@@ -339,10 +343,11 @@ def test_stance_failure_joint_range(models, joint):
     for delta, fails in ((-1e-6, False), (1e-6, True)):
         q = np.zeros(4)
         q[1:] = np.clip(0.0, models.lower_limit, models.upper_limit)
-        q[joint] = hi + RANGE_MARGIN + delta
-        failure = phase.failure(q, upright, np.zeros(2))
+        q[joint] = hi + RANGE_TOLERANCE + delta
+        failure = phase.failure(q, upright, np.zeros(2), 0.25)
         if fails:
             assert failure is not None and failure[1].startswith(f"{name} at ")
-            assert "outside its range" in failure[1]
+            assert failure[0] == "range_exceeded"
+            assert "at t = 0.2500 s, outside its range" in failure[1]
         elif failure is not None:
             assert "outside its range" not in failure[1]

@@ -239,8 +239,8 @@ class ToeLandingController(ContactStanceController):
     Limits: those of :func:`~sim.toe.limit_controllers.toe_limits` (physical) but the ankle's range:
     after a touchdown with the joints free the light foot slaps down about the toe at ~15 rad/s
     and the ankle dorsiflexes as fast, faster than any barrier the effort limits can hold, for
-    the ~15 ms until the heel strikes and stops it (the phase still ends as fallen if the ankle
-    leaves its range by more than :data:`~sim.toe.phases.RANGE_MARGIN`). Tasks, all soft: the
+    the ~15 ms until the heel strikes and stops it (the run ends as range_exceeded if the ankle
+    leaves its range: :data:`sim.hybrid.RANGE_TOLERANCE`). Tasks, all soft: the
     foot's pitch PD towards :data:`PITCH_TARGET` (weight :data:`PITCH_WEIGHT`), the COM x
     velocity damped, the COM z PD towards the rest height, the posture towards the flat
     crouch.
@@ -292,7 +292,7 @@ class LandingPreparation:
 
     def __init__(self, flight: FlightController, models: JumperModels, pitch: float):
         self.flight = flight
-        self.posture = flight.landing_posture
+        self.posture = self.landing_posture = flight.landing_posture  # turned in place
         self.hip0 = float(self.posture[2])
         self.pitch = float(pitch)
         self.lower, self.upper = models.lower_limit, models.upper_limit

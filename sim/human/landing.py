@@ -42,7 +42,7 @@ class HumanFlight(Flight):
     def __init__(self, context: Context, models: JumperModels, posture, start: float):
         super().__init__(context, models, posture, start)
         inner = self.controller
-        flight = getattr(inner, "flight", inner)  # SaturatedFlight wraps it under the limits
+        flight = getattr(inner, "flight", inner)  # SaturatedFlight wraps it
         pitch = LandingPreparation(flight, context.models, context.params.human.touchdown_pitch)
         if inner is flight:
             self.controller = pitch

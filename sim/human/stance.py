@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from wbc.robot import HEEL_FRAME, JOINT_NAMES, JumperModels
+from wbc.robot import HEEL_FRAME, JumperModels
 
 from ..hybrid import Context, Controls, End, HybridPhase, Transition
 from ..schema import Status
-from ..toe.phases import FZ_TOLERANCE, RANGE_MARGIN, _HeelFrame
+from ..toe.phases import FZ_TOLERANCE, _HeelFrame
 from .foot import heel_distance, split
 
 PULL_N = 1.0
@@ -68,8 +68,6 @@ class FlatStance(HybridPhase):
         self.ground_reaction = wbc.paper.GroundReaction(self.stance, self.stance_data)
         self.heel = _Heel(self.model, self.data)
         self.zero_v = np.zeros(4)
-        self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
-        self.range_hi = [float(x) + RANGE_MARGIN for x in models.upper_limit]
         step = self.integrator.step
         self.step = lambda q, v, tau, h, a=None: step(
             q, v, tau[1:], h, None if a is None else a[1:]
@@ -105,13 +103,13 @@ class FlatStance(HybridPhase):
 
     def check(self, t: float, q, v, com: list, vcom: list, controls: Controls) -> End | None:
         """A failure of the flat stance (:meth:`failure`), else :meth:`settled`."""
-        return self.failure(q, com, controls) or self.settled(t, v, vcom)
+        return self.failure(q, com, controls, t) or self.settled(t, v, vcom)
 
     def settled(self, t: float, v, vcom: list) -> End | None:
         """The end this stance reaches at time ``t`` [s] on its own, or None."""
         return None
 
-    def failure(self, q, com, controls: Controls) -> End | None:
+    def failure(self, q, com, controls: Controls, t: float) -> End | None:
         """Why the flat stance cannot go on."""
         grf = controls.stance_grf
         (_, toe_z), _ = split(grf, float(controls.tau[0]), self.length)
@@ -130,12 +128,7 @@ class FlatStance(HybridPhase):
             return End(Status.FALLEN, f"COM {com[0] - self.toe_x:+.3f} m from the toe: toppled")
         if com[2] < 0.35:
             return End(Status.FALLEN, f"COM height {com[2]:.3f} m: collapsed")
-        for name, value, lo, hi in zip(
-            JOINT_NAMES, q.tolist(), self.range_lo, self.range_hi, strict=True
-        ):
-            if value < lo or value > hi:
-                return End(Status.FALLEN, f"{name} at {value:.3f} rad, outside its range")
-        return None
+        return self.out_of_range(q, t)
 
     def _heel_force(self, q, v, t: float) -> float:
         """The heel's normal force above :attr:`lift` [N]: positive while it is loaded."""

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from sim.schema import failed_solve
+from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
 from .balance import balance_controller
@@ -80,7 +80,7 @@ class _Flight:
         try:
             return np.array(self.qp.solve(q, v).tau)
         except QPError as exc:
-            raise End("fallen", failed_solve(exc, "in flight")) from None
+            raise End(failed_status(exc), failed_solve(exc, "in flight")) from None
 
     def single_support(self, jump: _Jump, q, v, t: float):
         """The stance QP on the one sole down between the two touchdowns.
@@ -107,7 +107,7 @@ class _Flight:
         try:
             result = ctrl.solve(q, v)
         except QPError as exc:
-            raise End("fallen", failed_solve(exc, f"at t = {t:.4f} s")) from None
+            raise End(failed_status(exc), failed_solve(exc, f"at t = {t:.4f} s")) from None
         return np.array(result.tau), {side: np.array(result.forces[side])}
 
     def run(self, jump: _Jump, q, v, t: float):

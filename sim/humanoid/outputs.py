@@ -27,6 +27,7 @@ from sim.outputs.files import (
     write_text,
 )
 
+from ..result import target_missed
 from .jump import SIDES, JumpRun
 
 WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -88,6 +89,7 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
     ratio = np.abs(run.tau[:, 6:]).max(axis=0) / effort
     worst = int(np.argmax(ratio))
     checks = {k: (v if math.isfinite(v) else None) for k, v in run.checks().items()}
+    missed, shortfall = target_missed(run.achieved_height, requested)
     return {
         "controller": "humanoid-jump",
         "robot": run.humanoid.name,
@@ -105,6 +107,8 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
         "com_rise": run.achieved_height,
         "requested_jump_height": requested,
         "measured_jump_height": run.achieved_height,
+        "target_missed": missed,
+        "height_shortfall": shortfall,
         "apex_over_standing": float(run.apex - run.com[0, 2]) if math.isfinite(run.apex) else None,
         "apex_com_z": run.apex if math.isfinite(run.apex) else None,
         "take_off_time": run.events.get("take_off"),

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 import wbc
 from sim.profiles import VerticalProfile
-from sim.schema import failed_solve
+from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
 from .balance import balance_controller
@@ -273,7 +273,7 @@ def _solve(jump: _Jump, q, v, t: float):
     try:
         return jump.ctrl.solve(q, v)
     except QPError as exc:
-        raise End("fallen", failed_solve(exc, f"at t = {t:.4f} s")) from None
+        raise End(failed_status(exc), failed_solve(exc, f"at t = {t:.4f} s")) from None
 
 
 class _Crouch(_Stance):

@@ -13,6 +13,7 @@ import numpy as np
 from ..cases import SUMMARY_COLUMNS, format_cell
 from ..exceptions import InvalidParameter, SweepError
 from ..parameters import FLAT, JumpParameters
+from ..schema import Status
 from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
 from ..toe.limit_controllers import PRIORITIES
 
@@ -63,7 +64,8 @@ def parameter_ranges() -> list[tuple[str, str, str]]:
     return out
 
 
-STATUSES = ("landed", "fallen", "slipped", "timed_out", "error")
+STATUSES: tuple[str, ...] = (*(status.value for status in Status), "error")
+"""A row's status: how its jump ended (:class:`sim.schema.Status`), or ``error`` (no run)."""
 MAX_CASES = 100_000
 """The most cases a sweep runs (grid points times samples): a case is a whole jump (0.5-5 s on
 a core), so 100k are days of a workstation; above, the sweep is refused before anything is

@@ -105,23 +105,48 @@ class PushOffController:
 
 
 class FlightController:
-    """Flight: joints brought to rest and to a landing posture; base from the dynamics.
+    """Flight: joints brought to rest and to a landing posture, inside their ranges.
 
-    Joint accelerations ``q̈_j = kp (q_land - q_j) - kd q̇_j``; the base accelerations follow
-    from the unactuated rows (gravity only), and the joint torques from the floating-base
-    inverse dynamics: one call of the engine (``wbc._core.Dynamics.flight_controls``).
+    Joint accelerations ``q̈_j = kp (q_land - q_j) - kd q̇_j``, each kept within
+    :class:`wbc.JointRangeLimit`'s barrier at ``range_rate`` (the URDF's range and velocity
+    limit: a joint that leaves the take-off moving fast towards its stop is slowed before it;
+    in the air the joints' accelerations are free, so the clamp is the QP's answer). The base
+    accelerations follow from the unactuated rows (gravity only), and the joint torques from
+    the floating-base inverse dynamics: one call of the engine
+    (``wbc._core.Dynamics.flight_controls``).
+
+    Args:
+        models: the jumper's models (its flight model).
+        landing_posture: the joints' target [rad].
+        kp, kd: the joint PD gains [1/s^2], [1/s].
+        range_rate: the barrier's rate [1/s] (``limit_range_rate``); 0: no barrier.
     """
 
-    def __init__(self, models: JumperModels, landing_posture: np.ndarray, kp: float, kd: float):
+    def __init__(
+        self,
+        models: JumperModels,
+        landing_posture: np.ndarray,
+        kp: float,
+        kd: float,
+        range_rate: float = 0.0,
+    ):
         self.model = models.flight
         self.landing_posture = np.asarray(landing_posture, dtype=float)
         self.kp, self.kd = float(kp), float(kd)
+        self.range_rate = float(range_rate)
+        # the joints' ranges and velocity limits as wbc.JointRangeLimit aims at them (the URDF's,
+        # RANGE_INSET inside)
+        inset = wbc.limits.dynamics.RANGE_INSET
+        vmax = np.asarray(self.model.velocityLimit, dtype=float)[3:].copy()
+        self._ranges = (models.lower_limit + inset, models.upper_limit - inset, vmax)
         self._dynamics = wbc._compiled.dynamics(self.model)
 
     def __call__(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(q̈, τ)`` with τ = (0, 0, 0, τ_ankle, τ_knee, τ_hip)."""
         try:
-            return self._dynamics.flight_controls(q, v, self.landing_posture, self.kp, self.kd)
+            return self._dynamics.flight_controls(
+                q, v, self.landing_posture, self.kp, self.kd, 3, self.range_rate, *self._ranges
+            )
         except ValueError:  # wbc._core.BadState: a wrong shape or a non-finite state
             pass
         model = self.model

@@ -28,7 +28,6 @@ from __future__ import annotations
 from typing import Any, Protocol
 
 import numpy as np
-import pinocchio as pin
 
 import wbc
 from wbc.robot import JOINT_NAMES, TOE_FRAME, JumperModels
@@ -268,10 +267,18 @@ class LandingLimitsController(ContactStanceController):
 
 
 class SaturatedFlight:
-    """Flight under the limits: the flight controller's torques clipped to the scaled efforts.
+    """Flight within the efforts: the flight controller's answer, or the QP's within them.
 
-    No contact, so no QP is needed: the joint torques are clipped to ``effort_scale`` times the
-    URDF effort limits, and the accelerations then follow from the dynamics (ABA).
+    Every flight runs it: with ``effort_scale`` the limits' (``--limits``), else 1 (the URDF's
+    efforts). The flight controller's joint PD, its accelerations within the joints' range
+    barrier, is the answer where its torques are within ``effort_scale`` times the URDF
+    efforts. Where one
+    is not, clipping it would break the barrier (the joints' accelerations are coupled through
+    the dynamics), so the tick is :class:`wbc.ContactQPController` on the flight model with no
+    contact: the same PD as a soft posture task (its reference the flight controller's, read at
+    each call), the efforts (:class:`wbc.TorqueLimit`) and the range barrier
+    (:class:`wbc.JointRangeLimit`) as limits. Limits that cannot both be met raise
+    :class:`wbc.LimitsInfeasible` (the run ends ``limits_infeasible``).
 
     Args:
         flight: the :class:`~sim.toe.controllers.FlightController`.
@@ -282,19 +289,36 @@ class SaturatedFlight:
     def __init__(self, flight, models: JumperModels, effort_scale: float):
         self.flight = flight
         self.model = models.flight
-        self.data = self.model.createData()
         self.bound = effort_scale * models.effort_limit
         self._bound = self.bound.tolist()  # floats: the check of a tick, without numpy calls
+        self.posture = wbc.PostureTask(
+            dict(zip(JOINT_NAMES, map(float, flight.landing_posture), strict=True)),
+            kp=flight.kp,
+            kd=flight.kd,
+        )
+        self.qp = wbc.ContactQPController(
+            self.model,
+            [],
+            [wbc.TaskEntry(self.posture, hard=False, weight=1.0)],
+            limits=[
+                wbc.TorqueLimit(scale=effort_scale),
+                wbc.JointRangeLimit(rate=flight.range_rate),
+            ],
+        )
+        self.last = None
+        """The last tick's QP answer (None where the flight controller's stood)."""
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(q̈, τ)``: the flight controller's, or its clipped torques and their q̈."""
+        """Return ``(q̈, τ)``: the flight controller's, or the limited QP's."""
         qdd, tau = self.flight(q, v, t)
-        joint = tau[3:]
-        for x, b in zip(joint.tolist(), self._bound, strict=True):
+        for x, b in zip(tau.tolist()[3:], self._bound, strict=True):
             if not -b <= x <= b:  # (a NaN too)
                 break
         else:
+            self.last = None
             return qdd, tau
-        tau = tau.copy()
-        tau[3:] = np.clip(joint, -self.bound, self.bound)
-        return pin.aba(self.model, self.data, q, v, tau).copy(), tau
+        reference = self.posture.reference
+        for name, value in zip(JOINT_NAMES, self.flight.landing_posture.tolist(), strict=True):
+            reference[name] = value
+        self.last = result = self.qp.solve(q, v)
+        return result.qdd, result.tau

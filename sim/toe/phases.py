@@ -38,9 +38,6 @@ FZ_TOLERANCE = 1e-6
 """Take-off when the normal force falls below this [N]: a force that is zero to rounding at a
 step boundary is found in the same step by every solver."""
 
-RANGE_MARGIN = 0.05
-"""A stance ends as fallen when a joint leaves its URDF range by more than this [rad]."""
-
 _AIRBORNE = (math.nan, 0.0, 0.0, 0.0)  # no ZMP, no ground force, no toe torque
 
 
@@ -63,7 +60,7 @@ class ToeStance(HybridPhase):
 
     Events: take-off (normal force reaches zero) to :class:`Flight`. Checks at every step: the
     heel on the ground, the foot over the toe, the COM toppled or collapsed, a joint out of its
-    range (widened by :data:`RANGE_MARGIN`), and in physical contact a slip (|f_x| > μ f_z).
+    range (:data:`sim.hybrid.RANGE_TOLERANCE`), and in physical contact a slip (|f_x| > μ f_z).
     Subclasses add :meth:`settled`.
     """
 
@@ -84,9 +81,6 @@ class ToeStance(HybridPhase):
         self.mu_slip = self.mu * (1.0 + 1e-9 if context.params.qp_limits.enabled else 1.0)
         self.ground_reaction = wbc.paper.GroundReaction(self.model, self.data)
         self.heel = _HeelFrame(self)
-        # the joint ranges widened by the margin, as floats bound once
-        self.range_lo = [float(x) - RANGE_MARGIN for x in models.lower_limit]
-        self.range_hi = [float(x) + RANGE_MARGIN for x in models.upper_limit]
 
     def evaluate(self, q, v, t: float) -> Controls:
         """The controls and the ground force at a stance state.
@@ -134,15 +128,14 @@ class ToeStance(HybridPhase):
 
     def check(self, t: float, q, v, com: list, vcom: list, controls: Controls) -> End | None:
         """A failure of the stance (:meth:`failure`), else :meth:`settled`."""
-        return self.failure(q, com, controls.grf) or self.settled(t, v, vcom)
+        return self.failure(q, com, controls.grf, t) or self.settled(t, v, vcom)
 
     def settled(self, t: float, v, vcom: list) -> End | None:
         """The end this stance reaches at time ``t`` [s] on its own, or None."""
         return None
 
-    def failure(self, q, com, grf) -> End | None:
+    def failure(self, q, com, grf, t: float) -> End | None:
         """Why the stance cannot go on at ``q`` (COM ``com`` [m], ground force ``grf`` [N])."""
-        joints = q.tolist()[1:]
         if self.heel_ends_stance and self.heel.height(q) < -self.heel_tolerance:
             return End(
                 Status.FALLEN, f"heel hit the ground (foot rotated flat, alpha = {q[0]:.3f} rad)"
@@ -153,26 +146,15 @@ class ToeStance(HybridPhase):
             return End(Status.FALLEN, f"COM {com[0] - self.toe_x:+.3f} m from the toe: toppled")
         if com[2] < 0.35:
             return End(Status.FALLEN, f"COM height {com[2]:.3f} m: collapsed")
-        for value, lo, hi in zip(joints, self.range_lo, self.range_hi, strict=True):
-            if value < lo or value > hi:
-                return self._out_of_range(joints)
+        out = self.out_of_range(q, t)
+        if out is not None:
+            return out
         if self.passive_toe and grf[1] > 0 and abs(grf[0]) > self.mu_slip * grf[1]:
             ratio = abs(grf[0]) / grf[1]
             return End(
                 Status.SLIPPED, f"friction ratio |grf_x|/grf_z = {ratio:.3f} > mu = {self.mu}"
             )
         return None
-
-    def _out_of_range(self, joints) -> End:
-        models = self.models
-        for name, value, lo, hi in zip(
-            wbc.robot.JOINT_NAMES, joints, models.lower_limit, models.upper_limit, strict=True
-        ):
-            if value < lo - RANGE_MARGIN or value > hi + RANGE_MARGIN:
-                return End(
-                    Status.FALLEN, f"{name} at {value:.3f} rad, outside its range [{lo}, {hi}]"
-                )
-        raise AssertionError("no joint out of range")  # only called when one is
 
     def event(self, q, v, t: float, tau, q_next, t_next: float, controls_next: Controls):
         """Take-off: the normal force at the step's end is below :data:`FZ_TOLERANCE`."""
@@ -302,11 +284,15 @@ class Flight(HybridPhase):
         start: float,
     ):
         p = context.params
-        flight: Control = FlightController(
-            context.models, landing_posture, p.flight.kp, p.flight.kd
+        # the joints within their ranges and the torques within the efforts, with the limits on
+        # or not: the URDF's efforts, scaled as the limits are (--effort-scale) when they are on
+        flight: Control = SaturatedFlight(
+            FlightController(
+                context.models, landing_posture, p.flight.kp, p.flight.kd, p.qp_limits.range_rate
+            ),
+            context.models,
+            p.qp_limits.effort_scale if p.qp_limits.enabled else 1.0,
         )
-        if p.qp_limits.enabled:
-            flight = SaturatedFlight(flight, context.models, p.qp_limits.effort_scale)
         model = context.body.flight
         super().__init__(context, models, model, flight, p.integration.flight_substeps)
         self.start = start

@@ -52,14 +52,18 @@ def overlay_html(result, frames: list[Frame], fps: float) -> str:
         ]
     s = result.summary  # empty for a trajectory.csv read back without its summary.json
     status = str(s.get("status", ""))
+    end = "" if status in ("", "landed") else f"{status.replace('_', ' ')}: {s.get('reason', '')}"
+    if s.get("target_missed"):  # whatever the status: the rise it made against the one asked
+        measured = s.get("measured_jump_height")
+        rise = "no flight" if measured is None else f"rose {measured:.3f} m"
+        missed = f"target missed: {rise} of the {s['requested_jump_height']:.3f} m asked"
+        end = f"{end} · {missed}" if end else missed
     data = {
         "fps": fps,
         "times": [round(float(f.time), 4) for f in frames[:-1]] + [round(float(times[-1]), 4)],
         "phases": frame_phases,
         "status": status,
-        "end": ""
-        if status in ("", "landed")
-        else f"{status.replace('_', ' ')}: {s.get('reason', '')}",
+        "end": end,
     }
     title = "a jump read back from its trajectory.csv"
     if "controller" in s:

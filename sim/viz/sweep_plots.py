@@ -21,6 +21,9 @@ STATUS_STYLE = {
     "fallen": ("tab:red", "v"),
     "slipped": ("tab:orange", "s"),
     "timed_out": ("tab:purple", "D"),
+    "range_exceeded": ("tab:brown", "^"),
+    "limits_infeasible": ("tab:pink", "P"),
+    "solver_failed": ("tab:gray", "X"),
     "error": ("black", "x"),
 }
 

@@ -34,9 +34,29 @@ class ReferenceDynamics:
         self.model = model
         self.data = model.createData()
 
-    def flight_controls(self, q, v, posture, kp: float, kd: float, n_base: int = 3):
-        """Joint PD accelerations, base accelerations from the dynamics, joint torques."""
+    def flight_controls(
+        self,
+        q,
+        v,
+        posture,
+        kp: float,
+        kd: float,
+        n_base: int = 3,
+        range_rate: float = 0.0,
+        lower=(),
+        upper=(),
+        vmax=(),
+    ):
+        """Joint PD accelerations within the range barrier, base accelerations from the
+        dynamics, joint torques."""
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         joint_qdd = kp * (np.asarray(posture) - q[n_base:]) - kd * v[n_base:]
+        if range_rate > 0.0:  # wbc.JointRangeLimit's barrier, written out (its docstring)
+            k = range_rate
+            qj, vj = q[n_base:], v[n_base:]
+            lo_q, up_q, vmax = (np.asarray(x, dtype=float) for x in (lower, upper, vmax))
+            up = np.minimum(k * k * (up_q - qj) - 2 * k * vj, k * (vmax - vj))
+            lo = np.maximum(-k * k * (qj - lo_q) - 2 * k * vj, -k * (vmax + vj))
+            joint_qdd = np.minimum(np.maximum(joint_qdd, lo), up)
         qdd, tau_j = flight_accelerations(self.model, self.data, q, v, joint_qdd, n_base)
         return qdd, np.concatenate((np.zeros(n_base), tau_j))

@@ -102,7 +102,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled backend of wbc.QPController, wbc.ContactQPController and the RK4 step";
   // the interface wbc/_compiled.py and wbc/backends/compiled.py expect (the specs, parameter layout,
   // result tuples); bump on any change so that a stale build is not used
-  m.attr("API_VERSION") = 13;
+  m.attr("API_VERSION") = 14;
   py::register_exception<BadState>(m, "BadState", PyExc_ValueError);
 
   py::class_<SubJointSpec>(m, "SubJointSpec", "A joint of a composite: type and placement")
@@ -260,13 +260,29 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "flight_controls",
           [](Core &c, const CRef &q, const CRef &v, const CRef &posture, double kp, double kd,
-             int n_base) {
-            // sim.controllers.FlightController + wbc.flight_accelerations: joint PD, base
-            // accelerations from the unactuated rows H_bb qdd_b = -(H_bj qdd_j + h_b), torques
+             int n_base, double range_rate, const CRef &lower, const CRef &upper,
+             const CRef &vmax) {
+            // sim.toe.controllers.FlightController: joint PD, each joint's acceleration kept
+            // within wbc.JointRangeLimit's barrier (range_bounds at range_rate, the joints'
+            // lower, upper and vmax; a rate of 0: none), base accelerations from the unactuated
+            // rows H_bb qdd_b = -(H_bj qdd_j + h_b), torques. In flight the joints'
+            // accelerations are free: the clamp is the QP's answer.
             const int nv = c.model.nv, nj = nv - n_base;
             c.check(q, v);
-            if (n_base < 0 || n_base > nv || posture.size() != nj) throw BadState("shape");
-            const Vec jq = kp * (posture - q.tail(nj)) - kd * v.tail(nj);
+            if (n_base < 0 || n_base > nv || posture.size() != nj || c.model.nq != nv)
+              throw BadState("shape");
+            if (!(range_rate >= 0.0) || !std::isfinite(range_rate)) throw BadState("range_rate");
+            Vec jq = kp * (posture - q.tail(nj)) - kd * v.tail(nj);
+            if (range_rate > 0.0) {
+              if (lower.size() != nj || upper.size() != nj || vmax.size() != nj)
+                throw BadState("shape");
+              for (int i = 0; i < nj; ++i) {
+                const int k = n_base + i;
+                double lo, up;
+                range_bounds(range_rate, q[k], v[k], lower[i], upper[i], vmax[i], lo, up);
+                jq[i] = std::min(std::max(jq[i], lo), up);
+              }
+            }
             pinocchio::computeAllTerms(c.model, c.data, q, v);
             Mat H = c.data.M;
             H.triangularView<Eigen::StrictlyLower>() = H.transpose();
@@ -280,7 +296,10 @@ PYBIND11_MODULE(_core, m) {
             return py::make_tuple(to_array(qdd), to_array(tau));
           },
           py::arg("q"), py::arg("v"), py::arg("posture"), py::arg("kp"), py::arg("kd"),
-          py::arg("n_base") = 3, "flight (qdd, tau): joint PD, base from the unactuated rows")
+          py::arg("n_base") = 3, py::arg("range_rate") = 0.0, py::arg("lower") = Vec(),
+          py::arg("upper") = Vec(), py::arg("vmax") = Vec(),
+          "flight (qdd, tau): joint PD within the joints' range barrier, base from the "
+          "unactuated rows")
       .def(
           "crba",
           [](Core &c, const CRef &q) {

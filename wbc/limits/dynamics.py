@@ -104,11 +104,19 @@ class TorqueLimit(Limit):
         np.subtract(self.bound, state.torque_offset, out=u_out)
 
 
+RANGE_INSET = 1e-6
+"""The joint-range barrier keeps a joint this far inside its range [rad]. Sampled at a control
+step (the torques held over it), its exponential approach crosses its target by up to ~1e-8
+rad (a joint held at its bound against gravity); aimed this far inside, the joint stays in its
+URDF range to better than 1e-9 (the simulator's check, ``sim.hybrid.RANGE_TOLERANCE``)."""
+
+
 class JointRangeLimit(Limit):
     """Joint positions and velocities kept in their ranges by acceleration bounds.
 
-    For a joint with range ``[lo, hi]`` and ``e = hi - q`` (and ``q - lo``), the bound is a
-    second-order barrier (an exponential control barrier function)::
+    For a joint with range ``[lo, hi]`` (each :data:`RANGE_INSET` inside the given one) and
+    ``e = hi - q`` (and ``q - lo``), the bound is a second-order barrier (an exponential
+    control barrier function)::
 
         q̈ <=  rate² (hi - q) - 2 rate q̇,      q̈ >= -rate² (q - lo) - 2 rate q̇
 
@@ -190,8 +198,9 @@ class JointRangeLimit(Limit):
         C[np.arange(self.dim), iv] = 1.0
         self._C = C
         self._iq, self._iv = np.array(iq), np.array(iv)
-        self._lo = np.array([ranges[n][0] for n in self.joints])
-        self._hi = np.array([ranges[n][1] for n in self.joints])
+        # the barrier's target: the range, RANGE_INSET inside it
+        self._lo = np.array([ranges[n][0] for n in self.joints]) + RANGE_INSET
+        self._hi = np.array([ranges[n][1] for n in self.joints]) - RANGE_INSET
         self._vmax = np.array(vmax)
         self._bound = id(model)
 
