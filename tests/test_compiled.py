@@ -434,7 +434,6 @@ def test_a_flight_pd_past_the_efforts_ends_in_the_qp_on_both_backends(monkeypatc
         assert 0.279 - 1e-9 <= end <= 0.28
 
 
-
 def test_solve_prepared_before_prepare(models):
     # both backends start at the model's neutral state
     answers = []

@@ -101,3 +101,19 @@ def test_a_failed_solve_names_the_limits_or_the_solver():
 
     assert failed_status(wbc.LimitsInfeasible("x", "y")) == Status.LIMITS_INFEASIBLE
     assert failed_status(wbc.QPNotConverged("PROXQP_MAX_ITER_REACHED", {})) == Status.SOLVER_FAILED
+
+
+def test_the_friction_that_could_not_hold_is_counted_active_before_the_slip():
+    """Issue 27's strict physical run at 60 % of the efforts slips at 0.24 s; its summary had
+    friction_toe active on no step. The friction row never reaches its bound inside the QP:
+    on the tick before the slip the limits cannot hold the toe at all (the ratio the held toe
+    needs is 1.44 against mu = 0.8), the stack is solved without the contact's force limits
+    (the contact opening), and those the answer leaves are the active ones of that tick."""
+    r = sim.simulate(
+        "com-zmp", "qp", "physical", limits=True, priorities="strict", effort_scale=0.6
+    )
+    s = r.summary
+    assert s["status"] == "slipped"
+    assert s["active_limits"]["push_off"]["friction_toe"] >= 1
+    ratio = np.abs(r.column("grf_x")) / r.column("grf_z")
+    assert ratio[-1] > 0.8 and ratio[-3] < 0.8  # inside the cone two steps before

@@ -30,6 +30,7 @@ from typing import Any, Protocol
 import numpy as np
 
 import wbc
+from wbc.contact_qp import ACTIVE_TOLERANCE
 from wbc.robot import JOINT_NAMES, TOE_FRAME, JumperModels
 
 COM_Z_WEIGHT = 1.0
@@ -86,6 +87,7 @@ class ContactStanceController:
         self._options = options
         opening = (wbc.NormalForceLimit, wbc.FrictionLimit)  # the force limits of a closed toe
         self._opening_limits = [x for x in limits if not isinstance(x, opening)]
+        self._dropped = [x for x in limits if isinstance(x, opening)]
         self._opening: wbc.ContactQPController | None = None
         self._qf = np.zeros(6)
         self._vf = np.zeros(6)
@@ -107,7 +109,9 @@ class ContactStanceController:
         (a slip), not a solver failure: the same stack without the contact's force limits then
         answers, with the force the held toe would need, and the phase's own events and checks
         end the stance there (take-off: a normal force below zero; slipped: beyond the friction
-        cone). If that has no answer either (torques, ranges), :class:`wbc.LimitsInfeasible`.
+        cone). The force limits that force leaves are counted active on that tick (in the
+        answer's ``active_limits``): they are the ones that could not be held. If that has no
+        answer either (torques, ranges), :class:`wbc.LimitsInfeasible`.
         """
         try:
             if prepared:  # the terms at (q, v) are there already (prepare)
@@ -118,7 +122,20 @@ class ContactStanceController:
                 self._opening = wbc.ContactQPController(
                     *self._opening_args, limits=self._opening_limits, **self._options
                 )
-            return self._opening.solve(*self.floating(q, v))
+            res = self._opening.solve(*self.floating(q, v))
+            res.active_limits = {**res.active_limits, **self._not_held(res)}
+            return res
+
+    def _not_held(self, res: wbc.ContactQPResult) -> dict[str, int]:
+        """The dropped force limits' rows the opening's answer ``x`` leaves (constant rows)."""
+        out = {}
+        for limit in self._dropped:
+            C, lower, upper = limit.rows(self.qp.state)
+            y = C @ res.x
+            below = y < lower - ACTIVE_TOLERANCE * np.maximum(1.0, np.abs(lower))
+            above = y > upper + ACTIVE_TOLERANCE * np.maximum(1.0, np.abs(upper))
+            out[limit.name] = int(np.count_nonzero(below | above))
+        return out
 
     def finish(self, res: wbc.ContactQPResult) -> tuple[np.ndarray, np.ndarray]:
         """The stance ``(q̈, τ)`` of an answer; keeps it as :attr:`last`."""
