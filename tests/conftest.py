@@ -49,6 +49,8 @@ def _check_written_trajectories(root) -> list[str]:
         if not summary_path.exists():
             continue
         summary = json.loads(summary_path.read_text())
+        if not isinstance(summary, dict):  # not a run's summary
+            continue
         with path.open(newline="") as f:
             reader = csv.reader(f)
             header = next(reader, [])

@@ -417,21 +417,24 @@ def test_whole_jump_same_csv(monkeypatch):
     assert compiled.summary["jump_height"] == pytest.approx(python.summary["jump_height"], 1e-9)
 
 
-def test_a_flight_pd_past_the_efforts_ends_in_the_qp_on_both_backends(monkeypatch):
+def test_a_flight_pd_past_the_efforts_is_held_within_them_on_both_backends(monkeypatch, models):
     # a flight PD stiff enough to have made RK4 diverge (before issue 27 the state turned
-    # non-finite in flight and the run "fell"): its torques are past the efforts at the
-    # take-off, so the flight's QP within the efforts takes the tick, and its 2e6 rad/s^2
-    # target ends the run there, on the engine as on the references, with the QP's failure
+    # non-finite in flight and the run "fell" there): its torques pass the efforts from the
+    # take-off on, so each flight tick is the QP within the efforts and the range barrier, and
+    # the run flies, touches down and ends in its landing (the foot rotates over: the gains
+    # are absurd), on the engine as on the references
     outcomes = []
     for reference in (False, True):
         if reference:
             use_reference(monkeypatch)
         r = simulate("com-zmp", "closed-form", "ideal", flight_kd=1e5)
-        outcomes.append((r.status, r.summary["duration"]))
-    # each at the take-off (0.28 s; the references' QP already fails in the step's event)
-    for status, end in outcomes:
-        assert status in ("solver_failed", "limits_infeasible")
-        assert 0.279 - 1e-9 <= end <= 0.28
+        flight = r.phase_mask("flight")
+        tau = np.column_stack([r.column(f"tau_{j}") for j in ("beta", "gamma", "delta")])
+        assert np.all(np.abs(tau[flight]) <= models.effort_limit * (1 + 1e-9))
+        assert r.summary["touchdown_time"] is not None
+        outcomes.append((r.status, len(r.rows), r.summary["duration"]))
+    assert outcomes[0][:2] == outcomes[1][:2] == ("fallen", outcomes[0][1])
+    assert abs(outcomes[0][2] - outcomes[1][2]) < 1e-3
 
 
 def test_solve_prepared_before_prepare(models):

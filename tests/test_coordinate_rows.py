@@ -33,9 +33,11 @@ def test_coordinate_barrier_is_the_range_barrier_of_one_coordinate(state):
     np.testing.assert_array_equal(C, np.eye(6)[[2]])
     assert lo[0] == pytest.approx(-(250.0**2) * 0.3 - 2 * 250.0 * (-1.5), abs=1e-9)
     assert up[0] == math.inf
-    # the same bound as JointRangeLimit's for a joint at the same angle and rate
+    # the same bound as JointRangeLimit's for a joint at the same angle and rate (whose range
+    # the barrier aims RANGE_INSET inside: given that much wider, its target is the same)
+    inset = wbc.limits.dynamics.RANGE_INSET
     joint = wbc.JointRangeLimit(
-        {"knee": (-0.5 - 0.3, 0.0)}, velocity={"knee": math.inf}, rate=250.0
+        {"knee": (-0.5 - 0.3 - inset, 0.0)}, velocity={"knee": math.inf}, rate=250.0
     )
     joint.bind(state)
     Cj, lj, uj = joint.rows(state)

@@ -69,7 +69,9 @@ def test_physical_contact_cannot_ask_for_a_toe_torque():
     paper = sim.simulate("com", "qp", "physical")
     r = sim.simulate("com", "qp", "physical", limits=True)
     s = r.summary
-    assert paper.summary["status"] == "fallen"
+    # (the ankle passes its stop before the body falls: issue 27's range_exceeded, "fallen"
+    # before the ranges were checked to 1e-9)
+    assert paper.summary["status"] == "range_exceeded"
     assert s["status"] == "landed", s["reason"]
     assert s["pushoff_max_abs_tau_alpha_required"] == 0.0
     assert s["pushoff_max_abs_zmp_offset"] < 1e-6

@@ -26,7 +26,16 @@ def test_schema_columns_are_named_once_with_meaning_and_unit():
 
 def test_phase_and_status_are_their_plain_names():
     assert PHASE_NAMES == ("push_off", "flight", "landing", "rest", "fallen")
-    assert [s.value for s in Status] == ["landed", "fallen", "slipped", "timed_out"]
+    assert [s.value for s in Status] == [
+        "landed",
+        "fallen",
+        "slipped",
+        "timed_out",
+        # issue 27: what "fallen" had also stood for
+        "range_exceeded",
+        "limits_infeasible",
+        "solver_failed",
+    ]
     assert Phase.PUSH_OFF == "push_off" and Status.LANDED == "landed"
     assert format_value(Phase.FLIGHT) == "flight" and type(format_value(Phase.FLIGHT)) is str
     assert json.dumps({"status": Status.SLIPPED}) == '{"status": "slipped"}'

@@ -11,6 +11,7 @@ from markdown_it import MarkdownIt
 import sim
 import wbc
 from sim.outputs import comparison_table, over_limits, write_csv
+from sim.schema import FAILED
 from sim.toe.controllers import CONTROLLERS
 
 
@@ -135,7 +136,8 @@ def test_a_zero_toe_torque_reads_as_zero_and_limits_are_drawn(six):
 
 def test_a_failed_runs_numbers_are_of_the_rows_before_its_failing_row(six):
     """The statistics stop at the event that ended the run; the row past it is reported whole."""
-    failed = {k: r for k, r in six.items() if r.status in ("fallen", "slipped")}
+    # (com in physical contact: the ankle passes its stop before the body falls, issue 27)
+    failed = {k: r for k, r in six.items() if r.status in FAILED}
     assert set(failed) == {
         ("com", "ideal"),
         ("com", "physical"),
