@@ -329,7 +329,7 @@ class SaturatedFlight:
             ],
             eps_abs=FLIGHT_EPS_ABS,
         )
-        self.last = None
+        self.last: wbc.ContactQPResult | None = None
         """The last tick's QP answer (None where the flight controller's stood)."""
 
     def __call__(self, q, v, t: float) -> tuple[np.ndarray, np.ndarray]:
