@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..schema import Status
 from ..toe.controllers import CONTACTS, CONTROLLERS, SOLVERS
 from .common import (
     folder_name,
 )
 from .signals import check_signals
+
+STATUS_WIDTH = max(len(status) for status in Status)
+"""The status column's width in compare's lines (the longest status, ``limits_infeasible``)."""
 
 
 def add_parser(sub) -> None:
@@ -48,7 +52,7 @@ def run(args) -> int:
             check_signals()
             results[(controller, contact)] = result
             s = result.summary
-            print(f"{controller:8s} {contact:9s} {s['status']:8s} {s['reason']}")
+            print(f"{controller:8s} {contact:9s} {s['status']:{STATUS_WIDTH}s} {s['reason']}")
     fig = plots.side_by_side(results)
     try:
         write_comparison(comparison_table(results), fig, out)
