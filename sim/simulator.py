@@ -81,7 +81,8 @@ class Simulator:
     Args:
         controller: "com" (Eq. 11), "zmp" (Eq. 14) or "com-zmp" (Eq. 17); or your own push-off
             controller, a factory ``factory(models, profile, params) -> control(q, v, t)``
-            (:mod:`sim.custom`, :class:`sim.TaskStack`), without the limits QP.
+            (:mod:`sim.custom`, :class:`sim.TaskStack`); with the limits, its push-off is yours,
+            the flight and the landing the limits' (``effort_scale`` held in every phase).
         solver: "closed-form" or "qp".
         contact: "ideal" or "physical".
         params: :class:`JumpParameters`.
@@ -120,10 +121,6 @@ class Simulator:
         self.params = JumpParameters() if params is None else params
         if self.params.qp_limits.enabled and self.solver != "qp":
             raise InvalidParameter("limits", True, "solver 'qp' (the limits are QP rows)")
-        if self.params.qp_limits.enabled and self.factory is not None:
-            raise InvalidParameter(
-                "limits", True, "one of the paper's controllers (a custom one runs without limits)"
-            )
         self.priorities = check_choice("priorities", priorities, PRIORITIES)
         if self.priorities != "hard-soft" and not self.params.qp_limits.enabled:
             raise InvalidParameter(

@@ -133,8 +133,8 @@ def test_bad_controllers_are_named():
         sim.simulate(not_finite)
     with pytest.raises(sim.InvalidParameter, match="a factory returning a callable"):
         sim.simulate(no_control)
-    with pytest.raises(sim.InvalidParameter, match="custom one runs without limits"):
-        sim.simulate(not_finite, limits=True)
+    with pytest.raises(sim.InvalidParameter, match="finite accelerations and torques"):
+        sim.simulate(not_finite, limits=True)  # its push-off, the limits' flight and landing
 
     def raises(models, profile, params):
         def control(q, v, t):
