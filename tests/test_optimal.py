@@ -21,7 +21,7 @@ import wbc
 from sim.optimal import model as ocp_model
 from sim.optimal import optimal_push_off
 
-DT = 0.01  # coarse nodes: the solve takes a few seconds (the CLI's default is 4 ms)
+DT = 0.004  # the CLI's default (at 10 ms box-FDDP stops at its iteration limit)
 
 
 @pytest.fixture(scope="module")
@@ -34,15 +34,27 @@ def optimum(models):
     return optimal_push_off(dt=DT, models=models)
 
 
+@pytest.fixture(scope="module")
+def tracked(optimum):
+    return optimum.simulate()
+
+
 def test_pinocchio_reproduces_every_node_with_the_solvers_integrator(optimum, models):
     model, data = models.stance, models.stance.createData()
     nv, dt = model.nv, optimum.dt
+
+    def f(x, tau):
+        return np.concatenate((x[nv:], pin.aba(model, data, x[:nv], x[nv:], tau)))
+
     worst = 0.0
     for k in range(len(optimum.u)):
-        q, v = optimum.x[k, :nv], optimum.x[k, nv:]
-        a = pin.aba(model, data, q, v, optimum.tau[k])
-        v_next = v + dt * a  # Crocoddyl's Euler: symplectic
-        x_next = np.concatenate((q + dt * v_next, v_next))
+        x, tau = optimum.x[k], optimum.tau[k]
+        # classical RK4, the torques held over the node (Crocoddyl's RKType.four)
+        k1 = f(x, tau)
+        k2 = f(x + 0.5 * dt * k1, tau)
+        k3 = f(x + 0.5 * dt * k2, tau)
+        k4 = f(x + dt * k3, tau)
+        x_next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         worst = max(worst, float(np.abs(x_next - optimum.x[k + 1]).max()))
     assert worst < 1e-8, worst
     assert np.array_equal(optimum.x[0][nv:], np.zeros(nv))  # from rest
@@ -55,7 +67,10 @@ def test_torques_ranges_ground_force_and_friction_hold_at_every_node(optimum, mo
     effort = model.effortLimit[1:]
     assert np.all(optimum.tau[:, 0] == 0.0)  # the physical toe gives no moment
     assert np.all(np.abs(optimum.tau[:, 1:]) <= effort + 1e-9)
-    assert np.abs(optimum.tau[:, 1:]).max(axis=0).min() > 0.99 * effort.min()  # they bind
+    # they bind: the knee and the hip at their efforts; the ankle, which also places the COM
+    # over the toe at the take-off, near its own
+    peak = np.abs(optimum.tau[:, 1:]).max(axis=0) / effort
+    assert peak[1:].min() > 0.999 and peak[0] > 0.95, peak
     q, v = optimum.x[:, :nv], optimum.x[:, nv:]
     assert np.all(q[:, 1:] >= model.lowerPositionLimit[1:] - 1e-9)
     assert np.all(q[:, 1:] <= model.upperPositionLimit[1:] + 1e-9)
@@ -67,10 +82,23 @@ def test_torques_ranges_ground_force_and_friction_hold_at_every_node(optimum, mo
         np.testing.assert_allclose((fx, fz), optimum.grf[k], atol=1e-6 * weight)
         assert abs(toe) < 1e-6
         assert fz >= -1e-9 * weight and abs(fx) <= optimum.mu * fz + 1e-9 * weight, (k, fx, fz)
-    # the last node: the least normal force the push-off asks, 0.05 body weights (the take-off
-    # follows, where the simulator finds it)
-    assert optimum.grf[-1, 1] <= 0.0501 * weight < 0.01 * optimum.grf[:, 1].max()
+    # the take-off's condition (the normal force with no torque at most zero): the next test
     assert all(value < 1e-4 for value in optimum.violation.values()), optimum.violation
+
+
+def test_the_take_off_leaves_without_spin_above_the_toe_as_the_push_stops(optimum, models):
+    """The take-off's rows, recomputed: the angular momentum about the COM (Pinocchio's
+    centroidal momentum), the COM's offset from the toe, and the normal force with no torque
+    (the RNEA's toe hinge on ABA's answer) at most zero: the toe leaves as the push stops."""
+    model, data = models.stance, models.stance.createData()
+    nv = model.nv
+    q, v = optimum.x[-1, :nv], optimum.x[-1, nv:]
+    pin.computeCentroidalMomentum(model, data, q, v)
+    assert abs(data.hg.angular[1]) <= ocp_model.TAKEOFF_MOMENTUM + 1e-4
+    assert abs(data.com[0][0] - models.toe_x) <= ocp_model.TAKEOFF_OFFSET + 1e-4
+    a = pin.aba(model, data, q, v, np.zeros(nv))
+    (_, fz), _ = wbc.paper.ground_reaction(model, data, q, v, a)
+    assert fz <= 1e-4, fz
 
 
 def test_the_apex_is_the_ballistic_height_of_the_take_off_state(optimum, models):
@@ -103,7 +131,7 @@ def test_the_models_derivatives_are_its_finite_differences(models, terminal):
     model = models.stance
     effort = model.effortLimit.copy()
     effort[0] = 0.0
-    node = ocp_model.StancePushOff(model, effort, 0.8, terminal=terminal)
+    node = ocp_model.StancePushOff(model, effort, 0.8, terminal=terminal, toe_x=0.1)
     node.penalty = 10.0
     data = node.createData()
     rng = np.random.default_rng(3)
@@ -122,6 +150,9 @@ def test_the_models_derivatives_are_its_finite_differences(models, terminal):
     if terminal:
         grad = _fd(lambda y: np.array([out(y, None, "cost")]), x)[0]
         np.testing.assert_allclose(data.Lx, grad, rtol=1e-5, atol=1e-6)
+        # the take-off's rows: angular momentum, COM offset, the normal force with no torque
+        Gx = np.array(data.Gx)
+        np.testing.assert_allclose(Gx, _fd(lambda y: out(y, None, "g"), x), rtol=1e-5, atol=1e-6)
         return
     Fx, Fu = np.array(data.Fx), np.array(data.Fu)
     Gx, Gu = np.array(data.Gx), np.array(data.Gu)
@@ -131,13 +162,23 @@ def test_the_models_derivatives_are_its_finite_differences(models, terminal):
     np.testing.assert_allclose(Gu, _fd(lambda w: out(x, w, "g"), u), rtol=1e-5, atol=1e-6)
 
 
-def test_the_tracked_push_off_takes_off_where_the_optimum_does_within_the_limits(optimum, models):
-    result = optimum.simulate()
-    s = result.summary
-    assert s["controller"] == "optimal"
-    assert abs(s["takeoff_time"] - optimum.duration) < 2 * optimum.dt, s["takeoff_time"]
-    # the tracked (RK4, 1 ms) rises at least as high as the OCP's coarse nodes say
-    assert s["takeoff_com_velocity"][1] >= 0.95 * optimum.takeoff_com_velocity[1]
+def test_the_tracked_push_off_follows_the_optimum_and_lands(optimum, tracked, models):
+    """Issue 28's must-show: the tracked run lands, its push-off COM within 1 cm of the
+    optimum's (here within 1 mm at every node), its jump within 5 % (here 0.5 %), its torques,
+    normal force and friction within their limits."""
+    s = tracked.summary
+    assert s["controller"] == "optimal" and s["status"] == "landed", s["reason"]
+    assert abs(s["takeoff_time"] - optimum.duration) < 0.25 * optimum.dt, s["takeoff_time"]
+    t, x, z = _push_off(tracked)
+    stance, data = models.stance, models.stance.createData()
+    for k in range(len(optimum.u)):
+        i = int(np.argmin(np.abs(t - optimum.t[k])))
+        assert abs(t[i] - optimum.t[k]) < 1e-9
+        com = pin.centerOfMass(stance, data, optimum.x[k, : stance.nv])
+        assert np.hypot(x[i] - com[0], z[i] - com[2]) < 1e-3, (k, x[i] - com[0], z[i] - com[2])
+    rise = optimum.apex - optimum.takeoff_com[1]
+    assert s["measured_jump_height"] == pytest.approx(rise, rel=5e-3)
+    assert s["apex_com_z"] == pytest.approx(optimum.apex, abs=5e-3)
     effort = models.stance.effortLimit[1:]
     peak = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
     assert np.all(peak <= effort * (1 + 1e-9)), peak
@@ -165,14 +206,27 @@ def _cli(*args):
     )
 
 
-def test_cli_writes_the_tracked_jumps_files_and_refuses_bad_input(tmp_path):
+def test_cli_writes_the_optimum_and_the_tracked_jump_and_refuses_bad_input(tmp_path):
+    # a short, coarse problem (the files, not the optimum: box-FDDP stops at its iteration
+    # limit there, ~20 s)
     out = tmp_path / "opt"
-    proc = _cli("--dt", str(DT), "--no-animation", "--out", str(out))
+    proc = _cli("--duration", "0.2", "--dt", "0.01", "--no-animation", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     assert "optimum (physical, efforts x 1): apex" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["controller"] == "optimal" and summary["contact"] == "physical"
-    assert (out / "trajectory.csv").is_file() and (out / "joints.png").is_file()
+    assert summary["controller"] == "optimal" and summary["solver"] == "box-FDDP"
+    assert summary["status"] in ("optimal", "not_converged") and summary["contact"] == "physical"
+    assert summary["nodes"] == 20 and summary["takeoff_time"] == pytest.approx(0.2)
+    assert (out / "joints.png").is_file()
+    # the optimum's nodes in the trajectory's schema, read back: from the crouch at rest, the
+    # push-off's nodes and the take-off, its COM at the summary's
+    run = sim.load_trajectory(out / "trajectory.csv")
+    assert list(run.column("phase")) == ["push_off"] * 20 + ["flight"]
+    assert np.array_equal(run.column("t"), np.arange(21) * 0.01)
+    assert run.column("com_z")[-1] == summary["takeoff_com_z"]
+    tracked = json.loads((out / "tracked" / "summary.json").read_text())
+    assert tracked["controller"] == "optimal" and "status" in tracked
+    assert (out / "tracked" / "trajectory.csv").is_file()
     for args, text in (
         (["--effort-scale", "0"], "effort_scale = 0.0"),
         (["--duration", "5"], "duration = 5.0"),
@@ -183,11 +237,6 @@ def test_cli_writes_the_tracked_jumps_files_and_refuses_bad_input(tmp_path):
         assert proc.returncode == 2 and text in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
         assert not bad.exists()
-
-
-@pytest.fixture(scope="module")
-def tracked(optimum):
-    return optimum.simulate()
 
 
 def _push_off(run):
@@ -222,6 +271,8 @@ def test_a_reference_at_half_the_efforts_keeps_them_and_jumps_lower(tracked, mod
     peaks = np.array([s["peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
     push = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
     assert np.all(push <= 0.5 * models.effort_limit * (1 + 1e-9)), push
+    # and so do the flight and the landing (the limits' controllers after the push-off)
+    assert np.all(peaks <= 0.5 * models.effort_limit * (1 + 1e-9)), peaks
     assert push.max() / (0.5 * models.effort_limit[np.argmax(push)]) > 0.99  # it binds
     assert s["parameters"]["effort_scale"] == 0.5 and peaks.max() > 0
     assert (s["apex_com_z"] or 0.0) < tracked.summary["apex_com_z"] - 0.2

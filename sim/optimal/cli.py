@@ -30,7 +30,13 @@ def add_parser(sub) -> None:
         "--dt", type=float, default=0.004, help="the OCP's node step [s], in [1e-3, 1e-2] [0.004]"
     )
     opt.add_argument("--mu", type=float, default=0.8, help="friction coefficient [0.8]")
-    opt.add_argument("--out", type=Path, required=True, help="folder for the tracked jump's files")
+    opt.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="folder for the optimum's files (its nodes as trajectory.csv, summary.json, "
+        "figures, animation.html) and the tracked jump's, in tracked/",
+    )
     opt.add_argument("--no-animation", action="store_true", help="skip animation.html")
     search = opt.add_mutually_exclusive_group()
     search.add_argument(
@@ -56,14 +62,14 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve, track the optimum in the simulator, write its case files, print the numbers."""
-    from ..outputs import check_case_folder, prepare_out_dir, write_case
+    """Solve, track the optimum in the simulator, write both cases' files, print the numbers."""
     from . import optimal_push_off
+    from .output import TRACKED, check_optimize_folder, write_optimum
 
     if args.paper_best or args.random is not None:
         return _search(args)
 
-    check_case_folder(args.out)  # a file jumper did not write stops the run before it starts
+    check_optimize_folder(args.out)  # a file jumper did not write stops the run before it starts
     optimum = optimal_push_off(
         effort_scale=args.effort_scale,
         contact=args.contact,
@@ -72,8 +78,7 @@ def run(args: argparse.Namespace) -> int:
         mu=args.mu,
     )
     result = optimum.simulate()
-    out = prepare_out_dir(args.out)
-    write_case(result, out, animation=not args.no_animation)
+    out = write_optimum(optimum, result, args.out, animation=not args.no_animation)
     s = result.summary
     vx, vz = optimum.takeoff_com_velocity
     print(
@@ -87,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         f"tracked in the simulator: {s['status']} ({s['reason']}); "
         + (f"apex {apex:.3f} m" if apex is not None else "no flight")
     )
-    print(f"files in {out.resolve()}")
+    print(f"files in {out.resolve()} (the tracked jump's in {TRACKED}/)")
     return 0
 
 

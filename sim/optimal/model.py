@@ -11,13 +11,18 @@ The model, with ``x = (q, q̇)`` of the stance model (toe hinge α, ankle β, kn
 the controls ``u`` the actuated joints' torques over their efforts (``τ = B u``, ``|u| <= 1``:
 box-FDDP's bounds; the toe's torque is withheld in physical contact, free in ideal contact):
 
-- dynamics ``q̈ = ABA(q, q̇, B u)``, integrated by Crocoddyl's (symplectic) Euler;
+- dynamics ``q̈ = ABA(q, q̇, B u)``, integrated by Crocoddyl's RK4 (the simulator's integrator:
+  the optimum's torques, held over each node, reproduce its states in the simulator);
 - constraints, as a quadratic penalty of weight :attr:`StancePushOff.penalty` raised over the
   solve (:func:`sim.optimal.solve.optimal_push_off`), each with a margin inside the true
   bound: the joint ranges and velocity limits; the ground force at the toe (``f = ṗ - m g``,
   from the centroidal dynamics) unilateral, ``f_z >= 0``, and inside the friction cone,
-  ``|f_x| <= μ f_z``; no countermovement, ``ż_c >= 0`` (a squat jump); on the last node the
-  normal force at zero (the take-off);
+  ``|f_x| <= μ f_z``; no countermovement, ``ż_c >= 0`` (a squat jump); each measured at the
+  four stages of the node's RK4 (its penalty the node's integral); at the take-off (the last
+  state) the angular momentum about the COM within :data:`TAKEOFF_MOMENTUM`, the COM within
+  :data:`TAKEOFF_OFFSET` of the toe (a body that leaves spinning, or leaning, does not land on
+  its toe), and the normal force with no torque at most zero: the toe leaves as the push
+  stops;
 - cost: ``½ w_u |u|²`` per node (small), and at the end ``½ (apex - target)²`` with
   ``apex = z_c + max(ż_c, 0)² / 2 g``, the ballistic apex of the COM after take-off, and a
   target above any reachable apex: the same minimizer as the highest apex.
@@ -29,17 +34,36 @@ import crocoddyl
 import numpy as np
 import pinocchio as pin
 
-RANGE_MARGIN = 1e-3
-"""Inside each joint's range [rad] and velocity limit [rad/s] the penalty is measured from."""
+RANGE_MARGIN = 5e-3
+"""Inside each joint's range [rad] and velocity limit [rad/s] the penalty is measured from. At
+1e-3, at 0.7 of the efforts, the optimum's ankle ended 7.6e-4 rad past its range: the running
+penalty is the node's integral (its weight times dt)."""
 
 FORCE_MARGIN = 0.05
 """The normal force the penalty asks at least [body weights], and friction at ``μ (1 - margin)``:
 5 % inside the cone, so that the optimum stays trackable where the simulator's steps differ
 from the nodes (docs/tolerances.md)."""
 
-TAKEOFF_FORCE = FORCE_MARGIN
-"""The last node's normal force at most [body weights]: with the margin, the push-off ends at
-the least normal force it asks (the take-off follows, where the simulator finds it)."""
+RISE_MARGIN = 1e-3
+"""The COM's vertical velocity the penalty asks at least [m/s] (its bound: 0, no
+countermovement): the optimum waits at the crouch on this boundary, and measured from 0 its
+violations of 1e-5 m/s kept box-FDDP from converging at the highest penalties."""
+
+TAKEOFF_MOMENTUM = 0.05
+"""The take-off's bound on the angular momentum about the COM [kg m²/s]. Unbounded, the optimum
+leaves with -21.5 kg m²/s (-1.6 rad/s over a flight of a second) and lands on its heel; at
+0.5 its toe came down 9 cm ahead of the COM and slipped."""
+
+TAKEOFF_OFFSET = 0.005
+"""The take-off's bound on the COM's horizontal distance from the toe [m]: with no spin, the
+body lands as it left, and the landing on the toe needs the COM above it."""
+
+TAKEOFF_INSET = 0.2
+"""The penalty's take-off momentum and offset are measured this fraction inside their bounds."""
+
+TAKEOFF_PULL = 0.01
+"""The take-off's normal force with no torque, at most, as the penalty measures it [body
+weights] (its bound is 0: the toe leaves as the push stops)."""
 
 APEX_TARGET = 4.0
 """The apex the terminal cost pulls towards [m]: above any the jumper reaches (2.5 m)."""
@@ -53,20 +77,22 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         effort: torque bound per coordinate [N m] (0: withheld, the physical toe).
         mu: friction coefficient at the toe.
         terminal: the take-off node (no control; the apex cost).
-        last: the last running node (its normal force at the take-off's).
         w_u: weight of ``½ |u|²``.
+        toe_x: the toe's x in the stance model [m] (the take-off's COM offset is from it).
     """
 
-    def __init__(self, model, effort, mu, terminal=False, last=False, w_u=1e-4):
-        self.model, self.terminal, self.w_u = model, terminal, w_u
+    def __init__(self, model, effort, mu, terminal=False, w_u=1e-4, toe_x=0.0):
+        self.model, self.terminal, self.w_u, self.toe_x = model, terminal, w_u, float(toe_x)
         nv = model.nv
         self.act = np.flatnonzero(np.asarray(effort) > 0.0)
         nu = len(self.act)
         self.B = np.zeros((nv, nu))
         self.B[self.act, np.arange(nu)] = np.asarray(effort)[self.act]
-        # rows: x (ranges, velocities), and in a running node the ground force (f_z, two
-        # friction facets, in body weights) and the COM's vertical momentum (no countermovement)
-        ng = 2 * nv + (0 if terminal else 4)
+        # rows: x (ranges, velocities); in a running node the ground force (f_z, two friction
+        # facets, in body weights) and the COM's vertical velocity (no countermovement); at the
+        # take-off the angular momentum about the COM, the COM's offset from the toe and the
+        # normal force with no torque (in body weights: the toe leaves as the push stops)
+        ng = 2 * nv + (3 if terminal else 4)
         crocoddyl.DifferentialActionModelAbstract.__init__(
             self, crocoddyl.StateVector(2 * nv), nu, 1, ng, 0
         )
@@ -82,11 +108,15 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         lo, hi = lo + RANGE_MARGIN, hi - RANGE_MARGIN
         lo[nv], hi[nv] = -np.inf, np.inf  # the toe hinge's rate: no limit (no motor)
         if terminal:
-            self.lower, self.upper = lo, hi
+            # the offset in fractions of its bound (a millimetre weighs as a fifth of it, not as
+            # 1e-3 of a unit)
+            inside = 1.0 - TAKEOFF_INSET
+            momentum = TAKEOFF_MOMENTUM * inside
+            self.lower = np.r_[lo, -momentum, -inside, -np.inf]
+            self.upper = np.r_[hi, momentum, inside, -TAKEOFF_PULL]
         else:
-            top = TAKEOFF_FORCE if last else np.inf  # the take-off's: the least force asked
-            self.lower = np.r_[lo, FORCE_MARGIN, 0.0, 0.0, 0.0]
-            self.upper = np.r_[hi, top, np.inf, np.inf, np.inf]
+            self.lower = np.r_[lo, FORCE_MARGIN, 0.0, 0.0, RISE_MARGIN]
+            self.upper = np.r_[hi, np.inf, np.inf, np.inf, np.inf]
         self.u_lb, self.u_ub = -np.ones(nu), np.ones(nu)
         self.penalty = 0.0
 
@@ -107,6 +137,14 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         if self.terminal or u is None:
             data.xout[:] = 0.0
             data.r[0] = self.apex(data, x) - APEX_TARGET
+            a = pin.aba(m, d, q, v, np.zeros(nv))
+            pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
+            force = d.dhg.linear - self.mass * m.gravity.linear
+            data.g[2 * nv :] = (
+                d.hg.angular[1],
+                (d.com[0][0] - self.toe_x) / TAKEOFF_OFFSET,
+                self.S[0] @ force,
+            )
             data.cost = 0.5 * float(data.r[0]) ** 2 + self._penalty(data)
             return
         a = pin.aba(m, d, q, v, self.B @ u)
@@ -122,6 +160,15 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         q, v = x[:nv], x[nv:]
         data.Gx[: 2 * nv, :] = np.eye(2 * nv)
         if self.terminal or u is None:
+            pin.computeABADerivatives(m, d, q, v, np.zeros(nv))
+            dh_dq, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(
+                m, d, q, v, d.ddq.copy()
+            )  # h = A_G q̇: dh/dq̇ = dḣ/dq̈ = A_G
+            data.Gx[2 * nv, :nv], data.Gx[2 * nv, nv:] = dh_dq[4], dhd_da[4]
+            data.Gx[2 * nv + 1, :nv] = pin.jacobianCenterOfMass(m, d, q)[0] / TAKEOFF_OFFSET
+            data.Gx[2 * nv + 1, nv:] = 0.0
+            data.Gx[2 * nv + 2, :nv] = self.S[0] @ (dhd_dq[:3] + dhd_da[:3] @ d.ddq_dq)
+            data.Gx[2 * nv + 2, nv:] = self.S[0] @ (dhd_dv[:3] + dhd_da[:3] @ d.ddq_dv)
             pin.computeForwardKinematicsDerivatives(m, d, q, v, np.zeros(nv))
             pin.centerOfMass(m, d, q, v)
             dvcom_dq = pin.getCenterOfMassVelocityDerivatives(m, d)

@@ -25,7 +25,16 @@ from ..toe.controllers import CONTACTS, check_choice
 from .track import paper_profile
 
 PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
-"""The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`)."""
+"""The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`), up
+to the first whose converged answer meets every true bound to :data:`FEASIBLE`."""
+
+FEASIBLE = 1e-4
+"""The largest violation of a true bound (margins aside) an answer may keep: rad, rad/s, N,
+m/s, kg m²/s or m, as each constraint's (:attr:`OptimalPushOff.violation`)."""
+
+NODE_ROUNDING = 1e-6
+"""A time within this fraction of a node's step of its start is in it (``0.012 / 0.004`` is
+2.9999999999999996)."""
 
 IDEAL_TOE = 1e4
 """The ideal contact's toe torque bound [N m]: a moment the ground gives whatever it is."""
@@ -50,7 +59,9 @@ class OptimalPushOff:
             solve's own verdict.
         violation: constraint -> its largest violation of the true bound (margins aside; 0 is
             none): ranges [rad], velocity [rad/s], normal force [N], friction [N],
-            countermovement [m/s].
+            countermovement [m/s]; at the take-off the angular momentum about the COM
+            [kg m²/s], the COM's offset from the toe [m] and the normal force with no torque
+            [N].
     """
 
     models: wbc.jumper.JumperModels
@@ -80,13 +91,34 @@ class OptimalPushOff:
     def torque(self, q, v, t: float) -> np.ndarray:
         """The replayed torque [N m] at ``(q, v)``, time ``t``: box-FDDP's control law.
 
-        ``u = u_k - K_k (x - x_k)`` at the node ``k`` the time is in (the last after the
-        horizon), clipped to the bounds, then ``τ = B u``.
+        ``u = u_k - K_k (x - x_k)`` at node ``k``'s state, clipped to the bounds, then
+        ``τ = B u``; no torque after the horizon (the take-off). Stateless: a controller
+        sampling at the nodes, as the OCP's controls are held over each (:meth:`controller`).
         """
-        k = min(int(t / self.dt), len(self.u) - 1)
+        k = int(np.floor(t / self.dt + NODE_ROUNDING))
+        if k >= len(self.u):
+            return np.zeros(self.models.stance.nv)
         dx = np.concatenate((q, v)) - self.x[k]
         u = np.clip(self.u[k] - self.gains[k] @ dx, -1.0, 1.0)
         return self._B @ u
+
+    def controller(self):
+        """A torque law ``(q, v, t) -> τ`` that samples :meth:`torque` once a node.
+
+        The state read at the first call inside node ``k`` sets its torques, held until node
+        ``k + 1``: the zero-order hold the OCP's dynamics assume (Crocoddyl's RK4 over the
+        node), so the simulator's RK4 at 1 ms reproduces the optimum's states (to ~1e-6 m of
+        COM along the push-off, measured at 4 ms nodes).
+        """
+        held: dict[int, np.ndarray] = {}
+
+        def law(q, v, t: float) -> np.ndarray:
+            k = int(np.floor(t / self.dt + NODE_ROUNDING))
+            if k not in held:  # (an event's bisection inside a node reads the held torques)
+                held[k] = self.torque(q, v, t)
+            return held[k]
+
+        return law
 
     @property
     def _B(self) -> np.ndarray:
@@ -101,7 +133,7 @@ class OptimalPushOff:
         from ..simulator import simulate
         from .track import tracking_factory, tracking_params
 
-        params = tracking_params(self.duration)
+        params = tracking_params(self.duration, self.effort_scale)
         return simulate(tracking_factory(self), contact=self.contact, params=params)
 
 
@@ -114,20 +146,31 @@ def _actuation(model, contact: str, effort_scale: float) -> np.ndarray:
     return B
 
 
-def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
-    """The paper's com-zmp push-off rolled out with the OCP's integrator: a feasible guess.
+def _node(model, effort, mu, dt: float):
+    """One running node of the OCP: the push-off's model integrated by Crocoddyl's RK4."""
+    import crocoddyl
 
-    Eq. 17 with PD on the COM, the torques clipped to the bounds, integrated by the OCP's
-    symplectic Euler (no gap between the nodes).
+    from .model import StancePushOff
+
+    node = StancePushOff(model, effort, mu)
+    return crocoddyl.IntegratedActionModelRK(node, crocoddyl.RKType.four, dt)
+
+
+def _warm_start(models, q0, nodes, B: np.ndarray):
+    """The paper's com-zmp push-off rolled out through the OCP's nodes: a feasible guess.
+
+    Eq. 17 with PD on the COM, the torques clipped to the bounds and held over each node, the
+    next state the node's own (no gap between the nodes).
     """
     model = models.stance
+    dt = nodes[0].dt
     state, data = wbc.RobotState(model), model.createData()
     pin.centerOfMass(model, data, q0)
-    profile = paper_profile(n * dt, float(data.com[0][2]))
+    profile = paper_profile(len(nodes) * dt, float(data.com[0][2]))
     pinv = np.linalg.pinv(B)
     x = np.concatenate((q0, np.zeros(model.nv)))
     xs, us = [x.copy()], []
-    for k in range(n):
+    for k, node in enumerate(nodes):
         q, v = x[: model.nq], x[model.nq :]
         state.update(q, v)
         t = k * dt
@@ -139,9 +182,9 @@ def _warm_start(models, q0, n: int, dt: float, B: np.ndarray):
         ax = -100.0 * (state.com[0] - models.toe_x) - 20.0 * state.com_velocity[0]
         qdd = wbc.paper.com_zmp_control(state, -1.2, ax, az, models.toe_x).qdd
         u = np.clip(pinv @ pin.rnea(model, data, q, v, qdd), -1.0, 1.0)
-        a = pin.aba(model, data, q, v, B @ u)
-        v = v + dt * a
-        x = np.concatenate((q + dt * v, v))
+        step = node.createData()
+        node.calc(step, x, u)
+        x = np.array(step.xnext)
         xs.append(x.copy())
         us.append(u)
     return xs, us
@@ -198,14 +241,15 @@ def optimal_push_off(
     n = max(int(round(duration / dt)), 2)
     B = _actuation(model, contact, effort_scale)
     effort = B.sum(axis=1)
-    running = [StancePushOff(model, effort, mu, last=(k == n - 1)) for k in range(n)]
-    terminal = StancePushOff(model, effort, mu, terminal=True)
+    nodes = [_node(model, effort, mu, dt) for _ in range(n)]
+    running = [node.differential for node in nodes]
+    terminal = StancePushOff(model, effort, mu, terminal=True, toe_x=models.toe_x)
     problem = crocoddyl.ShootingProblem(
         np.concatenate((q0, np.zeros(model.nv))),
-        [crocoddyl.IntegratedActionModelEuler(m, dt) for m in running],
+        nodes,
         crocoddyl.IntegratedActionModelEuler(terminal, 0.0),
     )
-    xs, us = _warm_start(models, q0, n, dt, B)
+    xs, us = _warm_start(models, q0, nodes, B)
     solver = crocoddyl.SolverBoxFDDP(problem)
     solver.th_stop = 1e-6  # (at 1e-9 every penalty ran its 200 iterations)
     start, iterations, converged = time.perf_counter(), 0, False
@@ -215,20 +259,28 @@ def optimal_push_off(
         converged = solver.solve(xs, us, max_iterations, True)
         iterations += solver.iter
         xs, us = list(solver.xs), list(solver.us)
+        violation, _ = _violations(models, mu, np.array(xs), np.array(us) @ B.T, terminal)
+        if converged and max(violation.values()) <= FEASIBLE:
+            break  # every true bound holds: a higher weight only pushes further inside
     solve_time = time.perf_counter() - start
     x, u = np.array(xs), np.array(us)
     return _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
                    solve_time, converged)  # fmt: skip
 
 
-def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
-            solve_time, converged) -> OptimalPushOff:  # fmt: skip
+def _violations(models, mu: float, x, tau, terminal) -> tuple[dict, np.ndarray]:
+    """Each constraint's largest violation of its true bound, and the toe's ground force.
+
+    The violations are measured from the true bounds (margins aside); the force is (x, z) at
+    each node [N].
+    """
+    from .model import TAKEOFF_MOMENTUM, TAKEOFF_OFFSET
+
     model = models.stance
     data = model.createData()
     nv, mass = model.nv, pin.computeTotalMass(model)
-    tau = u @ B.T
     forces, vz = [], []
-    for k in range(len(u)):
+    for k in range(len(tau)):
         q, v = x[k, :nv], x[k, nv:]
         a = pin.aba(model, data, q, v, tau[k])
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
@@ -241,15 +293,28 @@ def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, it
     over = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)
     over[:, 0] = over[:, nv] = 0.0  # the toe hinge: no range, no motor
     pdata = terminal.createData()
-    apex = terminal.apex(pdata, x[-1])
-    com, vcom = pdata.pin.com[0], pdata.pin.vcom[0]
+    terminal.calc(pdata, x[-1])
+    momentum, offset, pull = np.asarray(pdata.g)[2 * nv :]
     violation = {
         "range": float(over[:, 1:nv].max(initial=0.0)),
         "velocity": float(over[:, nv + 1 :].max(initial=0.0)),
         "normal_force": float(np.maximum(-grf[:, 1], 0.0).max(initial=0.0)),
         "friction": float(np.maximum(np.abs(grf[:, 0]) - mu * grf[:, 1], 0.0).max(initial=0.0)),
         "countermovement": float(np.maximum(-np.array(vz), 0.0).max(initial=0.0)),
+        "takeoff_momentum": max(abs(float(momentum)) - TAKEOFF_MOMENTUM, 0.0),
+        "takeoff_offset": max(abs(float(offset)) - 1.0, 0.0) * TAKEOFF_OFFSET,
+        "takeoff_force": max(float(pull) * mass * terminal.gravity, 0.0),
     }
+    return violation, grf
+
+
+def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
+            solve_time, converged) -> OptimalPushOff:  # fmt: skip
+    tau = u @ B.T
+    violation, grf = _violations(models, mu, x, tau, terminal)
+    pdata = terminal.createData()
+    apex = terminal.apex(pdata, x[-1])
+    com, vcom = pdata.pin.com[0], pdata.pin.vcom[0]
     gains = np.array([np.asarray(K) for K in solver.K])
     return OptimalPushOff(
         models=models,

@@ -1,18 +1,19 @@
 """The optimal push-off tracked by the whole-body controller, the limits as hard rows.
 
-The optimum rides its constraints' edges (the friction cone, the efforts); replayed as it is in
-the simulator (RK4 at 1 ms against the OCP's Euler at 4 ms), its ground force leaves the cone
-within 0.13 s and the toe slips. So the simulator's push-off runs a contact QP
-(:class:`wbc.ContactQPController` on the flight model, the toe held): one soft task, the
-accelerations box-FDDP's control law gives at the state (its torques and feedback gains, through
-Pinocchio's ABA), beside the efforts, a normal force >= 0 and friction as limits. Where no limit
-binds the QP's answer is the control law's; where one does, the nearest acceleration within.
-Where the QP has no answer (ProxSuite stopped at its iteration limit as the normal force reaches
-zero at the take-off), the control law's own torques: the toe is leaving the ground.
+The simulator's push-off runs a contact QP (:class:`wbc.ContactQPController` on the flight
+model, the toe held): one soft task, the accelerations box-FDDP's control law gives at the
+state (its torques and feedback gains, sampled once a node and held over it, as the OCP's RK4
+assumes, through Pinocchio's ABA), beside the efforts, a normal force >= 0 and friction as
+limits. Where no limit binds the QP's answer is the control law's, and the simulator's RK4 at
+1 ms reproduces the optimum (its COM to ~1e-6 m, its apex to ~1e-5 m at 4 ms nodes); where one
+does, the nearest acceleration within. Where the QP has no answer (ProxSuite stopped at its
+iteration limit as the normal force reaches zero at the take-off), the control law's own
+torques: the toe is leaving the ground.
 """
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -77,19 +78,33 @@ def _tracked(models, qp, task, q, v, fallback):
         res = qp.solve(*wbc.jumper.stance_to_flight(models, q, v))
     except wbc.QPError:
         return task.target.copy(), fallback
-    return np.asarray(res.qdd[2:]), np.asarray(res.tau[2:])
+    tau = np.array(res.tau[2:])  # (α, β, γ, δ): α's row unactuated, the toe's moment below
+    tau[0] = res.toe_torque  # 0 in physical contact (no moment variable)
+    return np.asarray(res.qdd[2:]), tau
 
 
 def tracking_factory(optimum):
-    """A controller factory for ``sim.simulate(controller=...)`` tracking ``optimum``."""
+    """A controller factory for ``sim.simulate(controller=...)`` tracking ``optimum``.
+
+    Up to the horizon's end the contact QP of :func:`_tracking_qp` asks for the accelerations
+    of the optimum's control law, sampled once a node (:meth:`OptimalPushOff.controller`);
+    after it, no torque: the optimum's take-off leaves with the ground pulling (its normal
+    force with no torque at most zero), so the toe leaves in that step.
+    """
+    from .solve import NODE_ROUNDING
 
     def optimal(models, profile, params):
         stance, data = models.stance, models.stance.createData()
         qp, task = _tracking_qp(models, optimum.contact, optimum.effort_scale, optimum.mu)
+        law = optimum.controller()
+
+        end = optimum.duration * (1.0 - NODE_ROUNDING)
 
         def control(q, v, t):
-            tau = optimum.torque(q, v, t)
+            tau = law(q, v, t)
             task.target[:] = pin.aba(stance, data, q, v, tau)
+            if t >= end:  # the push has stopped: no torque, and the toe leaves the ground
+                return task.target.copy(), tau
             return _tracked(models, qp, task, q, v, tau)
 
         return control
@@ -116,6 +131,8 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
     after it); the contact QP of :func:`tracking_factory` asks for ``a + kp (q_ref - q) +
     kd (v_ref - v)``, the efforts (times ``effort_scale``), a normal force >= 0 and friction
     (``mu``) as hard rows, and falls back on the reference's torques where it has no answer.
+    From the reference's take-off (its first row after the push-off) on, no torque: the push
+    stops where the reference's did.
 
     Raises:
         InvalidParameter: a reference without a push-off of two rows or more, or bad gains.
@@ -144,10 +161,18 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
         table = tables[kind]
         return np.array([np.interp(t, times, table[:, j]) for j in range(table.shape[1])])
 
+    # the reference's take-off: its first row after the push-off (where it has one)
+    after = push[-1] + 1
+    takeoff = float(run.column("t")[after]) if after < len(run.rows) else math.inf
+
     def reference_push_off(models, profile, params):
         qp, task = _tracking_qp(models, contact, effort_scale, mu)
+        stance, data = models.stance, models.stance.createData()
+        none = np.zeros(stance.nv)
 
         def control(q, v, t):
+            if t >= takeoff:  # the reference is in the air: the push has stopped
+                return pin.aba(stance, data, q, v, none), none
             target = at("a", t) + kp * (at("q", t) - q) + kd * (at("v", t) - v)
             task.target[:] = target
             return _tracked(models, qp, task, q, v, at("tau", t))
@@ -173,9 +198,24 @@ def paper_profile(duration: float, z0: float) -> VerticalProfile:
     raise InvalidParameter("duration", duration, "a push-off duration of the paper's profiles")
 
 
-def tracking_params(duration: float):
-    """The simulator's parameters of a tracked push-off of this duration (its profile valid)."""
+TRACKED_T_MAX = 6.0
+"""A tracked run's ``t_max`` [s]: the optimum flies about 1 s and its landing comes to rest
+about 2 s after its touchdown (the paper's runs: 3 s in all)."""
+
+
+def tracking_params(duration: float, effort_scale: float = 1.0):
+    """The simulator's parameters of a tracked push-off of this duration (its profile valid).
+
+    The limits on: the flight and the landing within the efforts times ``effort_scale``, as
+    the tracked push-off is.
+    """
     from ..parameters import JumpParameters
 
     profile = paper_profile(duration, 0.0)
-    return JumpParameters(pushoff_duration=duration, jump_height=profile.jump_height)
+    return JumpParameters(
+        pushoff_duration=duration,
+        jump_height=profile.jump_height,
+        t_max=TRACKED_T_MAX,
+        limits=True,
+        effort_scale=effort_scale,
+    )

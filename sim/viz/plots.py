@@ -6,6 +6,7 @@ import numpy as np
 
 from ..model_error import body_of
 from ..result import JumpResult
+from ..schema import Status
 from .figure import _mpl, _title, close, legend
 from .stick import stick_figure
 
@@ -57,7 +58,7 @@ def _events(ax, result: JumpResult) -> None:
     ):
         if s.get(key) is not None:  # a --foot human run's
             ax.axvline(s[key], color="tab:purple", ls=style, lw=1, label=label)
-    if s["status"] != "landed":
+    if s["status"] in _UNLANDED:  # (an optimum's summary has an OCP's status: no mark)
         ax.axvline(t[-1], color="tab:red", lw=1.5, label=f"{s['status']}")
 
 
@@ -250,6 +251,9 @@ def _weight(result: JumpResult) -> float:
 
     return body_of(result.summary).mass * wbc.robot.GRAVITY
 
+
+_UNLANDED = frozenset(Status) - {Status.LANDED}
+"""The statuses of a jump that did not come to rest (the last row marked in red)."""
 
 FIGURES = {
     "com": "com_figure",
