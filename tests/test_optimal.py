@@ -160,6 +160,17 @@ def test_the_models_derivatives_are_its_finite_differences(models, terminal):
     np.testing.assert_allclose(Fu, _fd(lambda w: out(x, w, "xout"), u), rtol=1e-5, atol=1e-5)
     np.testing.assert_allclose(Gx, _fd(lambda y: out(y, u, "g"), x), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(Gu, _fd(lambda w: out(x, w, "g"), u), rtol=1e-5, atol=1e-6)
+    # the cost's gradient, the penalty's included (a state bound and a force row violated)
+    x = x.copy()
+    x[1] = 0.6  # the ankle past its range
+    node.calc(data, x, u)
+    node.calcDiff(data, x, u)
+    assert np.count_nonzero(data.violation[: 2 * model.nv]) and np.count_nonzero(
+        data.violation[2 * model.nv :]
+    ), data.violation
+    Lx, Lu = np.array(data.Lx), np.array(data.Lu)
+    np.testing.assert_allclose(Lx, _fd(lambda y: np.array([out(y, u, "cost")]), x)[0], rtol=1e-5)
+    np.testing.assert_allclose(Lu, _fd(lambda w: np.array([out(x, w, "cost")]), u)[0], rtol=1e-5)
 
 
 def test_the_tracked_push_off_follows_the_optimum_and_lands(optimum, tracked, models):
@@ -207,26 +218,24 @@ def _cli(*args):
 
 
 def test_cli_writes_the_optimum_and_the_tracked_jump_and_refuses_bad_input(tmp_path):
-    # a short, coarse problem (the files, not the optimum: box-FDDP stops at its iteration
-    # limit there, ~20 s)
     out = tmp_path / "opt"
-    proc = _cli("--duration", "0.2", "--dt", "0.01", "--no-animation", "--out", str(out))
+    proc = _cli("--dt", "0.01", "--no-animation", "--out", str(out))  # 10 ms nodes: ~5 s
     assert proc.returncode == 0, proc.stderr
-    assert "optimum (physical, efforts x 1): apex" in proc.stdout
+    assert "optimum (physical, efforts x 1): apex" in proc.stdout and not proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["controller"] == "optimal" and summary["solver"] == "box-FDDP"
-    assert summary["status"] in ("optimal", "not_converged") and summary["contact"] == "physical"
-    assert summary["nodes"] == 20 and summary["takeoff_time"] == pytest.approx(0.2)
+    assert summary["status"] == "optimal" and summary["contact"] == "physical"
+    assert summary["nodes"] == 30 and summary["takeoff_time"] == pytest.approx(0.3)
     assert (out / "joints.png").is_file()
-    # the optimum's nodes in the trajectory's schema, read back: from the crouch at rest, the
-    # push-off's nodes and the take-off, its COM at the summary's
+    # the optimum's nodes in the trajectory's schema, read back: the push-off's nodes and the
+    # take-off, its COM at the summary's
     run = sim.load_trajectory(out / "trajectory.csv")
-    assert list(run.column("phase")) == ["push_off"] * 20 + ["flight"]
-    assert np.array_equal(run.column("t"), np.arange(21) * 0.01)
+    assert list(run.column("phase")) == ["push_off"] * 30 + ["flight"]
+    assert np.allclose(run.column("t"), np.arange(31) * 0.01, rtol=0, atol=1e-12)
     assert run.column("com_z")[-1] == summary["takeoff_com_z"]
     tracked = json.loads((out / "tracked" / "summary.json").read_text())
-    assert tracked["controller"] == "optimal" and "status" in tracked
-    assert (out / "tracked" / "trajectory.csv").is_file()
+    assert tracked["controller"] == "optimal" and tracked["status"] == "landed"
+    assert tracked["apex_com_z"] == pytest.approx(summary["apex_com_z"], abs=0.01)
     for args, text in (
         (["--effort-scale", "0"], "effort_scale = 0.0"),
         (["--duration", "5"], "duration = 5.0"),

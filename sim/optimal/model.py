@@ -119,6 +119,8 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
             self.upper = np.r_[hi, np.inf, np.inf, np.inf, np.inf]
         self.u_lb, self.u_ub = -np.ones(nu), np.ones(nu)
         self.penalty = 0.0
+        self._weight_vector = self.mass * np.asarray(model.gravity.linear)  # m g, as a vector
+        self._upper = np.triu_indices(nv, 1)  # ABA's M⁻¹: its upper triangle only
 
     def createData(self):  # noqa: D102 (Crocoddyl's)
         return _Data(self)
@@ -133,7 +135,7 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
     def calc(self, data, x, u=None):  # noqa: D102 (Crocoddyl's)
         m, d, nv = self.model, data.pin, self.model.nv
         q, v = x[:nv], x[nv:]
-        data.g[: 2 * nv] = x
+        data.g_view[: 2 * nv] = x
         if self.terminal or u is None:
             data.xout[:] = 0.0
             data.r[0] = self.apex(data, x) - APEX_TARGET
@@ -148,17 +150,16 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
             data.cost = 0.5 * float(data.r[0]) ** 2 + self._penalty(data)
             return
         a = pin.aba(m, d, q, v, self.B @ u)
-        data.xout[:] = a
+        data.xout_view[:] = a
         pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
-        force = d.dhg.linear - self.mass * m.gravity.linear
-        data.g[2 * nv : 2 * nv + 3] = self.S @ force
-        data.g[-1] = d.hg.linear[2] / self.mass  # ż_c [m/s]
+        g = data.g_view
+        g[2 * nv : 2 * nv + 3] = self.S @ (d.dhg.linear - self._weight_vector)
+        g[-1] = d.hg.linear[2] / self.mass  # ż_c [m/s]
         data.cost = 0.5 * self.w_u * float(u @ u) + self._penalty(data)
 
     def calcDiff(self, data, x, u=None):  # noqa: D102 (Crocoddyl's)
         m, d, nv = self.model, data.pin, self.model.nv
         q, v = x[:nv], x[nv:]
-        data.Gx[: 2 * nv, :] = np.eye(2 * nv)
         if self.terminal or u is None:
             pin.computeABADerivatives(m, d, q, v, np.zeros(nv))
             dh_dq, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(
@@ -181,7 +182,8 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
             self._penalty_diff(data)
             return
         pin.computeABADerivatives(m, d, q, v, self.B @ u)
-        minv = np.triu(d.Minv) + np.triu(d.Minv, 1).T
+        minv = np.array(d.Minv)
+        minv[self._upper[::-1]] = minv[self._upper]
         data.Fx[:, :nv] = d.ddq_dq
         data.Fx[:, nv:] = d.ddq_dv
         data.Fu[:, :] = minv @ self.B
@@ -202,21 +204,37 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         self._penalty_diff(data)
 
     def _penalty(self, data) -> float:
-        data.violation = np.minimum(data.g - self.lower, 0.0) + np.maximum(data.g - self.upper, 0.0)
-        return 0.5 * self.penalty * float(data.violation @ data.violation)
+        g, over = data.g_view, data.violation
+        np.maximum(g, self.lower, out=over)
+        np.minimum(over, self.upper, out=over)
+        np.subtract(g, over, out=over)  # g minus its nearest point in [lower, upper]
+        return 0.5 * self.penalty * float(over @ over)
 
     def _penalty_diff(self, data) -> None:
-        if not self.penalty:
+        """The penalty's gradient and Gauss-Newton Hessian, added to the cost's.
+
+        The state's own rows (ranges, velocities) are unit rows of ``G_x``: their terms are
+        diagonal; only the other rows are multiplied out.
+        """
+        weight, r, n = self.penalty, data.violation, 2 * self.model.nv
+        if not weight:
             return
-        rows = data.violation != 0.0
-        gx, r = data.Gx[rows], data.violation[rows]
-        data.Lx[:] += self.penalty * gx.T @ r
-        data.Lxx[:, :] += self.penalty * gx.T @ gx
+        lx, lxx = data.Lx_view, data.Lxx_view
+        box = np.flatnonzero(r[:n])
+        if box.size:
+            lx[box] += weight * r[box]
+            lxx[box, box] += weight
+        rows = n + np.flatnonzero(r[n:])
+        if not rows.size:
+            return
+        gx, wr = data.Gx_view[rows], weight * r[rows]
+        lx += gx.T @ wr
+        lxx += weight * (gx.T @ gx)
         if not self.terminal:
-            gu = data.Gu[rows]
-            data.Lu[:] += self.penalty * gu.T @ r
-            data.Luu[:, :] += self.penalty * gu.T @ gu
-            data.Lxu[:, :] += self.penalty * gx.T @ gu
+            gu = data.Gu_view[rows]
+            data.Lu_view[:] += gu.T @ wr
+            data.Luu_view[:, :] += weight * (gu.T @ gu)
+            data.Lxu_view[:, :] += weight * (gx.T @ gu)
 
 
 class _Data(crocoddyl.DifferentialActionDataAbstract):
@@ -224,3 +242,9 @@ class _Data(crocoddyl.DifferentialActionDataAbstract):
         crocoddyl.DifferentialActionDataAbstract.__init__(self, model)
         self.pin = model.model.createData()
         self.violation = np.zeros(model.ng)
+        # views of Crocoddyl's own arrays, taken once (each attribute read makes a new one)
+        self.g_view, self.Gx_view, self.Gu_view = self.g, self.Gx, self.Gu
+        self.Lx_view, self.Lxx_view, self.Lu_view = self.Lx, self.Lxx, self.Lu
+        self.Luu_view, self.Lxu_view, self.xout_view = self.Luu, self.Lxu, self.xout
+        n = 2 * model.model.nv
+        self.Gx_view[:n, :] = np.eye(n)  # the state's own rows: constant

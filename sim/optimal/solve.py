@@ -251,12 +251,14 @@ def optimal_push_off(
     )
     xs, us = _warm_start(models, q0, nodes, B)
     solver = crocoddyl.SolverBoxFDDP(problem)
-    solver.th_stop = 1e-6  # (at 1e-9 every penalty ran its 200 iterations)
+    solver.th_stop = 1e-5  # (1e-6: the same answer to 5e-4 m in 23 % more iterations; at 1e-9
+    # every penalty ran its 200)
     start, iterations, converged = time.perf_counter(), 0, False
     for weight in PENALTIES:
         for m in (*running, terminal):
             m.penalty = weight
-        converged = solver.solve(xs, us, max_iterations, True)
+        with np.errstate(over="ignore", invalid="ignore"):  # a line search's diverging trial
+            converged = solver.solve(xs, us, max_iterations, True)
         iterations += solver.iter
         xs, us = list(solver.xs), list(solver.us)
         violation, _ = _violations(models, mu, np.array(xs), np.array(us) @ B.T, terminal)
