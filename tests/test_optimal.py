@@ -274,6 +274,21 @@ def test_a_reference_trajectory_is_tracked_to_its_own_push_off(tracked, models, 
     assert np.all(peaks <= models.effort_limit * (1 + 1e-9)), peaks
 
 
+def test_the_optimums_own_nodes_as_a_reference_land_within_5_percent_of_it(optimum, models):
+    """``jumper simulate --reference DIR/trajectory.csv`` on ``jumper optimize``'s file (the
+    optimum's 4 ms nodes, its torques held over each): the generic reference tracker lands,
+    its rise within 5 % of the optimum's (measured: 2 % under, its PD clipped at the efforts
+    the optimum rides), within the efforts over the whole jump."""
+    from sim.optimal.output import optimum_result
+
+    s = sim.simulate(contact="physical", reference=optimum_result(optimum)).summary
+    assert s["status"] == "landed", s["reason"]
+    rise = optimum.apex - optimum.takeoff_com[1]
+    assert s["measured_jump_height"] == pytest.approx(rise, rel=0.05)
+    peaks = np.array([s["peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
+    assert np.all(peaks <= models.effort_limit * (1 + 1e-9)), peaks
+
+
 def test_a_reference_at_half_the_efforts_keeps_them_and_jumps_lower(tracked, models):
     half = sim.simulate(contact="physical", reference=tracked, effort_scale=0.5)
     s = half.summary

@@ -113,6 +113,9 @@ def tracking_factory(optimum):
     return optimal
 
 
+HOLD_ROUNDING = 1e-6
+"""A time within this fraction of the reference's row step before a row is at that row."""
+
 REFERENCE_GAINS = (400.0, 40.0)
 """The reference tracking's PD on the joints [1/s^2], [1/s] (the flight PD's): about 20 rad/s,
 fast beside a push-off of 0.1-0.3 s."""
@@ -127,9 +130,11 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
 
     The push-off's rows of ``reference`` (a :class:`~sim.result.JumpResult` or the path of a
     ``trajectory.csv``, e.g. ``jumper optimize``'s) give, at each time, the stance's
-    coordinates, velocities and accelerations (linearly interpolated; held at the last row
-    after it); the contact QP of :func:`tracking_factory` asks for ``a + kp (q_ref - q) +
-    kd (v_ref - v)``, the efforts (times ``effort_scale``), a normal force >= 0 and friction
+    coordinates and velocities (linearly interpolated; held at the last row after it) and the
+    torques of the row at or before it (held, as the reference's controller held them: the
+    optimum's nodes hold theirs over 4 ms); the contact QP of :func:`tracking_factory` asks for
+    ``ABA(q, q̇, τ_ref) + kp (q_ref - q) + kd (v_ref - v)`` (at the reference's state, its own
+    accelerations), the efforts (times ``effort_scale``), a normal force >= 0 and friction
     (``mu``) as hard rows, and falls back on the reference's torques where it has no answer.
     From the reference's take-off (its first row after the push-off) on, no torque: the push
     stops where the reference's did.
@@ -154,12 +159,17 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
     times = np.asarray(run.column("t"))[push]
     tables = {
         kind: np.column_stack([np.asarray(run.column(f"{kind}_{c}"))[push] for c in COORDINATES])
-        for kind in ("q", "v", "a", "tau")
+        for kind in ("q", "v", "tau")
     }
 
     def at(kind: str, t: float) -> np.ndarray:
         table = tables[kind]
         return np.array([np.interp(t, times, table[:, j]) for j in range(table.shape[1])])
+
+    def held(t: float) -> np.ndarray:
+        """The torques of the reference's row at or before ``t``: held, as its controller did."""
+        k = int(np.searchsorted(times, t + HOLD_ROUNDING * (times[1] - times[0]), "right"))
+        return tables["tau"][max(k - 1, 0)]
 
     # the reference's take-off: its first row after the push-off (where it has one)
     after = push[-1] + 1
@@ -173,9 +183,10 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
         def control(q, v, t):
             if t >= takeoff:  # the reference is in the air: the push has stopped
                 return pin.aba(stance, data, q, v, none), none
-            target = at("a", t) + kp * (at("q", t) - q) + kd * (at("v", t) - v)
-            task.target[:] = target
-            return _tracked(models, qp, task, q, v, at("tau", t))
+            tau = held(t)
+            target = pin.aba(stance, data, q, v, tau) + kp * (at("q", t) - q)
+            task.target[:] = target + kd * (at("v", t) - v)
+            return _tracked(models, qp, task, q, v, tau)
 
         return control
 
