@@ -107,7 +107,7 @@ class OptimalPushOff:
 
         The state read at the first call inside node ``k`` sets its torques, held until node
         ``k + 1``: the zero-order hold the OCP's dynamics assume (Crocoddyl's RK4 over the
-        node), so the simulator's RK4 at 1 ms reproduces the optimum's states (to ~1e-6 m of
+        node), so the simulator's RK4 at 1 ms reproduces the optimum's states (to 4e-7 m of
         COM along the push-off, measured at 4 ms nodes).
         """
         held: dict[int, np.ndarray] = {}

@@ -5,7 +5,7 @@ model, the toe held): one soft task, the accelerations box-FDDP's control law gi
 state (its torques and feedback gains, sampled once a node and held over it, as the OCP's RK4
 assumes, through Pinocchio's ABA), beside the efforts, a normal force >= 0 and friction as
 limits. Where no limit binds the QP's answer is the control law's, and the simulator's RK4 at
-1 ms reproduces the optimum (its COM to ~1e-6 m, its apex to ~1e-5 m at 4 ms nodes); where one
+1 ms reproduces the optimum (its COM to 4e-7 m, its apex to 2e-4 m at 4 ms nodes); where one
 does, the nearest acceleration within. Where the QP has no answer (ProxSuite stopped at its
 iteration limit as the normal force reaches zero at the take-off), the control law's own
 torques: the toe is leaving the ground.
