@@ -240,6 +240,8 @@ def test_cli_writes_the_optimum_and_the_tracked_jump_and_refuses_bad_input(tmp_p
         (["--effort-scale", "0"], "effort_scale = 0.0"),
         (["--duration", "5"], "duration = 5.0"),
         (["--contact", "sticky"], "invalid choice"),
+        (["--crouch", "0.5,-3.0,1.4"], "crouch"),  # the knee past its range
+        (["--crouch", "0.5,-2.0"], "invalid crouch"),
     ):
         bad = tmp_path / "bad"
         proc = _cli(*args, "--out", str(bad))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..cli.common import angles_of
+
 
 def add_parser(sub) -> None:
     """The ``optimize`` command's options."""
@@ -30,6 +32,14 @@ def add_parser(sub) -> None:
         "--dt", type=float, default=0.004, help="the OCP's node step [s], in [1e-3, 1e-2] [0.004]"
     )
     opt.add_argument("--mu", type=float, default=0.8, help="friction coefficient [0.8]")
+    opt.add_argument(
+        "--crouch",
+        type=angles_of,
+        default=None,
+        metavar="BETA,GAMMA,DELTA",
+        help="the start's ankle, knee, hip angles [rad], at rest with the COM above the toe "
+        "[default: the paper's 0.5,-2.0,1.4]",
+    )
     opt.add_argument(
         "--out",
         type=Path,
@@ -76,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         duration=args.duration,
         dt=args.dt,
         mu=args.mu,
+        **({} if args.crouch is None else {"crouch": args.crouch}),
     )
     result = optimum.simulate()
     out = write_optimum(optimum, result, args.out, animation=not args.no_animation)

@@ -22,7 +22,7 @@ from wbc.checks import positive
 
 from ..exceptions import InvalidParameter
 from ..toe.controllers import CONTACTS, check_choice
-from .track import paper_profile
+from .track import NODE_ROUNDING, paper_profile
 
 PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
 """The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`), up
@@ -31,10 +31,6 @@ to the first whose converged answer meets every true bound to :data:`FEASIBLE`."
 FEASIBLE = 1e-4
 """The largest violation of a true bound (margins aside) an answer may keep: rad, rad/s, N,
 m/s, kg m²/s or m, as each constraint's (:attr:`OptimalPushOff.violation`)."""
-
-NODE_ROUNDING = 1e-6
-"""A time within this fraction of a node's step of its start is in it (``0.012 / 0.004`` is
-2.9999999999999996)."""
 
 IDEAL_TOE = 1e4
 """The ideal contact's toe torque bound [N m]: a moment the ground gives whatever it is."""

@@ -25,6 +25,10 @@ from wbc.tasks.base import Task, TaskRows
 if TYPE_CHECKING:
     from ..profiles import VerticalProfile
 
+NODE_ROUNDING = 1e-6
+"""A time within this fraction of a node's step of its start is in it (``0.012 / 0.004`` is
+2.9999999999999996)."""
+
 FRICTION_MARGIN = 1e-6
 """The tracking QP's friction limit is ``mu (1 - margin)``."""
 
@@ -91,7 +95,6 @@ def tracking_factory(optimum):
     after it, no torque: the optimum's take-off leaves with the ground pulling (its normal
     force with no torque at most zero), so the toe leaves in that step.
     """
-    from .solve import NODE_ROUNDING
 
     def optimal(models, profile, params):
         stance, data = models.stance, models.stance.createData()
