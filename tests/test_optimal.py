@@ -196,10 +196,20 @@ def test_the_tracked_push_off_follows_the_optimum_and_lands(optimum, tracked, mo
     assert s["max_friction_ratio"] <= 0.8 and s["min_normal_force"] >= 0.0
 
 
+def test_every_duration_allowed_has_a_paper_profile_for_the_warm_start():
+    from sim.optimal.track import DURATIONS, paper_profile, tracking_params
+
+    for duration in np.linspace(*DURATIONS, 26):
+        profile = paper_profile(float(duration), 0.76)
+        assert profile.duration == pytest.approx(duration)
+        assert tracking_params(float(duration)).push_off.duration == pytest.approx(duration)
+
+
 def test_bad_input_is_a_named_error():
     for kwargs, name in (
         ({"effort_scale": 0.0}, "effort_scale"),
         ({"duration": 5.0}, "duration"),
+        ({"duration": 0.8}, "duration"),  # no paper profile rises throughout in 0.8 s
         ({"contact": "sticky"}, "contact"),
         ({"dt": float("nan")}, "dt"),
         ({"crouch": (0.5, -3.0, 1.4)}, "crouch"),

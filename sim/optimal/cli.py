@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
         "toe moment",
     )
     opt.add_argument(
-        "--duration", type=float, default=0.3, help="push-off duration [s], in [0.1, 1] [0.3]"
+        "--duration", type=float, default=0.3, help="push-off duration [s], in [0.1, 0.6] [0.3]"
     )
     opt.add_argument(
         "--dt", type=float, default=0.004, help="the OCP's node step [s], in [1e-3, 1e-2] [0.004]"

@@ -22,7 +22,7 @@ from wbc.checks import positive
 
 from ..exceptions import InvalidParameter
 from ..toe.controllers import CONTACTS, check_choice
-from .track import NODE_ROUNDING, paper_profile
+from .track import DURATIONS, NODE_ROUNDING, paper_profile
 
 PENALTIES = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
 """The constraints' penalty weights, in turn (:class:`~sim.optimal.model.StancePushOff`), up
@@ -201,7 +201,7 @@ def optimal_push_off(
     Args:
         effort_scale: a factor > 0 on the URDF's efforts.
         contact: "physical" (the toe's torque withheld) or "ideal" (any toe moment).
-        duration: the push-off's duration [s], in [0.1, 1]; the take-off at its end.
+        duration: the push-off's duration [s], in [0.1, 0.6]; the take-off at its end.
         dt: the nodes' step [s], in [1e-3, 1e-2].
         mu: friction coefficient at the toe, > 0.
         crouch: the start's (ankle, knee, hip) [rad], at rest with the COM above the toe.
@@ -227,7 +227,7 @@ def optimal_push_off(
 
     effort_scale = number("effort_scale", effort_scale, 0.0, 10.0, "a factor in (0, 10]")
     check_choice("contact", contact, CONTACTS)
-    duration = number("duration", duration, 0.1, 1.0, "a duration in [0.1, 1] s")
+    duration = number("duration", duration, *DURATIONS, "a duration in [0.1, 0.6] s")
     dt = number("dt", dt, 1e-3, 1e-2, "a step in [1e-3, 1e-2] s")
     mu = number("mu", mu, 0.0, 5.0, "a friction coefficient in (0, 5]")
     if models is None:

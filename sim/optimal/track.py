@@ -200,16 +200,26 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
 
 
 def paper_profile(duration: float, z0: float) -> VerticalProfile:
-    """A valid paper profile of this duration (the warm start's and the simulator's)."""
+    """A valid paper profile of this duration (the warm start's and the simulator's).
+
+    The paper's 0.38 m stroke first (the profiles before: the same ones at 0.18-0.3 s), then
+    shorter and longer strokes: every duration in :data:`DURATIONS` has one.
+    """
     from ..exceptions import InvalidParameter
     from ..profiles import VerticalProfile
 
-    for height in (0.35, 0.45, 0.55, 0.3, 0.25, 0.2, 0.7):
-        try:
-            return VerticalProfile(height, duration, 0.38, z0=z0)
-        except InvalidParameter:
-            continue
+    for stroke in (0.38, 0.2, 0.5):
+        for height in (0.35, 0.45, 0.55, 0.3, 0.25, 0.2, 0.7, 0.15, 0.1, 0.05, 1.0):
+            try:
+                return VerticalProfile(height, duration, stroke, z0=z0)
+            except InvalidParameter:
+                continue
     raise InvalidParameter("duration", duration, "a push-off duration of the paper's profiles")
+
+
+DURATIONS = (0.1, 0.6)
+"""The push-off durations [s] an optimum can have: a paper profile (the warm start's, the
+tracked run's) exists for each (its COM rising throughout: at 0.8 s none does)."""
 
 
 TRACKED_T_MAX = 6.0
@@ -229,6 +239,7 @@ def tracking_params(duration: float, effort_scale: float = 1.0):
     return JumpParameters(
         pushoff_duration=duration,
         jump_height=profile.jump_height,
+        stroke=profile.stroke,
         t_max=TRACKED_T_MAX,
         limits=True,
         effort_scale=effort_scale,
