@@ -126,12 +126,18 @@ def _fd(f, x, eps=1e-6):
     return np.array(cols).T
 
 
-@pytest.mark.parametrize("terminal", [False, True], ids=["node", "take-off"])
-def test_the_models_derivatives_are_its_finite_differences(models, terminal):
+@pytest.mark.parametrize(
+    "terminal, heel",
+    [(False, False), (False, True), (True, False)],
+    ids=["node", "heel", "take-off"],
+)
+def test_the_models_derivatives_are_its_finite_differences(models, terminal, heel):
     model = models.stance
     effort = model.effortLimit.copy()
     effort[0] = 0.0
-    node = ocp_model.StancePushOff(model, effort, 0.8, terminal=terminal, toe_x=0.1)
+    node = ocp_model.StancePushOff(
+        model, effort, 0.8, terminal=terminal, toe_x=0.1, heel=1e-3 if heel else None
+    )
     node.penalty = 10.0
     data = node.createData()
     rng = np.random.default_rng(3)
@@ -163,14 +169,145 @@ def test_the_models_derivatives_are_its_finite_differences(models, terminal):
     # the cost's gradient, the penalty's included (a state bound and a force row violated)
     x = x.copy()
     x[1] = 0.6  # the ankle past its range
+    if heel:
+        x[0] = -1.2  # the heel below the ground
     node.calc(data, x, u)
     node.calcDiff(data, x, u)
     assert np.count_nonzero(data.violation[: 2 * model.nv]) and np.count_nonzero(
         data.violation[2 * model.nv :]
     ), data.violation
+    assert not heel or data.violation[0] < 0.0
     Lx, Lu = np.array(data.Lx), np.array(data.Lu)
-    np.testing.assert_allclose(Lx, _fd(lambda y: np.array([out(y, u, "cost")]), x)[0], rtol=1e-5)
-    np.testing.assert_allclose(Lu, _fd(lambda w: np.array([out(x, w, "cost")]), u)[0], rtol=1e-5)
+    grad = _fd(lambda y: np.array([out(y, u, "cost")]), x)[0]
+    grad_u = _fd(lambda w: np.array([out(x, w, "cost")]), u)[0]
+    # central differences resolve about 1e-9 of the cost's largest slope
+    scale = max(np.abs(grad).max(), np.abs(grad_u).max())
+    np.testing.assert_allclose(Lx, grad, rtol=1e-5, atol=1e-9 * scale)
+    np.testing.assert_allclose(Lu, grad_u, rtol=1e-5, atol=1e-9 * scale)
+
+
+def test_the_flat_foots_node_its_derivatives_and_its_wrench(models):
+    """The human foot's flat node (sim.optimal.flat): its derivatives are its finite
+    differences (the dynamics, the rows, the cost with the penalty on), its ground wrench is
+    the simulator's flat stance's (``wbc.paper.GroundReaction`` on the stance's RNEA), and its
+    joints move as the welded-foot model's ABA says, the toe hinge still."""
+    from sim.human import heel_distance
+    from sim.optimal.flat import FlatPushOff
+
+    model = models.stance
+    length = heel_distance(models)
+    node = FlatPushOff(model, model.effortLimit, 0.8, length, last=True)
+    node.penalty = 10.0
+    data = node.createData()
+    rng = np.random.default_rng(2)
+    x = np.concatenate(([0.0, 0.3, -1.5, 1.0, 0.0], rng.normal(0.0, 2.0, 3)))
+    u = rng.uniform(-0.6, 0.6, node.nu)
+
+    def out(x_, u_, what):
+        node.calc(data, x_, u_)
+        return np.array(getattr(data, what), dtype=float).copy()
+
+    node.calc(data, x, u)
+    node.calcDiff(data, x, u)
+    assert np.count_nonzero(data.violation)  # the penalty's terms are in the gradient
+    got = {k: np.array(getattr(data, k)) for k in ("Fx", "Fu", "Gx", "Gu", "Lx", "Lu")}
+    np.testing.assert_allclose(got["Fx"], _fd(lambda y: out(y, u, "xout"), x), atol=1e-5)
+    np.testing.assert_allclose(got["Fu"], _fd(lambda w: out(x, w, "xout"), u), atol=1e-5)
+    np.testing.assert_allclose(got["Gx"], _fd(lambda y: out(y, u, "g"), x), atol=1e-6)
+    np.testing.assert_allclose(got["Gu"], _fd(lambda w: out(x, w, "g"), u), atol=1e-6)
+    cost = _fd(lambda y: np.array([out(y, u, "cost")]), x)[0]
+    np.testing.assert_allclose(got["Lx"], cost, rtol=1e-5, atol=1e-6)
+    cost_u = _fd(lambda w: np.array([out(x, w, "cost")]), u)[0]
+    np.testing.assert_allclose(got["Lu"], cost_u, rtol=1e-5, atol=1e-6)
+    q, v, a, (fx, fz, moment) = node.wrench(data, x, u)
+    (gx, gz), toe_moment = wbc.paper.GroundReaction(model, model.createData())(q, v, a)
+    np.testing.assert_allclose((fx, fz, moment), (gx, gz, toe_moment), rtol=1e-12, atol=1e-9)
+    assert a[0] == 0.0
+    # the stance's ABA with the ground's moment at the toe: the foot stays flat, the joints
+    # accelerate as the node says
+    tau = node.B @ u
+    tau[0] = moment
+    np.testing.assert_allclose(pin.aba(model, model.createData(), q, v, tau), a, atol=1e-8)
+
+
+@pytest.fixture(scope="module")
+def human(models):
+    return optimal_push_off(dt=0.01, foot="human", models=models)  # --foot human's defaults
+
+
+def test_the_human_foots_optimum_keeps_the_foot_flat_then_lifts_the_heel(human, models):
+    """``--foot human``: the flat nodes' joints move as the welded-foot model's ABA says (a
+    hand-written RK4 of the reduced model) with the foot still, the toe's and the heel's normal
+    forces >= 0 from the stance's RNEA, the heel unloaded at the heel-off; then the passive toe
+    (the stance's RK4), the heel above the ground; the take-off as the toe's."""
+    from sim.human import heel_distance
+    from sim.human.foot import split
+
+    model = models.stance
+    reduced = pin.buildReducedModel(model, [1], np.zeros(model.nq))
+    rdata, data = reduced.createData(), model.createData()
+    nv, dt, k_off = model.nv, human.dt, human.heel_off
+    assert human.converged and max(human.violation.values()) == 0.0, human.violation
+    assert 0 < k_off < len(human.u) and human.foot == "human"
+
+    def flat(y, tau):
+        return np.concatenate((y[3:], pin.aba(reduced, rdata, y[:3], y[3:], tau)))
+
+    def toe(y, tau):
+        return np.concatenate((y[nv:], pin.aba(model, data, y[:nv], y[nv:], tau)))
+
+    weight = pin.computeTotalMass(model) * 9.81
+    length = heel_distance(models)
+    for k in range(len(human.u)):
+        x, tau = human.x[k], human.tau[k]
+        if k < k_off:
+            assert x[0] == 0.0 and x[nv] == 0.0 and human.x[k + 1, 0] == 0.0  # the foot flat
+            f, y, t = flat, np.r_[x[1:nv], x[nv + 1 :]], tau[1:]
+        else:
+            f, y, t = toe, x, tau
+            assert tau[0] == 0.0 and x[0] >= -1e-9  # the passive toe, the heel above the ground
+        k1 = f(y, t)
+        k2 = f(y + 0.5 * dt * k1, t)
+        k3 = f(y + 0.5 * dt * k2, t)
+        k4 = f(y + dt * k3, t)
+        y_next = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        want = (
+            human.x[k + 1] if k >= k_off else np.r_[human.x[k + 1, 1:nv], human.x[k + 1, nv + 1 :]]
+        )
+        np.testing.assert_allclose(y_next, want, atol=1e-8)
+        assert np.all(np.abs(tau[1:]) <= models.effort_limit + 1e-9)
+        if k < k_off:  # the ground's wrench from the RNEA, split between toe and heel
+            a = np.r_[0.0, pin.aba(reduced, rdata, x[1:nv], x[nv + 1 :], tau[1:])]
+            (fx, fz), moment = wbc.paper.GroundReaction(model, data)(x[:nv], x[nv:], a)
+            assert moment == pytest.approx(tau[0], abs=1e-6)
+            (_, toe_z), (_, heel_z) = split((fx, fz), moment, length)
+            assert toe_z >= -1e-9 * weight and heel_z >= -1e-9 * weight, (k, toe_z, heel_z)
+            assert abs(fx) <= human.mu * fz + 1e-9 * weight
+    (_, _), (_, heel_z) = split(human.grf[k_off - 1], float(human.tau[k_off - 1, 0]), length)
+    assert heel_z <= 0.0201 * weight  # the heel-off: unloaded
+    q, v = human.x[-1, :nv], human.x[-1, nv:]
+    pin.computeCentroidalMomentum(model, data, q, v)
+    assert abs(data.hg.angular[1]) <= ocp_model.TAKEOFF_MOMENTUM + 1e-4
+    assert abs(data.com[0][0] - models.toe_x) <= ocp_model.TAKEOFF_OFFSET + 1e-4
+
+
+def test_the_human_foots_optimum_is_a_human_trajectory(human):
+    from sim.optimal.output import optimum_result
+    from sim.schema import HUMAN_COLUMNS
+
+    run = optimum_result(human)
+    assert run.columns[-len(HUMAN_COLUMNS) :] == list(HUMAN_COLUMNS)
+    support = list(run.column("support"))
+    k = human.heel_off
+    assert support == ["flat"] * k + ["toe"] * (len(human.u) - k) + ["none"]
+    s = run.summary
+    assert s["foot"] == "human" and s["heel_off_time"] == pytest.approx(k * human.dt)
+    assert s["status"] == "optimal" and s["apex_com_z"] == human.apex
+    # the heel's forces carry the toe's moment; its position on the ground while flat
+    flat = np.arange(k)
+    np.testing.assert_allclose(run.column("heel_z")[flat], 0.0, atol=1e-12)
+    total = run.column("f_toe_z")[flat] + run.column("f_heel_z")[flat]
+    np.testing.assert_allclose(total, run.column("grf_z")[flat], rtol=1e-12, atol=1e-9)
 
 
 def test_the_tracked_push_off_follows_the_optimum_and_lands(optimum, tracked, models):
@@ -213,6 +350,9 @@ def test_bad_input_is_a_named_error():
         ({"contact": "sticky"}, "contact"),
         ({"dt": float("nan")}, "dt"),
         ({"crouch": (0.5, -3.0, 1.4)}, "crouch"),
+        ({"heel_off": 0.5}, "heel_off"),  # the toe has no heel: it would be ignored
+        ({"foot": "human", "heel_off": 1.0}, "heel_off"),
+        ({"foot": "flat"}, "foot"),
     ):
         with pytest.raises(wbc.JumperError, match=name):
             optimal_push_off(**kwargs)
@@ -252,6 +392,9 @@ def test_cli_writes_the_optimum_and_the_tracked_jump_and_refuses_bad_input(tmp_p
         (["--contact", "sticky"], "invalid choice"),
         (["--crouch", "0.5,-3.0,1.4"], "crouch"),  # the knee past its range
         (["--crouch", "0.5,-2.0"], "invalid crouch"),
+        (["--foot", "human", "--contact", "ideal"], "'physical' with foot 'human'"),
+        (["--foot", "human", "--paper-best"], "'toe' with --paper-best or --random"),
+        (["--foot", "human", "--heel-off", "1.5"], "heel_off = 1.5"),
     ):
         bad = tmp_path / "bad"
         proc = _cli(*args, "--out", str(bad))

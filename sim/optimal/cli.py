@@ -29,16 +29,33 @@ def add_parser(sub) -> None:
         "--duration", type=float, default=0.3, help="push-off duration [s], in [0.1, 0.6] [0.3]"
     )
     opt.add_argument(
-        "--dt", type=float, default=0.004, help="the OCP's node step [s], in [1e-3, 1e-2] [0.004]"
+        "--dt",
+        type=float,
+        default=None,
+        help="the OCP's node step [s], in [1e-3, 1e-2] [0.004; 0.01 with --foot human]",
     )
     opt.add_argument("--mu", type=float, default=0.8, help="friction coefficient [0.8]")
+    opt.add_argument(
+        "--foot",
+        choices=("toe", "human"),
+        default="toe",
+        help="toe: the paper's [default]; human: a flat-footed start, the heel off at "
+        "--heel-off of the push-off, then the toe (physical contact; written, not tracked)",
+    )
+    opt.add_argument(
+        "--heel-off",
+        type=float,
+        default=None,
+        help="with --foot human: the heel-off's share of the push-off, in (0, 1) [0.6]",
+    )
     opt.add_argument(
         "--crouch",
         type=angles_of,
         default=None,
         metavar="BETA,GAMMA,DELTA",
         help="the start's ankle, knee, hip angles [rad], at rest with the COM above the toe "
-        "[default: the paper's 0.5,-2.0,1.4]",
+        "[default: the paper's 0.5,-2.0,1.4]; with --foot human the knee and hip, the ankle "
+        "solved for a flat foot [default: -1.3,1.7]",
     )
     opt.add_argument(
         "--out",
@@ -74,6 +91,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     """Solve, track the optimum in the simulator, write both cases' files, print the numbers."""
     from . import optimal_push_off
+    from .flat import HUMAN_DT
     from .output import TRACKED, check_optimize_folder, write_optimum
 
     if args.paper_best or args.random is not None:
@@ -84,20 +102,30 @@ def run(args: argparse.Namespace) -> int:
         effort_scale=args.effort_scale,
         contact=args.contact,
         duration=args.duration,
-        dt=args.dt,
+        dt=args.dt if args.dt is not None else HUMAN_DT if args.foot == "human" else 0.004,
         mu=args.mu,
+        foot=args.foot,
         **({} if args.crouch is None else {"crouch": args.crouch}),
+        **({} if args.heel_off is None else {"heel_off": args.heel_off}),
     )
-    result = optimum.simulate()
+    # the human foot's scenario runs its own flat and toe controllers: its optimum is written,
+    # not tracked
+    result = optimum.simulate() if args.foot == "toe" else None
     out = write_optimum(optimum, result, args.out, animation=not args.no_animation)
-    s = result.summary
     vx, vz = optimum.takeoff_com_velocity
+    heel = "" if optimum.heel_off is None else f", heel-off at {optimum.t[optimum.heel_off]:.3f} s"
+    foot = ", human foot" if args.foot == "human" else ""
     print(
-        f"optimum ({args.contact}, efforts x {args.effort_scale:g}): apex {optimum.apex:.3f} m, "
-        f"take-off at {optimum.duration:.3f} s with the COM at {optimum.takeoff_com[1]:.3f} m, "
-        f"(vx, vz) = ({vx:.2f}, {vz:.2f}) m/s; box-FDDP {optimum.iterations} iterations in "
-        f"{optimum.solve_time:.1f} s ({'converged' if optimum.converged else 'not converged'})"
+        f"optimum ({args.contact}, efforts x {args.effort_scale:g}{foot}): "
+        f"apex {optimum.apex:.3f} m, take-off at {optimum.duration:.3f} s with the COM at "
+        f"{optimum.takeoff_com[1]:.3f} m, (vx, vz) = ({vx:.2f}, {vz:.2f}) m/s{heel}; box-FDDP "
+        f"{optimum.iterations} iterations in {optimum.solve_time:.1f} s "
+        f"({'converged' if optimum.converged else 'not converged'})"
     )
+    if result is None:
+        print(f"files in {out.resolve()} (the human foot's optimum is not tracked)")
+        return 0
+    s = result.summary
     apex = s.get("apex_com_z")
     print(
         f"tracked in the simulator: {s['status']} ({s['reason']}); "
@@ -109,7 +137,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _search(args: argparse.Namespace) -> int:
     """``--paper-best`` or ``--random N``: search, write the folder, print the best."""
+    from ..exceptions import InvalidParameter
     from .paper_best import check_search_folder, paper_best, random_push_offs, write_search
+
+    if args.foot != "toe":  # the paper's controller pushes off from its toe
+        raise InvalidParameter("foot", args.foot, "'toe' with --paper-best or --random")
 
     check_search_folder(args.out)
     common = {"workers": args.workers, "scheduler": args.scheduler, "seed": args.seed}

@@ -44,6 +44,11 @@ FORCE_MARGIN = 0.05
 5 % inside the cone, so that the optimum stays trackable where the simulator's steps differ
 from the nodes (docs/tolerances.md)."""
 
+HEEL_MARGIN = 1e-3
+"""The human foot's heel angle above the ground the penalty asks after heel-off [rad], from the
+second toe node on (the first leaves from 0: a margin there is a violation it cannot help). At
+0 the heel ended 1.2e-3 rad below the ground."""
+
 RISE_MARGIN = 1e-3
 """The COM's vertical velocity the penalty asks at least [m/s] (its bound: 0, no
 countermovement): the optimum waits at the crouch on this boundary, and measured from 0 its
@@ -69,6 +74,38 @@ APEX_TARGET = 4.0
 """The apex the terminal cost pulls towards [m]: above any the jumper reaches (2.5 m)."""
 
 
+def roll_out(model, q0, nodes, law) -> tuple[list, list]:
+    """States and controls from rest at ``q0`` through the OCP's ``nodes``.
+
+    The controls ``law(k, q, v)`` held over node ``k``: a first guess without gaps.
+    """
+    x = np.concatenate((q0, np.zeros(model.nv)))
+    xs, us = [x.copy()], []
+    for k, node in enumerate(nodes):
+        u = law(k, x[: model.nq], x[model.nq :])
+        step = node.createData()
+        node.calc(step, x, u)
+        x = np.array(step.xnext)
+        xs.append(x.copy())
+        us.append(u)
+    return xs, us
+
+
+def state_bounds(model) -> tuple[np.ndarray, np.ndarray]:
+    """The state's bounds the penalty measures from.
+
+    The ranges and velocity limits, each :data:`RANGE_MARGIN` inside; none on the toe hinge's
+    rate (no motor) or on a joint without them.
+    """
+    lo = np.r_[model.lowerPositionLimit, -model.velocityLimit]
+    hi = np.r_[model.upperPositionLimit, model.velocityLimit]
+    free = ~np.isfinite(lo) | (np.abs(lo) > 1e10)
+    lo[free], hi[free] = -np.inf, np.inf
+    lo, hi = lo + RANGE_MARGIN, hi - RANGE_MARGIN
+    lo[model.nv], hi[model.nv] = -np.inf, np.inf
+    return lo, hi
+
+
 class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
     """One node of the push-off (or, with ``terminal``, the take-off's apex cost).
 
@@ -79,10 +116,13 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         terminal: the take-off node (no control; the apex cost).
         w_u: weight of ``½ |u|²``.
         toe_x: the toe's x in the stance model [m] (the take-off's COM offset is from it).
+        heel: a foot with a heel (the human foot's, after heel-off): the least α [rad] the
+            penalty asks (the heel above the ground, α >= 0); None: no bound (the toe's).
     """
 
-    def __init__(self, model, effort, mu, terminal=False, w_u=1e-4, toe_x=0.0):
+    def __init__(self, model, effort, mu, terminal=False, w_u=1e-4, toe_x=0.0, heel=None):
         self.model, self.terminal, self.w_u, self.toe_x = model, terminal, w_u, float(toe_x)
+        self.heel = heel
         nv = model.nv
         self.act = np.flatnonzero(np.asarray(effort) > 0.0)
         nu = len(self.act)
@@ -101,12 +141,9 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         weight = self.mass * self.gravity
         mu_in = mu * (1.0 - FORCE_MARGIN)
         self.S = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, mu_in], [1.0, 0.0, mu_in]]) / weight
-        lo = np.r_[model.lowerPositionLimit, -model.velocityLimit]
-        hi = np.r_[model.upperPositionLimit, model.velocityLimit]
-        free = ~np.isfinite(lo) | (np.abs(lo) > 1e10)
-        lo[free], hi[free] = -np.inf, np.inf
-        lo, hi = lo + RANGE_MARGIN, hi - RANGE_MARGIN
-        lo[nv], hi[nv] = -np.inf, np.inf  # the toe hinge's rate: no limit (no motor)
+        lo, hi = state_bounds(model)
+        if heel is not None:  # the heel above the ground: α >= 0
+            lo[0] = heel
         if terminal:
             # the offset in fractions of its bound (a millimetre weighs as a fifth of it, not as
             # 1e-3 of a unit)
@@ -131,6 +168,15 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         pin.centerOfMass(self.model, data.pin, x[:nv], x[nv:])
         vz = float(data.pin.vcom[0][2])
         return float(data.pin.com[0][2]) + max(vz, 0.0) ** 2 / (2.0 * self.gravity)
+
+    def ground(self, data, x, u) -> tuple[float, float, np.ndarray]:
+        """The toe's ground force ``(f_x, f_z)`` [N] at a node and its torques ``τ`` [N m]."""
+        m, d, nv = self.model, data.pin, self.model.nv
+        q, v, tau = x[:nv], x[nv:], self.B @ u
+        a = pin.aba(m, d, q, v, tau)
+        pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
+        force = d.dhg.linear - self._weight_vector
+        return float(force[0]), float(force[2]), tau
 
     def calc(self, data, x, u=None):  # noqa: D102 (Crocoddyl's)
         m, d, nv = self.model, data.pin, self.model.nv

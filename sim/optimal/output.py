@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..result import JumpResult
-from ..schema import COLUMNS, Phase
+from ..schema import COLUMNS, HUMAN_COLUMNS, Phase
 
 TRACKED = "tracked"
 """The tracked jump's folder inside ``jumper optimize``'s."""
@@ -53,6 +53,7 @@ def optimum_summary(optimum) -> dict:
         "mu": optimum.mu,
         "dt": optimum.dt,
         "parameters": {
+            "foot": optimum.foot,
             "effort_scale": optimum.effort_scale,
             "contact": optimum.contact,
             "duration": optimum.duration,
@@ -75,6 +76,16 @@ def optimum_summary(optimum) -> dict:
         "nodes": len(optimum.u),
         "urdf": str(models.urdf_path),
         "urdf_sha256": models.urdf_sha256,
+        **(_human_summary(optimum) if optimum.foot == "human" else {}),
+    }
+
+
+def _human_summary(optimum) -> dict:
+    """The human foot's keys: the supports in order and the heel-off (the toe phase's start)."""
+    return {
+        "foot": "human",
+        "support_sequence": ["flat", "toe", "none"],
+        "heel_off_time": float(optimum.t[optimum.heel_off]),
     }
 
 
@@ -121,7 +132,37 @@ def optimum_result(optimum) -> JumpResult:
                 *map(float, ground),
             ]
         )
-    return JumpResult(columns=list(COLUMNS), rows=rows, summary=optimum_summary(optimum))
+    columns = list(COLUMNS)
+    if optimum.foot == "human":
+        columns += list(HUMAN_COLUMNS)
+        for k, row in enumerate(rows):
+            row += _human_columns(optimum, k)
+    return JumpResult(columns=columns, rows=rows, summary=optimum_summary(optimum))
+
+
+def _human_columns(optimum, k: int) -> list:
+    """A human foot's node's :data:`~sim.schema.HUMAN_COLUMNS`.
+
+    The support, the toe's and the heel's forces, the heel's position.
+    """
+    from wbc.robot import HEEL_FRAME
+
+    from ..human import heel_distance
+    from ..human.foot import split
+
+    models = optimum.models
+    stance = models.stance
+    data = stance.createData()
+    pin.framesForwardKinematics(stance, data, optimum.x[k, : stance.nq])
+    heel = data.oMf[stance.getFrameId(HEEL_FRAME)].translation
+    if k >= len(optimum.u):
+        support, toe, back = "none", (0.0, 0.0), (0.0, 0.0)
+    elif k < optimum.heel_off:
+        support = "flat"
+        toe, back = split(optimum.grf[k], float(optimum.tau[k, 0]), heel_distance(models))
+    else:
+        support, toe, back = "toe", tuple(optimum.grf[k]), (0.0, 0.0)
+    return [support, *map(float, toe), *map(float, back), float(heel[0]), float(heel[2])]
 
 
 def check_optimize_folder(out) -> None:
@@ -132,11 +173,12 @@ def check_optimize_folder(out) -> None:
     check_case_folder(Path(out) / TRACKED)
 
 
-def write_optimum(optimum, tracked: JumpResult, out, animation: bool = True) -> Path:
-    """Write the optimum's case into ``out`` and the tracked jump's into ``out/tracked``."""
+def write_optimum(optimum, tracked: JumpResult | None, out, animation: bool = True) -> Path:
+    """Write the optimum's case into ``out``, the tracked jump's (if any) into ``out/tracked``."""
     from ..outputs import prepare_out_dir, write_case
 
     out = prepare_out_dir(out)
-    write_case(tracked, out / TRACKED, animation=animation)
+    if tracked is not None:
+        write_case(tracked, out / TRACKED, animation=animation)
     write_case(optimum_result(optimum), out, animation=animation)
     return out

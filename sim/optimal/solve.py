@@ -38,6 +38,15 @@ IDEAL_TOE = 1e4
 CROUCH = (0.5, -2.0, 1.4)
 """The paper's crouch (ankle, knee, hip) [rad]."""
 
+HUMAN_CROUCH = (-1.3, 1.7)
+"""The human foot's flat crouch (knee, hip) [rad]: the human scenario's (``human_knee``,
+``human_hip``); the ankle puts the COM above the middle of the foot."""
+
+HEEL_OFF_SHARE = 0.6
+"""The human foot's heel-off, as a share of the push-off's nodes: at 0.3 s and 10 ms nodes,
+box-FDDP converges here with no bound violated (at 0.4 and 0.5 it stops short of them;
+docs/optimal-jump.md)."""
+
 
 @dataclass(frozen=True)
 class OptimalPushOff:
@@ -57,7 +66,10 @@ class OptimalPushOff:
             none): ranges [rad], velocity [rad/s], normal force [N], friction [N],
             countermovement [m/s]; at the take-off the angular momentum about the COM
             [kg m²/s], the COM's offset from the toe [m] and the normal force with no torque
-            [N].
+            [N]; with the human foot, the normal force is each contact's, and "heel" how far
+            the heel went below the ground after the heel-off [rad].
+        foot: "toe" or "human"; heel_off: the human foot's first node on its toe (None for
+            the toe's).
     """
 
     models: wbc.jumper.JumperModels
@@ -78,6 +90,8 @@ class OptimalPushOff:
     solve_time: float
     converged: bool
     violation: dict
+    foot: str = "toe"
+    heel_off: int | None = None
 
     @property
     def duration(self) -> float:
@@ -158,16 +172,16 @@ def _warm_start(models, q0, nodes, B: np.ndarray):
     Eq. 17 with PD on the COM, the torques clipped to the bounds and held over each node, the
     next state the node's own (no gap between the nodes).
     """
+    from .model import roll_out
+
     model = models.stance
     dt = nodes[0].dt
     state, data = wbc.RobotState(model), model.createData()
     pin.centerOfMass(model, data, q0)
     profile = paper_profile(len(nodes) * dt, float(data.com[0][2]))
     pinv = np.linalg.pinv(B)
-    x = np.concatenate((q0, np.zeros(model.nv)))
-    xs, us = [x.copy()], []
-    for k, node in enumerate(nodes):
-        q, v = x[: model.nq], x[model.nq :]
+
+    def com_zmp(k, q, v):
         state.update(q, v)
         t = k * dt
         az = (
@@ -177,13 +191,9 @@ def _warm_start(models, q0, nodes, B: np.ndarray):
         )
         ax = -100.0 * (state.com[0] - models.toe_x) - 20.0 * state.com_velocity[0]
         qdd = wbc.paper.com_zmp_control(state, -1.2, ax, az, models.toe_x).qdd
-        u = np.clip(pinv @ pin.rnea(model, data, q, v, qdd), -1.0, 1.0)
-        step = node.createData()
-        node.calc(step, x, u)
-        x = np.array(step.xnext)
-        xs.append(x.copy())
-        us.append(u)
-    return xs, us
+        return np.clip(pinv @ pin.rnea(model, data, q, v, qdd), -1.0, 1.0)
+
+    return roll_out(model, q0, nodes, com_zmp)
 
 
 def optimal_push_off(
@@ -192,9 +202,11 @@ def optimal_push_off(
     duration: float = 0.3,
     dt: float = 0.004,
     mu: float = 0.8,
-    crouch=CROUCH,
+    crouch=None,
     models: wbc.jumper.JumperModels | None = None,
     max_iterations: int = 200,
+    foot: str = "toe",
+    heel_off: float | None = None,
 ) -> OptimalPushOff:
     """The push-off from the crouch at rest that gives the highest apex, within the limits.
 
@@ -204,9 +216,17 @@ def optimal_push_off(
         duration: the push-off's duration [s], in [0.1, 0.6]; the take-off at its end.
         dt: the nodes' step [s], in [1e-3, 1e-2].
         mu: friction coefficient at the toe, > 0.
-        crouch: the start's (ankle, knee, hip) [rad], at rest with the COM above the toe.
+        crouch: the start's (ankle, knee, hip) [rad], at rest with the COM above the toe
+            (default :data:`CROUCH`); with the human foot, flat with the COM above the middle
+            of the foot, its ankle solved and its knee and hip used (default
+            :data:`HUMAN_CROUCH`).
         models: the jumper's (``wbc.jumper.load_models()`` by default).
         max_iterations: box-FDDP's iterations per penalty weight.
+        foot: "toe" (the paper's) or "human": a flat-footed start (:mod:`sim.optimal.flat`),
+            the heel off at ``heel_off`` of the push-off, then the paper's passive toe
+            (physical contact only).
+        heel_off: the heel-off's share of the push-off's nodes, in (0, 1), with the human foot
+            only (default :data:`HEEL_OFF_SHARE`).
 
     Raises:
         InvalidParameter: a bad argument, named.
@@ -214,6 +234,7 @@ def optimal_push_off(
     import crocoddyl
 
     from ..simulator import initial_crouch
+    from .flat import hold_warm_start, human_nodes
     from .model import StancePushOff
 
     def number(name, value, lo, hi, expected):
@@ -230,22 +251,40 @@ def optimal_push_off(
     duration = number("duration", duration, *DURATIONS, "a duration in [0.1, 0.6] s")
     dt = number("dt", dt, 1e-3, 1e-2, "a step in [1e-3, 1e-2] s")
     mu = number("mu", mu, 0.0, 5.0, "a friction coefficient in (0, 5]")
+    check_choice("foot", foot, ("toe", "human"))
+    if foot == "human" and contact != "physical":
+        raise InvalidParameter("contact", contact, "'physical' with foot 'human' (its toe)")
+    if heel_off is not None and foot != "human":  # it would be ignored
+        raise InvalidParameter("heel_off", heel_off, "None with foot 'toe' (no heel)")
+    heel_off = HEEL_OFF_SHARE if heel_off is None else heel_off
+    if not (isinstance(heel_off, float | int) and 0.0 < heel_off < 1.0):
+        raise InvalidParameter("heel_off", heel_off, "a share of the push-off in (0, 1)")
     if models is None:
         models = wbc.jumper.load_models()
     model = models.stance
-    q0 = initial_crouch(models, crouch)
     n = max(int(round(duration / dt)), 2)
     B = _actuation(model, contact, effort_scale)
     effort = B.sum(axis=1)
-    nodes = [_node(model, effort, mu, dt) for _ in range(n)]
-    running = [node.differential for node in nodes]
+    if foot == "human":
+        from ..human import flat_crouch, heel_distance
+
+        knee, hip = HUMAN_CROUCH if crouch is None else tuple(crouch)[1:]
+        q0 = flat_crouch(models, knee, hip)
+        k_off = min(max(int(round(heel_off * n)), 1), n - 1)
+        running = human_nodes(model, effort, mu, heel_distance(models), n, k_off)
+        nodes = [crocoddyl.IntegratedActionModelRK(m, crocoddyl.RKType.four, dt) for m in running]
+        xs, us = hold_warm_start(model, q0, nodes, effort)
+    else:
+        q0 = initial_crouch(models, CROUCH if crouch is None else crouch)
+        nodes = [_node(model, effort, mu, dt) for _ in range(n)]
+        running = [node.differential for node in nodes]
+        xs, us = _warm_start(models, q0, nodes, B)
     terminal = StancePushOff(model, effort, mu, terminal=True, toe_x=models.toe_x)
     problem = crocoddyl.ShootingProblem(
         np.concatenate((q0, np.zeros(model.nv))),
         nodes,
         crocoddyl.IntegratedActionModelEuler(terminal, 0.0),
     )
-    xs, us = _warm_start(models, q0, nodes, B)
     solver = crocoddyl.SolverBoxFDDP(problem)
     solver.th_stop = 1e-5  # (1e-6: the same answer to 5e-4 m in 23 % more iterations; at 1e-9
     # every penalty ran its 200)
@@ -257,34 +296,41 @@ def optimal_push_off(
             converged = solver.solve(xs, us, max_iterations, True)
         iterations += solver.iter
         xs, us = list(solver.xs), list(solver.us)
-        violation, _ = _violations(models, mu, np.array(xs), np.array(us) @ B.T, terminal)
+        violation, _, _ = _violations(models, mu, np.array(xs), list(us), running, terminal)
         if converged and max(violation.values()) <= FEASIBLE:
             break  # every true bound holds: a higher weight only pushes further inside
     solve_time = time.perf_counter() - start
     x, u = np.array(xs), np.array(us)
-    return _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
-                   solve_time, converged)  # fmt: skip
+    heel = k_off if foot == "human" else None
+    return _result(models, contact, effort_scale, mu, dt, x, u, solver, running, terminal,
+                   iterations, solve_time, converged, foot, heel)  # fmt: skip
 
 
-def _violations(models, mu: float, x, tau, terminal) -> tuple[dict, np.ndarray]:
-    """Each constraint's largest violation of its true bound, and the toe's ground force.
+def _violations(models, mu: float, x, u, running, terminal) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Each constraint's largest violation of its true bound, the ground force, the torques.
 
     The violations are measured from the true bounds (margins aside); the force is (x, z) at
-    each node [N].
+    each node [N] and the torques ``τ`` [N m] each node's (a flat node's toe torque is the
+    ground's moment).
     """
+    from .flat import FlatPushOff
     from .model import TAKEOFF_MOMENTUM, TAKEOFF_OFFSET
 
     model = models.stance
-    data = model.createData()
     nv, mass = model.nv, pin.computeTotalMass(model)
-    forces, vz = [], []
-    for k in range(len(tau)):
-        q, v = x[k, :nv], x[k, nv:]
-        a = pin.aba(model, data, q, v, tau[k])
-        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
-        f = data.dhg.linear - mass * model.gravity.linear
-        forces.append((f[0], f[2]))
-        vz.append(data.hg.linear[2] / mass)
+    forces, normal, vz, taus, heel = [], [], [], [], [0.0]
+    for k, node in enumerate(running):
+        data = node.createData()
+        fx, fz, tau = node.ground(data, x[k], u[k])
+        forces.append((fx, fz))
+        taus.append(tau)
+        vz.append(data.pin.hg.linear[2] / mass)
+        if isinstance(node, FlatPushOff):  # the toe's and the heel's, each >= 0
+            normal.append(min(fz - tau[0] / node.length, tau[0] / node.length))
+        else:
+            normal.append(fz)
+            if node.heel is not None:  # the heel above the ground
+                heel.append(max(-float(x[k][0]), 0.0))
     grf = np.array(forces)
     lo = np.concatenate((model.lowerPositionLimit, -model.velocityLimit))
     hi = np.concatenate((model.upperPositionLimit, model.velocityLimit))
@@ -296,20 +342,20 @@ def _violations(models, mu: float, x, tau, terminal) -> tuple[dict, np.ndarray]:
     violation = {
         "range": float(over[:, 1:nv].max(initial=0.0)),
         "velocity": float(over[:, nv + 1 :].max(initial=0.0)),
-        "normal_force": float(np.maximum(-grf[:, 1], 0.0).max(initial=0.0)),
+        "normal_force": float(np.maximum(-np.array(normal), 0.0).max(initial=0.0)),
         "friction": float(np.maximum(np.abs(grf[:, 0]) - mu * grf[:, 1], 0.0).max(initial=0.0)),
         "countermovement": float(np.maximum(-np.array(vz), 0.0).max(initial=0.0)),
+        "heel": max(heel),
         "takeoff_momentum": max(abs(float(momentum)) - TAKEOFF_MOMENTUM, 0.0),
         "takeoff_offset": max(abs(float(offset)) - 1.0, 0.0) * TAKEOFF_OFFSET,
         "takeoff_force": max(float(pull) * mass * terminal.gravity, 0.0),
     }
-    return violation, grf
+    return violation, grf, np.array(taus)
 
 
-def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, iterations,
-            solve_time, converged) -> OptimalPushOff:  # fmt: skip
-    tau = u @ B.T
-    violation, grf = _violations(models, mu, x, tau, terminal)
+def _result(models, contact, effort_scale, mu, dt, x, u, solver, running, terminal, iterations,
+            solve_time, converged, foot, heel_off) -> OptimalPushOff:  # fmt: skip
+    violation, grf, tau = _violations(models, mu, x, list(u), running, terminal)
     pdata = terminal.createData()
     apex = terminal.apex(pdata, x[-1])
     com, vcom = pdata.pin.com[0], pdata.pin.vcom[0]
@@ -333,4 +379,6 @@ def _result(models, contact, effort_scale, mu, dt, x, u, solver, B, terminal, it
         solve_time=float(solve_time),
         converged=bool(converged),
         violation=violation,
+        foot=foot,
+        heel_off=heel_off,
     )
