@@ -75,6 +75,9 @@ class Recorder:
         self.impacts: list[dict] = []  # a scenario's record of each impact (kept for the API)
         self.controller, self.solver, self.contact = controller, solver, contact
         self.params = params
+        # the rise the run asks for: the profile's, or a custom push-off's own
+        # (``factory.requested_jump_height``; None: it asks for none)
+        self.requested: float | None = params.push_off.jump_height
         self.rows: list[list] = []
         # each phase and the index of its first row
         self.phases: list[tuple[HybridPhase, int]] = []
@@ -181,7 +184,7 @@ class Recorder:
         else:
             apex = None
         p = self.params
-        missed, shortfall = target_missed(jump_height, p.push_off.jump_height)
+        missed, shortfall = target_missed(jump_height, self.requested)
         return JumpSummary(
             controller=self.controller,
             solver=self.solver,
@@ -198,7 +201,7 @@ class Recorder:
             apex_com_z=apex,
             jump_height=jump_height,
             measured_jump_height=jump_height,
-            requested_jump_height=p.push_off.jump_height,
+            requested_jump_height=self.requested,
             target_missed=missed,
             height_shortfall=shortfall,
             effort_limit=_per_joint(self.models.effort_limit),

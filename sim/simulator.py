@@ -201,6 +201,8 @@ class Simulator:
             self.priorities,
             _scenario(self.foot),
         )
+        # a custom push-off's own rise asked for, where it says one (None: it asks for none)
+        recorder.requested = getattr(self.factory, "requested_jump_height", recorder.requested)
         physical = self.contact == "physical"
         return Context(
             self.models,

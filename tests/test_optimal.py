@@ -326,6 +326,8 @@ def test_the_tracked_push_off_follows_the_optimum_and_lands(optimum, tracked, mo
         assert np.hypot(x[i] - com[0], z[i] - com[2]) < 1e-3, (k, x[i] - com[0], z[i] - com[2])
     rise = optimum.apex - optimum.takeoff_com[1]
     assert s["measured_jump_height"] == pytest.approx(rise, rel=5e-3)
+    # the rise it asked for is the optimum's, and it made it
+    assert s["requested_jump_height"] == rise and s["target_missed"] is False
     assert s["apex_com_z"] == pytest.approx(optimum.apex, abs=5e-3)
     effort = models.stance.effortLimit[1:]
     peak = np.array([s["pushoff_peak_joint_torque"][j] for j in ("ankle", "knee", "hip")])
@@ -455,6 +457,9 @@ def test_a_reference_at_half_the_efforts_keeps_them_and_jumps_lower(tracked, mod
     assert push.max() / (0.5 * models.effort_limit[np.argmax(push)]) > 0.99  # it binds
     assert s["parameters"]["effort_scale"] == 0.5 and peaks.max() > 0
     assert (s["apex_com_z"] or 0.0) < tracked.summary["apex_com_z"] - 0.2
+    # it asked for the reference's own rise, and missed it
+    assert s["requested_jump_height"] == tracked.summary["measured_jump_height"]
+    assert s["target_missed"] is True
 
 
 def test_a_bad_reference_is_a_named_error(tracked, tmp_path):

@@ -113,6 +113,8 @@ def tracking_factory(optimum):
         return control
 
     optimal.name = "optimal"
+    # the rise it asks for: the optimum's own (a target missed is a tracking that fell short)
+    optimal.requested_jump_height = optimum.apex - optimum.takeoff_com[1]
     return optimal
 
 
@@ -196,6 +198,9 @@ def reference_factory(reference, contact: str = "physical", effort_scale: float 
     # a factory's name and duration, as attributes of the function (mypy does not model those)
     reference_push_off.name = "reference"  # type: ignore[attr-defined]
     reference_push_off.duration = float(times[-1] - times[0])  # type: ignore[attr-defined]
+    # the rise it asks for: the reference's own, where its summary says it (else none)
+    rise = run.summary.get("measured_jump_height")
+    reference_push_off.requested_jump_height = rise  # type: ignore[attr-defined]
     return reference_push_off
 
 
