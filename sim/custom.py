@@ -8,13 +8,16 @@ the run's :class:`~sim.parameters.JumpParameters`; ``control(q, v, t) -> (q̈, �
 stance model's accelerations and torques (four each: toe hinge α, ankle, knee, hip) at every
 control step of the push-off. The torques are applied as they are (in physical contact the toe's
 is withheld: the hinge is passive), so any callable is a controller: a task-space QP, a closed
-form, a learned policy. Flight and landing keep the simulator's own controllers.
+form, a learned policy. Flight and landing keep the simulator's own controllers (with
+``limits=True``, the limits' ones, within the efforts times ``effort_scale``).
 
 :class:`TaskStack` is such a factory built from tasks: a :class:`wbc.QPController` on the
 stance model with the tasks and regularization given, and the tasks named in ``follow`` set each
 step from the profile (a ``ComTask("z")`` to the profile's acceleration).
 
-The factory's name (``factory.name``, else its ``__name__``) is the summary's ``controller``.
+The factory's name (``factory.name``, else its ``__name__``) is the summary's ``controller``;
+its ``requested_jump_height`` (where it has one; None for none) the rise the summary's
+``target_missed`` measures the run against, in place of the profile's.
 """
 
 from __future__ import annotations
