@@ -60,6 +60,34 @@ def test_no_legend_hides_data_and_every_force_peak_is_inside_its_axes(runs, run,
             plots.close(each)
 
 
+@pytest.mark.parametrize("run", ["com-ideal", "com-zmp-physical", "human"])
+def test_every_label_title_and_legend_is_inside_the_figure_and_over_no_other(runs, run):
+    """The fixed margins (``sim.viz.figure.place``) hold what they are laid out for: each
+    axes with its tick labels, labels, titles and second axis inside the figure, over no other
+    axes and under no legend; the figure's title inside it, the legend too."""
+    figures = plots.case_figures(runs[run])
+    figures["side_by_side.png"] = plots.side_by_side({("com", "ideal"): runs[run]})
+    try:
+        for name, fig in figures.items():
+            fig.canvas.draw()
+            renderer = fig.canvas.get_renderer()
+            page = fig.bbox
+            legends = [legend.get_window_extent(renderer) for legend in fig.legends]
+            boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]
+            texts = [text.get_window_extent(renderer) for text in fig.texts if text.get_text()]
+            for box in [*legends, *boxes, *texts]:
+                assert page.x0 - 1 <= box.x0 and box.x1 <= page.x1 + 1, (name, box, page)
+                assert page.y0 - 1 <= box.y0 and box.y1 <= page.y1 + 1, (name, box, page)
+            for i, box in enumerate(boxes):
+                assert not any(box.overlaps(each) for each in legends), (name, i)
+                assert not any(box.overlaps(each) for each in texts), (name, i)
+                for other in boxes[i + 1 :]:
+                    assert not box.overlaps(other), (name, i, box, other)
+    finally:
+        for each in figures.values():
+            plots.close(each)
+
+
 def test_the_diverging_zmp_is_clipped_with_its_note(runs):
     """com-ideal's ZMP reaches 13 m from the toe as its normal force vanishes at take-off:
     the axis shows ±300 mm, the points beyond are marked at its edge and a note says so."""

@@ -1,4 +1,4 @@
-"""What every figure shares: matplotlib on Agg, one legend outside the axes, the run's title."""
+"""What every figure shares: Agg, a legend outside the axes, fixed margins, the run's title."""
 
 from __future__ import annotations
 
@@ -44,6 +44,40 @@ def legend(fig) -> None:
             handles.setdefault(label, handle)
     if handles:
         fig.legend(handles.values(), handles.keys(), fontsize=7, loc="outside right upper")
+
+
+HSPACE = 0.12
+"""The gap between two rows of axes [in] (they share the time axis: no tick labels between)."""
+
+
+def place(
+    fig, *, top: float = 0.35, right: float = 0.0, left: float = 0.8, wspace: float = 0.85
+) -> None:
+    """Lay the axes out by margins in inches, the right one the legend's measured width.
+
+    Where matplotlib's constrained layout lays a figure out at every draw, and ``savefig``
+    draws twice (docs/performance.md: half the figures' time). ``top`` holds the titles,
+    ``right`` a second y axis's ticks and label beside the legend, ``left`` and ``wspace`` the y
+    tick labels and label of the first and of every other column.
+    """
+    width, height = fig.get_size_inches()
+    margin = right + 0.1
+    if fig.legends:  # at the figure's upper right ("outside right upper" needs the layout)
+        renderer = fig.canvas.get_renderer()
+        margin += max(each.get_window_extent(renderer).width for each in fig.legends) / fig.dpi
+        margin += 0.1
+    rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    bottom = 0.5
+    cell_w = (width - left - margin - (cols - 1) * wspace) / cols
+    cell_h = (height - top - bottom - (rows - 1) * HSPACE) / rows
+    fig.subplots_adjust(
+        left=left / width,
+        right=1.0 - margin / width,
+        bottom=bottom / height,
+        top=1.0 - top / height,
+        wspace=wspace / cell_w,
+        hspace=HSPACE / cell_h,
+    )
 
 
 def _title(result: JumpResult, what: str) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 from ..model_error import body_of
 from ..result import JumpResult
 from ..schema import Status
-from .figure import _mpl, _title, close, legend
+from .figure import _mpl, _title, close, legend, place
 from .stick import stick_figure
 
 __all__ = [
@@ -65,7 +65,7 @@ def _events(ax, result: JumpResult) -> None:
 def com_figure(result: JumpResult):
     """The COM against time: horizontal [mm] (world, and from the toe in stance), vertical [m]."""
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.2), sharex=True, layout="constrained")
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.2), sharex=True)
     t = result.column("t")
     stance = result.phase_mask(*_STANCE)
     offset = np.where(stance, result.column("com_x") - result.column("q_xF"), np.nan)
@@ -80,6 +80,7 @@ def com_figure(result: JumpResult):
         ax.grid(alpha=0.3)
     legend(fig)
     top.set_title(_title(result, "COM"), fontsize=10)
+    place(fig)
     return fig
 
 
@@ -89,7 +90,7 @@ def torque_figure(result: JumpResult):
     On a scale of at least ±1 N m: a torque of zero to rounding reads as zero, not as noise.
     """
     plt = _mpl()
-    fig, ax = plt.subplots(figsize=(7.6, 3.6), layout="constrained")
+    fig, ax = plt.subplots(figsize=(7.6, 3.6))
     t = result.column("t")
     push = result.phase_mask("push_off")
     required, applied = result.column("tau_alpha_required"), result.column("tau_alpha")
@@ -104,6 +105,7 @@ def torque_figure(result: JumpResult):
     ax.set_title(_title(result, "Toe torque"), fontsize=10)
     legend(fig)
     ax.grid(alpha=0.3)
+    place(fig)
     return fig
 
 
@@ -113,7 +115,7 @@ def joints_figure(result: JumpResult):
 
     plt = _mpl()
     models = wbc.jumper.load_models()
-    fig, axes = plt.subplots(3, 2, figsize=(10, 6.4), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(3, 2, figsize=(10, 6.4), sharex=True)
     t = result.column("t")
     for i, (name, coord) in enumerate(
         zip(wbc.robot.JOINT_NAMES, ("beta", "gamma", "delta"), strict=True)
@@ -144,6 +146,7 @@ def joints_figure(result: JumpResult):
     axes[0][0].set_title("torques (dashed: effort limits)", fontsize=9)
     axes[0][1].set_title("angles (dashed: joint ranges)", fontsize=9)
     fig.suptitle(_title(result, "Joints"), fontsize=10)
+    place(fig, top=0.6)
     return fig
 
 
@@ -156,7 +159,7 @@ def ground_figure(result: JumpResult):
     if "support" in result.columns:
         return _human_ground_figure(result)
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True, layout="constrained")
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True)
     t = result.column("t")
     stance = result.phase_mask(*_STANCE)
     fx = np.where(stance, result.column("grf_x"), np.nan)
@@ -194,7 +197,7 @@ def ground_figure(result: JumpResult):
 def _human_ground_figure(result: JumpResult):
     """:func:`ground_figure` of a ``--foot human`` run: per-contact forces, the CoP in the foot."""
     plt = _mpl()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True, layout="constrained")
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.6, 5.0), sharex=True)
     t = result.column("t")
     support = result.column("support")
     stance = support != "none"
@@ -230,6 +233,7 @@ def _finish_ground(fig, top, bottom, result: JumpResult, what: str):
         ax.grid(alpha=0.3)
     legend(fig)
     top.set_title(_title(result, what), fontsize=10)
+    place(fig, right=0.6)  # the body weights' axis
     return fig
 
 
@@ -274,7 +278,7 @@ def case_figures(result: JumpResult, figure_format: str = "png") -> dict:
 def side_by_side(results: dict) -> object:
     """The three controllers side by side: COM offset, COM height, toe torque (push-off)."""
     plt = _mpl()
-    fig, axes = plt.subplots(3, 1, figsize=(8.4, 7.5), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(3, 1, figsize=(8.4, 7.5), sharex=True)
     for (controller, contact), result in results.items():
         t = result.column("t")
         mask = result.phase_mask("push_off", "flight")
@@ -293,4 +297,5 @@ def side_by_side(results: dict) -> object:
         ax.grid(alpha=0.3)
     legend(fig)
     axes[0].set_title("The paper's three controllers (push-off; COM height also in flight)")
+    place(fig, top=0.4)
     return fig

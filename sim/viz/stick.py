@@ -7,7 +7,7 @@ import numpy as np
 from ..model_error import body_of
 from ..result import JumpResult
 from ..schema import Q_COLUMNS
-from .figure import _mpl, _title
+from .figure import _mpl, _title, place
 
 _LINKS = ("foot", "shank", "thigh", "trunk")
 
@@ -52,7 +52,7 @@ def stick_figure(result: JumpResult, frames: int = 12):
         base = np.linspace(0, n - 1, frames - len(extra)).astype(int)
         rows = np.unique(np.r_[base, np.asarray(extra, dtype=int)]).clip(0, n - 1)
     figs = stick_points(result, rows)
-    fig, ax = plt.subplots(figsize=(10, 3.4), layout="constrained")
+    fig, ax = plt.subplots(figsize=(10, 3.4))
     spacing = 0.6
     for j, (k, pts) in enumerate(zip(rows, figs, strict=True)):
         shift = np.array([j * spacing - pts[1, 0], 0.0])
@@ -91,4 +91,5 @@ def stick_figure(result: JumpResult, frames: int = 12):
         ]
     fig.legend(handles=handles, fontsize=7, loc="outside right upper")
     ax.set_title(_title(result, "Motion"), fontsize=10)
+    place(fig, left=0.1)
     return fig
