@@ -160,12 +160,7 @@ class FlatPushOff(StancePushOff):
         data.Gx_view[-1, 1:nv] = dh_dq[2, 1:] / self.mass
         data.Gx_view[-1, nv + 1 :] = dhd_da[2, 1:] / self.mass  # h = A_G q̇
         data.Gu_view[-1, :] = 0.0
-        data.Lx_view[:] = 0.0
-        data.Lxx_view[:, :] = 0.0
-        data.Lxu_view[:, :] = 0.0
-        data.Lu_view[:] = self.w_u * u
-        data.Luu_view[:, :] = self.w_u * np.eye(len(u))
-        self._penalty_diff(data)
+        self._cost_diff(data, u)
 
 
 class _FlatData(_Data):

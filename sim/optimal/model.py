@@ -242,12 +242,7 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         data.Gu[rows, :] = self.S @ (dhd_da[:3] @ data.Fu)
         data.Gx[-1, :nv] = dh_dq[2] / self.mass
         data.Gx[-1, nv:] = dhd_da[2] / self.mass  # h = A_G q̇: dh/dq̇ = dḣ/dq̈ = A_G
-        data.Lx[:] = 0.0
-        data.Lxx[:, :] = 0.0
-        data.Lxu[:, :] = 0.0
-        data.Lu[:] = self.w_u * u
-        data.Luu[:, :] = self.w_u * np.eye(len(u))
-        self._penalty_diff(data)
+        self._cost_diff(data, u)
 
     def _penalty(self, data) -> float:
         g, over = data.g_view, data.violation
@@ -255,6 +250,15 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         np.minimum(over, self.upper, out=over)
         np.subtract(g, over, out=over)  # g minus its nearest point in [lower, upper]
         return 0.5 * self.penalty * float(over @ over)
+
+    def _cost_diff(self, data, u) -> None:
+        """The cost's derivatives: the effort's ``w_u |u|^2 / 2``, then the penalty's."""
+        data.Lx_view[:] = 0.0
+        data.Lxx_view[:, :] = 0.0
+        data.Lxu_view[:, :] = 0.0
+        data.Lu_view[:] = self.w_u * u
+        data.Luu_view[:, :] = self.w_u * np.eye(len(u))
+        self._penalty_diff(data)
 
     def _penalty_diff(self, data) -> None:
         """The penalty's gradient and Gauss-Newton Hessian, added to the cost's.
