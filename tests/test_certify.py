@@ -11,6 +11,8 @@ import qpsolvers
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import wbc
+
 from .reference.certify import certified_face
 
 
@@ -74,3 +76,54 @@ def test_certified_answer_is_the_optimum_and_does_not_depend_on_proxsuites_point
     w2, ok2 = certified_face(H, g, A, b, C, lo, up, x2, z2, 1e-9)
     assert ok2
     np.testing.assert_allclose(w2, w, rtol=0, atol=1e-9 * max(1.0, np.abs(w).max()))
+
+
+def test_a_solved_contact_qp_is_its_optimum_wherever_proxsuite_lies_in_memory(models, rng):
+    """ProxSuite's own verdict "solved" on the contact QP is its optimum, from any workspace.
+
+    At this seeded state (the 19th of ``tests/test_contact_compiled.py``'s limits test: com-zmp
+    on the toe, the contact limits and the torques at 0.8 of their efforts) fresh ProxSuite
+    objects of the first stage's settings answer differently depending on where their
+    workspace lies in memory: "primal infeasible" (the retry then solves it) or "solved",
+    about half each over 200 objects kept alive (freed, the next one takes the same place). With
+    the primal and dual residuals alone, "solved" was a point 7e-4 N inside a torque bound
+    whose multiplier was 16 (objective 1.2e-2 above the optimum), which the certificate could
+    not place on a face, so the reference's answer differed between processes; with
+    ``SolverSettings.check_duality_gap`` every "solved" is the optimum that daqp finds.
+    """
+    from wbc.solver import SolveStatus
+
+    from .reference import as_backend
+    from .reference.solver import ProxQPSolver
+    from .test_contact_compiled import flight_state
+    from .test_contact_qp import contact_limits, paper_stack, toe
+
+    tasks, reg = paper_stack("com-zmp")
+    limits = contact_limits() + [wbc.TorqueLimit(name="tighter", scale=0.8)]
+    ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits)
+    py = as_backend(ctrl, "python")
+    for _ in range(19):
+        q, v = flight_state(models, rng)
+    py.solve(q, v)
+    stack = py._backend
+    p = stack._problem
+    H, g, A, b, C, lo, up = (np.array(m, copy=True) for m in (p.H, p.g, p.A, p.b, p.C, p.l, p.u))
+    ref = qpsolvers.solve_qp(H, g, np.vstack([C, -C]), np.r_[up, -lo], A, b, solver="daqp")
+    assert ref is not None
+    f = lambda v: 0.5 * v @ H @ v + g @ v  # noqa: E731
+    # the first stage's QP: the 8 dynamics and contact rows are of rank 7, reduced by their SVD
+    first, solvers = stack._independent(p)
+    settings = solvers[0].settings
+    assert first.A.shape[0] == 7 and settings.check_duality_gap
+    keep, verdicts, shape = [], [], (H.shape[0], first.A.shape[0], C.shape[0])
+    for k in range(200):  # each QP kept, its workspace elsewhere: about half say "solved"
+        keep += [np.empty(1 + (k * 7919) % 3001), bytearray(8 * (k % 8) + 1)]
+        solver = ProxQPSolver(*shape, settings, fallback=False, precondition=False)
+        verdicts.append(solver.solve(first))
+        keep.append(solver._qp)
+        if verdicts[-1] is SolveStatus.SOLVED:
+            assert abs(f(solver.x) - f(ref)) <= 1e-9 * max(1.0, abs(f(ref))), (k, solver.x)
+    assert SolveStatus.SOLVED in verdicts
+    # the engine's answer there is that optimum too
+    x = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits).solve(q, v).x
+    assert abs(f(x) - f(ref)) <= 1e-9 * max(1.0, abs(f(ref)))

@@ -39,6 +39,8 @@ def proxsuite_qp(
     qp.settings.eps_dual_inf = settings.eps_dual_inf
     qp.settings.eps_primal_inf = settings.eps_primal_inf
     qp.settings.primal_infeasibility_solving = fallback
+    qp.settings.check_duality_gap = settings.check_duality_gap and not fallback
+    qp.settings.eps_duality_gap_rel = settings.eps_duality_gap_rel
     if tuned and not fallback:
         qp.settings.default_rho = settings.rho
         qp.settings.default_mu_eq = settings.mu_eq
