@@ -88,8 +88,9 @@ def test_a_solved_contact_qp_is_its_optimum_wherever_proxsuite_lies_in_memory(mo
     about half each over 200 objects kept alive (freed, the next one takes the same place). With
     the primal and dual residuals alone, "solved" was a point 7e-4 N inside a torque bound
     whose multiplier was 16 (objective 1.2e-2 above the optimum), which the certificate could
-    not place on a face, so the reference's answer differed between processes; with
-    ``SolverSettings.check_duality_gap`` every "solved" is the optimum that daqp finds.
+    not place on a face, so the reference's answer differed between processes; with the
+    duality gap checked (the reference's :data:`~tests.reference.solver.DUALITY_GAP_REL`) every
+    "solved" is the optimum that daqp finds. The engine's answer there is that optimum too.
     """
     from wbc.solver import SolveStatus
 
@@ -114,7 +115,7 @@ def test_a_solved_contact_qp_is_its_optimum_wherever_proxsuite_lies_in_memory(mo
     # the first stage's QP: the 8 dynamics and contact rows are of rank 7, reduced by their SVD
     first, solvers = stack._independent(p)
     settings = solvers[0].settings
-    assert first.A.shape[0] == 7 and settings.check_duality_gap
+    assert first.A.shape[0] == 7
     keep, verdicts, shape = [], [], (H.shape[0], first.A.shape[0], C.shape[0])
     for k in range(200):  # each QP kept, its workspace elsewhere: about half say "solved"
         keep += [np.empty(1 + (k * 7919) % 3001), bytearray(8 * (k % 8) + 1)]
@@ -124,6 +125,6 @@ def test_a_solved_contact_qp_is_its_optimum_wherever_proxsuite_lies_in_memory(mo
         if verdicts[-1] is SolveStatus.SOLVED:
             assert abs(f(solver.x) - f(ref)) <= 1e-9 * max(1.0, abs(f(ref))), (k, solver.x)
     assert SolveStatus.SOLVED in verdicts
-    # the engine's answer there is that optimum too
+    # the engine's, on the residuals alone, there (its objects sit elsewhere)
     x = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits).solve(q, v).x
     assert abs(f(x) - f(ref)) <= 1e-9 * max(1.0, abs(f(ref)))

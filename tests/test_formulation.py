@@ -67,14 +67,7 @@ def test_solver_settings_are_validated_and_typed():
     assert (s.eps_abs, s.max_iter, s.rho, s.mu_eq) == (1e-11, 1000, 1e-9, 1e-8)
     assert s.eps_rel == 0.0  # the task stack: eps_abs alone; the contact QP's is EPS_REL
     bad = ({"eps_abs": 0.0}, {"rho": -1.0}, {"mu_eq": float("nan")}, {"max_iter": -1})
-    assert s.check_duality_gap is True  # ProxSuite's "solved" only at a small duality gap
-    more = (
-        {"eps_rel": -1e-12},
-        {"eps_rel": float("inf")},
-        {"check_duality_gap": 1},
-        {"eps_duality_gap_rel": -1.0},
-    )
-    for kwargs in (*bad, *more):
+    for kwargs in (*bad, {"eps_rel": -1e-12}, {"eps_rel": float("inf")}):
         with pytest.raises(wbc.InvalidInput, match=next(iter(kwargs))):
             wbc.SolverSettings(**kwargs)
     assert wbc.SolveStatus.LEAST_SQUARES == "least_squares"

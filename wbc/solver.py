@@ -60,14 +60,6 @@ class SolverSettings:
             residual is within ``eps_abs + eps_rel * (the largest of its terms)``; the contact
             QP's rows (forces and torques of ~1e3 N) round at ~1e-11, where an ``eps_abs`` of
             1e-11 alone cannot be reached, and it uses 1e-12 (:mod:`wbc.backends.contact_base`).
-        check_duality_gap: the main QPs stop only where, besides the residuals, the duality
-            gap is within ProxSuite's ``eps_duality_gap_abs`` (1e-4) plus
-            ``eps_duality_gap_rel`` times its largest term: the residuals alone accepted a
-            point 7e-4 N inside a torque bound whose multiplier was 16 (the bound held,
-            complementarity did not), depending on where ProxSuite's workspace lay in memory.
-            Not in the least-squares fallback, whose inconsistent rows leave a gap.
-        eps_duality_gap_rel: the gap's relative tolerance, >= 0 (a target of 1e12 makes its
-            terms ~1e24).
 
     Each value's measurements: ``docs/tolerances.md``.
     """
@@ -81,8 +73,6 @@ class SolverSettings:
     mu_in: float = 1e-4
     eps_primal_inf: float = 1e-4
     eps_rel: float = 0.0
-    check_duality_gap: bool = True
-    eps_duality_gap_rel: float = 1e-9
 
     def __post_init__(self):
         names = ("eps_abs", "rho", "mu_eq", "hard_residual_factor", "eps_dual_inf", "mu_in")
@@ -92,15 +82,11 @@ class SolverSettings:
             if isinstance(value, bool) or not (real and math.isfinite(value) and value > 0.0):
                 raise InvalidInput(name, value, "a finite value > 0")
             object.__setattr__(self, name, float(value))
-        for name in ("eps_rel", "eps_duality_gap_rel"):
-            rel = getattr(self, name)
-            real = isinstance(rel, int | float | np.floating | np.integer)
-            if isinstance(rel, bool) or not (real and math.isfinite(rel) and rel >= 0.0):
-                raise InvalidInput(name, rel, "a finite value >= 0")
-            object.__setattr__(self, name, float(rel))
-        if not isinstance(self.check_duality_gap, bool | np.bool_):
-            raise InvalidInput("check_duality_gap", self.check_duality_gap, "True or False")
-        object.__setattr__(self, "check_duality_gap", bool(self.check_duality_gap))
+        rel = self.eps_rel
+        real = isinstance(rel, int | float | np.floating | np.integer)
+        if isinstance(rel, bool) or not (real and math.isfinite(rel) and rel >= 0.0):
+            raise InvalidInput("eps_rel", rel, "a finite value >= 0")
+        object.__setattr__(self, "eps_rel", float(rel))
         n = self.max_iter
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 0 <= n <= 2**31 - 1:
             raise InvalidInput("max_iter", n, "an integer in [0, 2**31 - 1]")

@@ -14,6 +14,17 @@ import proxsuite
 
 from wbc.solver import SolverSettings, SolveStatus
 
+DUALITY_GAP_REL = 1e-9
+"""The reference's main QPs stop only where ProxSuite's duality gap closes, besides the primal
+and dual residuals: on the residuals alone ProxSuite called "solved" a point of the contact QP
+7e-4 N inside a torque bound whose multiplier was 16 (complementarity not met, the objective
+1.2e-2 above the optimum), depending on where its workspace lay in memory, and the reference's
+answer differed between processes (``tests/test_certify.py``). Relative, for large asks: a
+target of 1e12 makes the gap's terms ~1e24. Not in the least-squares fallback, whose
+inconsistent rows leave a gap. The engine keeps the residuals alone: with the gap checked,
+its warm-started first stages ran 1000-1500 iterations before "primal infeasible" on some
+ticks, 20 times slower (``docs/tolerances.md``)."""
+
 
 def proxsuite_qp(
     n: int,
@@ -39,8 +50,10 @@ def proxsuite_qp(
     qp.settings.eps_dual_inf = settings.eps_dual_inf
     qp.settings.eps_primal_inf = settings.eps_primal_inf
     qp.settings.primal_infeasibility_solving = fallback
-    qp.settings.check_duality_gap = settings.check_duality_gap and not fallback
-    qp.settings.eps_duality_gap_rel = settings.eps_duality_gap_rel
+    # the reference's own choice, as an oracle: a main QP's "solved" also closes ProxSuite's
+    # duality gap (eps_duality_gap_abs 1e-4 + DUALITY_GAP_REL times its largest term)
+    qp.settings.check_duality_gap = not fallback
+    qp.settings.eps_duality_gap_rel = DUALITY_GAP_REL
     if tuned and not fallback:
         qp.settings.default_rho = settings.rho
         qp.settings.default_mu_eq = settings.mu_eq

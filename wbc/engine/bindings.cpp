@@ -186,24 +186,13 @@ PYBIND11_MODULE(_core, m) {
            py::kw_only(), py::arg("C"), py::arg("l"), py::arg("u"), py::arg("fn") = py::none());
   py::class_<SolverSettings>(m, "SolverSettings", "wbc.solver.SolverSettings, handed over")
       .def(py::init([](double eps_abs, int max_iter, double rho, double mu_eq, double factor,
-                       double eps_dual_inf, double mu_in, double eps_primal_inf, double eps_rel,
-                       bool check_duality_gap, double eps_duality_gap_rel) {
-             return SolverSettings{eps_abs,
-                                   max_iter,
-                                   rho,
-                                   mu_eq,
-                                   factor,
-                                   eps_dual_inf,
-                                   mu_in,
-                                   eps_primal_inf,
-                                   eps_rel,
-                                   check_duality_gap,
-                                   eps_duality_gap_rel};
+                       double eps_dual_inf, double mu_in, double eps_primal_inf, double eps_rel) {
+             return SolverSettings{eps_abs,      max_iter, rho,  mu_eq,         factor,
+                                   eps_dual_inf, mu_in,    eps_primal_inf, eps_rel};
            }),
            py::kw_only(), py::arg("eps_abs"), py::arg("max_iter"), py::arg("rho"),
            py::arg("mu_eq"), py::arg("hard_residual_factor"), py::arg("eps_dual_inf"),
-           py::arg("mu_in"), py::arg("eps_primal_inf"), py::arg("eps_rel"),
-           py::arg("check_duality_gap"), py::arg("eps_duality_gap_rel"))
+           py::arg("mu_in"), py::arg("eps_primal_inf"), py::arg("eps_rel"))
       .def_readonly("eps_abs", &SolverSettings::eps_abs)
       .def_readonly("max_iter", &SolverSettings::max_iter)
       .def_readonly("rho", &SolverSettings::rho)
@@ -212,9 +201,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("eps_dual_inf", &SolverSettings::eps_dual_inf)
       .def_readonly("mu_in", &SolverSettings::mu_in)
       .def_readonly("eps_primal_inf", &SolverSettings::eps_primal_inf)
-      .def_readonly("eps_rel", &SolverSettings::eps_rel)
-      .def_readonly("check_duality_gap", &SolverSettings::check_duality_gap)
-      .def_readonly("eps_duality_gap_rel", &SolverSettings::eps_duality_gap_rel);
+      .def_readonly("eps_rel", &SolverSettings::eps_rel);
   solution_type = PyStructSequence_NewType(&solution_desc);
   if (!solution_type) throw py::error_already_set();
   m.add_object("Solution", py::reinterpret_borrow<py::object>(

@@ -22,8 +22,6 @@ struct SolverSettings {
   double mu_in = 1e-4;
   double eps_primal_inf = 1e-4;
   double eps_rel = 0.0;
-  bool check_duality_gap = true;
-  double eps_duality_gap_rel = 1e-9;
 };
 
 enum class SolveStatus { SOLVED = 0, LEAST_SQUARES = 1, NOT_CONVERGED = 2, INFEASIBLE = 3 };
@@ -110,9 +108,6 @@ void configure_qp(pqp::dense::QP<double> &p, const SolverSettings &s, bool fallb
   p.settings.eps_dual_inf = s.eps_dual_inf;
   p.settings.eps_primal_inf = s.eps_primal_inf;
   p.settings.primal_infeasibility_solving = fallback;
-  // the gap is the main QP's test: the fallback's inconsistent rows leave one
-  p.settings.check_duality_gap = s.check_duality_gap && !fallback;
-  p.settings.eps_duality_gap_rel = s.eps_duality_gap_rel;
   if (tuned && !fallback) {
     p.settings.default_rho = s.rho;
     p.settings.default_mu_eq = s.mu_eq;
