@@ -128,3 +128,50 @@ def test_a_solved_contact_qp_is_its_optimum_wherever_proxsuite_lies_in_memory(mo
     # the engine's, on the residuals alone, there (its objects sit elsewhere)
     x = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits).solve(q, v).x
     assert abs(f(x) - f(ref)) <= 1e-9 * max(1.0, abs(f(ref)))
+
+
+def test_a_solved_answer_no_face_certifies_is_retried(models, rng, monkeypatch):
+    """The first stage's "solved" that no face certifies is not taken: the retry answers.
+
+    The engine's main QPs stop on ProxSuite's residuals alone (no duality gap: it cost 20 times
+    the tick, docs/tolerances.md), so at the state above their first stage could say "solved"
+    short of the optimum. The engine (wbc/engine/contact_stages.hpp) and the reference
+    (tests/reference/contact_python.py) take such an answer only where the certificate places
+    it on a face, else the retry's. Here the reference runs as the engine does, on the
+    residuals alone: over fresh controllers kept alive, the tuned first stage says "solved"
+    wrongly on many (37 of 60 measured), and every answer returned is daqp's optimum. Without
+    the retry, as many answers were wrong.
+    """
+    from wbc.solver import SolveStatus
+
+    from .reference import as_backend
+    from .reference import solver as reference_solver
+    from .test_contact_compiled import flight_state
+    from .test_contact_qp import contact_limits, paper_stack, toe
+
+    monkeypatch.setattr(reference_solver, "CHECK_DUALITY_GAP", False)
+    tasks, reg = paper_stack("com-zmp")
+    limits = contact_limits() + [wbc.TorqueLimit(name="tighter", scale=0.8)]
+    for _ in range(19):
+        q, v = flight_state(models, rng)
+    keep, wrong_first, f, ref = [], 0, None, None
+    for k in range(40):
+        keep += [np.empty(1 + (k * 7919) % 3001), bytearray(8 * (k % 8) + 1)]
+        ctrl = wbc.ContactQPController(models.flight, toe(False), tasks, reg, limits=limits)
+        py = as_backend(ctrl, "python")
+        keep.append(py)
+        result = py.solve(q, v)
+        stack = py._backend
+        if f is None:
+            p = stack._problem
+            H, g, A, b, C, lo, up = (np.array(m) for m in (p.H, p.g, p.A, p.b, p.C, p.l, p.u))
+            ref = qpsolvers.solve_qp(H, g, np.vstack([C, -C]), np.r_[up, -lo], A, b, solver="daqp")
+            assert ref is not None
+            f = lambda v, H=H, g=g: 0.5 * v @ H @ v + g @ v  # noqa: E731
+        tol = 1e-9 * max(1.0, abs(f(ref)))
+        ((first, _),) = stack._reduced.values()  # the first stage's two solvers (rank 7)
+        if first.solver_status == "PROXQP_SOLVED" and abs(f(first.x) - f(ref)) > tol:
+            wrong_first += 1
+        assert result.status is SolveStatus.SOLVED
+        assert abs(f(result.x) - f(ref)) <= tol, (k, f(result.x) - f(ref))
+    assert wrong_first >= 1  # the retry was needed, on the residuals alone

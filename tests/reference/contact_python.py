@@ -259,14 +259,22 @@ class ContactPythonBackend(Backend):
             return self._result(state, self._nan, SolveStatus.LEAST_SQUARES, 0, us)
         first, solvers = self._independent(p)
         status = SolveStatus.LEAST_SQUARES  # (no solver: the hard rows contradict each other)
-        for solver in solvers:  # the second only where the first fails
+        # the second only where the first fails, or where no face certifies the first's
+        # "solved" answer (kept for when the second fails): wbc/engine/contact_stages.hpp
+        kept = None
+        for solver in solvers:
             status = solver.solve(first)
-            x = solver.x
             if status is SolveStatus.SOLVED:
-                r = (p.A @ x - p.b).tolist()
+                r = (p.A @ solver.x - p.b).tolist()
                 if solver.hard_rows_met(r, p.b.tolist()):
-                    break
+                    x, certified = self._certified(p, solver)
+                    if certified or not solver.tuned:
+                        break
+                    kept = x, solver.iterations, solver.solve_time_us
                 status = SolveStatus.LEAST_SQUARES
+        if status is not SolveStatus.SOLVED and kept is not None:
+            x, iterations, us = kept
+            return self._result(state, x, SolveStatus.SOLVED, iterations, us)
         if status is not SolveStatus.SOLVED:
             self._relax()
             for solver in self.relaxed_solvers:  # the second only where the first fails
@@ -274,10 +282,8 @@ class ContactPythonBackend(Backend):
                     break
             else:
                 raise LimitsInfeasible(self._violated(state), solver.solver_status)
-            x = self._certified(self.relaxed, solver)
+            x, _ = self._certified(self.relaxed, solver)
             status = SolveStatus.LEAST_SQUARES
-        else:
-            x = self._certified(p, solver)
         return self._result(state, x, status, solver.iterations, solver.solve_time_us)
 
     def _independent(self, p: QPProblem):
@@ -311,16 +317,18 @@ class ContactPythonBackend(Backend):
             )
         return QPProblem(p.H, p.g, sr[:, None] * Vr.T, Ur.T @ b, p.C, p.l, p.u), solvers
 
-    def _certified(self, problem, solver) -> np.ndarray:
+    def _certified(self, problem, solver) -> tuple[np.ndarray, bool]:
         """ProxSuite's answer, made exact on its active face where KKT certifies it.
 
         :mod:`wbc.certify`: the face's own optimum, not a point within ProxSuite's tolerance.
+        Returns ``(x, certified)``; with no inequality rows the residuals certify it.
         """
         p = problem
-        x, _ = certified_face(
+        if p.C is None or not p.C.shape[0]:
+            return solver.x, True
+        return certified_face(
             p.H, p.g, p.A, p.b, p.C, p.l, p.u, solver.x, solver.last_duals(), self._eps
         )
-        return x
 
     def prepare(self, q: np.ndarray, v: np.ndarray):
         """Update the state; return its (COM, COM velocity, centroidal momentum) views."""

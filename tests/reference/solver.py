@@ -25,6 +25,11 @@ inconsistent rows leave a gap. The engine keeps the residuals alone: with the ga
 its warm-started first stages ran 1000-1500 iterations before "primal infeasible" on some
 ticks, 20 times slower (``docs/tolerances.md``)."""
 
+CHECK_DUALITY_GAP = True
+"""Whether the main QPs check the gap (:data:`DUALITY_GAP_REL`); False: the residuals alone, as
+the engine's do (tests/test_certify.py sets it so to test the engine's retry of an answer no
+face certifies, which the reference shares)."""
+
 
 def proxsuite_qp(
     n: int,
@@ -52,7 +57,7 @@ def proxsuite_qp(
     qp.settings.primal_infeasibility_solving = fallback
     # the reference's own choice, as an oracle: a main QP's "solved" also closes ProxSuite's
     # duality gap (eps_duality_gap_abs 1e-4 + DUALITY_GAP_REL times its largest term)
-    qp.settings.check_duality_gap = not fallback
+    qp.settings.check_duality_gap = CHECK_DUALITY_GAP and not fallback
     qp.settings.eps_duality_gap_rel = DUALITY_GAP_REL
     if tuned and not fallback:
         qp.settings.default_rho = settings.rho

@@ -96,6 +96,7 @@ struct ContactStack {
   int moment_row = -1;  // x's row of the first force acting through the angular y row, or -1
   Vec q_now, v_now;
   Vec x, tau, r, eq_res, y, dyn;  // the last solve's answer and scratch
+  Vec x_kept;  // stage 1's uncertified answer while its retry runs (contact_stages.hpp)
   // stage 0 (wbc/backends/contact_base.py's EqualityStage): the KKT system of the equality-
   // constrained QP, its factorization, answer and stationarity residual
   Mat K;
@@ -378,7 +379,7 @@ struct ContactStack {
 
   int independent_rows();
   ReducedQP &reduced_qp(int rank);
-  void certify(const QPMat &Hs, const Vec &gs, int n_eq_rows, bool keep_face = false);
+  bool certify(const QPMat &Hs, const Vec &gs, int n_eq_rows, bool keep_face = false);
   bool warm_face();
   void relax();
   bool hard_rows_met();

@@ -43,20 +43,24 @@ inline ContactStack::ReducedQP &ContactStack::reduced_qp(int rank) {
 }
 
 // ProxSuite's answer solved again on its active face where KKT certifies it (faces.hpp,
-// wbc/certify.py): exact and canonical instead of a point within ProxSuite's tolerance
-inline void ContactStack::certify(const QPMat &Hs, const Vec &gs, int n_eq_rows,
+// wbc/certify.py): exact and canonical instead of a point within ProxSuite's tolerance. False:
+// no face certifies it (x left as ProxSuite's); true also with no inequality rows (the
+// residuals, checked by the caller, are the whole certificate)
+inline bool ContactStack::certify(const QPMat &Hs, const Vec &gs, int n_eq_rows,
                                   bool keep_face) {
   face_known = false;
-  if (n_in == 0) return;
+  if (n_in == 0) return true;
   const Mat As = A.bottomRows(n_eq_rows);
   const Vec bs = b.tail(n_eq_rows);
   const Mat Hm = Hs, Cm = C;
   const double g_max = gs.size() ? gs.cwiseAbs().maxCoeff() : 0.0;
   const faces::FaceProblem p{Hm, gs, As, bs, Cm, l, u, settings.eps_abs, g_max};
-  if (faces::certified_face(p, z_last, x) && keep_face && !tuned()) {
+  const bool certified = faces::certified_face(p, z_last, x);
+  if (certified && keep_face && !tuned()) {
     faces::face_of(p, x, face_lo, face_up);
     face_known = true;
   }
+  return certified;
 }
 
 // a wide QP: stage 1's answer on the last certified face, where it certifies (faces.hpp)
@@ -155,8 +159,15 @@ inline py::object ContactStack::solve_current(const double *params) {
   }
   // stage 1 with the settings, then with ProxSuite's defaults (tests/reference/contact_python.py)
   // on independent equality rows (ContactPythonBackend._independent); none: inconsistent
+  // A "solved" answer of the tuned settings that no face certifies is not taken: ProxSuite
+  // has called a point short of the optimum solved (a bound met but its multiplier of the
+  // wrong sign), depending on where its workspace lay in memory (docs/tolerances.md); the
+  // retry answers, and where it cannot, that answer is kept (as it was before the retry)
   status = SolveStatus::LEAST_SQUARES;
   const int rank = independent_rows();
+  bool kept = false;
+  pqp::QPSolverOutput raw_kept = raw;
+  int iterations_kept = 0;
   for (int attempt = 0; rank >= 0 && attempt < 2; ++attempt) {
     const bool tuned = attempt == 0 && this->tuned();
     status = SolveStatus::LEAST_SQUARES;
@@ -172,10 +183,21 @@ inline py::object ContactStack::solve_current(const double *params) {
     }
     if (!ok) continue;
     if (hard_rows_met()) {
-      status = SolveStatus::SOLVED;
-      certify(H, g, n_eqs, /*keep_face=*/true);
-      break;
+      if (certify(H, g, n_eqs, /*keep_face=*/true) || !tuned) {
+        status = SolveStatus::SOLVED;
+        break;
+      }
+      x_kept = x;
+      raw_kept = raw;
+      iterations_kept = iterations;
+      kept = true;
     }
+  }
+  if (status != SolveStatus::SOLVED && kept) {
+    x = x_kept;
+    raw = raw_kept;
+    iterations = iterations_kept;
+    status = SolveStatus::SOLVED;
   }
   if (status != SolveStatus::SOLVED) {
     relax();
