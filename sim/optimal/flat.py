@@ -61,6 +61,8 @@ class FlatPushOff(StancePushOff):
             self, crocoddyl.StateVector(2 * nv), nu, 1, 2 * nv + 5, 0
         )
         self.u_lb, self.u_ub = -np.ones(nu), np.ones(nu)
+        self._luu = w_u * np.eye(nu)
+        self._upper = np.triu_indices(nv - 1, 1)  # the reduced ABA's M⁻¹: its upper triangle
         self.penalty = 0.0
         self.mass = pin.computeTotalMass(model)
         self.gravity = float(np.linalg.norm(model.gravity.linear))
@@ -90,9 +92,10 @@ class FlatPushOff(StancePushOff):
     def wrench(self, data, x, u):
         """``(q, q̇, q̈, (f_x, f_z, τ_α))`` of the stance at a flat node (α = α̇ = 0)."""
         nv = self.model.nv
-        q, v = np.r_[0.0, x[1:nv]], np.r_[0.0, x[nv + 1 :]]
+        q, v, a = x[:nv].copy(), x[nv:].copy(), np.empty(nv)  # (np.r_: a third of the solve)
+        q[0] = v[0] = a[0] = 0.0
         tau = (self.B @ u)[1:]
-        a = np.r_[0.0, pin.aba(self.reduced, data.reduced, q[1:], v[1:], tau)]
+        a[1:] = pin.aba(self.reduced, data.reduced, q[1:], v[1:], tau)
         m, d = self.model, data.pin
         pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
         force = d.dhg.linear - self._weight_vector
@@ -129,23 +132,23 @@ class FlatPushOff(StancePushOff):
         r, rd = self.reduced, data.reduced
         pin.computeABADerivatives(r, rd, q[1:], v[1:], (self.B @ u)[1:])
         minv = np.array(rd.Minv)
-        upper = np.triu_indices(nv - 1, 1)
+        upper = self._upper
         minv[upper[::-1]] = minv[upper]
         # q̈ = (0, q̈_j): its derivatives in x = (α, q_j, α̇, v_j) and u
         da_dx = np.zeros((nv, 2 * nv))
         da_dx[1:, 1:nv], da_dx[1:, nv + 1 :] = rd.ddq_dq, rd.ddq_dv
         da_du = np.zeros((nv, self.nu))
         da_du[1:] = minv @ self.B[1:]
-        data.Fx[:, :] = da_dx
-        data.Fu[:, :] = da_du
+        data.Fx_view[:, :] = da_dx
+        data.Fu_view[:, :] = da_du
         m, d = self.model, data.pin
         # the moment: the RNEA's first row, its q̈ through the dynamics
         dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(m, d, q, v, a)
-        dtau_da = np.triu(dtau_da) + np.triu(dtau_da, 1).T
+        m_row = dtau_da[0] + 0.0  # M's first row, in its upper triangle (the RNEA's)
         dm = np.zeros(2 * nv)
         dm[1:nv], dm[nv + 1 :] = dtau_dq[0, 1:], dtau_dv[0, 1:]
-        dm += dtau_da[0] @ da_dx
-        dm_du = dtau_da[0] @ da_du
+        dm += m_row @ da_dx
+        dm_du = m_row @ da_du
         # the force: the centroidal dynamics', its q̈ through the dynamics
         dh_dq, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(m, d, q, v, a)
         df = np.zeros((2, 2 * nv))

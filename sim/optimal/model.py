@@ -158,6 +158,7 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         self.penalty = 0.0
         self._weight_vector = self.mass * np.asarray(model.gravity.linear)  # m g, as a vector
         self._upper = np.triu_indices(nv, 1)  # ABA's M⁻¹: its upper triangle only
+        self._luu = self.w_u * np.eye(nu)  # the effort's Hessian: constant
 
     def createData(self):  # noqa: D102 (Crocoddyl's)
         return _Data(self)
@@ -228,20 +229,22 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
             self._penalty_diff(data)
             return
         pin.computeABADerivatives(m, d, q, v, self.B @ u)
-        minv = np.array(d.Minv)
+        minv, ddq_dq, ddq_dv = data.minv, data.ddq_dq, data.ddq_dv
+        minv[:, :] = data.Minv_view
         minv[self._upper[::-1]] = minv[self._upper]
-        data.Fx[:, :nv] = d.ddq_dq
-        data.Fx[:, nv:] = d.ddq_dv
-        data.Fu[:, :] = minv @ self.B
+        fx, fu, gx, gu = data.Fx_view, data.Fu_view, data.Gx_view, data.Gu_view
+        fx[:, :nv] = ddq_dq
+        fx[:, nv:] = ddq_dv
+        fu[:, :] = minv @ self.B
         dh_dq, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(
-            m, d, q, v, d.ddq.copy()
+            m, d, q, v, data.ddq.copy()
         )
         rows = slice(2 * nv, 2 * nv + 3)
-        data.Gx[rows, :nv] = self.S @ (dhd_dq[:3] + dhd_da[:3] @ d.ddq_dq)
-        data.Gx[rows, nv:] = self.S @ (dhd_dv[:3] + dhd_da[:3] @ d.ddq_dv)
-        data.Gu[rows, :] = self.S @ (dhd_da[:3] @ data.Fu)
-        data.Gx[-1, :nv] = dh_dq[2] / self.mass
-        data.Gx[-1, nv:] = dhd_da[2] / self.mass  # h = A_G q̇: dh/dq̇ = dḣ/dq̈ = A_G
+        gx[rows, :nv] = self.S @ (dhd_dq[:3] + dhd_da[:3] @ ddq_dq)
+        gx[rows, nv:] = self.S @ (dhd_dv[:3] + dhd_da[:3] @ ddq_dv)
+        gu[rows, :] = self.S @ (dhd_da[:3] @ fu)
+        gx[-1, :nv] = dh_dq[2] / self.mass
+        gx[-1, nv:] = dhd_da[2] / self.mass  # h = A_G q̇: dh/dq̇ = dḣ/dq̈ = A_G
         self._cost_diff(data, u)
 
     def _penalty(self, data) -> float:
@@ -257,7 +260,7 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         data.Lxx_view[:, :] = 0.0
         data.Lxu_view[:, :] = 0.0
         data.Lu_view[:] = self.w_u * u
-        data.Luu_view[:, :] = self.w_u * np.eye(len(u))
+        data.Luu_view[:, :] = self._luu
         self._penalty_diff(data)
 
     def _penalty_diff(self, data) -> None:
@@ -270,11 +273,11 @@ class StancePushOff(crocoddyl.DifferentialActionModelAbstract):
         if not weight:
             return
         lx, lxx = data.Lx_view, data.Lxx_view
-        box = np.flatnonzero(r[:n])
+        box = np.nonzero(r[:n])[0]
         if box.size:
             lx[box] += weight * r[box]
             lxx[box, box] += weight
-        rows = n + np.flatnonzero(r[n:])
+        rows = n + np.nonzero(r[n:])[0]
         if not rows.size:
             return
         gx, wr = data.Gx_view[rows], weight * r[rows]
@@ -296,5 +299,10 @@ class _Data(crocoddyl.DifferentialActionDataAbstract):
         self.g_view, self.Gx_view, self.Gu_view = self.g, self.Gx, self.Gu
         self.Lx_view, self.Lxx_view, self.Lu_view = self.Lx, self.Lxx, self.Lu
         self.Luu_view, self.Lxu_view, self.xout_view = self.Luu, self.Lxu, self.xout
+        self.Fx_view, self.Fu_view = self.Fx, self.Fu
+        # and of Pinocchio's (fixed in size: views stay valid), with M⁻¹'s symmetric copy
+        pd = self.pin
+        self.Minv_view, self.ddq_dq, self.ddq_dv, self.ddq = pd.Minv, pd.ddq_dq, pd.ddq_dv, pd.ddq
+        self.minv = np.zeros_like(self.Minv_view)
         n = 2 * model.model.nv
         self.Gx_view[:n, :] = np.eye(n)  # the state's own rows: constant
