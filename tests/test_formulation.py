@@ -192,3 +192,18 @@ def test_build_qp_takes_its_rows_from_one_engine_call_and_lets_go_of_them(models
     del entries, grouped, tasks, A, b, entry
     gc.collect()
     assert len(engine._GROUPS) < before
+
+
+def test_the_first_stages_tuned_attempt_bounds_proxsuites_outer_iterations_only():
+    """ProxSuite's ``max_iter`` counts outer iterations, each of up to 1500 inner ones: the
+    tuned attempt stops after FIRST_STAGE_ITERATIONS of them (its retry answers), never later
+    than the user's own limit; the other fields are the settings'."""
+    import dataclasses
+
+    from wbc.backends.contact_base import FIRST_STAGE_ITERATIONS, first_stage_settings
+
+    settings = wbc.SolverSettings(eps_abs=1e-9, mu_in=1e-3)
+    bounded = first_stage_settings(settings)
+    assert bounded.max_iter == FIRST_STAGE_ITERATIONS < settings.max_iter
+    assert dataclasses.replace(bounded, max_iter=settings.max_iter) == settings
+    assert first_stage_settings(wbc.SolverSettings(max_iter=3)).max_iter == 3

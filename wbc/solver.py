@@ -43,7 +43,8 @@ class SolverSettings:
 
     Attributes:
         eps_abs: absolute tolerance.
-        max_iter: iteration limit.
+        max_iter: ProxSuite's limit on its outer iterations (each of up to 1500 inner ones;
+            the contact QP's first tuned attempt has 20, wbc.backends.contact_base).
         rho: proximal step of the main QP; with ``mu_eq`` below ProxSuite's defaults, a task
             stack's equality-constrained problems converge in fewer iterations and closer to
             the closed form. The least-squares fallback keeps the defaults its search needs.

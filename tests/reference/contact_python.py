@@ -31,6 +31,7 @@ from wbc.backends.contact_base import (
     ContactQPResult,
     ContactStackConfig,
     at_bound,
+    first_stage_settings,
     infeasible_what,
     retry_settings,
 )
@@ -171,7 +172,10 @@ class ContactPythonBackend(Backend):
         # soft tasks are present): its verdicts too depend on the settings (below).
         self.solvers = tuple(
             ProxQPSolver(n, self.n_eq, n_in, s, fallback=False, tuned=t, precondition=False)
-            for s, t in ((self.settings, True), (retry_settings(self.settings), False))
+            for s, t in (
+                (first_stage_settings(self.settings), True),
+                (retry_settings(self.settings), False),
+            )
         )
         self.solver = self.solvers[0]
         # The second stage decides LimitsInfeasible, so a verdict must not depend on one set
@@ -313,7 +317,10 @@ class ContactPythonBackend(Backend):
                 ProxQPSolver(
                     self.n_x, rank, self.n_in, s, fallback=False, tuned=t, precondition=False
                 )
-                for s, t in ((self.settings, True), (retry_settings(self.settings), False))
+                for s, t in (
+                    (first_stage_settings(self.settings), True),
+                    (retry_settings(self.settings), False),
+                )
             )
         return QPProblem(p.H, p.g, sr[:, None] * Vr.T, Ur.T @ b, p.C, p.l, p.u), solvers
 

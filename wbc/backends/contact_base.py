@@ -46,6 +46,21 @@ checked with daqp was right (docs/tolerances.md). A wrong one would only send th
 second stage, which decides ``LimitsInfeasible`` at 1e-8."""
 
 
+FIRST_STAGE_ITERATIONS = 20
+"""ProxSuite's ``max_iter`` in the first stage's tuned attempt; where it stops there, the retry
+with ProxSuite's defaults answers. ``max_iter`` bounds ProxSuite's outer iterations, each of up to
+``max_iter_in`` (its default, 1500) inner ones: at the settings' 1000, an attempt on a stage the
+limits made infeasible ran 1.5 million iterations, one tick of 6 s (docs/performance.md).
+Warm-started along the jumper's runs, and cold on random states, the attempts that solve need at
+most 5 outer iterations; the inner ones are not bounded (a cold attempt that solves may need more
+than 20 of them in one outer iteration)."""
+
+
+def first_stage_settings(settings: SolverSettings) -> SolverSettings:
+    """The first stage's tuned attempt: the settings with at most :data:`FIRST_STAGE_ITERATIONS`."""
+    return dataclasses.replace(settings, max_iter=min(settings.max_iter, FIRST_STAGE_ITERATIONS))
+
+
 def retry_settings(settings: SolverSettings) -> SolverSettings:
     """The first stage's retry: the contact QP's settings with :data:`RETRY_EPS_PRIMAL_INF`."""
     return dataclasses.replace(settings, eps_primal_inf=RETRY_EPS_PRIMAL_INF)

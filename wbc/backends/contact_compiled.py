@@ -51,6 +51,7 @@ from .contact_base import (
     PIVOT_RATIO_MIN,
     ContactQPResult,
     ContactStackConfig,
+    first_stage_settings,
     infeasible_what,
     retry_settings,
 )
@@ -166,7 +167,7 @@ class ContactCompiledBackend(Backend):
             unactuated=[int(i) for i in state.unactuated_rows],
             force_regularization=self.config.force_regularization,
             hard_weight=self.config.hard_weight,
-            settings=_settings(settings),
+            settings=_settings(first_stage_settings(settings)),
             retry_settings=_settings(retry_settings(settings)),
             relaxed_settings=_settings(relaxed),
             limits=limits,

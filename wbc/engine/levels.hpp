@@ -220,7 +220,9 @@ inline py::object ContactStack::solve_levels() {
             LevelQP &slot = lv_qps[std::make_tuple(int(k), dz, feasible, tuned)];
             if (!slot.qp) {
               slot.qp = std::make_unique<QP>(dz, 0, n_in);
-              SolverSettings s = settings;
+              // the contact QP's settings (stage 1's tuned attempt has its iterations
+              // bounded: wbc/backends/contact_base.py's first_stage_settings)
+              SolverSettings s = relaxed_settings;
               s.eps_abs = std::max(settings.eps_abs, kLevelEps);
               if (feasible) s.eps_primal_inf = kFeasibleInf;
               configure_qp(*slot.qp, s, false, tuned);
