@@ -24,10 +24,11 @@ demo: $(STAMP)
 	$(BIN)/jumper compare --out results/
 	@echo "results written to $(CURDIR)/results/ (comparison.md, figures, one folder per case with animation.html)"
 
-# two workers (pytest-xdist), each test file on one of them: the suite's time is mostly
-# simulations and waits on subprocesses, Chromium and Dask, which a second core halves
+# two workers (pytest-xdist), each test file on one of them, the heaviest files first
+# (tests/conftest.py's HEAVIEST_FIRST): the suite's time is mostly simulations and waits on
+# subprocesses, Chromium and Dask, which a second core halves
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 	@$(MAKE) --no-print-directory lint
 
 # ruff (lint and format) and mypy on wbc and sim ([tool.mypy] in pyproject.toml)
@@ -39,7 +40,7 @@ lint: $(STAMP)
 # the suite without the slow, browser, Dask and notebook tests (pyproject.toml's markers): for
 # the edit-test loop; `make test` (what CI runs) runs them all
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not dask and not notebook"
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder -m "not slow and not browser and not dask and not notebook"
 	@$(MAKE) --no-print-directory lint
 
 clean:

@@ -84,3 +84,26 @@ def every_written_trajectory_is_inside_the_bodys_limits(tmp_path_factory):
     yield
     found = _check_written_trajectories(tmp_path_factory.getbasetemp())
     assert not found, "\n".join(found[:20])
+
+
+# -- `make test`'s two workers (pytest-xdist, --dist loadfile --no-loadscope-reorder) take the
+# files in this order: the heaviest first, so that the last file to start is a short one. xdist
+# would otherwise order the files by their number of tests, and the notebooks' nine tests (a
+# fifth of the suite's time) started when one worker had ~2 minutes left: that worker then
+# waited. Measured per-file times (junit, this machine): notebooks 258 s, humanoid_jump 173,
+# optimal 168, sweep 146, viewer 75, ownership 66, sweep_hardening 56; the rest under 35 each.
+# The order changes only how long the suite takes, never what it runs.
+HEAVIEST_FIRST = (
+    "test_notebooks.py",
+    "test_humanoid_jump.py",
+    "test_optimal.py",
+    "test_sweep.py",
+    "test_viewer.py",
+    "test_ownership.py",
+    "test_sweep_hardening.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: k for k, name in enumerate(HEAVIEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest as found

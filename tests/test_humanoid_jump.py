@@ -193,15 +193,32 @@ def test_bad_input():
         simulate_jump("talos", 5.0)
 
 
-def test_cli_writes_the_humanoid_jump(tmp_path):
+@pytest.fixture(scope="module")
+def talos_case(tmp_path_factory):
+    """``jumper simulate --robot talos --no-animation``, run once for the tests below (its exit
+    code and folder); each test works on its own copy (a run's files are proved by the hashes
+    in its summary.json, not by their path)."""
+    from sim.cli import main
+
+    out = tmp_path_factory.mktemp("talos_case") / "talos"
+    return main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)]), out
+
+
+def _copy_of(case, dest):
+    import shutil
+
+    code, out = case
+    assert code == 0
+    return shutil.copytree(out, dest)
+
+
+def test_cli_writes_the_humanoid_jump(talos_case, tmp_path):
     import csv
     import json
 
     from sim.cli import main
 
-    out = tmp_path / "talos"
-    code = main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)])
-    assert code == 0
+    out = _copy_of(talos_case, tmp_path / "talos")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "landed"
     assert summary["robot"] == "talos"
@@ -334,13 +351,12 @@ def test_the_papers_conclusion_on_a_humanoid():
     assert r["zmp"]["com_drift"] > 2.0 * r["com-zmp"]["com_drift"]
 
 
-def test_a_jumper_case_after_a_humanoid_one_in_the_same_folder(tmp_path):
+def test_a_jumper_case_after_a_humanoid_one_in_the_same_folder(talos_case, tmp_path):
     """A rerun of the other kind proves the earlier run's files from its summary.json and
     removes them: the folder holds one run's files, never a mix."""
     from sim import outputs
     from sim.cli import main
 
-    out = tmp_path / "case"
-    assert main(["simulate", "--robot", "talos", "--no-animation", "--out", str(out)]) == 0
+    out = _copy_of(talos_case, tmp_path / "case")  # the humanoid's run, in this folder
     assert main(["simulate", "--no-animation", "--out", str(out)]) == 0
     assert {p.name for p in out.iterdir()} == set(outputs.CASE_FILES) - {"animation.html"}

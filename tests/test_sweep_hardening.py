@@ -97,37 +97,59 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+NOT_SCHEDULERS = ("silent-tcp", "http", "bytes")
+
+
+@pytest.fixture(scope="module")
+def not_schedulers(tmp_path_factory):
+    """One ``jumper sweep --scheduler`` per kind of listener that is not a Dask scheduler, all
+    started at once (two of them wait out the 10 s handshake: side by side, not one after the
+    other); each test below reads its own. Yields kind -> (process, start time, out folder)."""
+    runs, servers = {}, []
+    for kind in NOT_SCHEDULERS:
+        if kind == "http":
+            server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
+            threading.Thread(target=server.serve_forever, daemon=True).start()
+            port = server.server_address[1]
+            servers.append(server.shutdown)
+        else:
+            server, port = silent_listener(
+                (2**62).to_bytes(8, "little") * 8 if kind == "bytes" else b""
+            )
+            servers.append(server.close)
+        out = tmp_path_factory.mktemp(kind) / "never"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "mu=0.8", "--quiet"]
+            + ["--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        runs[kind] = (proc, time.monotonic(), out)
+    try:
+        yield runs
+    finally:
+        for proc, _, _ in runs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        for stop in servers:
+            stop()
+
+
 @pytest.mark.dask
-@pytest.mark.parametrize("kind", ["silent-tcp", "http", "bytes"])
-def test_a_scheduler_address_that_is_not_a_scheduler_times_out(tmp_path, kind):
+@pytest.mark.parametrize("kind", NOT_SCHEDULERS)
+def test_a_scheduler_address_that_is_not_a_scheduler_times_out(not_schedulers, kind):
     """Issue 31, item 6: Dask's handshake waited without a timeout (an HTTP server: still
     running at 590 s; a listener that never answers: 120 s). And a minor one: a listener whose
     first bytes Dask's connect reads as a frame length of exabytes was called "unreachable
     (Unable to allocate 4.00 EiB ...)"; it is not a Dask scheduler."""
-    if kind == "http":
-        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
-        threading.Thread(target=server.serve_forever, daemon=True).start()
-        port = server.server_address[1]
-    else:
-        server, port = silent_listener(
-            (2**62).to_bytes(8, "little") * 8 if kind == "bytes" else b""
-        )
-    out = tmp_path / "never"
-    start = time.monotonic()
-    try:
-        proc = subprocess.run(
-            [sys.executable, "-m", "sim.cli", "sweep", "--grid", "mu=0.8", "--quiet"]
-            + ["--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(out)],
-            capture_output=True,
-            text=True,
-            timeout=90,
-        )
-    finally:
-        (server.shutdown if kind == "http" else server.close)()
+    proc, start, out = not_schedulers[kind]
+    _, stderr = proc.communicate(timeout=90)
     assert time.monotonic() - start < 60
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.returncode == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
     assert "no Dask handshake within 10 s" in lines[0] or "not a Dask scheduler" in lines[0]
     if kind == "bytes":
         assert "not a Dask scheduler" in lines[0] and "allocate" not in lines[0], lines[0]
