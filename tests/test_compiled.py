@@ -524,7 +524,7 @@ def test_compiled_solution_is_typed(models, rng):
     np.testing.assert_array_equal(sol.x, kept[0])
     np.testing.assert_array_equal(sol.tau, kept[1])
     names = [p.name for p in _compiled._core.parameter_names(_compiled._core.TaskKind.COM)]
-    assert names == ["acceleration", "position", "velocity", "kp", "kd"]
+    assert names == ["kp", "kd", "acceleration_values", "position_values", "velocity_values"]
     assert all(hasattr(wbc.ComTask("x"), n) for n in names)
 
 

@@ -96,6 +96,80 @@ def test_angular_momentum_rows_are_its_rate_by_finite_differences(talos):
         np.testing.assert_allclose(A @ a - b, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
 
 
+@pytest.mark.parametrize("axes", ["xyz", "zx", "y"])
+def test_com_task_rows_are_the_coms_acceleration_by_finite_differences(talos, axes):
+    """``ComTask`` on any axes of talos (free-flyer): A q̈ - b at zero gains is the COM's
+    acceleration, central second differences of Pinocchio's COM along a curve with that q̈; A
+    is the COM Jacobian's rows, their differences of the COM along q ⊕ h e_j."""
+    model, data = talos.model, talos.model.createData()
+    rows = ["xyz".index(a) for a in axes]
+    task = wbc.ComTask(axes)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        q, v, a = random_state(talos, rng)
+        A, b = task.rows(wbc.RobotState(model).update(q, v))
+        assert A.shape == (len(axes), model.nv) and b.shape == (len(axes),)
+        c = [pin.centerOfMass(model, data, along(model, q, v, a, t)[0]).copy() for t in (H, 0, -H)]
+        fd = (c[0] - 2 * c[1] + c[2])[rows] / H**2
+        np.testing.assert_allclose(A @ a - b, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
+        step = np.eye(model.nv) * H
+        jac = np.column_stack(
+            [
+                pin.centerOfMass(model, data, pin.integrate(model, q, e))
+                - pin.centerOfMass(model, data, pin.integrate(model, q, -e))
+                for e in step
+            ]
+        ) / (2 * H)
+        np.testing.assert_allclose(A, jac[rows], atol=1e-6)
+
+
+def test_com_task_on_several_axes_is_its_single_axis_tasks_to_the_bit(talos):
+    """``ComTask("xyz", ...)`` with references per axis and shared gains has exactly the rows of
+    the three one-axis tasks stacked, and their PD law (``desired_acceleration``)."""
+    model = talos.model
+    rng = np.random.default_rng(6)
+    q, v, _ = random_state(talos, rng)
+    state = wbc.RobotState(model).update(q, v)
+    acc, pos, vel = rng.normal(size=(3, 3))
+    both = wbc.ComTask("zx", acc[[2, 0]], pos[[2, 0]], vel[[2, 0]], kp=30.0, kd=7.0)
+    three = wbc.ComTask("xyz", kp=30.0, kd=7.0)
+    three.set_reference(acc, pos, vel)
+    singles = [wbc.ComTask(a, acc[i], pos[i], vel[i], kp=30.0, kd=7.0) for i, a in enumerate("xyz")]
+    A1 = np.vstack([t.rows(state).A for t in singles])
+    b1 = np.concatenate([t.rows(state).b for t in singles])
+    A3, b3 = three.rows(state)
+    assert np.array_equal(A3, A1) and np.array_equal(b3, b1)
+    A2, b2 = both.rows(state)
+    assert np.array_equal(A2, A1[[2, 0]]) and np.array_equal(b2, b1[[2, 0]])
+    assert three.name == "com_xyz" and three.dim == 3 and both.axis == "zx"
+    np.testing.assert_array_equal(three.acceleration, acc)
+    want = [t.desired_acceleration(state) for t in singles]
+    np.testing.assert_array_equal(three.desired_acceleration(state), want)
+    # a controller takes it as it takes the three: the same answer
+    qp3 = wbc.QPController(model, [three], damping=1e-3)
+    qps = wbc.QPController(model, singles, damping=1e-3)
+    np.testing.assert_allclose(qp3.solve(q, v).qdd, qps.solve(q, v).qdd, rtol=0, atol=1e-12)
+    three.acceleration = 0.5  # a number: the same on each axis
+    np.testing.assert_array_equal(three.acceleration, [0.5, 0.5, 0.5])
+
+
+@pytest.mark.parametrize(
+    ("make", "label"),
+    [
+        (lambda: wbc.ComTask("xx"), "axis"),
+        (lambda: wbc.ComTask(""), "axis"),
+        (lambda: wbc.ComTask("xw"), "axis"),
+        (lambda: wbc.ComTask("xy", acceleration=[1.0, 2.0, 3.0]), r"com_xy reference acceleration"),
+        (lambda: wbc.ComTask("xy", position=[1.0, math.nan]), r"position\[1\] = nan"),
+        (lambda: wbc.ComTask("xyz", velocity="fast"), "com_xyz reference velocity"),
+        (lambda: wbc.ComTask("z", acceleration=[1.0]), "com_z reference acceleration"),
+    ],
+)
+def test_bad_com_task_references_are_named_errors(make, label):
+    with pytest.raises(wbc.InvalidInput, match=label):
+        make()
+
+
 def test_frame_task_gains_and_axes_follow_the_pd_law(talos):
     """With gains, b moves by the PD law's terms; the axes keep those rows of the full task."""
     model = talos.model

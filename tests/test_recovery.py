@@ -60,7 +60,7 @@ def test_nan_reaching_the_qp_then_sane_state(backend):
     expected = fresh.solve(Q, V).qdd
     with pytest.raises(wbc.InvalidInput, match="com_z reference acceleration = nan"):
         com_z.acceleration = math.nan  # the attribute is checked where it is set (issue 16)
-    com_z._acceleration = math.nan  # past every check (the private field): the QP sees a NaN
+    com_z._values[0] = math.nan  # past every check (the private array): the QP sees a NaN
     with pytest.raises(wbc.QPError):
         qp.solve(Q, V)
     com_z.set_reference(5.0)
@@ -183,6 +183,6 @@ def test_a_task_attribute_past_its_setter_is_named_on_the_compiled_backend(value
     qp.solve(Q, V)
     with pytest.raises(wbc.InvalidInput, match="com_z"):
         task.acceleration = value
-    task._acceleration = value
+    task._values = value  # the references' private array
     with pytest.raises(wbc.InvalidInput, match="com_z"):
         qp.solve(Q, V)

@@ -14,14 +14,14 @@ from wbc.tasks.base import TaskRows
 
 
 def com_rows(task: wbc.ComTask, state) -> TaskRows:
-    """``(J_c[axis], c̈_des - drift[axis])``, ``c̈_des = a + kp (p - c) + kd (v - ċ)``."""
-    i = "xyz".index(task.axis)
-    des = (
-        task.acceleration
-        + task.kp * (task.position - state.com[i])
-        + task.kd * (task.velocity - state.com_velocity[i])
+    """``(J_c[axes], c̈_des - drift[axes])``, ``c̈_des = a + kp (p - c) + kd (v - ċ)`` per axis."""
+    axes = ["xyz".index(a) for a in task.axis]
+    c, vc, drift, kp, kd = state.com, state.com_velocity, state.com_drift, task.kp, task.kd
+    refs = zip(
+        axes, task.acceleration_values, task.position_values, task.velocity_values, strict=True
     )
-    return TaskRows(state.com_jacobian[i : i + 1, :].copy(), np.array([des - state.com_drift[i]]))
+    b = [a + kp * (p - c[i]) + kd * (v - vc[i]) - drift[i] for i, a, p, v in refs]
+    return TaskRows(state.com_jacobian[axes, :].copy(), np.array(b))
 
 
 def zmp_rows(task: wbc.ZmpTask, state) -> TaskRows:

@@ -176,7 +176,7 @@ def task_specs(layout: StackLayout, state: RobotState, model, kind_of=None) -> t
         # a built-in kind is that of the task's class or of a class it derives from
         # (task_kind, rows.py's built_in_kind): the casts name that class
         if kind == _core.TaskKind.COM:
-            extra["axis"] = "xyz".index(cast("ComTask", task).axis)
+            extra["axes"] = list(cast("ComTask", task).axes)
         elif kind == _core.TaskKind.ZMP:
             extra["axis"] = "xy".index(cast("ZmpTask", task).axis)
         elif kind in (_core.TaskKind.POSTURE, _core.TaskKind.JOINT):

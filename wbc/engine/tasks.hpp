@@ -46,8 +46,12 @@ struct Parameter {
 
 std::vector<Parameter> parameter_names(TaskKind kind) {
   switch (kind) {
-    case TaskKind::COM:
-      return {{"acceleration"}, {"position"}, {"velocity"}, {"kp"}, {"kd"}};
+    case TaskKind::COM:  // per axis: accelerations, positions, velocities (wbc.ComTask._values)
+      return {{"kp"},
+              {"kd"},
+              {"acceleration_values", true},
+              {"position_values", true},
+              {"velocity_values", true}};
     case TaskKind::ZMP:
       return {{"point"}, {"ground_height"}};
     case TaskKind::POSTURE:
@@ -82,9 +86,10 @@ struct TaskSpec {
   int dim = 0;
   double weight = 1.0;
   bool constant_matrix = false, constant = false;
-  int axis = 0;                 // COM: 0, 1, 2; ZMP: 0 (x) or 1 (y)
+  int axis = 0;                 // ZMP: 0 (x) or 1 (y)
   std::vector<int> qidx, vidx;  // POSTURE: the joints' indices in q and v
-  std::vector<int> axes;        // FRAME, MOMENTUM: the rows kept (of the mode's 6 or 3)
+  std::vector<int> axes;        // FRAME, MOMENTUM: the rows kept (of the mode's 6 or 3);
+                                // COM: the world axes of its rows (0, 1, 2), each once
   int joint = 0, mode = 0;      // FRAME: the frame's parent joint, a FrameMode
   Eigen::Matrix4d placement = Eigen::Matrix4d::Identity();  // FRAME: in the joint's frame
   std::optional<Mat> A;         // the rows' matrix where it is constant
@@ -120,11 +125,20 @@ struct TaskBlock {
       s.row = n_rows;
       s.param = n_params;
       switch (s.kind) {
-        case TaskKind::COM:
+        case TaskKind::COM: {
+          if (s.dim < 1 || s.dim > 3 || int(s.axes.size()) != s.dim)
+            throw std::invalid_argument("COM task: one to three axes, one per row");
+          bool seen[3] = {false, false, false};
+          for (const int a : s.axes) {
+            if (a < 0 || a > 2 || seen[a])
+              throw std::invalid_argument("COM task: an axis out of range or twice");
+            seen[a] = true;
+          }
+          break;
+        }
         case TaskKind::ZMP:
-          if (s.dim != 1) throw std::invalid_argument("COM and ZMP tasks have one row");
-          if (s.axis < 0 || s.axis > (s.kind == TaskKind::COM ? 2 : 1))
-            throw std::invalid_argument("task axis out of range");
+          if (s.dim != 1) throw std::invalid_argument("ZMP tasks have one row");
+          if (s.axis < 0 || s.axis > 1) throw std::invalid_argument("task axis out of range");
           break;
         case TaskKind::POSTURE:
         case TaskKind::JOINT:
@@ -252,11 +266,16 @@ struct TaskBlock {
       if (s.constant) continue;
       const double *tp = p + s.param;
       switch (s.kind) {
-        case TaskKind::COM: {
-          const int i = s.axis;
-          const double des = tp[0] + tp[3] * (tp[1] - c[i]) + tp[4] * (tp[2] - vc[i]);
-          if (!s.constant_matrix) rows_A.row(s.row) = d.Jcom.row(i);
-          rows_b[s.row] = des - core.com_drift[i];
+        case TaskKind::COM: {  // tp: kp, kd, then per axis a (dim), p (dim), v (dim)
+          const int n = s.dim;
+          const double kp = tp[0], kd = tp[1];
+          for (int k = 0; k < n; ++k) {
+            const int i = s.axes[k];
+            const double des =
+                tp[2 + k] + kp * (tp[2 + n + k] - c[i]) + kd * (tp[2 + 2 * n + k] - vc[i]);
+            if (!s.constant_matrix) rows_A.row(s.row + k) = d.Jcom.row(i);
+            rows_b[s.row + k] = des - core.com_drift[i];
+          }
           break;
         }
         case TaskKind::ZMP: {

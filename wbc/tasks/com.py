@@ -1,6 +1,8 @@
-"""COM tasks (Eq. 4 and 5): a COM coordinate's acceleration, from the COM Jacobian and drift."""
+"""COM tasks (Eq. 4 and 5): the COM's acceleration along world axes, from its Jacobian and drift."""
 
 from __future__ import annotations
+
+import numpy as np
 
 from ..checks import Gain, real
 from ..exceptions import InvalidInput
@@ -11,25 +13,32 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 
 
 class ComTask(Task):
-    """COM acceleration along one world axis: ``J_c[axis] q̈ = c̈_des - J̇_c q̇``.
+    """COM acceleration along world axes: ``J_c[axes] q̈ = c̈_des - J̇_c[axes] q̇``.
 
     Eq. 4 (axis x) and Eq. 5 (axis z, the paper's vertical y): ``c̈ = k q̈ + d`` with ``k`` the
-    row of Pinocchio's COM Jacobian and ``d`` the drift ``J̇ q̇`` (COM acceleration at q̈ = 0).
-    The desired acceleration is the feed-forward plus optional PD feedback::
+    rows of Pinocchio's COM Jacobian and ``d`` the drift ``J̇ q̇`` (COM acceleration at q̈ = 0).
+    The desired acceleration, per axis, is the feed-forward plus optional PD feedback::
 
         c̈_des = acceleration + kp (position - c) + kd (velocity - ċ)
 
-    The default ``kp = kd = 0`` is the paper's pure feed-forward.
+    The default ``kp = kd = 0`` is the paper's pure feed-forward. One task has a row per axis
+    named, in the order named (``ComTask("xyz")``: a humanoid's COM, three rows); the gains are
+    shared by its axes.
 
     Args:
-        axis: "x", "y" or "z" (world).
+        axis: "x", "y" or "z" (world), or several of them, each once ("xz", "xyz").
         acceleration: feed-forward COM acceleration [m/s^2].
         position, velocity: references for the feedback [m], [m/s].
         kp [1/s^2], kd [1/s]: feedback gains, >= 0.
+        name: the task's label (default ``com_<axis>``).
+
+    The references are numbers for one axis; for several, a number (the same on each) or one
+    value per axis, and they read back as arrays.
     """
 
     engine_kind = "COM"
-    engine_fields = ("_acceleration", "_position", "_velocity", "_kp", "_kd")
+    engine_fields = ("_kp", "_kd")
+    engine_array = "_values"  # per axis: accelerations, positions, velocities
 
     kp = Gain("Position gain [1/s^2], >= 0 (checked where it is set).")
     kd = Gain("Velocity gain [1/s], >= 0.")
@@ -39,89 +48,133 @@ class ComTask(Task):
     def __init__(
         self,
         axis: str,
-        acceleration: float = 0.0,
-        position: float = 0.0,
-        velocity: float = 0.0,
+        acceleration=0.0,
+        position=0.0,
+        velocity=0.0,
         kp: float = 0.0,
         kd: float = 0.0,
         name: str | None = None,
     ):
-        if not isinstance(axis, str) or axis not in _AXES:
-            raise InvalidInput("axis", axis, f"one of {sorted(_AXES)}")
+        if (
+            not isinstance(axis, str)
+            or not axis
+            or any(a not in _AXES for a in axis)
+            or len(set(axis)) != len(axis)
+        ):
+            raise InvalidInput("axis", axis, f"one or more of {sorted(_AXES)}, each once")
         self._axis = axis
-        self._i = _AXES[axis]
+        self.axes = tuple(_AXES[a] for a in axis)
+        self.dim = len(axis)
         self.kp = kp
         self.kd = kd
-        self._position = real(f"com_{axis} reference position", position)  # None: no value
-        self._velocity = real(f"com_{axis} reference velocity", velocity)
-        self.set_reference(acceleration)
+        self._values = np.zeros(3 * self.dim)
+        self._set(1, "position", position)
+        self._set(2, "velocity", velocity)
+        self._set(0, "acceleration", acceleration)
         self.name = name or f"com_{axis}"
-        self.dim = 1
 
     @property
     def axis(self) -> str:
-        """The world axis (read-only: the rows and the compiled backend are built for it)."""
+        """The world axes, as given (read-only: the rows and the engine are built for them)."""
         return self._axis
 
-    def set_reference(
-        self, acceleration: float, position: float | None = None, velocity: float | None = None
-    ) -> None:
+    def _set(self, block: int, what: str, value) -> None:
+        """Check ``value`` (a number, or one per axis) and store it in its block of values."""
+        label = f"com_{self._axis} reference {what}"
+        d = self.dim
+        if d == 1:  # each tick's path (a push-off's profile): one checked number
+            self._values[block] = real(label, value)
+            return
+        if not isinstance(value, int | float | np.floating | np.integer):
+            arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+            if arr.shape != (d,) or arr.dtype.kind not in "iuf":
+                raise InvalidInput(label, value, f"a number or {d} numbers (one per axis)")
+            for k in range(d):
+                real(f"{label}[{k}]", arr[k])
+            checked = [float(x) for x in arr]
+        else:
+            checked = [real(label, value)] * d
+        self._values[block * d : (block + 1) * d] = checked
+
+    def _get(self, block: int):
+        d = self.dim
+        values = self._values
+        if not isinstance(values, np.ndarray) or values.shape != (3 * d,):
+            raise InvalidInput(f"task {self.name!r} values", values, f"a float array of {3 * d}")
+        return float(values[block]) if d == 1 else values[block * d : (block + 1) * d].copy()
+
+    def set_reference(self, acceleration, position=None, velocity=None) -> None:
         """Set the feed-forward acceleration [m/s^2] and, optionally, position and velocity."""
-        label = f"com_{self._axis} reference"
-        acceleration = real(f"{label} acceleration", acceleration)
         if position is not None:
-            self._position = real(f"{label} position", position)
+            self._set(1, "position", position)
         if velocity is not None:
-            self._velocity = real(f"{label} velocity", velocity)
-        self._acceleration = acceleration
+            self._set(2, "velocity", velocity)
+        self._set(0, "acceleration", acceleration)
 
     # the references and gains are validated where they are set, also as attributes (a bad
-    # value never reaches the QP): read-write properties over checked fields
+    # value never reaches the QP): read-write properties over checked values
     @property
-    def acceleration(self) -> float:
-        """Feed-forward COM acceleration [m/s^2]."""
-        return self._acceleration
+    def acceleration(self):
+        """Feed-forward COM acceleration [m/s^2] (an array for several axes)."""
+        return self._get(0)
 
     @acceleration.setter
-    def acceleration(self, value: float) -> None:
-        self._acceleration = real(f"com_{self._axis} reference acceleration", value)
+    def acceleration(self, value) -> None:
+        self._set(0, "acceleration", value)
 
     @property
-    def position(self) -> float:
+    def position(self):
         """COM position reference of the feedback [m]."""
-        return self._position
+        return self._get(1)
 
     @position.setter
-    def position(self, value: float) -> None:
-        self._position = real(f"com_{self._axis} reference position", value)
+    def position(self, value) -> None:
+        self._set(1, "position", value)
 
     @property
-    def velocity(self) -> float:
+    def velocity(self):
         """COM velocity reference of the feedback [m/s]."""
-        return self._velocity
+        return self._get(2)
 
     @velocity.setter
-    def velocity(self, value: float) -> None:
-        self._velocity = real(f"com_{self._axis} reference velocity", value)
+    def velocity(self, value) -> None:
+        self._set(2, "velocity", value)
 
-    def desired_acceleration(self, state: RobotState) -> float:
-        """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback).
+    # the engine's parameter names (wbc._core.parameter_names), read where its fast read of
+    # the fields cannot be used
+    @property
+    def acceleration_values(self) -> tuple[float, ...]:
+        """The feed-forward accelerations, one per axis."""
+        return tuple(np.atleast_1d(self._get(0)).tolist())
+
+    @property
+    def position_values(self) -> tuple[float, ...]:
+        """The position references, one per axis."""
+        return tuple(np.atleast_1d(self._get(1)).tolist())
+
+    @property
+    def velocity_values(self) -> tuple[float, ...]:
+        """The velocity references, one per axis."""
+        return tuple(np.atleast_1d(self._get(2)).tolist())
+
+    def desired_acceleration(self, state: RobotState):
+        """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback; per axis).
 
         The closed forms' input (Eq. 11, 17), written here in Python on purpose: the closed
         forms are the paper's own derivation, the engine's independent check. The QPs take
-        the same law from the engine's COM row (:meth:`rows`).
+        the same law from the engine's COM rows (:meth:`rows`).
         """
-        i = self._i
-        return (
-            self._acceleration
-            + self._kp * (self._position - state.com[i])
-            + self._kd * (self._velocity - state.com_velocity[i])
-        )
+        d, v, c, vc = self.dim, self._values, state.com, state.com_velocity
+        out = [
+            v[k] + self._kp * (v[d + k] - c[i]) + self._kd * (v[2 * d + k] - vc[i])
+            for k, i in enumerate(self.axes)
+        ]
+        return float(out[0]) if d == 1 else np.array(out)
 
     def rows(self, state: RobotState) -> TaskRows:
-        """Return ``(J_c[axis], c̈_des - drift[axis])``.
+        """Return ``(J_c[axes], c̈_des - drift[axes])``.
 
-        Computed by the engine (``wbc._core``'s COM row, the controllers' own), at the state's
+        Computed by the engine (``wbc._core``'s COM rows, the controllers' own), at the state's
         ``(q, v)``.
         """
         from ..backends.rows import engine_rows
