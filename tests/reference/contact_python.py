@@ -174,7 +174,7 @@ class ContactPythonBackend(Backend):
             ProxQPSolver(n, self.n_eq, n_in, s, fallback=False, tuned=t, precondition=False)
             for s, t in (
                 (first_stage_settings(self.settings), True),
-                (retry_settings(self.settings), False),
+                (first_stage_settings(retry_settings(self.settings)), False),
             )
         )
         self.solver = self.solvers[0]
@@ -319,7 +319,7 @@ class ContactPythonBackend(Backend):
                 )
                 for s, t in (
                     (first_stage_settings(self.settings), True),
-                    (retry_settings(self.settings), False),
+                    (first_stage_settings(retry_settings(self.settings)), False),
                 )
             )
         return QPProblem(p.H, p.g, sr[:, None] * Vr.T, Ur.T @ b, p.C, p.l, p.u), solvers

@@ -47,13 +47,16 @@ second stage, which decides ``LimitsInfeasible`` at 1e-8."""
 
 
 FIRST_STAGE_ITERATIONS = 20
-"""ProxSuite's ``max_iter`` in the first stage's tuned attempt; where it stops there, the retry
-with ProxSuite's defaults answers. ``max_iter`` bounds ProxSuite's outer iterations, each of up to
-``max_iter_in`` (its default, 1500) inner ones: at the settings' 1000, an attempt on a stage the
-limits made infeasible ran 1.5 million iterations, one tick of 6 s (docs/performance.md).
-Warm-started along the jumper's runs, and cold on random states, the attempts that solve need at
-most 5 outer iterations; the inner ones are not bounded (a cold attempt that solves may need more
-than 20 of them in one outer iteration)."""
+"""ProxSuite's ``max_iter`` in the first stage's two attempts on a narrow QP (the planar
+jumper's): the tuned one (:func:`first_stage_settings`) and, where it stops, the retry with
+ProxSuite's defaults (the engine gives it the tuned attempt's limit); where both stop, the
+relaxed stage answers, as after any failed first stage. ``max_iter`` bounds ProxSuite's outer
+iterations, each of up to ``max_iter_in`` (its default, 1500) inner ones: at the settings' 1000,
+an attempt on a stage the limits made infeasible ran 1.5 million iterations, a tick of 6 s
+(docs/performance.md). Warm-started along the jumper's runs, and cold on random states, the
+tuned attempts that solve need at most 5 outer iterations and the retries 8; the inner ones are
+not bounded (a cold attempt that solves may need more than 20 of them in one outer iteration).
+A wide QP (a humanoid's) has no tuned attempt, and its one attempt keeps ``max_iter``."""
 
 
 def first_stage_settings(settings: SolverSettings) -> SolverSettings:

@@ -130,6 +130,10 @@ struct ContactStack {
         qp_r2(n, n_phys, n_in) {
     read_statuses(status_members, statuses);
     core.drift_from_forces = true;
+    // a narrow QP's retry stops after as many outer iterations as its tuned attempt (each of
+    // up to 1500 inner ones: wbc/backends/contact_base.py's FIRST_STAGE_ITERATIONS); a wide
+    // QP's attempt (it has no tuned one) keeps the settings' limit
+    if (tuned()) retry_settings.max_iter = std::min(retry_settings.max_iter, settings.max_iter);
     if (limit_names.size() != limits.size() || contact_names.size() != contacts.size())
       throw std::invalid_argument("limit_names, contact_names: one name per limit, per contact");
     for (const auto &name : limit_names) limit_keys.push_back(py::str(name));
