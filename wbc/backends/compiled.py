@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import operator
 from typing import TYPE_CHECKING, Any, cast
 
@@ -117,6 +118,27 @@ def _gather(kind, task):
             return lambda t: (getattr(t, first), *getattr(t, last))
         head = operator.attrgetter(*names[:-1])
         return lambda t: (*head(t), *getattr(t, last))
+    k = per_row.index(True)
+    if k and all(per_row[k:]):  # numbers, then vectors: a COM's (kp, kd, *a, *p, *v), a joint's
+        first = operator.attrgetter(*names[:k]) if k > 1 else (lambda t: (getattr(t, names[0]),))
+        array = getattr(type(task), "engine_array", None)
+        declared = getattr(type(task), "engine_fields", ())
+        if array is not None and [f.lstrip("_") for f in declared] == names[:k]:
+            # the vectors are the class's one array (its properties are views of it): read
+            # it once, as the engine's fast read does
+            size = len(getattr(task, array))
+            fields = operator.attrgetter(*declared)
+            first = fields if k > 1 else (lambda t: (fields(t),))
+
+            def fields_then_array(t):
+                values = getattr(t, array)
+                if type(values) is not np.ndarray or values.shape != (size,):
+                    raise InvalidInput(f"a parameter of task {t.name!r}", values, "a number")
+                return (*first(t), *values.tolist())
+
+            return fields_then_array
+        rest = operator.attrgetter(*names[k:])
+        return lambda t: (*first(t), *itertools.chain.from_iterable(rest(t)))
 
     def flat(t):
         out = []

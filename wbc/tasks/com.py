@@ -64,6 +64,7 @@ class ComTask(Task):
             raise InvalidInput("axis", axis, f"one or more of {sorted(_AXES)}, each once")
         self._axis = axis
         self.axes = tuple(_AXES[a] for a in axis)
+        self._i = self.axes[0]  # one axis's index (desired_acceleration, each tick)
         self.dim = len(axis)
         self.kp = kp
         self.kd = kd
@@ -98,10 +99,19 @@ class ComTask(Task):
 
     def _get(self, block: int):
         d = self.dim
-        values = self._values
+        if d == 1:
+            return self._values.item(block)
+        return self._values[block * d : (block + 1) * d].copy()
+
+    def _checked(self, block: int) -> list[float]:
+        """One block of the values, as the engine's slow read takes them.
+
+        A bad private array (set past the setters) is a named error here.
+        """
+        d, values = self.dim, self._values
         if not isinstance(values, np.ndarray) or values.shape != (3 * d,):
             raise InvalidInput(f"task {self.name!r} values", values, f"a float array of {3 * d}")
-        return float(values[block]) if d == 1 else values[block * d : (block + 1) * d].copy()
+        return values[block * d : (block + 1) * d].tolist()
 
     def set_reference(self, acceleration, position=None, velocity=None) -> None:
         """Set the feed-forward acceleration [m/s^2] and, optionally, position and velocity."""
@@ -143,19 +153,19 @@ class ComTask(Task):
     # the engine's parameter names (wbc._core.parameter_names), read where its fast read of
     # the fields cannot be used
     @property
-    def acceleration_values(self) -> tuple[float, ...]:
+    def acceleration_values(self) -> list[float]:
         """The feed-forward accelerations, one per axis."""
-        return tuple(np.atleast_1d(self._get(0)).tolist())
+        return self._checked(0)
 
     @property
-    def position_values(self) -> tuple[float, ...]:
+    def position_values(self) -> list[float]:
         """The position references, one per axis."""
-        return tuple(np.atleast_1d(self._get(1)).tolist())
+        return self._checked(1)
 
     @property
-    def velocity_values(self) -> tuple[float, ...]:
+    def velocity_values(self) -> list[float]:
         """The velocity references, one per axis."""
-        return tuple(np.atleast_1d(self._get(2)).tolist())
+        return self._checked(2)
 
     def desired_acceleration(self, state: RobotState):
         """Return ``c̈_des`` [m/s^2] at the state (feed-forward plus feedback; per axis).
@@ -164,12 +174,17 @@ class ComTask(Task):
         forms are the paper's own derivation, the engine's independent check. The QPs take
         the same law from the engine's COM rows (:meth:`rows`).
         """
-        d, v, c, vc = self.dim, self._values, state.com, state.com_velocity
+        d, c, vc = self.dim, state.com, state.com_velocity
+        if d == 1:  # the closed forms' path, each tick
+            i = self._i
+            a, p, v = self._values.tolist()
+            return a + self._kp * (p - c[i]) + self._kd * (v - vc[i])
+        refs = self._values
         out = [
-            v[k] + self._kp * (v[d + k] - c[i]) + self._kd * (v[2 * d + k] - vc[i])
+            refs[k] + self._kp * (refs[d + k] - c[i]) + self._kd * (refs[2 * d + k] - vc[i])
             for k, i in enumerate(self.axes)
         ]
-        return float(out[0]) if d == 1 else np.array(out)
+        return np.array(out)
 
     def rows(self, state: RobotState) -> TaskRows:
         """Return ``(J_c[axes], c̈_des - drift[axes])``.
