@@ -29,8 +29,16 @@ WORKERS_PER_CORE = 4
 """Local workers per core at most (each is a process of ~500 MB)."""
 
 
-def _ignore_sigint() -> None:  # a local worker: Ctrl-C is the sweep's to handle
+def _worker_signals() -> None:
+    """A local worker: Ctrl-C is the sweep's to handle, and SIGTERM ends it silently.
+
+    A forked worker inherits the command's SIGTERM handler (``sim.cli.signals``), which raises
+    an interrupt: where the pool ended a worker with SIGTERM (``ProcessPoolExecutor`` does when
+    another worker is gone), that worker printed "Process ForkProcess-2:" and a traceback beside
+    the command's one line (seen once in ``tests/test_signals.py``'s SIGTERM test).
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _start_worker(lifeline: int | None = None, parent_end: int | None = None) -> None:
@@ -41,7 +49,7 @@ def _start_worker(lifeline: int | None = None, parent_end: int | None = None) ->
     SIGKILL, the read sees end of file and the worker exits: orphaned workers (~500 MB each)
     ran on for minutes before (issue 31, item 8).
     """
-    _ignore_sigint()
+    _worker_signals()
     if lifeline is None:
         return
     with contextlib.suppress(OSError):
