@@ -29,16 +29,9 @@ WORKERS_PER_CORE = 4
 """Local workers per core at most (each is a process of ~500 MB)."""
 
 
-def _worker_signals() -> None:
-    """A local worker: Ctrl-C is the sweep's to handle, and SIGTERM ends it silently.
-
-    A forked worker inherits the command's SIGTERM handler (``sim.cli.signals``), which raises
-    an interrupt: where the pool ended a worker with SIGTERM (``ProcessPoolExecutor`` does when
-    another worker is gone), that worker printed "Process ForkProcess-2:" and a traceback beside
-    the command's one line (seen once in ``tests/test_signals.py``'s SIGTERM test).
-    """
+def _worker_signals() -> None:  # Ctrl-C is the sweep's; SIGTERM (from the pool) ends it silently
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the command's inherited handler
 
 
 def _start_worker(lifeline: int | None = None, parent_end: int | None = None) -> None:
