@@ -17,21 +17,30 @@ import pytest
 from sim.exceptions import InvalidParameter
 from sim.humanoid.integrator import LieRK4
 from sim.humanoid.jump import SCENARIO, SIDES, simulate_jump
+from sim.humanoid.reach import TOLERANCE
 from wbc.exceptions import InvalidInput
 
-JUMPS = {"talos": 0.05, "g1": 0.10}
+JUMPS = [  # (robot, the push-off profile's height asked, the least COM rise) [m]
+    ("g1", 0.10, 0.05),
+    # the rises of issue 26's must-show, near each robot's largest (sim.humanoid.reach): the
+    # profile's heights are aim(robot, rise)'s
+    ("g1", 0.2960, 0.13 - TOLERANCE),  # g1's largest: about 0.135 (35 N m ankles and waist)
+    ("talos", 0.05, 0.025),
+    ("talos", 0.3324, 0.095 - TOLERANCE),  # talos's largest: about 0.100 (knees at 7 rad/s)
+]
 
 
-@pytest.fixture(scope="module", params=sorted(JUMPS))
+@pytest.fixture(scope="module", params=JUMPS, ids=lambda j: f"{j[0]}-{j[1]}")
 def run(request):
-    return simulate_jump(request.param, JUMPS[request.param])
+    robot, asked, _ = request.param
+    return simulate_jump(robot, asked)
 
 
 def _stance_rows(run, side):
     return np.array([i for i in range(len(run.t)) if run.closed[side][i]], dtype=int)
 
 
-def test_talos_lands_through_the_declared_phases(run):
+def test_the_humanoid_lands_through_the_declared_phases(run):
     assert run.status == "landed", run.reason
     seen = list(dict.fromkeys(run.phase))
     assert seen == [phase for phase, _, _ in SCENARIO]
@@ -41,8 +50,9 @@ def test_talos_lands_through_the_declared_phases(run):
     # a real flight: the COM rose (what the push-off reached, below what it asked: talos's
     # knees' 7 rad/s velocity limit binds before the end of the push-off, and the angular
     # momentum task takes its share of the forces)
-    asked = JUMPS[run.humanoid.name]
-    assert 0.5 * asked < run.achieved_height <= asked + 1e-9
+    asked = run.jump_height
+    (least,) = [least for r, a, least in JUMPS if (r, a) == (run.humanoid.name, asked)]
+    assert least < run.achieved_height <= asked + 1e-9
     assert np.all(np.diff(run.t) > 0.0)
 
 
@@ -145,7 +155,7 @@ def test_impacts(run):
 
 
 def test_runs_repeat_byte_for_byte(run):
-    again = simulate_jump(run.humanoid.name, JUMPS[run.humanoid.name])
+    again = simulate_jump(run.humanoid.name, run.jump_height)
     assert again.q.tobytes() == run.q.tobytes()
     assert again.tau.tobytes() == run.tau.tobytes()
     assert again.events == run.events
@@ -249,7 +259,7 @@ def test_cli_writes_the_humanoid_jump(talos_case, tmp_path):
         ["--robot", "atlas"],
         ["--robot", "talos", "--foot", "human"],
         ["--robot", "g1", "--jump-height", "3"],
-        ["--robot", "talos", "--jump-height", "0.15"],  # above the largest reachable, 0.084
+        ["--robot", "talos", "--jump-height", "0.15"],  # above the largest reachable, about 0.100
         ["--robot", "talos", "--mu", "0.5"],
         ["--robot", "talos", "--controller", "com"],
     ],

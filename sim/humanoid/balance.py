@@ -44,11 +44,13 @@ def balance_controller(
     sides: tuple = ("left", "right"),
     com_axes: str = "xyz",
     cop: bool = True,
+    base_weight: float = 10.0,
 ) -> tuple[wbc.ContactQPController, dict]:
     """The balance QP of ``h`` at its standing posture; returns (controller, its tasks by name).
 
     Tasks (soft, weights): COM x, y, z (kp 100, kd 20; 100), the base orientation (kp 100, kd
-    20; 10); regularization: the posture at ``h.q0`` (kp 10, kd 2 sqrt(10); weight 1e-2).
+    20; ``base_weight``, 10); regularization: the posture at ``h.q0`` (kp 10, kd 2 sqrt(10);
+    weight 1e-2).
     Limits: each sole's wrench cone (``mu``, ``min_normal`` [N]), the efforts times
     ``effort_scale``, the joint ranges; then ``limits`` (more of them, e.g. a
     :class:`wbc.ForceRampLimit` on "left" or "right"); ``tasks``: more
@@ -58,6 +60,7 @@ def balance_controller(
     force only: the paper's COM-only controller, the CoP free to leave the sole).
     """
     model, q0 = h.model, h.q0
+    positive("base_weight", base_weight, "a finite weight > 0")
     data = model.createData()
     com0 = pin.centerOfMass(model, data, q0)
     contacts = [
@@ -76,7 +79,7 @@ def balance_controller(
     reference = {n: float(q0[model.joints[model.getJointId(n)].idx_q]) for n in h.actuated_joints()}
     posture = wbc.PostureTask(reference, kp=10.0, kd=2.0 * math.sqrt(10.0))
     entries = [wbc.TaskEntry(t, hard=False, weight=100.0) for t in com]
-    entries.append(wbc.TaskEntry(base, hard=False, weight=10.0))
+    entries.append(wbc.TaskEntry(base, hard=False, weight=base_weight))
     entries += list(tasks)
     stack_limits: list[wbc.Limit]
     if cop:

@@ -13,7 +13,7 @@ from wbc.exceptions import QPError
 
 from .balance import balance_controller
 from .events import End, Impact, _bisect
-from .phases import CLEARANCE, FLIGHT_SUBSTEPS, SIDES, SUBSTEPS, _Jump, _upper_body
+from .phases import BASE_WEIGHT, CLEARANCE, FLIGHT_SUBSTEPS, SIDES, SUBSTEPS, _Jump, _upper_body
 
 
 class _Flight:
@@ -97,6 +97,7 @@ class _Flight:
                 min_normal=0.0,
                 tasks=(_upper_body(jump.h),),
                 sides=(side,),
+                base_weight=BASE_WEIGHT,
             )
             self.single[side] = (ctrl, tasks)
         ctrl, tasks = self.single[side]

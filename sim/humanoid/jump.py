@@ -64,10 +64,11 @@ SCENARIO = (
     ("landing", "at rest", None),
 )
 """The phase graph: (phase, the event that ends it, the next phase)."""
-CROUCH = {"talos": (0.15, 0.05), "g1": (0.15, 0.05)}
+CROUCH = {"talos": (0.15, 0.05), "g1": (0.15, 0.0)}
 """Per robot: the crouch's depth below standing and the take-off's [m] (the push-off's stroke
 is their difference). talos takes off with its knees bent: its knees' velocity limit (7 rad/s)
-binds before the legs straighten."""
+binds before the legs straighten. g1 takes off at its standing height (its knees bent 0.3
+rad): the longer stroke asks smaller accelerations of its 35 N m waist and ankles."""
 LANDING = {"talos": 0.15, "g1": 0.07}
 """Per robot: the landing's rest COM below standing [m]. g1's ankles reach their range
 (dorsiflexion 0.87 rad) in a deeper one, and it tips forward."""

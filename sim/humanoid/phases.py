@@ -26,13 +26,15 @@ from .robots import Humanoid
 SIDES = ("left", "right")
 CONTROLLERS: dict[str, dict[str, Any]] = {
     "com-zmp": {},
-    "com": {"cop": False},
+    "com": {"cop": False, "momentum": False},
     "zmp": {"com_axes": "z"},
 }
 """The stance QP's variants, the paper's three controllers on a robot with feet (options of
-:func:`sim.humanoid.balance_controller`): com-zmp holds the COM above the soles and each CoP
-inside its sole; com drops the CoP rows (the CoP free, as Eq. 11 leaves the ZMP); zmp drops
-the COM's x and y tasks (the COM free to drift, as Eq. 14 leaves it)."""
+:func:`sim.humanoid.balance_controller`, and ``momentum``: the angular momentum task):
+com-zmp holds the COM above the soles and each CoP inside its sole; com drops the CoP rows
+and the angular momentum task (the CoP free, as Eq. 11 leaves the ZMP: with the COM held,
+``L̇ = (c - p) x f`` = 0 puts the CoP under the COM, a ZMP condition by another name); zmp
+drops the COM's x and y tasks (the COM free to drift, as Eq. 14 leaves it)."""
 SUBSTEPS = 4
 """RK4 steps per control step on the ground."""
 FLIGHT_SUBSTEPS = 16
@@ -74,17 +76,20 @@ class _Jump:
         self.ramps = {side: wbc.ForceRampLimit(side, RAMP, 1.0, start=IDLE) for side in SIDES}
         for ramp in self.ramps.values():
             ramp.maximum = math.inf
+        options = dict(CONTROLLERS[controller])
+        tasks = [_upper_body(h)]
+        if options.pop("momentum", True):
+            momentum = wbc.AngularMomentumTask(kp=20.0)
+            tasks.append(wbc.TaskEntry(momentum, hard=False, weight=MOMENTUM_WEIGHT))
         self.ctrl, self.tasks = balance_controller(
             h,
             mu=mu,
             effort_scale=effort_scale,
             min_normal=0.0,
-            tasks=(
-                _upper_body(h),
-                wbc.TaskEntry(wbc.AngularMomentumTask(kp=20.0), hard=False, weight=MOMENTUM_WEIGHT),
-            ),
+            tasks=tuple(tasks),
             limits=tuple(self.ramps.values()),
-            **CONTROLLERS[controller],
+            base_weight=BASE_WEIGHT,
+            **options,
         )
         self.effort = h.model.effortLimit[6:] * effort_scale
         self.rk4 = LieRK4(h.model, SUBSTEPS)
@@ -187,13 +192,21 @@ class _Jump:
         return float((M.rotation @ corners.T)[2].min() + M.translation[2])
 
 
-UPPER_BODY_WEIGHT = 10.0
-"""The weight of the upper body's posture task in the stance QP (the COM's is 100)."""
+UPPER_BODY_WEIGHT = 0.1
+"""The weight of the upper body's posture task in the jump's stance QP (the COM's is 100)."""
+BASE_WEIGHT = 0.1
+"""The weight of the base's orientation task in the jump's stance QP (balance's is 10)."""
+MOMENTUM_WEIGHT = 100.0
+"""The weight of the centroidal angular momentum task (damped to zero, kp 20/s) in the jump's
+stance QP, equal to the COM's: the body leaves the ground without a spin, and flies without
+turning over.
 
-
-MOMENTUM_WEIGHT = 10.0
-"""The weight of the centroidal angular momentum task (damped to zero, kp 20/s) in the stance
-QP: the body leaves the ground without a spin, and flies without turning over."""
+Its push-off is fast (g1's knees and hips extend in 0.1 s), and the legs' segments turning
+carry an angular momentum that only the trunk and the arms can cancel: the base's orientation
+and the upper body's posture are light (:data:`BASE_WEIGHT`, :data:`UPPER_BODY_WEIGHT`) so
+that they may. At 10, 10 and 10, g1 left the ground at 0.10 m with 2.1 N m s about y, turned
+0.2 rad forward in flight and landed with its COM 0.15 m ahead of its soles' centres: it fell
+(docs/humanoids.md, "Why g1 fell")."""
 
 
 def _upper_body(h: Humanoid) -> wbc.TaskEntry:

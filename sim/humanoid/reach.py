@@ -21,6 +21,13 @@ from .robots import load_humanoid
 
 TOLERANCE = 2e-4
 """The aim's tolerance on the rise [m]."""
+PATIENCE = 2
+"""Heights asked in a row whose rise does not grow, past which the aim stops looking higher.
+
+The rise is not monotonic in the height asked to the millimetre: where a sole's force falls
+to zero a few steps before the profile's end, the body rises on the ground without force
+before it takes off, and the rise (from the take-off's COM height) is that much smaller. g1:
+0.093 m asked 0.153, 0.088 asked 0.168, 0.098 asked 0.170."""
 
 
 def take_off_rise(robot: str, asked: float, **options) -> float:
@@ -64,8 +71,9 @@ def largest_reachable_jump(robot: str, samples: int = 6) -> tuple[float, float]:
 def aim(robot: str, rise: float, iterations: int = 10) -> float:
     """The height to ask the push-off for so that the COM rises ``rise`` [m].
 
-    The height asked grows until the rise passes ``rise`` (a bracket), then regula falsi
-    (Illinois) within it, to :data:`TOLERANCE`.
+    The height asked grows until the rise passes ``rise`` (a bracket; the search gives up after
+    :data:`PATIENCE` heights in a row that did not raise it), then regula falsi (Illinois)
+    within it, to :data:`TOLERANCE`.
 
     Raises:
         InvalidParameter: ``rise`` is not a positive height, or is above what the push-off
@@ -90,15 +98,21 @@ def aim(robot: str, rise: float, iterations: int = 10) -> float:
         hi, f_hi = lo, f_lo
         lo, f_lo = 0.0, -rise
     else:
+        misses = 0
         for _ in range(iterations):
             step = lo * min(2.0, max(1.1, (rise / (rise + f_lo)) if f_lo > -rise else 2.0))
             f_step = f(step)
-            if f_step == -math.inf or f_step <= best[0] + TOLERANCE / 10:
-                break  # the rise stops growing with the height asked: the limits bind
-            best = (f_step, step)
+            if f_step == -math.inf:
+                break  # above the profile's own bound
             if f_step >= 0.0:
                 hi, f_hi = step, f_step
                 break
+            if f_step <= best[0] + TOLERANCE / 10:
+                misses += 1  # the rise did not grow with the height asked
+                if misses > PATIENCE:
+                    break  # the limits bind
+            else:
+                best, misses = (f_step, step), 0
             lo, f_lo = step, f_step
     if hi is None or f_hi is None:  # (set together: both None or neither)
         raise InvalidParameter(

@@ -72,6 +72,12 @@ def _talos() -> Humanoid:
     return _on_ground(Humanoid("talos", model, q0, soles, "base_link", source))
 
 
+WAIST_PITCH = -0.2
+"""g1's standing waist pitch [rad]: its torso (14.9 kg with the arms and head) has its COM 2 mm
+ahead of the waist's pitch axis, 33 mm at 0. The standing COM is then 2 mm ahead of the soles'
+centres instead of 16 mm."""
+
+
 def _g1() -> Humanoid:
     model = load_example_robot("g1")
     soles = []
@@ -87,10 +93,13 @@ def _g1() -> Humanoid:
     for side in ("left", "right"):  # legged_gym's g1 standing posture (knees bent)
         for joint, angle in (("hip_pitch", -0.1), ("knee", 0.3), ("ankle_pitch", -0.2)):
             q0[model.joints[model.getJointId(f"{side}_{joint}_joint")].idx_q] = angle
+    # the torso leant back so that its COM is above the waist's pitch axis (2 mm ahead; 33 mm
+    # at 0): the waist's 35 N m need not hold it up under the push-off's 3 g
+    q0[model.joints[model.getJointId("waist_pitch_joint")].idx_q] = WAIST_PITCH
     source = (
         "g1_29dof_rev_1_0.urdf; posture: hip pitch -0.1, knee 0.3, ankle pitch -0.2 rad "
-        "(legged_gym's g1 defaults), the rest 0; soles 0.17 x 0.05 m inside the URDF's four "
-        "foot contact spheres"
+        "(legged_gym's g1 defaults), waist pitch -0.2 rad (the torso's COM above the waist's "
+        "axis), the rest 0; soles 0.17 x 0.05 m inside the URDF's four foot contact spheres"
     )
     left, right = soles
     return _on_ground(Humanoid("g1", model, q0, (left, right), "pelvis", source))
