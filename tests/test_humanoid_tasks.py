@@ -170,6 +170,18 @@ def test_bad_com_task_references_are_named_errors(make, label):
         make()
 
 
+def test_a_com_tasks_values_replaced_by_a_list_are_named_at_the_tick(talos):
+    """The engine reads a COM task's references from its one float64 array; another object
+    put in its place is named, with the array it must be, when a tick reads it."""
+    com = wbc.ComTask("xyz", position=[0.0, 0.0, 0.8], kp=100.0, kd=20.0)
+    qp = wbc.QPController(talos.model, [wbc.TaskEntry(com, hard=False, weight=1.0)], damping=1e-3)
+    v = np.zeros(talos.model.nv)
+    qp.solve(talos.q0, v)
+    com._values = [1.0, 2.0]
+    with pytest.raises(wbc.InvalidInput, match=r"values of task 'com_xyz'.*a float64 array of 9"):
+        qp.solve(talos.q0, v)
+
+
 def test_frame_task_gains_and_axes_follow_the_pd_law(talos):
     """With gains, b moves by the PD law's terms; the axes keep those rows of the full task."""
     model = talos.model

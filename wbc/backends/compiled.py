@@ -133,7 +133,11 @@ def _gather(kind, task):
             def fields_then_array(t):
                 values = getattr(t, array)
                 if type(values) is not np.ndarray or values.shape != (size,):
-                    raise InvalidInput(f"a parameter of task {t.name!r}", values, "a number")
+                    raise InvalidInput(
+                        f"{array.lstrip('_')} of task {t.name!r}",
+                        values,
+                        f"a float64 array of {size}",
+                    )
                 return (*first(t), *values.tolist())
 
             return fields_then_array
