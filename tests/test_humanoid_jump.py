@@ -290,6 +290,29 @@ def test_take_off_rise_is_the_ballistic_height_of_the_flight(run):
     assert abs(run.achieved_height - rise) < 1e-5
 
 
+@pytest.mark.parametrize("peak", [0.2, 0.35, 0.45])
+def test_the_aims_peak_search_closes_on_a_known_maximum(peak):
+    """reach._peak, the aim's search for the largest rise where no height reached the one
+    sought: on a parabola with its maximum at ``peak`` (seen as g1's push-off was, at 0.25,
+    0.5 and above the profile's bound), its golden section ends within the interval's
+    shrinkage, 0.618^3 of the bracket, and returns the best height it evaluated."""
+    from sim.humanoid.reach import PEAK_EVALUATIONS, _peak
+
+    calls = []
+
+    def f(x):
+        calls.append(x)
+        seen[x] = 0.1 - (x - peak) ** 2
+        return seen[x]
+
+    seen = {0.25: 0.1 - (0.25 - peak) ** 2, 0.5: 0.1 - (0.5 - peak) ** 2, 1.0: -math.inf}
+    value, asked = _peak(f, seen)
+    assert len(calls) == PEAK_EVALUATIONS
+    a, b = (0.125, 0.5) if peak < 0.375 else (0.25, 1.0)
+    assert abs(asked - peak) <= 0.618 ** (PEAK_EVALUATIONS - 1) * (b - a)
+    assert value == max(seen.values()) == seen[asked]
+
+
 def test_a_controller_without_contact_has_the_free_floating_dynamics():
     """The flight's QP (no contact): its q̈ is Pinocchio's ABA under its own torques, the
     base unactuated, at a random state of g1; its joints' targets within their ranges."""

@@ -21,6 +21,9 @@ from .robots import load_humanoid
 
 TOLERANCE = 2e-4
 """The aim's tolerance on the rise [m]."""
+PEAK_EVALUATIONS = 4
+"""Push-offs the aim spends around the highest rise it found when no height reached the rise
+sought (:func:`_peak`): the refusal names the largest, or the peak reaches it after all."""
 PATIENCE = 2
 """Heights asked in a row whose rise does not grow, past which the aim stops looking higher.
 
@@ -68,12 +71,40 @@ def largest_reachable_jump(robot: str, samples: int = 6) -> tuple[float, float]:
     return best
 
 
+def _peak(f, seen: dict, evaluations: int = PEAK_EVALUATIONS) -> tuple[float, float]:
+    """``(f, asked)`` at the largest ``f`` found: a golden-section search around the best seen.
+
+    ``seen`` maps the heights asked so far to their ``f``; the search runs between the best's
+    neighbours (half its height below it if it is the lowest), ``evaluations`` more of ``f``.
+    """
+    xs = sorted(seen)
+    i = max(range(len(xs)), key=lambda k: seen[xs[k]])
+    a = xs[i - 1] if i > 0 else xs[i] / 2.0
+    b = xs[i + 1] if i + 1 < len(xs) else xs[i]
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(evaluations - 2):
+        if fc >= fd:  # the peak in [a, d]
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = f(c)
+        else:  # in [c, b]
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = f(d)
+    asked = max(seen, key=lambda x: seen[x])
+    return seen[asked], asked
+
+
 def aim(robot: str, rise: float, iterations: int = 10) -> float:
     """The height to ask the push-off for so that the COM rises ``rise`` [m].
 
     The height asked grows until the rise passes ``rise`` (a bracket; the search gives up after
     :data:`PATIENCE` heights in a row that did not raise it), then regula falsi (Illinois)
-    within it, to :data:`TOLERANCE`.
+    within it, to :data:`TOLERANCE`. Where no height reached it, a golden-section search
+    around the highest rise found (:data:`PEAK_EVALUATIONS` push-offs) finds the largest: it
+    brackets the rise after all, or the refusal names it.
 
     Raises:
         InvalidParameter: ``rise`` is not a positive height, or is above what the push-off
@@ -83,13 +114,17 @@ def aim(robot: str, rise: float, iterations: int = 10) -> float:
     if isinstance(rise, bool) or not isinstance(rise, int | float) or not rise > 0.0:
         raise InvalidParameter("jump_height", rise, "a COM rise > 0 [m]")
 
+    seen: dict[float, float] = {}  # height asked -> rise minus the rise sought
+
     def f(asked: float) -> float:
         try:
-            return take_off_rise(robot, asked) - rise
+            seen[asked] = take_off_rise(robot, asked) - rise
         except InvalidParameter:  # above the profile's own bound
-            return -math.inf
+            seen[asked] = -math.inf
+        return seen[asked]
 
     lo, f_lo = rise, take_off_rise(robot, rise) - rise  # the profile's own bound: its error
+    seen[lo] = f_lo
     best = (f_lo, lo)
     if abs(f_lo) <= TOLERANCE:
         return lo
@@ -114,6 +149,11 @@ def aim(robot: str, rise: float, iterations: int = 10) -> float:
             else:
                 best, misses = (f_step, step), 0
             lo, f_lo = step, f_step
+    if hi is None:  # no height that reaches it on the way up: look around the highest rise
+        best = _peak(f, seen)
+        if best[0] >= 0.0:
+            hi, f_hi = best[1], best[0]
+            lo, f_lo = rise, seen[rise]  # below the peak's height: a sign change between
     if hi is None or f_hi is None:  # (set together: both None or neither)
         raise InvalidParameter(
             "jump_height",
