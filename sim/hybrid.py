@@ -1,8 +1,9 @@
 """The hybrid simulation's seam: a phase is a model, a controller, a step, events, a next phase.
 
 A :class:`HybridPhase` runs its own steps (:meth:`HybridPhase.run`) until one of its events
-ends it: it then returns a :class:`Transition` (the next phase and the state it starts from,
-the event located inside the step) or an :class:`End` (the jump's status and reason). The
+ends it: it then returns a :class:`~sim.scenario.Transition` (the event, the state the next
+phase starts from, the event located inside the step) or an :class:`End` (the jump's status
+and reason). The scenario's graph (:class:`sim.scenario.Scenario`) names the next phase; the
 simulator only chains them (:meth:`sim.simulator.Simulator.run`). A phase declares its contact
 set (:attr:`HybridPhase.contacts`: the named points on the ground, none in flight) and
 implements four things:
@@ -17,7 +18,7 @@ implements four things:
   map to the next phase (:meth:`~HybridPhase.locate` finds the crossing by bisection).
 
 A new phase (a flat-foot push-off, heel-off, a heel strike) or a new contact set is one new
-subclass, and the events of the phases before it name it as their next phase.
+subclass and a node of a scenario's graph, the events of the phases before it edges to it.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import numpy as np
 from wbc.exceptions import QPError
 
 from .integrator import RK4
+from .scenario import Transition
 from .schema import Phase, Status, failed_solve, failed_status
 
 if TYPE_CHECKING:
@@ -113,15 +115,6 @@ class Controls(NamedTuple):
         if self.grf is None:
             raise RuntimeError("a step without contact has no ground force")
         return self.grf
-
-
-class Transition(NamedTuple):
-    """A phase ended by an event: the next phase and the state it starts from."""
-
-    phase: HybridPhase
-    q: np.ndarray
-    v: np.ndarray
-    t: float
 
 
 class End(NamedTuple):

@@ -30,15 +30,15 @@ from wbc.robot import JumperModels
 
 from .custom import factory_name
 from .exceptions import InvalidParameter, UnreachableJump
-from .hybrid import Context, End, Transition
+from .hybrid import Context, End
 from .model_error import SensorNoise
 from .parameters import JumpParameters, check_applies
 from .profiles import VerticalProfile
 from .recorder import Recorder
 from .result import JumpResult
+from .scenario import Transition
 from .toe.controllers import CONTACTS, CONTROLLERS, SOLVERS, check_choice
 from .toe.limit_controllers import PRIORITIES
-from .toe.phases import PushOff
 
 log = logging.getLogger("jumper.simulate")
 """Each phase as it starts (DEBUG) and how the jump ended (INFO)."""
@@ -164,17 +164,14 @@ class Simulator:
         context = self._context()
         p = self.params
         steps = int(round(p.t_max / p.integration.dt)) + 10  # rows at most
-        if self.foot == "human":
-            from .human import FlatPushOff
+        from .human.scenario import SCENARIOS  # the foot's graph of phases
 
-            first = Transition(FlatPushOff(context, self.q0), self.q0[1:].copy(), np.zeros(3), 0.0)
-        else:
-            first = Transition(PushOff(context), self.q0.copy(), np.zeros(4), 0.0)
-        outcome: Transition | End = first
-        while isinstance(outcome, Transition):
-            phase, q, v, t = outcome
-            log.debug("t = %.4f s: %s", t, phase.name.value)
-            outcome = phase.run(q, v, t, steps - len(context.recorder.rows))
+        def run_phase(phase, into: Transition) -> Transition | End:
+            log.debug("t = %.4f s: %s", into.t, phase.name.value)
+            return phase.run(into.q, into.v, into.t, steps - len(context.recorder.rows))
+
+        scenario, phases = SCENARIOS[self.foot]
+        outcome: End = scenario.run(*phases(context, self.q0), run_phase)
         recorder = context.recorder
         info = recorder.finish(outcome)
         log.info(

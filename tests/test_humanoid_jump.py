@@ -43,7 +43,7 @@ def _stance_rows(run, side):
 def test_the_humanoid_lands_through_the_declared_phases(run):
     assert run.status == "landed", run.reason
     seen = list(dict.fromkeys(run.phase))
-    assert seen == [phase for phase, _, _ in SCENARIO]
+    assert seen == SCENARIO.phases
     e = run.events
     assert e["crouch_end"] < e["take_off"] < min(e["touchdown_left"], e["touchdown_right"])
     assert max(e["touchdown_left"], e["touchdown_right"]) < e["rest"]

@@ -5,12 +5,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from sim.hybrid import End, Transition
+from sim.hybrid import End
 from sim.parameters import JumpParameters
 from sim.result import HUMAN_SUMMARY_KEYS, LIMIT_KEYS, JumpSummary
+from sim.scenario import Scenario, Transition
 from sim.schema import Phase, Status
 from sim.simulator import Simulator
-from sim.toe.phases import Flight, Landing, PushOff
+from sim.toe.phases import TOE_JUMP, Flight, Landing, PushOff, toe_phases
 
 SUMMARY_KEYS = {
     "controller", "solver", "contact", "dt", "mu", "parameters", "status", "reason",
@@ -32,23 +33,72 @@ def simulator(models):
 
 
 def test_default_jump_is_push_off_flight_landing_rest(simulator):
+    """The toe scenario's graph (TOE_JUMP) chains the phases: each phase names the event that ended
+    it, the graph the phase after, the builders make it from the transition."""
     context = simulator._context()
-    outcome = Transition(PushOff(context), simulator.q0.copy(), np.zeros(4), 0.0)
-    phases, starts = [], []
-    while isinstance(outcome, Transition):
-        phases.append(type(outcome.phase))
-        starts.append(outcome.t)
-        outcome = outcome.phase.run(outcome.q, outcome.v, outcome.t, 10_000)
+    build, start = toe_phases(context, simulator.q0)
+    phases, into = [], []
+
+    def run(phase, transition):
+        phases.append(type(phase))
+        into.append(transition)
+        return phase.run(transition.q, transition.v, transition.t, 10_000)
+
+    outcome = TOE_JUMP.run(build, start, run)
     assert phases == [PushOff, Flight, Landing]
+    assert [t.event for t in into] == ["start", "take-off", "touchdown"]
     assert outcome == End(Status.LANDED, "came to rest balanced on the toe")
     recorder = context.recorder
-    assert starts[1] == recorder.takeoff_time and starts[2] == recorder.touchdown_time
+    assert into[1].t == recorder.takeoff_time and into[2].t == recorder.touchdown_time
     assert [type(phase) for phase, _ in recorder.phases] == phases
     info = recorder.finish(outcome)
     labels = [row[1] for row in recorder.rows]
     runs = [label for i, label in enumerate(labels) if i == 0 or label != labels[i - 1]]
     assert runs == [Phase.PUSH_OFF, Phase.FLIGHT, Phase.LANDING, Phase.REST]
     assert info.status is Status.LANDED and info.steps == len(recorder.rows)
+
+
+def test_a_scenario_follows_its_declared_edges_and_refuses_others():
+    """A graph with a cycle (b -> c -> b) run on phases that are their names: the runner
+    follows the edge each event names; a graph with a doubled edge or an edge to a phase with
+    none of its own, and an event the graph lacks, are errors naming them."""
+    graph = Scenario(
+        "test", (("a", "go", "b"), ("b", "on", "c"), ("c", "back", "b"), ("c", "stop", None))
+    )
+    assert graph.first == "a" and graph.phases == ["a", "b", "c"]
+    script = iter(["go", "on", "back", "on", "done"])
+    seen = []
+
+    def run(phase, transition):
+        seen.append((phase, transition.event))
+        event = next(script)
+        return "the end" if event == "done" else Transition(event, None, None, 0.0)
+
+    build = {name: (lambda into, name=name: name) for name in graph.phases}
+    assert graph.run(build, Transition("start", None, None, 0.0), run) == "the end"
+    assert seen == [("a", "start"), ("b", "go"), ("c", "on"), ("b", "back"), ("c", "on")]
+    with pytest.raises(ValueError, match="no edge for 'fly' from 'a'"):
+        graph.next("a", "fly")
+    with pytest.raises(ValueError, match="'a' has two 'go' edges"):
+        Scenario("bad", (("a", "go", "b"), ("a", "go", "a"), ("b", "x", None)))
+    with pytest.raises(ValueError, match=r"no edges from \['z'\]"):
+        Scenario("bad", (("a", "go", "z"),))
+    with pytest.raises(ValueError, match="'stop' ends scenario 'test'"):
+        script = iter(["go", "on", "stop"])
+        graph.run(build, Transition("start", None, None, 0.0), run)
+
+
+def test_each_foot_is_a_declared_scenario():
+    """--foot chooses a graph (no flag inside a phase): the toe's and the human foot's."""
+    from sim.human import FOOTS
+    from sim.human.scenario import HUMAN_JUMP, SCENARIOS
+
+    assert set(SCENARIOS) == set(FOOTS)
+    assert SCENARIOS["toe"][0] is TOE_JUMP and SCENARIOS["human"][0] is HUMAN_JUMP
+    phases = ["flat push-off", "push-off", "flight", "toe landing", "flat landing"]
+    assert HUMAN_JUMP.phases == phases
+    assert HUMAN_JUMP.next("flight", "touchdown") == "toe landing"
+    assert TOE_JUMP.next("landing", "take-off") == "flight"  # a bounce flies again
 
 
 def test_contact_sets_tell_stance_from_flight():

@@ -67,8 +67,8 @@ class HumanFlight(Flight):
         crouch = flat_crouch(context.models, h.landing_knee, h.landing_hip)
         stance = context.models.stance
         rest = float(pin.centerOfMass(stance, stance.createData(), crouch)[2])
-        landing = ToeLanding(context, stance_models, rest, t)
-        return Transition(landing, q_stance, v_stance, t)
+        data = {"models": stance_models, "rest": rest}
+        return Transition("touchdown", q_stance, v_stance, t, data)
 
 
 def _locked(context: Context, J: np.ndarray) -> np.ndarray:
@@ -164,8 +164,8 @@ class ToeLanding(_HumanToe, ToeStance):
         if abs(toe[0]) > context.params.mu * (toe[1] + heel[1]):
             return End(Status.SLIPPED, "heel-strike impulse outside the friction cone")
         joints, rates = q_f[3:].copy(), v_after[3:].copy()
-        landing = FlatLanding(context, self.models, self.com_z_rest, t)
-        return Transition(landing, joints, rates, t)
+        data = {"models": self.models, "rest": self.com_z_rest}
+        return Transition("heel strike", joints, rates, t, data)
 
 
 class FlatLanding(FlatStance):

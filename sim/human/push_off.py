@@ -15,7 +15,6 @@ from .controllers import (
     WeightShift,
 )
 from .foot import PITCH
-from .landing import HumanFlight
 from .stance import HEEL_TOLERANCE, FlatStance, _HumanToe
 
 
@@ -43,7 +42,7 @@ class FlatPushOff(FlatStance):
         q4, v4 = np.concatenate(([0.0], q)), np.concatenate(([0.0], v))
         data = self.stance.createData()
         z = pin.centerOfMass(self.stance, data, q4)[2]
-        return Transition(HumanPushOff(context, t, float(z)), q4, v4, t)
+        return Transition("heel-off", q4, v4, t, {"z": float(z)})
 
 
 class _ShiftedProfile:
@@ -92,13 +91,3 @@ class HumanPushOff(_HumanToe, ToeStance):
         if t > self.deadline:
             return End(Status.FALLEN, "no take-off within 0.2 s after the push-off")
         return None
-
-    def take_off(self, q, v, t: float) -> Transition:
-        """The map to :class:`HumanFlight` (as the toe stance's)."""
-        context = self.context
-        q_flight, v_flight = wbc.jumper.stance_to_flight(self.models, q, v)
-        data = context.body.flight.createData()
-        pin.centerOfMass(context.body.flight, data, q_flight, v_flight)
-        context.recorder.take_off(t, data.com[0], data.vcom[0])
-        flight = HumanFlight(context, self.models, q_flight[3:].copy(), t)
-        return Transition(flight, q_flight, v_flight, t)

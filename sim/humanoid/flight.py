@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
+from sim.scenario import Transition
 from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
@@ -153,7 +154,7 @@ class _Flight:
                 closing = tuple(side for side in down if hs[side] <= min(hs.values()) + 1e-9)
                 v_next = self.impact(jump, q_next, v_next, t_next, closing)
                 if len(jump.constraints) == len(SIDES):
-                    return q_next, v_next, t_next
+                    return Transition("touchdown", q_next, v_next, t_next)
             else:
                 t_next = t + dt
             q, v, t = q_next, v_next, t_next

@@ -1,7 +1,8 @@
 """A humanoid's jump: crouch, push off, fly, land; the paper's push-off on a robot with feet.
 
-The scenario is a graph of phases (:data:`SCENARIO`); each phase runs its own steps until its
-event, and the event names the next phase:
+The scenario is a graph of phases (:data:`SCENARIO`, a :class:`sim.scenario.Scenario` run as
+the planar jumper's are); each phase runs its own steps until its event, and the graph's edge
+for that event names the next phase:
 
 - **crouch** (both soles held): the COM down by ``depth`` from standing, a quintic from rest to
   rest, then the push-off (a timed switch at a step's boundary);
@@ -42,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 
 from sim.profiles import VerticalProfile, max_jump_height
+from sim.scenario import Scenario, Transition
 from wbc.checks import positive
 from wbc.exceptions import InvalidInput
 
@@ -57,13 +59,18 @@ from .phases import (
 )
 from .robots import Humanoid, load_humanoid
 
-SCENARIO = (
-    ("crouch", "the crouch's profile ends", "push-off"),
-    ("push-off", "take-off: the soles' normal forces reach zero", "flight"),
-    ("flight", "touchdown of the last sole", "landing"),
-    ("landing", "at rest", None),
+SCENARIO = Scenario(
+    "humanoid",
+    (
+        ("crouch", "crouched", "push-off"),
+        ("push-off", "take-off", "flight"),
+        ("flight", "touchdown", "landing"),
+        ("landing", "at rest", None),
+    ),
 )
-"""The phase graph: (phase, the event that ends it, the next phase)."""
+"""The phase graph (:class:`sim.scenario.Scenario`, the planar jumper's kind): the crouch's
+profile ends; take-off, the soles' normal forces at zero; touchdown of the last sole; at
+rest."""
 CROUCH = {"talos": (0.15, 0.05), "g1": (0.15, 0.0)}
 """Per robot: the crouch's depth below standing and the take-off's [m] (the push-off's stroke
 is their difference). talos takes off with its knees bent: its knees' velocity limit (7 rad/s)
@@ -322,18 +329,27 @@ def simulate_jump(
         "flight": lambda q, v, t: _Flight(jump, q),
         "landing": landing_phase,
     }
-    graph = {phase: target for phase, _, target in SCENARIO}
     status, reason = "timed out", ""
-    name: str | None = SCENARIO[0][0]  # the phase to run, None after the last
-    try:
-        while name is not None:
+    last = [Transition("start", q, v, t)]  # the transition into the phase that ran last
+
+    def build(name: str):
+        def make(into: Transition):
+            last[0] = into
             if name == until:
-                raise End("stopped", f"stopped before the {until} at t = {t:.4f} s")
-            q, v, t = builders[name](q, v, t).run(jump, q, v, t)
-            name = graph[name]
+                raise End("stopped", f"stopped before the {until} at t = {into.t:.4f} s")
+            return builders[name](into.q, into.v, into.t)
+
+        return make
+
+    try:
+        SCENARIO.run(
+            {name: build(name) for name in SCENARIO.phases},
+            last[0],
+            lambda phase, into: phase.run(jump, into.q, into.v, into.t),
+        )
     except End as end:
         status, reason = end.status, end.reason
-    end_state = (q, v, t)
+    end_state = (last[0].q, last[0].v, last[0].t)
     run = _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason)
     run.end_state = end_state
     return run

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 import wbc
 from sim.profiles import VerticalProfile
+from sim.scenario import Transition
 from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
@@ -229,7 +230,9 @@ def _upper_body(h: Humanoid) -> wbc.TaskEntry:
 
 
 class _Stance:
-    """A phase on both soles, the balance QP tracking ``reference(t) -> (z, ż, z̈)``."""
+    """A phase on both soles, the QP tracking ``reference(t) -> (z, ż, z̈)``, to ``ends_with``."""
+
+    ends_with = ""  # the event whose Transition run returns: SCENARIO's edge from the phase
 
     def __init__(self, name: str, reference, t0: float):
         self.name, self.reference, self.t0 = name, reference, t0
@@ -254,13 +257,13 @@ class _Stance:
             if t_end is not None:  # a timed event inside this step: the phase ends there
                 q_end, v_end = jump.step(q, v, tau, t_end - t, a)
                 self.ended(jump, t_end)
-                return q_end, v_end, t_end
+                return Transition(self.ends_with, q_end, v_end, t_end)
             q_next, v_next = jump.step(q, v, tau, dt, a)
             t_next = t + dt
             result_next = self.solve(jump, q_next, v_next, t_next)
             left = self.leaves(jump, t, q, v, tau, a, result_next)
             if left is not None:
-                return left
+                return Transition(self.ends_with, *left)
             self.event(jump, t_next, q_next, v_next)
             q, v, t, result = q_next, v_next, t_next, result_next
 
@@ -290,6 +293,8 @@ def _solve(jump: _Jump, q, v, t: float):
 
 
 class _Crouch(_Stance):
+    ends_with = "crouched"
+
     def __init__(self, reference, t0: float, duration: float):
         super().__init__("crouch", reference, t0)
         self.t_end = t0 + duration
@@ -313,6 +318,8 @@ class _PushOff(_Stance):
     force reaches zero first rests with none (a unilateral contact at its limit: no force, no
     gap, no acceleration) until the other's does.
     """
+
+    ends_with = "take-off"
 
     def __init__(self, profile: VerticalProfile, t0: float):
         def ref(t: float):

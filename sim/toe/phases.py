@@ -1,7 +1,8 @@
 """The phases of the paper's toe-only jump: push-off, flight, landing.
 
 ``PushOff`` --take-off--> ``Flight`` --touchdown--> ``Landing`` --rest--> end, and from
-``Landing`` a take-off again leads to ``Flight``. Push-off and landing are :class:`ToeStance`
+``Landing`` a take-off again leads to ``Flight``: the graph :data:`TOE_JUMP`, its phases made by
+:func:`toe_phases`. Push-off and landing are :class:`ToeStance`
 phases (the stance model: the virtual toe hinge α at F, then the joints); flight integrates the
 floating model under gravity. Take-off: the normal ground force that the stance dynamics needs
 falls below :data:`FZ_TOLERANCE`. Touchdown: the toe height reaches zero, then an inelastic
@@ -26,7 +27,8 @@ import pinocchio as pin
 import wbc
 
 from ..custom import build as build_custom
-from ..hybrid import Context, Controls, End, HybridPhase, Transition
+from ..hybrid import Context, Controls, End, HybridPhase
+from ..scenario import Scenario, Transition
 from ..schema import Phase, Status
 from .controllers import FlightController, LandingController, PushOffController, toe_jacobian_xz
 from .limit_controllers import LandingLimitsController, PushOffLimitsController, SaturatedFlight
@@ -177,8 +179,7 @@ class ToeStance(HybridPhase):
         data = flight_model.createData()
         pin.centerOfMass(flight_model, data, q_flight, v_flight)
         context.recorder.take_off(t, data.com[0], data.vcom[0])
-        flight = Flight(context, self.models, q_flight[3:].copy(), t)
-        return Transition(flight, q_flight, v_flight, t)
+        return Transition("take-off", q_flight, v_flight, t, {"models": self.models})
 
 
 class PushOff(ToeStance):
@@ -339,9 +340,9 @@ class Flight(HybridPhase):
             return failure
         flight_model = context.models.flight  # the controller's estimate of its COM height
         z_touch = pin.centerOfMass(flight_model, flight_model.createData(), q)[2]
-        depth = context.params.landing.depth
-        landing = Landing(context, stance_models, z_touch - depth, t)
-        return Transition(landing, q_stance, v_stance, t)
+        rest = z_touch - context.params.landing.depth
+        data = {"models": stance_models, "rest": rest}
+        return Transition("touchdown", q_stance, v_stance, t, data)
 
     def impact(self, q, v):
         """Inelastic impact at the toe; returns (failure or None, stance models, q, v)."""
@@ -366,3 +367,25 @@ class Flight(HybridPhase):
         v_after[:2] = 0.0  # the toe velocity after impact is zero (to ~1e-15)
         stance_models, q_stance, v_stance = wbc.jumper.flight_to_stance(models, q, v_after)
         return None, stance_models, q_stance, v_stance
+
+
+TOE_JUMP = Scenario(
+    "toe",
+    (
+        ("push-off", "take-off", "flight"),
+        ("flight", "touchdown", "landing"),
+        ("landing", "take-off", "flight"),
+        ("landing", "at rest", None),
+    ),
+)
+"""The paper's jump on its toe, from the crouch at rest."""
+
+
+def toe_phases(context: Context, q0: np.ndarray) -> tuple[dict, Transition]:
+    """:data:`TOE_JUMP`'s phase builders for one run, and the transition into its first phase."""
+    build = {
+        "push-off": lambda into: PushOff(context),
+        "flight": lambda into: Flight(context, into.data["models"], into.q[3:].copy(), into.t),
+        "landing": lambda into: Landing(context, into.data["models"], into.data["rest"], into.t),
+    }
+    return build, Transition("start", q0.copy(), np.zeros(4), 0.0)
