@@ -64,6 +64,21 @@ def test_every_row_within_efforts_and_ranges(run):
     assert np.all(run.q[:, 7:] <= m.upperPositionLimit[7:] + 1e-12)
 
 
+def test_active_limits_per_phase_are_the_rows_at_a_bound(run):
+    """summary.json's active limits: per phase, the rows whose QP answer had each limit at a
+    bound; the torque limit's counts are the rows whose recorded torques reach an effort (a
+    second count, from the CSV's own columns)."""
+    m = run.humanoid.model
+    effort = m.effortLimit[6:] * run.effort_scale
+    at_effort = (np.abs(run.tau[:, 6:]) >= effort * (1 - 1e-9)).any(axis=1)
+    assert list(run.active_limits) == list(dict.fromkeys(run.phase))
+    for phase, counts in run.active_limits.items():
+        rows = run.rows(phase)
+        assert counts["torque"] == int(at_effort[rows].sum()), phase
+        assert all(0 <= n <= len(rows) for n in counts.values())
+    assert "wrench_left" in run.active_limits["landing"]
+
+
 def test_stance_wrenches_inside_each_sole_cone(run):
     """On every row with a sole held: the simulator's wrench (pin.constraintDynamics) has
     f_z >= 0, the friction pyramid, the CoP in the sole; and equals the QP's (between the two
@@ -242,6 +257,12 @@ def test_cli_writes_the_humanoid_jump(talos_case, tmp_path):
     assert "q_leg_left_4_joint" in rows[0] and "fz_left" in rows[0] and "cop_right_x" in rows[0]
     assert len(rows) == summary["rows"] + 1
     assert {r[1] for r in rows[1:]} == {"crouch", "push-off", "flight", "landing"}
+    # the active limits per phase, rows of that phase at most
+    phase_rows = {p: sum(r[1] == p for r in rows[1:]) for p in summary["active_limits"]}
+    assert set(phase_rows) == {"crouch", "push-off", "flight", "landing"}  # keys sorted
+    for phase, counts in summary["active_limits"].items():
+        assert {"torque", "joint_range"} <= set(counts), phase
+        assert max(counts.values()) <= phase_rows[phase]
     figures = {"com.png", "forces.png", "cop.png", "torques.png", "momentum.png"}
     assert figures | {"trajectory.csv", "summary.json"} == {p.name for p in out.iterdir()}
     assert set(summary["files"]) == figures | {"trajectory.csv"}

@@ -102,6 +102,27 @@ def balance_controller(
     return ctrl, named
 
 
+def upper_body_task(h: Humanoid, weight: float) -> wbc.TaskEntry:
+    """The joints off the legs (torso, arms, head) held at the standing posture: a soft task.
+
+    kp 100, kd 20, of ``weight`` (the jump's stance QPs').
+
+    Without it the QP swings the arms to help the COM (the posture is only regularization),
+    and they reach their ranges at speeds their efforts cannot stop.
+    """
+    model = h.model
+    legs = set()
+    for sole in h.soles:
+        legs |= set(model.supports[model.frames[model.getFrameId(sole.frame)].parentJoint])
+    reference = {
+        model.names[j]: float(h.q0[model.joints[j].idx_q])
+        for j in range(2, model.njoints)
+        if j not in legs
+    }
+    task = wbc.PostureTask(reference, kp=100.0, kd=20.0, name="upper_body")
+    return wbc.TaskEntry(task, hard=False, weight=weight)
+
+
 @dataclass
 class BalanceRun:
     """A balance simulation's record, one row per step (before the step).

@@ -12,9 +12,17 @@ from sim.scenario import Transition
 from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
-from .balance import balance_controller
+from .balance import balance_controller, upper_body_task
 from .events import End, Impact, _bisect
-from .phases import BASE_WEIGHT, CLEARANCE, FLIGHT_SUBSTEPS, SIDES, SUBSTEPS, _Jump, _upper_body
+from .phases import (
+    BASE_WEIGHT,
+    CLEARANCE,
+    FLIGHT_SUBSTEPS,
+    SIDES,
+    SUBSTEPS,
+    UPPER_BODY_WEIGHT,
+    _Jump,
+)
 
 
 class _Flight:
@@ -79,7 +87,8 @@ class _Flight:
             dict(zip(self.names, speed.tolist(), strict=True)),
         )
         try:
-            return np.array(self.qp.solve(q, v).tau)
+            self.last = self.qp.solve(q, v)
+            return np.array(self.last.tau)
         except QPError as exc:
             raise End(failed_status(exc), failed_solve(exc, "in flight")) from None
 
@@ -96,7 +105,7 @@ class _Flight:
                 mu=jump.mu,
                 effort_scale=jump.effort_scale,
                 min_normal=0.0,
-                tasks=(_upper_body(jump.h),),
+                tasks=(upper_body_task(jump.h, UPPER_BODY_WEIGHT),),
                 sides=(side,),
                 base_weight=BASE_WEIGHT,
             )
@@ -110,6 +119,7 @@ class _Flight:
             result = ctrl.solve(q, v)
         except QPError as exc:
             raise End(failed_status(exc), failed_solve(exc, f"at t = {t:.4f} s")) from None
+        self.last = result
         return np.array(result.tau), {side: np.array(result.forces[side])}
 
     def run(self, jump: _Jump, q, v, t: float):
@@ -130,7 +140,7 @@ class _Flight:
             else:
                 tau = self.torques(jump, q, v)
             a = jump.accel(q, v, tau)
-            jump.record(t, self.name, q, v, tau, forces, (math.nan,) * 3)
+            jump.record(t, self.name, q, v, tau, forces, (math.nan,) * 3, self.last)
             if t > jump.t_max:
                 raise End("timed out", f"still in flight at t_max = {jump.t_max} s")
             q_next, v_next = jump.step(q, v, tau, dt, a)

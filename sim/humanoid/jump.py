@@ -177,6 +177,8 @@ class JumpRun:
     events: dict = field(default_factory=dict)
     impacts: list = field(default_factory=list)
     com_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    active_limits: dict = field(default_factory=dict)
+    """Phase -> limit -> the rows whose QP answer had that limit at a bound."""
     end_state: tuple = ()
     """``(q, v, t)`` where the run ended (an event's state, not a row)."""
 
@@ -387,4 +389,5 @@ def _record(jump, h, jump_height, depth, dt, mu, effort_scale, status, reason) -
         events=dict(jump.events),
         impacts=list(jump.impacts),
         com_ref=np.array(jump.rows["com_ref"], dtype=float),
+        active_limits={phase: dict(counts) for phase, counts in jump.active.items()},
     )

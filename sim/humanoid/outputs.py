@@ -81,7 +81,8 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
     rise the profile was aimed at (:func:`sim.humanoid.reach.aim`; None: not aimed),
     ``apex_over_standing`` the apex above the standing COM; ``measured_jump_height`` and
     ``requested_jump_height`` are ``com_rise`` and ``com_rise_requested`` under the names
-    every run's summary uses.
+    every run's summary uses. ``active_limits``: per phase, the rows whose QP answer had each
+    limit at a bound (:attr:`JumpRun.active_limits`).
     """
     m, w = run.humanoid.model, run.humanoid.weight
     effort = m.effortLimit[6:]
@@ -118,6 +119,7 @@ def summary(run: JumpRun, files: dict | None = None, requested: float | None = N
         "peak_torque_over_effort": float(ratio[worst]),
         "peak_torque_joint": m.names[worst + 2],
         "checks": checks,
+        "active_limits": run.active_limits,
         "rows": len(run.t),
         "files": files or {},
     }

@@ -19,7 +19,7 @@ from sim.scenario import Transition
 from sim.schema import failed_solve, failed_status
 from wbc.exceptions import QPError
 
-from .balance import balance_controller
+from .balance import balance_controller, upper_body_task
 from .events import End, _bisect
 from .integrator import LieRK4
 from .robots import Humanoid
@@ -78,7 +78,7 @@ class _Jump:
         for ramp in self.ramps.values():
             ramp.maximum = math.inf
         options = dict(CONTROLLERS[controller])
-        tasks = [_upper_body(h)]
+        tasks = [upper_body_task(h, UPPER_BODY_WEIGHT)]
         if options.pop("momentum", True):
             momentum = wbc.AngularMomentumTask(kp=20.0)
             tasks.append(wbc.TaskEntry(momentum, hard=False, weight=MOMENTUM_WEIGHT))
@@ -103,6 +103,7 @@ class _Jump:
         self.events: dict = {}
         self.impacts: list = []
         self.constraints: dict = {}  # side -> its RigidConstraintModel while closed
+        self.active: dict[str, dict[str, int]] = {}  # phase -> limit -> rows at a bound
 
     # -- the dynamics ------------------------------------------------------------------------
     def close(self, side: str, q) -> None:
@@ -159,7 +160,11 @@ class _Jump:
         return self.rk4.step(q, v, tau, h, self.accel, a)
 
     # -- the rows ----------------------------------------------------------------------------
-    def record(self, t, phase, q, v, tau, forces: dict, com_ref) -> None:
+    def record(self, t, phase, q, v, tau, forces: dict, com_ref, result) -> None:
+        """One row; ``result``: the row's QP answer, whose limits at a bound are counted."""
+        counts = self.active.setdefault(phase, {})
+        for name, at_bound in result.active_limits.items():
+            counts[name] = counts.get(name, 0) + (at_bound > 0)
         rows = self.rows
         rows["t"].append(t)
         rows["phase"].append(phase)
@@ -207,26 +212,7 @@ carry an angular momentum that only the trunk and the arms can cancel: the base'
 and the upper body's posture are light (:data:`BASE_WEIGHT`, :data:`UPPER_BODY_WEIGHT`) so
 that they may. At 10, 10 and 10, g1 left the ground at 0.10 m with 2.1 N m s about y, turned
 0.2 rad forward in flight and landed with its COM 0.15 m ahead of its soles' centres: it fell
-(docs/humanoids.md, "Why g1 fell")."""
-
-
-def _upper_body(h: Humanoid) -> wbc.TaskEntry:
-    """The joints off the legs (torso, arms, head) held at the standing posture: a soft task.
-
-    Without it the QP swings the arms to help the COM (the posture is only regularization),
-    and they reach their ranges at speeds their efforts cannot stop.
-    """
-    model = h.model
-    legs = set()
-    for sole in h.soles:
-        legs |= set(model.supports[model.frames[model.getFrameId(sole.frame)].parentJoint])
-    reference = {
-        model.names[j]: float(h.q0[model.joints[j].idx_q])
-        for j in range(2, model.njoints)
-        if j not in legs
-    }
-    task = wbc.PostureTask(reference, kp=100.0, kd=20.0, name="upper_body")
-    return wbc.TaskEntry(task, hard=False, weight=UPPER_BODY_WEIGHT)
+(docs/humanoids.md, "Why g1 fell at 0.10 m before")."""
 
 
 class _Stance:
@@ -250,7 +236,7 @@ class _Stance:
             tau = np.array(result.tau)
             a = jump.accel(q, v, tau)
             forces = {s: np.array(result.forces[s]) for s in SIDES}
-            jump.record(t, self.name, q, v, tau, forces, self.reference(t - self.t0))
+            jump.record(t, self.name, q, v, tau, forces, self.reference(t - self.t0), result)
             if t > jump.t_max:
                 raise End("timed out", f"not at rest after t_max = {jump.t_max} s")
             t_end = self.ends_at(jump, t)
