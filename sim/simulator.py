@@ -51,10 +51,8 @@ def initial_crouch(models: JumperModels, crouch) -> np.ndarray:
     joints = np.asarray(crouch, dtype=float)
     lower, upper = models.lower_limit, models.upper_limit
     if np.any(joints < lower) or np.any(joints > upper):
-        ranges = ", ".join(
-            f"{name} [{a}, {b}]"
-            for name, a, b in zip(wbc.robot.JOINT_NAMES, lower, upper, strict=True)
-        )
+        names = wbc.robot.JOINT_NAMES
+        ranges = ", ".join(f"{n} [{a}, {b}]" for n, a, b in zip(names, lower, upper, strict=True))
         raise InvalidParameter(
             "crouch", tuple(joints.tolist()), f"angles in the joint ranges {ranges}"
         )
@@ -231,11 +229,9 @@ toe's 0.38 m stroke asks for a take-off above the highest COM it has over its to
 
 def _scenario(foot: str):
     """The recorder's scenario of ``foot``: the human foot's columns and keys, or none."""
-    if foot != "human":
-        return None
     from .human.record import HUMAN
 
-    return HUMAN
+    return HUMAN if foot == "human" else None
 
 
 def simulate(
@@ -248,8 +244,9 @@ def simulate(
     priorities: str = "hard-soft",
     foot: str = "toe",
     reference=None,
+    robot: str = "jumper",
     **overrides,
-) -> JumpResult:
+):
     """Simulate one jump (see :class:`Simulator`); keyword overrides go to the parameters.
 
     Args:
@@ -266,7 +263,13 @@ def simulate(
             :func:`sim.optimal.track.reference_factory`'s contact QP, the efforts (times the
             ``effort_scale`` override), a normal force >= 0 and friction (``mu``) hard; the
             push-off's duration is the reference's.
+        robot: "jumper" (the paper's), "talos" or "g1": a humanoid's jump, aimed at the rise
+            ``jump_height`` (:func:`sim.humanoid.reach.humanoid_simulate`).
     """
+    if robot != "jumper":
+        from .humanoid.reach import humanoid_simulate
+
+        return humanoid_simulate(robot, simulate, locals(), overrides)
     check_applies(contact, foot, overrides)
     if reference is not None:
         return _simulate_reference(reference, contact, params, urdf, overrides)

@@ -405,6 +405,40 @@ def test_the_papers_conclusion_on_a_humanoid():
     assert r["zmp"]["com_drift"] > 2.0 * r["com-zmp"]["com_drift"]
 
 
+def test_sim_simulate_runs_the_humanoids_jump_as_the_cli_does(talos_case):
+    """sim.simulate(robot=...) is the CLI's humanoid jump (one function, humanoid_jump): the
+    same rise, rows and profile as `jumper simulate --robot talos --jump-height 0.05` wrote."""
+    import json
+
+    import sim
+
+    run = sim.simulate(robot="talos", jump_height=0.05)
+    code, out = talos_case
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert run.status == summary["status"] == "landed"
+    assert run.requested_rise == summary["com_rise_requested"] == 0.05
+    assert run.jump_height == summary["profile_height"]
+    assert run.achieved_height == summary["com_rise"] and len(run.t) == summary["rows"]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"robot": "atlas"}, "robot"),
+        ({"robot": "talos", "contact": "physical"}, "contact"),
+        ({"robot": "g1", "foot": "human"}, "foot"),
+        ({"robot": "g1", "mu": 0.5}, "mu"),
+        ({"robot": "talos", "jump_height": 0.5}, "jump_height"),
+    ],
+)
+def test_sim_simulate_with_a_robot_refuses_what_its_jump_does_not_take(kwargs, name):
+    import sim
+
+    with pytest.raises(InvalidInput, match=name):
+        sim.simulate(**kwargs)
+
+
 def test_a_jumper_case_after_a_humanoid_one_in_the_same_folder(talos_case, tmp_path):
     """A rerun of the other kind proves the earlier run's files from its summary.json and
     removes them: the folder holds one run's files, never a mix."""

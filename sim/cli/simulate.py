@@ -202,19 +202,18 @@ def _simulate_humanoid(args) -> int:
         given = [flag for flag, value in options if value]
         if given:
             raise UsageError(f"{given[0]} is {why.format(robot=args.robot)}")
-    from ..humanoid.jump import simulate_jump
     from ..humanoid.outputs import write_jump
-    from ..humanoid.reach import aim
+    from ..humanoid.reach import humanoid_jump
     from ..outputs import HUMANOID_FILES, check_case_folder
 
     check_case_folder(args.out, HUMANOID_FILES)  # a file not jumper's: before the run
     rise = 0.05 if args.jump_height is None else args.jump_height
-    asked = aim(args.robot, rise)  # above what the robot reaches: an error, nothing written
-    run = simulate_jump(args.robot, asked, t_max=5.0 if args.t_max is None else args.t_max)
+    # above what the robot reaches: an error, nothing written
+    run = humanoid_jump(args.robot, rise, 5.0 if args.t_max is None else args.t_max)
     write_jump(run, args.out, animation=not args.no_animation, requested=rise)
     print(
         f"{args.robot} jump: {run.status} ({run.reason}); COM rise {run.achieved_height:.4f} m "
-        f"for {rise} m asked (the push-off profile aimed at {asked:.4f} m)"
+        f"for {rise} m asked (the push-off profile aimed at {run.jump_height:.4f} m)"
     )
     print(f"files in {args.out.resolve()}")
     return 0

@@ -179,6 +179,8 @@ class JumpRun:
     com_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     active_limits: dict = field(default_factory=dict)
     """Phase -> limit -> the rows whose QP answer had that limit at a bound."""
+    requested_rise: float | None = None
+    """The COM rise the profile was aimed at (:func:`sim.humanoid.reach.humanoid_jump`)."""
     end_state: tuple = ()
     """``(q, v, t)`` where the run ended (an event's state, not a row)."""
 

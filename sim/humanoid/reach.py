@@ -8,16 +8,18 @@ and the rise reached differ where the limits bind (talos: its knees' velocity li
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import pinocchio as pin
 
 from sim.exceptions import InvalidParameter
 from sim.profiles import max_jump_height
+from wbc.exceptions import InvalidInput
 from wbc.robot import GRAVITY
 
 from .jump import CROUCH, simulate_jump
-from .robots import load_humanoid
+from .robots import HUMANOIDS, load_humanoid
 
 TOLERANCE = 2e-4
 """The aim's tolerance on the rise [m]."""
@@ -180,4 +182,41 @@ def aim(robot: str, rise: float, iterations: int = 10) -> float:
     return mid
 
 
-__all__ = ["aim", "largest_reachable_jump", "take_off_rise"]
+def humanoid_jump(robot: str, jump_height: float = 0.05, t_max: float = 5.0):
+    """``robot``'s whole jump whose COM rises ``jump_height`` [m]: :func:`aim`, then the jump.
+
+    What ``jumper simulate --robot R --jump-height H`` runs; the run's ``requested_rise`` is
+    ``jump_height`` (its ``jump_height`` the profile's height asked).
+
+    Raises:
+        InvalidParameter: a rise above what the push-off reaches (the largest named).
+    """
+    asked = aim(robot, jump_height)
+    run = simulate_jump(robot, asked, t_max=t_max)
+    run.requested_rise = jump_height
+    return run
+
+
+def humanoid_simulate(robot, simulate, given: dict, overrides: dict):
+    """``sim.simulate(robot=...)``: :func:`humanoid_jump`, from ``jump_height`` and ``t_max``.
+
+    ``given``: ``simulate``'s arguments, each of which must be its default (a humanoid's jump
+    has its own soles, controller and limits); ``overrides``: ``jump_height`` and ``t_max``.
+
+    Raises:
+        InvalidInput: an unknown robot, another argument than its default, another override.
+    """
+    if robot not in HUMANOIDS:
+        raise InvalidInput("robot", robot, f"jumper or one of {', '.join(sorted(HUMANOIDS))}")
+    defaults = inspect.signature(simulate).parameters
+    for name, value in given.items():
+        if name in defaults and name not in ("robot", "overrides") and value is not None:
+            if value != defaults[name].default:
+                raise InvalidInput(name, value, f"its default with robot {robot!r}")
+    for name in overrides:
+        if name not in ("jump_height", "t_max"):
+            raise InvalidInput(name, overrides[name], f"jump_height or t_max with robot {robot!r}")
+    return humanoid_jump(robot, **overrides)
+
+
+__all__ = ["aim", "humanoid_jump", "humanoid_simulate", "largest_reachable_jump", "take_off_rise"]
