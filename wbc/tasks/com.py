@@ -81,11 +81,14 @@ class ComTask(Task):
 
     def _set(self, block: int, what: str, value) -> None:
         """Check ``value`` (a number, or one per axis) and store it in its block of values."""
-        label = f"com_{self._axis} reference {what}"
         d = self.dim
         if d == 1:  # each tick's path (a push-off's profile): one checked number
-            self._values[block] = real(label, value)
+            if type(value) is float and value - value == 0.0:  # a finite float, as real's
+                self._values[block] = value
+            else:
+                self._values[block] = real(f"com_{self._axis} reference {what}", value)
             return
+        label = f"com_{self._axis} reference {what}"
         if not isinstance(value, int | float | np.floating | np.integer):
             arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
             if arr.shape != (d,) or arr.dtype.kind not in "iuf":
@@ -175,10 +178,10 @@ class ComTask(Task):
         the same law from the engine's COM rows (:meth:`rows`).
         """
         d, c, vc = self.dim, state.com, state.com_velocity
-        if d == 1:  # the closed forms' path, each tick
+        if d == 1:  # the closed forms' path, each tick: Python floats (the same doubles)
             i = self._i
             a, p, v = self._values.tolist()
-            return a + self._kp * (p - c[i]) + self._kd * (v - vc[i])
+            return a + self._kp * (p - c.item(i)) + self._kd * (v - vc.item(i))
         refs = self._values
         out = [
             refs[k] + self._kp * (refs[d + k] - c[i]) + self._kd * (refs[2 * d + k] - vc[i])
