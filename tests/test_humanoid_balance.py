@@ -92,6 +92,7 @@ def test_the_balance_page_shows_the_robots_meshes_moving_in_chromium(tmp_path):
     run = simulate_balance("talos", "squat", duration=0.6)
     page = tmp_path / "talos.html"
     page.write_text(balance_html(run))
+    assert page.stat().st_size < 3e6  # the meshes decimated (11.8 MB at full size)
     with chromium(page_load_timeout=120) as driver:
         driver.get(page.as_uri())
         scene = wait_for_meshes(driver, "talos", len(visual_model(run).geometryObjects))
@@ -165,3 +166,48 @@ def test_a_face_answer_is_the_answer_of_a_controller_without_one(robot, runs):
         r = fresh.solve(run.q[k], run.v[k])
         assert r.answered_by not in ("FACE", "KKT")  # a binding tick, ProxSuite's
         np.testing.assert_allclose(r.x, x, atol=1e-8 * robot.weight)
+
+
+def test_a_binary_stl_is_read_with_its_vertices_merged(tmp_path):
+    """A tetrahedron written as a binary STL (12 corners, 4 distinct): 4 vertices, 4 faces
+    whose corners are the triangles written; a file that is not a binary STL: None."""
+    from sim.humanoid.meshes import read_binary_stl
+
+    p = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    tris = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    body = b"".join(
+        np.zeros(3, "<f4").tobytes() + p[t].astype("<f4").tobytes() + b"\0\0" for t in tris
+    )
+    path = tmp_path / "tetra.stl"
+    path.write_bytes(b"\0" * 80 + np.uint32(4).tobytes() + body)
+    vertices, faces = read_binary_stl(path)
+    assert vertices.shape == (4, 3) and faces.shape == (4, 3)
+    np.testing.assert_array_equal(vertices[faces], p[tris])
+    (tmp_path / "ascii.stl").write_text("solid t\nendsolid t\n")
+    assert read_binary_stl(tmp_path / "ascii.stl") is None
+
+
+def test_g1s_meshes_are_decimated_near_their_surfaces():
+    """Each of g1's meshes keeps SHARE of its triangles (or LEAST) near the original: every
+    decimated vertex within 2 % of its size outside the original's bounding box, the extent
+    within 3 %."""
+    from sim.humanoid.meshes import LEAST, SHARE, decimated_mesh, read_binary_stl
+    from sim.humanoid.view import visual_model
+
+    class Run:
+        humanoid = load_humanoid("g1")
+
+    before = after = 0
+    for obj in visual_model(Run()).geometryObjects:
+        vertices, faces = read_binary_stl(obj.meshPath)
+        mesh = decimated_mesh(obj)
+        target = max(LEAST, int(SHARE * len(faces)))
+        assert len(mesh.faces) <= max(target, len(faces)) * 1.05 + 2, obj.name
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        size = float(np.linalg.norm(hi - lo))
+        assert np.all(mesh.vertices >= lo - 0.02 * size), obj.name
+        assert np.all(mesh.vertices <= hi + 0.02 * size), obj.name
+        extent = mesh.vertices.max(axis=0) - mesh.vertices.min(axis=0)
+        assert np.all(np.abs(extent - (hi - lo)) <= 0.03 * size), obj.name
+        before, after = before + len(faces), after + len(mesh.faces)
+    assert after < 0.2 * before  # 289,931 -> about 42,600 triangles

@@ -72,6 +72,8 @@ def draw(vis, run, fps: float = FPS):
     from pinocchio.visualize import MeshcatVisualizer
     from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
+    from .meshes import decimated_mesh
+
     model = run.humanoid.model
     visual = visual_model(run)
     data, vdata = model.createData(), visual.createData()
@@ -79,6 +81,8 @@ def draw(vis, run, fps: float = FPS):
     rows = range(0, len(run.t), step)
     viz = MeshcatVisualizer(model, pin.GeometryModel(), visual)
     viz.initViewer(viewer=vis)
+    load_file = viz.loadMeshFromFile  # the meshes decimated (sim.humanoid.meshes), each once
+    viz.loadMeshFromFile = lambda obj: decimated_mesh(obj) or load_file(obj)
     viz.loadViewerModel(rootNodeName=run.humanoid.name)
     vis["ground"].set_object(
         g.Box([3.0, 3.0, 0.01]), g.MeshLambertMaterial(color=0x9A9A9A, opacity=0.6)
